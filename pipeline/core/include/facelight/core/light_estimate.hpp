@@ -1,0 +1,44 @@
+#pragma once
+// The value types the light estimators produce and the rest of the pipeline consumes.
+#include <array>
+#include <string>
+#include <vector>
+
+#include "facelight/core/conventions.hpp"
+
+namespace facelight {
+
+/// One directional light, in the frame named by the containing value (front camera for LightEstimate).
+struct DirectionalLight {
+  Vec3 direction{0, 0, -1};  ///< unit, towards the light
+  double intensity = 0;      ///< relative to the face's albedo-normalised brightness (radiance units of the image)
+  double spread = 0;         ///< angular spread (1-σ), radians: the uncertainty or physical size of the light
+  double confidence = 0;     ///< in [0, 1]
+};
+
+/// 2nd-order real SH (bands 0..2, 9 coefficients) per colour channel, conventions in conventions.hpp.
+/// The coefficients describe incident radiance L(ω) (not irradiance).
+using Sh9 = std::array<double, 9>;
+struct ShRgb {
+  std::array<Sh9, 3> channel{};  ///< R, G, B; a gray frame fills all three with the same values
+};
+
+/// Time one stage of an estimator took, milliseconds of wall time measured by the caller-provided clock.
+struct StageTiming {
+  std::string stage;
+  double ms = 0;
+};
+
+struct LightEstimate {
+  Timestamp stamp;                        ///< timestamp of the frame the estimate came from
+  std::vector<DirectionalLight> lights;   ///< strongest first; empty when no direct light was found
+  ShRgb ambient;                          ///< the light that is not in `lights`
+  Vec3 lightColour{1, 1, 1};              ///< relative RGB of the strongest light (1,1,1 for gray frames)
+  bool colourKnown = false;
+  bool overcast = false;                  ///< no dominant direct light: the scene is lit diffusely
+  bool valid = false;                     ///< false when the estimator could not produce an estimate
+  std::string failure;                    ///< why, when !valid
+  std::vector<StageTiming> timings;
+};
+
+}  // namespace facelight
