@@ -1,9 +1,10 @@
+#include "facelight/core/conventions.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cstdint>
 #include <vector>
 
-#include "facelight/core/conventions.hpp"
 #include "facelight/core/image.hpp"
 
 namespace facelight {

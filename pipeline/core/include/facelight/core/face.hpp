@@ -12,12 +12,12 @@ struct Rect {
 };
 
 struct FaceObservation {
-  Rect box;                        ///< face bounding box, pixels
-  std::vector<Vec2> landmarks;     ///< pixel positions (68 iBUG points for the dlib path; eye centres for Haar)
+  Rect box;                     ///< face bounding box, pixels
+  std::vector<Vec2> landmarks;  ///< pixel positions (68 iBUG points for the dlib path; eye centres for Haar)
   /// Head rotation: maps directions in the head (face-model) frame into the camera frame. The head frame is the
   /// face model's: x towards the image's right for a frontal face, y down, z away from the camera (into the head).
   Quat R_cam_head = Quat::Identity();
-  double roll = 0;                 ///< radians, in the image plane (Eq. 3.1 for the Haar path)
+  double roll = 0;  ///< radians, in the image plane (Eq. 3.1 for the Haar path)
   /// Similarity from model-crop pixels to image pixels: image = scale * Rot(roll) * model + offset.
   double scale = 1;
   Vec2 offset{0, 0};

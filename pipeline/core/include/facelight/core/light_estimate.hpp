@@ -30,14 +30,14 @@ struct StageTiming {
 };
 
 struct LightEstimate {
-  Timestamp stamp;                        ///< timestamp of the frame the estimate came from
-  std::vector<DirectionalLight> lights;   ///< strongest first; empty when no direct light was found
-  ShRgb ambient;                          ///< the light that is not in `lights`
-  Vec3 lightColour{1, 1, 1};              ///< relative RGB of the strongest light (1,1,1 for gray frames)
+  Timestamp stamp;                       ///< timestamp of the frame the estimate came from
+  std::vector<DirectionalLight> lights;  ///< strongest first; empty when no direct light was found
+  ShRgb ambient;                         ///< the light that is not in `lights`
+  Vec3 lightColour{1, 1, 1};             ///< relative RGB of the strongest light (1,1,1 for gray frames)
   bool colourKnown = false;
-  bool overcast = false;                  ///< no dominant direct light: the scene is lit diffusely
-  bool valid = false;                     ///< false when the estimator could not produce an estimate
-  std::string failure;                    ///< why, when !valid
+  bool overcast = false;  ///< no dominant direct light: the scene is lit diffusely
+  bool valid = false;     ///< false when the estimator could not produce an estimate
+  std::string failure;    ///< why, when !valid
   std::vector<StageTiming> timings;
 };
 

@@ -25,8 +25,8 @@ struct ImuSample {
 enum class GpioEdge : std::uint8_t { Rising, Falling };
 
 struct GpioEvent {
-  Timestamp stamp;  ///< kernel edge timestamp (CLOCK_MONOTONIC)
-  std::string line; ///< the board's name for the line ("calibrate", "snapshot", "record", ...)
+  Timestamp stamp;   ///< kernel edge timestamp (CLOCK_MONOTONIC)
+  std::string line;  ///< the board's name for the line ("calibrate", "snapshot", "record", ...)
   GpioEdge edge = GpioEdge::Rising;
 };
 

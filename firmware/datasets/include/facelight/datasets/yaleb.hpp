@@ -1,0 +1,49 @@
+#pragma once
+// The Extended Yale Face Database B (cropped) as laid out in ../shared/data/yaleb-dev: one folder per subject
+// (yaleBNN/), 168x192 PGM crops named yaleBNN_P00A+050E-20.pgm (flash azimuth +50°, elevation −20°), `*.pgm.bad`
+// files that the original release flagged as corrupted, and one yaleBNN_P00_Ambient.pgm per subject (some 640x480 with
+// a '#' header comment). Positive azimuth lights the side of the face on the image's right.
+//
+// Georghiades, Belhumeur & Kriegman, PAMI 2001; Lee, Ho & Kriegman, PAMI 2005.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "facelight/core/conventions.hpp"
+#include "facelight/core/result.hpp"
+
+namespace facelight::datasets {
+
+struct YaleImage {
+  std::string subject;  ///< "yaleB01"
+  std::filesystem::path file;
+  double azimuth_deg = 0;  ///< flash azimuth as the file name gives it
+  double elevation_deg = 0;
+  /// Direction towards the flash in the camera frame (conventions.hpp: cameraFromAzimuthElevation).
+  [[nodiscard]] Vec3 lightDirection() const {
+    return cameraFromAzimuthElevation(degToRad(azimuth_deg), degToRad(elevation_deg));
+  }
+};
+
+struct YaleSubject {
+  std::string name;
+  std::vector<YaleImage> images;                  ///< the usable flash images, sorted by file name
+  std::optional<std::filesystem::path> ambient;   ///< the ambient (no flash) image, if present
+  std::vector<std::filesystem::path> flaggedBad;  ///< *.pgm.bad files: skipped on purpose, counted
+};
+
+struct YaleDataset {
+  std::filesystem::path root;
+  std::vector<YaleSubject> subjects;  ///< sorted by name
+  [[nodiscard]] std::size_t imageCount() const;
+  [[nodiscard]] std::size_t badCount() const;
+};
+
+/// Parses "yaleB01_P00A+050E-20.pgm" into its angles; nullopt for any other name.
+[[nodiscard]] std::optional<YaleImage> parseYaleName(const std::filesystem::path& file);
+
+/// Scans a dataset folder. Errors: the folder is missing or not a folder, or holds no yaleB* subject folders.
+[[nodiscard]] Result<YaleDataset> scanYaleDataset(const std::filesystem::path& root);
+
+}  // namespace facelight::datasets
