@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <vector>
 
@@ -94,6 +95,142 @@ TEST(ShBasis, FloatTwinMatchesDoubleAtLowBand) {
     const auto y = eval(d, 4);
     for (int i = 0; i < 25; ++i) EXPECT_NEAR(yf[i], y[i], 2e-6) << "i=" << i;
   }
+}
+
+}  // namespace
+}  // namespace facelight::sh
+
+namespace facelight::sh {
+namespace {
+
+// Independent reference: factorial normalisation with the unnormalised Legendre recurrence (Green 2003,
+// google EvalSHSlow) in long double (64-bit mantissa on x86-64), angle via atan2 — a different algorithm.
+long double refY(int l, int m, const Vec3& d) {
+  const long double x = d.x(), y = d.y(), z = d.z();
+  const long double s = std::sqrt(x * x + y * y);
+  const int am = std::abs(m);
+  long double pmm = 1;  // (−1)^m (2m−1)!! s^m
+  for (int k = 1; k <= am; ++k) pmm *= -(2.0L * k - 1) * s;
+  long double p = pmm;
+  if (l > am) {
+    long double pPrev = pmm, pCur = z * (2.0L * am + 1) * pmm;
+    for (int ll = am + 2; ll <= l; ++ll) {
+      const long double next = (z * (2.0L * ll - 1) * pCur - (ll + am - 1.0L) * pPrev) / (ll - am);
+      pPrev = pCur;
+      pCur = next;
+    }
+    p = pCur;
+  }
+  long double ratio = 1;  // (l−|m|)!/(l+|m|)!
+  for (int k = l - am + 1; k <= l + am; ++k) ratio /= k;
+  const long double pi = 3.141592653589793238462643383279502884L;
+  const long double k = std::sqrt((2.0L * l + 1) / (4 * pi) * ratio);
+  const long double phi = std::atan2(y, x);
+  if (m == 0) return k * p;
+  const long double sq2 = std::sqrt(2.0L);
+  return m > 0 ? sq2 * k * p * std::cos(am * phi) : sq2 * k * p * std::sin(am * phi);
+}
+
+struct BandError {
+  double dbl = 0, flt = 0;
+};
+
+BandError maxErrorAtBand(int band) {
+  BandError e;
+  std::vector<double> yd(static_cast<std::size_t>(shCount(band)));
+  std::vector<float> yf(yd.size());
+  for (const Vec3& d : testDirections()) {
+    evalBasis(d, band, yd);
+    evalBasis(Vec3f(d.cast<float>()), band, yf);
+    // The float path sees the float-rounded direction: compare it with the reference at that direction.
+    const Vec3 df = d.cast<float>().cast<double>();
+    for (int m = -band; m <= band; ++m) {
+      const auto i = static_cast<std::size_t>(shIndex(band, m));
+      e.dbl = std::max(e.dbl, static_cast<double>(std::abs(yd[i] - refY(band, m, d))));
+      e.flt = std::max(e.flt, static_cast<double>(std::abs(yf[i] - refY(band, m, df.normalized()))));
+    }
+  }
+  return e;
+}
+
+TEST(ShBasis, HighBandAgainstLongDoubleReference) {
+  // Envelopes: numerics.md §1.2 measured 5.7e-14 (double) and 2.1e-5 (float) at l = 30.
+  struct Row {
+    int band;
+    double dblTol, fltTol;
+  };
+  for (const Row& r :
+       {Row{1, 1e-15, 3e-7}, Row{8, 1e-14, 4e-6}, Row{16, 3e-14, 1e-5}, Row{30, 1e-13, 4e-5}, Row{40, 2e-13, 8e-5}}) {
+    const BandError e = maxErrorAtBand(r.band);
+    std::printf("band %2d: max |Y - Y_ref| double %.2e float %.2e\n", r.band, e.dbl, e.flt);
+    EXPECT_LT(e.dbl, r.dblTol) << "band " << r.band;
+    EXPECT_LT(e.flt, r.fltTol) << "band " << r.band;
+  }
+}
+
+TEST(ShBasis, PolesHaveOnlyZonalTerms) {
+  for (double zs : {1.0, -1.0}) {
+    const auto y = eval(Vec3(0, 0, zs), 30);
+    for (int l = 0; l <= 30; ++l) {
+      for (int m = -l; m <= l; ++m) {
+        const double v = y[static_cast<std::size_t>(shIndex(l, m))];
+        if (m != 0) {
+          EXPECT_EQ(v, 0.0) << "l=" << l << " m=" << m;
+        } else {  // Y_l0(±z) = (±1)^l sqrt((2l+1)/4π)
+          const double expect = ((l % 2 == 1 && zs < 0) ? -1 : 1) * std::sqrt((2 * l + 1) / (4 * kPi));
+          EXPECT_NEAR(v, expect, 1e-13) << "l=" << l;
+        }
+      }
+    }
+  }
+}
+
+TEST(ShBasis, ParityAndAdditionTheorem) {
+  const Vec3 a = Vec3(0.3, -0.5, 0.8).normalized(), b = Vec3(-0.7, 0.1, 0.2).normalized();
+  const int band = 20;
+  const auto ya = eval(a, band), yna = eval(-a, band), yb = eval(b, band);
+  const double t = a.dot(b);
+  double p0 = 1, p1 = t;
+  for (int l = 0; l <= band; ++l) {
+    double pl = l == 0 ? 1 : p1;
+    if (l >= 2) {
+      pl = ((2.0 * l - 1) * t * p1 - (l - 1.0) * p0) / l;
+      p0 = p1;
+      p1 = pl;
+    }
+    double sum = 0;
+    for (int m = -l; m <= l; ++m) {
+      const auto i = static_cast<std::size_t>(shIndex(l, m));
+      sum += ya[i] * yb[i];
+      EXPECT_NEAR(yna[i], (l % 2 ? -1 : 1) * ya[i], 1e-13);  // Y_lm(−d) = (−1)^l Y_lm(d)
+    }
+    EXPECT_NEAR(sum, (2 * l + 1) / (4 * kPi) * pl, 1e-12) << "l=" << l;
+  }
+}
+
+TEST(ShBasis, NonUnitZeroAndNonFiniteInput) {
+  const auto unit = eval(Vec3(1, 2, 3).normalized(), 6);
+  const auto scaled = eval(Vec3(10, 20, 30), 6);
+  for (std::size_t i = 0; i < unit.size(); ++i) EXPECT_NEAR(unit[i], scaled[i], 1e-14);
+  for (const Vec3& bad : {Vec3(0, 0, 0), Vec3(std::nan(""), 0, 1), Vec3(INFINITY, 0, 0)}) {
+    for (double v : eval(bad, 3)) EXPECT_TRUE(std::isnan(v));
+  }
+  std::vector<double> small(8);
+  EXPECT_THROW(evalBasis(Vec3(0, 0, 1), 2, small), std::invalid_argument);
+  EXPECT_THROW(evalBasis(Vec3(0, 0, 1), -1, small), std::invalid_argument);
+}
+
+TEST(ShBasis, CondonShortleyConversion) {
+  std::vector<double> c(9, 1.0);
+  toCondonShortley(c);
+  const double expect[9] = {1, -1, 1, -1, 1, -1, 1, -1, 1};
+  for (int i = 0; i < 9; ++i) EXPECT_EQ(c[i], expect[i]);
+  fromCondonShortley(c);
+  for (double v : c) EXPECT_EQ(v, 1.0);
+  std::vector<double> bad(5);
+  EXPECT_THROW(toCondonShortley(bad), std::invalid_argument);
+  EXPECT_EQ(bandOfCount(81), 8);
+  EXPECT_EQ(bandOfCount(80), -1);
 }
 
 }  // namespace
