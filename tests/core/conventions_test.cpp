@@ -11,9 +11,9 @@ namespace facelight {
 namespace {
 
 TEST(Conventions, CameraAzimuthElevationRoundTrip) {
-  // Azimuth 0, elevation 0 looks at the camera (−z); positive azimuth is the image's right (+x); up is −y.
+  // Azimuth 0, elevation 0 looks at the camera (−z); positive azimuth is the image's left (−x); up is −y.
   EXPECT_NEAR((cameraFromAzimuthElevation(0, 0) - Vec3(0, 0, -1)).norm(), 0, 1e-15);
-  EXPECT_NEAR((cameraFromAzimuthElevation(kPi / 2, 0) - Vec3(1, 0, 0)).norm(), 0, 1e-15);
+  EXPECT_NEAR((cameraFromAzimuthElevation(kPi / 2, 0) - Vec3(-1, 0, 0)).norm(), 0, 1e-15);
   EXPECT_NEAR((cameraFromAzimuthElevation(0, kPi / 2) - Vec3(0, -1, 0)).norm(), 0, 1e-15);
   for (double az = -170; az <= 180; az += 10) {
     for (double el = -80; el <= 80; el += 20) {

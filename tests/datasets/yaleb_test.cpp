@@ -21,8 +21,8 @@ TEST(YaleName, Parses) {
   ASSERT_TRUE(b);
   EXPECT_EQ(b->azimuth_deg, -130);
   EXPECT_EQ(b->elevation_deg, 20);
-  // Positive azimuth lights the image's right side: +x in the camera frame.
-  EXPECT_GT(a->lightDirection().x(), 0.5);
+  // Positive azimuth lights the image's left side: −x in the camera frame.
+  EXPECT_LT(a->lightDirection().x(), -0.5);
   EXPECT_FALSE(parseYaleName("yaleB01_P00_Ambient.pgm"));
   EXPECT_FALSE(parseYaleName("yaleB01_P00A+050E-20.pgm.bad"));
   EXPECT_FALSE(parseYaleName("yaleB01_P00A+05xE-20.pgm"));
@@ -48,6 +48,28 @@ TEST(YaleDataset, DevSetHasEveryImageAndTheFlaggedOnes) {
     ASSERT_TRUE(amb.ok()) << amb.error().message;
     EXPECT_TRUE((amb->width == 168 && amb->height == 192) || (amb->width == 640 && amb->height == 480));
   }
+}
+
+}  // namespace
+}  // namespace facelight::datasets
+
+namespace facelight::datasets {
+namespace {
+
+// The convention is checked on the data itself: a flash at azimuth +70° must light the half of the image that
+// cameraFromAzimuthElevation says (x < 0 → the image's left).
+TEST(YaleDataset, AzimuthSignMatchesTheImages) {
+  const auto file = kDev / "yaleB01" / "yaleB01_P00A+070E+00.pgm";
+  if (!std::filesystem::exists(file)) GTEST_SKIP() << "shared data absent: " << file;
+  auto img = readPgm(file);
+  ASSERT_TRUE(img.ok()) << img.error().message;
+  double left = 0, right = 0;
+  for (int y = 0; y < img->height; ++y)
+    for (int x = 0; x < img->width; ++x) (x < img->width / 2 ? left : right) += img->pixels[y * img->width + x];
+  const auto parsed = parseYaleName(file);
+  ASSERT_TRUE(parsed);
+  EXPECT_LT(parsed->lightDirection().x(), 0);
+  EXPECT_GT(left, 3 * right);
 }
 
 }  // namespace

@@ -19,7 +19,7 @@ AzimuthElevation azimuthElevationFromCamera(const Vec3& d) {
   AzimuthElevation out;
   const double horiz = std::hypot(d.x(), d.z());
   out.elevation = std::atan2(-d.y(), horiz);
-  out.azimuth = horiz > 0 ? std::atan2(d.x(), -d.z()) : 0.0;
+  out.azimuth = horiz > 0 ? std::atan2(-d.x(), -d.z()) : 0.0;
   return out;
 }
 

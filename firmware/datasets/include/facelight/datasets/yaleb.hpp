@@ -2,7 +2,8 @@
 // The Extended Yale Face Database B (cropped) as laid out in ../shared/data/yaleb-dev: one folder per subject
 // (yaleBNN/), 168x192 PGM crops named yaleBNN_P00A+050E-20.pgm (flash azimuth +50°, elevation −20°), `*.pgm.bad`
 // files that the original release flagged as corrupted, and one yaleBNN_P00_Ambient.pgm per subject (some 640x480 with
-// a '#' header comment). Positive azimuth lights the side of the face on the image's right.
+// a '#' header comment). Positive azimuth lights the subject's right cheek, which is on the image's LEFT (checked
+// on the data: the data README's wording "the side of the face on the image's right" reads the other way).
 //
 // Georghiades, Belhumeur & Kriegman, PAMI 2001; Lee, Ho & Kriegman, PAMI 2005.
 #include <filesystem>

@@ -68,11 +68,12 @@ struct AzimuthZenith {
 };
 [[nodiscard]] AzimuthZenith azimuthZenithFromEnu(const Vec3& d);
 
-/// Yale-B style light angles, in the *front camera* frame: azimuth positive towards the camera's +x (the side of
-/// the face on the image's right), elevation positive up (−y). Azimuth 0, elevation 0 points at the camera (−z).
+/// Yale-B style light angles, in the *front camera* frame: azimuth positive towards the camera's −x (the subject's
+/// right, which the image shows on its LEFT: measured on yaleB01, A+070 makes the image's left half 8x brighter than
+/// its right), elevation positive up (−y). Azimuth 0, elevation 0 points at the camera (−z).
 [[nodiscard]] inline Vec3 cameraFromAzimuthElevation(double azimuth, double elevation) {
   const double c = std::cos(elevation);
-  return {c * std::sin(azimuth), -std::sin(elevation), -c * std::cos(azimuth)};
+  return {-c * std::sin(azimuth), -std::sin(elevation), -c * std::cos(azimuth)};
 }
 struct AzimuthElevation {
   double azimuth = 0;    ///< radians in (−π, π]

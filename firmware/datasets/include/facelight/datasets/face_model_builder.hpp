@@ -1,0 +1,29 @@
+#pragma once
+// Builds the generic face model from a dataset laid out like Extended Yale B (known flash directions):
+// robust photometric stereo per subject (ambient image subtracted), then the mean face (pipeline/light).
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "facelight/core/result.hpp"
+#include "facelight/datasets/yaleb.hpp"
+#include "facelight/light/face_model.hpp"
+#include "facelight/light/photometric_stereo.hpp"
+
+namespace facelight::datasets {
+
+struct FaceModelBuildSettings {
+  double scale = 0.5;  ///< model pixels per crop pixel
+  light::PhotometricStereoSettings stereo;
+  light::MeanFaceSettings mean;
+};
+
+/// Progress: (subjects done, subjects total).
+using BuildProgress = std::function<void(std::size_t, std::size_t)>;
+
+/// `subjects` are the names to use (empty: all). Errors name the file that could not be read or whose size differs.
+[[nodiscard]] Result<light::FaceModel> buildFaceModel(const YaleDataset& ds, const std::vector<std::string>& subjects,
+                                                      const FaceModelBuildSettings& settings,
+                                                      const BuildProgress& progress = {});
+
+}  // namespace facelight::datasets

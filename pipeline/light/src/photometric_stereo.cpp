@@ -1,0 +1,185 @@
+#include "facelight/light/photometric_stereo.hpp"
+
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <cmath>
+
+namespace facelight::light {
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+}  // namespace
+
+SubjectSurface photometricStereo(const std::vector<PhotometricImage>& images, int width, int height,
+                                 const std::uint8_t* ambient, const PhotometricStereoSettings& s) {
+  SubjectSurface out;
+  out.width = width;
+  out.height = height;
+  const std::size_t n = static_cast<std::size_t>(width) * height;
+  out.normal.assign(n, Vec3f::Zero());
+  out.albedo.assign(n, 0.f);
+  out.valid.assign(n, 0);
+  out.rmsResidual.assign(n, 0.f);
+  const std::size_t k = images.size();
+  std::vector<double> value(k);
+  std::vector<std::uint8_t> use(k);
+  std::vector<double> absres;
+  for (std::size_t p = 0; p < n; ++p) {
+    const double amb = ambient ? ambient[p] : 0.0;
+    int count = 0;
+    for (std::size_t j = 0; j < k; ++j) {
+      const double raw = images[j].pixels[p];
+      value[j] = raw - amb;
+      use[j] = (raw < s.saturatedAt && value[j] > s.darkBelow) ? 1 : 0;
+      count += use[j];
+    }
+    Vec3 b = Vec3::Zero();
+    bool ok = false;
+    for (int pass = 0; pass <= s.refits; ++pass) {
+      if (count < s.minSamples) break;
+      Mat3 ata = Mat3::Zero();
+      Vec3 atb = Vec3::Zero();
+      for (std::size_t j = 0; j < k; ++j) {
+        if (!use[j]) continue;
+        ata += images[j].light * images[j].light.transpose();
+        atb += value[j] * images[j].light;
+      }
+      const Eigen::SelfAdjointEigenSolver<Mat3> eig(ata / count);
+      if (eig.eigenvalues()[0] < s.minConditioning) break;
+      b = ata.ldlt().solve(atb);
+      ok = true;
+      if (pass == s.refits) break;
+      // Re-select: drop samples in predicted attached shadow and residual outliers (MAD scale, Hampel).
+      absres.clear();
+      for (std::size_t j = 0; j < k; ++j)
+        if (use[j]) absres.push_back(std::abs(value[j] - b.dot(images[j].light)));
+      const double sigma = std::max(1.0, 1.4826 * median(absres));
+      count = 0;
+      for (std::size_t j = 0; j < k; ++j) {
+        const double raw = images[j].pixels[p];
+        const double pred = b.dot(images[j].light);
+        use[j] = (raw < s.saturatedAt && value[j] > s.darkBelow && pred > s.darkBelow &&
+                  std::abs(value[j] - pred) < s.outlierSigmas * sigma)
+                     ? 1
+                     : 0;
+        count += use[j];
+      }
+    }
+    const double rho = b.norm();
+    if (!ok || rho <= 0 || !std::isfinite(rho)) continue;
+    double rss = 0;
+    for (std::size_t j = 0; j < k; ++j)
+      if (use[j]) rss += std::pow(value[j] - b.dot(images[j].light), 2);
+    out.valid[p] = 1;
+    out.normal[p] = (b / rho).cast<float>();
+    out.albedo[p] = static_cast<float>(rho);
+    out.rmsResidual[p] = static_cast<float>(std::sqrt(rss / std::max(1, count)));
+  }
+  return out;
+}
+
+std::vector<float> integrateNormals(int width, int height, const std::vector<Vec3f>& normal,
+                                    const std::vector<std::uint8_t>& valid, double maxGradient) {
+  // Least squares over the valid region (Horn & Brooks 1986):
+  //   Σ (z(x+1,y) − z(x,y) − ½(p(x,y) + p(x+1,y)))² + Σ (z(x,y+1) − z(x,y) − ½(q(x,y) + q(x,y+1)))² + λ Σ z²
+  // with p = ∂z/∂x = −n_x/n_z, q = ∂z/∂y = −n_y/n_z (the surface normal ∝ (z_x, z_y, −1) faces the camera), clamped
+  // to ±maxGradient where the normal grazes. The small λ fixes the free constant (depth of mean ≈ 0) of each
+  // connected region.
+  const std::size_t n = static_cast<std::size_t>(width) * height;
+  std::vector<int> var(n, -1);
+  int nv = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (valid[i]) var[i] = nv++;
+  std::vector<float> depth(n, 0.f);
+  if (nv == 0) return depth;
+  auto grad = [&](std::size_t i, int axis) {
+    const Vec3f& nn = normal[i];
+    const double nz = std::min(-1e-3, static_cast<double>(nn.z()));
+    const double g = -(axis == 0 ? nn.x() : nn.y()) / nz;
+    return std::clamp(g, -maxGradient, maxGradient);
+  };
+  std::vector<Eigen::Triplet<double>> trip;
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(nv);
+  const double lambda = 1e-6;
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * width + x;
+      if (var[i] < 0) continue;
+      trip.emplace_back(var[i], var[i], lambda);
+      for (int axis = 0; axis < 2; ++axis) {
+        const int x2 = x + (axis == 0), y2 = y + (axis == 1);
+        if (x2 >= width || y2 >= height) continue;
+        const std::size_t j = static_cast<std::size_t>(y2) * width + x2;
+        if (var[j] < 0) continue;
+        const double g = 0.5 * (grad(i, axis) + grad(j, axis));
+        const int a = var[i], b = var[j];
+        trip.emplace_back(a, a, 1.0);
+        trip.emplace_back(b, b, 1.0);
+        trip.emplace_back(a, b, -1.0);
+        trip.emplace_back(b, a, -1.0);
+        rhs[b] += g;
+        rhs[a] -= g;
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> A(nv, nv);
+  A.setFromTriplets(trip.begin(), trip.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
+  if (solver.info() != Eigen::Success) return depth;
+  const Eigen::VectorXd z = solver.solve(rhs);
+  const double mean = z.mean();
+  for (std::size_t i = 0; i < n; ++i)
+    if (var[i] >= 0) depth[i] = static_cast<float>(z[var[i]] - mean);
+  return depth;
+}
+
+FaceModel buildMeanFace(const std::vector<SubjectSurface>& subjects, const MeanFaceSettings& s) {
+  FaceModel m;
+  if (subjects.empty()) return m;
+  m.width = subjects[0].width;
+  m.height = subjects[0].height;
+  m.cropWidth = m.width;
+  m.cropHeight = m.height;
+  m.scale = 1.0;
+  const std::size_t n = static_cast<std::size_t>(m.width) * m.height;
+  m.normal.assign(n, Vec3f::Zero());
+  m.albedo.assign(n, 0.f);
+  m.depth.assign(n, 0.f);
+  m.valid.assign(n, 0);
+  std::vector<double> subjectMedian;
+  for (const auto& sub : subjects) {
+    std::vector<double> a;
+    for (std::size_t i = 0; i < n; ++i)
+      if (sub.valid[i]) a.push_back(sub.albedo[i]);
+    subjectMedian.push_back(std::max(1e-9, median(a)));
+  }
+  std::vector<double> albedos;
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3 sum = Vec3::Zero();
+    albedos.clear();
+    for (std::size_t k = 0; k < subjects.size(); ++k) {
+      if (!subjects[k].valid[i]) continue;
+      sum += subjects[k].normal[i].cast<double>();
+      albedos.push_back(subjects[k].albedo[i] / subjectMedian[k]);
+    }
+    const double frac = static_cast<double>(albedos.size()) / subjects.size();
+    if (albedos.empty() || frac < s.minValidFraction) continue;
+    const double agreement = sum.norm() / static_cast<double>(albedos.size());
+    if (agreement < s.minNormalAgreement) continue;
+    m.valid[i] = 1;
+    m.normal[i] = sum.normalized().cast<float>();
+    m.albedo[i] = static_cast<float>(median(albedos));  // robust to one subject's beard or glasses
+  }
+  m.depth = integrateNormals(m.width, m.height, m.normal, m.valid, s.maxGradient);
+  return m;
+}
+
+}  // namespace facelight::light
