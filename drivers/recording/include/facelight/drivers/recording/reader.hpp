@@ -1,0 +1,86 @@
+#pragma once
+// Reads a recording: maps the file (or borrows bytes, for the fuzzer), checks the header, and indexes every whole
+// record, verifying its CRC. A truncated file is read up to its last whole record with a message saying where it
+// ends; a record whose checksum or sync marker is wrong is either an error (strict) or skipped and listed with
+// its byte offset and record index (tolerant, the default: a corrupt frame is counted and skipped, nothing else is
+// lost). Decoding a payload checks every field against the record's length.
+//
+// Threads: after open, every const member may be called from any thread.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "facelight/core/result.hpp"
+#include "facelight/drivers/recording/format.hpp"
+
+namespace facelight::drivers::recording {
+
+struct RecordRef {
+  std::uint64_t offset = 0;  ///< of the record header in the file
+  std::uint64_t index = 0;   ///< position among all records, counting skipped ones
+  RecordType type = RecordType::Metadata;
+  std::uint16_t flags = 0;
+  std::uint32_t length = 0;
+  [[nodiscard]] std::uint64_t payloadOffset() const { return offset + kRecordHeaderSize; }
+};
+
+struct ReadProblem {
+  std::uint64_t offset = 0;
+  std::uint64_t index = 0;
+  std::string message;  ///< complete: names the file, the offset and the record index
+};
+
+struct ReaderOptions {
+  bool strict = false;  ///< a corrupt record is an error instead of a skipped, listed problem
+};
+
+class RecordingReader {
+ public:
+  [[nodiscard]] static Result<std::shared_ptr<const RecordingReader>> open(const std::string& path,
+                                                                           ReaderOptions options = {});
+  /// Borrows `bytes` (they must outlive the reader). `name` appears in messages.
+  [[nodiscard]] static Result<std::shared_ptr<const RecordingReader>> fromBytes(std::span<const std::uint8_t> bytes,
+                                                                                std::string name,
+                                                                                ReaderOptions options = {});
+  ~RecordingReader();
+  RecordingReader(const RecordingReader&) = delete;
+  RecordingReader& operator=(const RecordingReader&) = delete;
+
+  [[nodiscard]] const std::string& name() const { return name_; }
+  [[nodiscard]] std::uint16_t versionMinor() const { return minor_; }
+  [[nodiscard]] const std::vector<RecordRef>& records() const { return records_; }
+  /// Records of one type, in file order (indices into records()).
+  [[nodiscard]] std::vector<std::size_t> recordsOfType(RecordType t) const;
+  [[nodiscard]] std::span<const std::uint8_t> payload(const RecordRef& r) const;
+  /// Set when the file ended inside a record: says where, and how many whole records were read.
+  [[nodiscard]] const std::optional<std::string>& truncation() const { return truncation_; }
+  [[nodiscard]] const std::vector<ReadProblem>& problems() const { return problems_; }
+  [[nodiscard]] std::uint64_t fileSize() const { return bytes_.size(); }
+
+  [[nodiscard]] Result<FrameRecordView> frame(const RecordRef& r) const;
+  [[nodiscard]] Result<ImuSample> imu(const RecordRef& r) const;
+  [[nodiscard]] Result<GpioEvent> gpio(const RecordRef& r) const;
+  [[nodiscard]] Result<StreamEvent> event(const RecordRef& r) const;
+  /// The first metadata record's JSON text, if any.
+  [[nodiscard]] std::optional<std::string> metadata() const;
+  /// The frame streams present ("front", "back"), in order of first appearance.
+  [[nodiscard]] std::vector<std::string> streams() const;
+
+ private:
+  RecordingReader() = default;
+  Status index(ReaderOptions options);
+  [[nodiscard]] std::string where(const RecordRef& r) const;
+  std::string name_;
+  std::span<const std::uint8_t> bytes_;
+  void* map_ = nullptr;
+  std::size_t mapLength_ = 0;
+  std::uint16_t minor_ = 0;
+  std::vector<RecordRef> records_;
+  std::optional<std::string> truncation_;
+  std::vector<ReadProblem> problems_;
+};
+
+}  // namespace facelight::drivers::recording

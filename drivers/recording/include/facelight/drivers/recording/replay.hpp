@@ -1,0 +1,120 @@
+#pragma once
+// Replay sources: a recording drives the same interfaces as live hardware. Frames are handed out zero-copy (they
+// point into the mapped file) through a bounded pool, so back-pressure behaves as with a V4L2 buffer pool; stamps,
+// sequence numbers, formats, strides and controls are the recorded ones, bit for bit.
+//
+// Threads: one thread drives a source (next, seek); frames may be released on any thread.
+#include <chrono>
+#include <condition_variable>
+#include <cstddef>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "facelight/drivers/frame_source.hpp"
+#include "facelight/drivers/recording/reader.hpp"
+
+namespace facelight::drivers::recording {
+
+enum class ReplayPace : std::uint8_t {
+  AsFastAsPossible,  ///< no waiting between records
+  Recorded,          ///< records come out spaced as their stamps were (divided by `speed`)
+};
+
+/// Maps sensor stamps to wall (CLOCK_MONOTONIC) deadlines for paced replay. Restarts at every seek.
+class ReplayClock {
+ public:
+  ReplayClock(ReplayPace pace, double speed) : pace_(pace), speed_(speed > 0 ? speed : 1.0) {}
+  void restart() { started_ = false; }
+  /// How long to wait before a record stamped `stamp` is due (zero if due now or unpaced).
+  [[nodiscard]] Duration untilDue(Timestamp stamp);
+
+ private:
+  ReplayPace pace_;
+  double speed_;
+  bool started_ = false;
+  Timestamp firstStamp_;
+  Timestamp wallStart_;
+};
+
+struct ReplayOptions {
+  std::string stream;  ///< which frame stream ("front"); empty = the first in the file
+  ReplayPace pace = ReplayPace::AsFastAsPossible;
+  double speed = 1.0;        ///< for Recorded pace
+  bool loop = false;         ///< start again after the last frame (sequence/stamps then restart: a reorder event)
+  std::size_t poolSize = 4;  ///< frames that may be held at once (like REQBUFS count)
+};
+
+/// A FrameSource over one stream of a recording.
+class ReplayFrameSource final : public FrameSource {
+ public:
+  [[nodiscard]] static Result<std::unique_ptr<ReplayFrameSource>> create(std::shared_ptr<const RecordingReader> reader,
+                                                                         ReplayOptions options = {});
+
+  Status start() override;
+  void stop() override { started_ = false; }
+  NextFrame next(std::chrono::milliseconds timeout) override;
+  Status setControls(const ControlSettings& settings) override;
+  const FrameFormat& format() const override { return format_; }
+  std::string name() const override { return "replay " + reader_->name() + " [" + options_.stream + "]"; }
+  FrameSourceStats stats() const override { return log_.stats(); }
+  std::vector<SourceEvent> takeEvents() override { return log_.take(); }
+
+  [[nodiscard]] std::size_t frameCount() const { return frames_.size(); }
+  [[nodiscard]] std::size_t position() const { return pos_; }
+  /// The next frame delivered is the `k`-th of the stream.
+  [[nodiscard]] Status seekToFrame(std::size_t k);
+  /// The next frame delivered is the first stamped at or after `t`.
+  [[nodiscard]] Status seek(Timestamp t);
+  [[nodiscard]] Timestamp frameStamp(std::size_t k) const { return stamps_[k]; }
+
+ private:
+  struct Pool {
+    std::mutex mutex;
+    std::condition_variable cv;
+    std::size_t outstanding = 0;
+  };
+  ReplayFrameSource(std::shared_ptr<const RecordingReader> reader, ReplayOptions options);
+  std::shared_ptr<const RecordingReader> reader_;
+  ReplayOptions options_;
+  std::vector<RecordRef> frames_;  ///< this stream's frame records
+  std::vector<Timestamp> stamps_;
+  FrameFormat format_;
+  std::size_t pos_ = 0;
+  bool started_ = false;
+  bool endReported_ = false;
+  ReplayClock clock_;
+  EventLog log_;
+  SequenceTracker tracker_;
+  std::shared_ptr<Pool> pool_ = std::make_shared<Pool>();
+};
+
+/// Samples of one kind (IMU samples, GPIO events) in file order, paced like frames. Bad records are skipped and
+/// listed in problems(). Plain readers; see ImuReplaySource for the ImuSource interface.
+template <class T>
+class SampleReplay {
+ public:
+  SampleReplay(std::shared_ptr<const RecordingReader> reader, ReplayPace pace = ReplayPace::AsFastAsPossible,
+               double speed = 1.0);
+  [[nodiscard]] std::size_t size() const { return samples_.size(); }
+  [[nodiscard]] std::size_t position() const { return pos_; }
+  [[nodiscard]] const std::vector<std::string>& problems() const { return problems_; }
+  /// The next sample, waiting at most `timeout` for it to fall due. nullopt: end of stream, or not due yet
+  /// (then `*timedOut` is set).
+  [[nodiscard]] std::optional<T> next(std::chrono::nanoseconds timeout, bool* timedOut = nullptr);
+  void seek(Timestamp t);
+  [[nodiscard]] const std::vector<T>& all() const { return samples_; }
+
+ private:
+  std::vector<T> samples_;
+  std::vector<std::string> problems_;
+  std::size_t pos_ = 0;
+  ReplayClock clock_;
+};
+
+using ImuReplay = SampleReplay<ImuSample>;
+using GpioReplay = SampleReplay<GpioEvent>;
+
+}  // namespace facelight::drivers::recording

@@ -1,0 +1,219 @@
+#include "facelight/drivers/recording/reader.hpp"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+
+namespace facelight::drivers::recording {
+
+namespace {
+std::uint32_t le32(const std::uint8_t* p) {
+  return std::uint32_t{p[0]} | (std::uint32_t{p[1]} << 8) | (std::uint32_t{p[2]} << 16) | (std::uint32_t{p[3]} << 24);
+}
+std::uint16_t le16(const std::uint8_t* p) { return static_cast<std::uint16_t>(p[0] | (p[1] << 8)); }
+}  // namespace
+
+Result<std::shared_ptr<const RecordingReader>> RecordingReader::open(const std::string& path, ReaderOptions options) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return makeError(path + ": cannot open recording: " + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const int err = errno;
+    ::close(fd);
+    return makeError(path + ": fstat: " + std::strerror(err));
+  }
+  std::shared_ptr<RecordingReader> r(new RecordingReader());
+  r->name_ = path;
+  const auto size = static_cast<std::size_t>(st.st_size);
+  if (size > 0) {
+    void* m = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+    if (m == MAP_FAILED) {
+      const int err = errno;
+      ::close(fd);
+      return makeError(path + ": mmap of " + std::to_string(size) + " bytes: " + std::strerror(err));
+    }
+    (void)::madvise(m, size, MADV_SEQUENTIAL);
+    r->map_ = m;
+    r->mapLength_ = size;
+    r->bytes_ = {static_cast<const std::uint8_t*>(m), size};
+  }
+  ::close(fd);
+  if (Status s = r->index(options); !s) return s.error();
+  return std::shared_ptr<const RecordingReader>(std::move(r));
+}
+
+Result<std::shared_ptr<const RecordingReader>> RecordingReader::fromBytes(std::span<const std::uint8_t> bytes,
+                                                                          std::string name, ReaderOptions options) {
+  std::shared_ptr<RecordingReader> r(new RecordingReader());
+  r->name_ = std::move(name);
+  r->bytes_ = bytes;
+  if (Status s = r->index(options); !s) return s.error();
+  return std::shared_ptr<const RecordingReader>(std::move(r));
+}
+
+RecordingReader::~RecordingReader() {
+  if (map_ != nullptr) ::munmap(map_, mapLength_);
+}
+
+Status RecordingReader::index(ReaderOptions options) {
+  const std::size_t size = bytes_.size();
+  const std::uint8_t* b = bytes_.data();
+  if (size < kFileHeaderSize)
+    return makeError(name_ + ": not a facelight recording: " + std::to_string(size) + " bytes, the file header needs " +
+                     std::to_string(kFileHeaderSize));
+  if (std::memcmp(b, kFileMagic, sizeof kFileMagic) != 0)
+    return makeError(name_ + ": not a facelight recording: bytes 0..7 are not \"FLRECORD\"");
+  const std::uint16_t major = le16(b + 8);
+  minor_ = le16(b + 10);
+  if (le32(b + 12) != crc32({b, 12}))
+    return makeError(name_ + ": file header checksum mismatch at byte offset 12 (header corrupt)");
+  if (major != kVersionMajor)
+    return makeError(name_ + ": recording format version " + std::to_string(major) + "." + std::to_string(minor_) +
+                     " is not supported (this reader reads " + std::to_string(kVersionMajor) + ".x)");
+
+  // A record at `pos` is whole if its header fits, its length is sane, its payload fits and its CRC matches.
+  enum class Check { Ok, BadSync, BadLength, Truncated, BadCrc };
+  auto check = [&](std::size_t pos) {
+    if (size - pos < kRecordHeaderSize) return Check::Truncated;
+    if (le32(b + pos) != kRecordSync) return Check::BadSync;
+    const std::uint32_t len = le32(b + pos + 8);
+    if (len > kMaxRecordPayload) return Check::BadLength;
+    if (size - pos - kRecordHeaderSize < len) return Check::Truncated;
+    std::uint32_t c = crc32({b + pos + 4, 8});
+    c = crc32({b + pos + kRecordHeaderSize, len}, c);
+    return c == le32(b + pos + 12) ? Check::Ok : Check::BadCrc;
+  };
+  // The next whole record after a damaged one (its sync marker, then its CRC, must check).
+  auto resync = [&](std::size_t from) -> std::optional<std::size_t> {
+    static constexpr std::uint8_t sync[4] = {'F', 'L', 'R', '1'};
+    for (std::size_t q = from; q + kRecordHeaderSize <= size; ++q) {
+      const auto* hit = std::search(b + q, b + size, sync, sync + 4);
+      if (hit == b + size) return std::nullopt;
+      q = static_cast<std::size_t>(hit - b);
+      if (check(q) == Check::Ok) return q;
+    }
+    return std::nullopt;
+  };
+
+  std::size_t pos = kFileHeaderSize;
+  std::uint64_t idx = 0;
+  while (pos < size) {
+    const Check c = check(pos);
+    if (c == Check::Ok) {
+      RecordRef r;
+      r.offset = pos;
+      r.index = idx++;
+      r.type = static_cast<RecordType>(le16(b + pos + 4));
+      r.flags = le16(b + pos + 6);
+      r.length = le32(b + pos + 8);
+      records_.push_back(r);
+      pos += kRecordHeaderSize + r.length;
+      continue;
+    }
+    const std::optional<std::size_t> next = resync(pos + 1);
+    if (c == Check::Truncated && !next) {
+      const std::size_t have = size - pos;
+      std::string what = have < kRecordHeaderSize
+                             ? std::to_string(have) + " of its " + std::to_string(kRecordHeaderSize) + " header bytes"
+                             : std::to_string(have - kRecordHeaderSize) + " of its " +
+                                   std::to_string(le32(b + pos + 8)) + " payload bytes";
+      truncation_ = name_ + ": truncated: the file ends inside record #" + std::to_string(idx) + " at byte offset " +
+                    std::to_string(pos) + " (" + what + "); read " + std::to_string(records_.size()) + " whole records";
+      break;
+    }
+    std::string why;
+    switch (c) {
+      case Check::BadSync: why = "no record sync marker \"FLR1\""; break;
+      case Check::BadLength:
+        why = "record length " + std::to_string(le32(b + pos + 8)) + " exceeds the " +
+              std::to_string(kMaxRecordPayload) + "-byte limit";
+        break;
+      case Check::BadCrc:
+        why = "checksum mismatch (" + std::string(toString(RecordType{le16(b + pos + 4)})) + " record)";
+        break;
+      case Check::Truncated: why = "record length runs past the end of the file"; break;
+      case Check::Ok: break;
+    }
+    ReadProblem p{pos, idx,
+                  name_ + ": record #" + std::to_string(idx) + " at byte offset " + std::to_string(pos) + ": " + why};
+    if (options.strict) return makeError(p.message);
+    p.message += next ? "; skipped " + std::to_string(*next - pos) + " bytes to the next whole record at byte offset " +
+                            std::to_string(*next)
+                      : "; no whole record follows";
+    problems_.push_back(std::move(p));
+    ++idx;
+    if (!next) break;
+    pos = *next;
+  }
+  return {};
+}
+
+std::vector<std::size_t> RecordingReader::recordsOfType(RecordType t) const {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < records_.size(); ++i)
+    if (records_[i].type == t) out.push_back(i);
+  return out;
+}
+
+std::span<const std::uint8_t> RecordingReader::payload(const RecordRef& r) const {
+  return bytes_.subspan(r.payloadOffset(), r.length);
+}
+
+std::string RecordingReader::where(const RecordRef& r) const {
+  return name_ + ": record #" + std::to_string(r.index) + " at byte offset " + std::to_string(r.offset) + ": ";
+}
+
+Result<FrameRecordView> RecordingReader::frame(const RecordRef& r) const {
+  if (r.type != RecordType::Frame) return makeError(where(r) + "is a " + std::string(toString(r.type)) + " record");
+  auto v = decodeFrame(payload(r), r.payloadOffset());
+  if (!v) return makeError(where(r) + v.error().message);
+  return v;
+}
+
+Result<ImuSample> RecordingReader::imu(const RecordRef& r) const {
+  if (r.type != RecordType::Imu) return makeError(where(r) + "is a " + std::string(toString(r.type)) + " record");
+  auto v = decodeImu(payload(r), r.payloadOffset());
+  if (!v) return makeError(where(r) + v.error().message);
+  return v;
+}
+
+Result<GpioEvent> RecordingReader::gpio(const RecordRef& r) const {
+  if (r.type != RecordType::Gpio) return makeError(where(r) + "is a " + std::string(toString(r.type)) + " record");
+  auto v = decodeGpio(payload(r), r.payloadOffset());
+  if (!v) return makeError(where(r) + v.error().message);
+  return v;
+}
+
+Result<StreamEvent> RecordingReader::event(const RecordRef& r) const {
+  if (r.type != RecordType::Event) return makeError(where(r) + "is a " + std::string(toString(r.type)) + " record");
+  auto v = decodeEvent(payload(r), r.payloadOffset());
+  if (!v) return makeError(where(r) + v.error().message);
+  return v;
+}
+
+std::optional<std::string> RecordingReader::metadata() const {
+  for (const RecordRef& r : records_)
+    if (r.type == RecordType::Metadata) {
+      const auto p = payload(r);
+      return std::string(reinterpret_cast<const char*>(p.data()), p.size());
+    }
+  return std::nullopt;
+}
+
+std::vector<std::string> RecordingReader::streams() const {
+  std::vector<std::string> out;
+  for (const RecordRef& r : records_) {
+    if (r.type != RecordType::Frame) continue;
+    ByteReader br(payload(r), r.payloadOffset());
+    std::string s;
+    if (br.str16(s, "stream") && std::find(out.begin(), out.end(), s) == out.end()) out.push_back(s);
+  }
+  return out;
+}
+
+}  // namespace facelight::drivers::recording

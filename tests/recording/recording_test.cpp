@@ -1,0 +1,485 @@
+// Recording format: bit-exact round trips, truncation at every byte, corruption found and located, limits,
+// disk-full refusals (an injected ENOSPC sink and the kernel's /dev/full), and the replay sources.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "facelight/drivers/recording/reader.hpp"
+#include "facelight/drivers/recording/replay.hpp"
+#include "facelight/drivers/recording/synthetic.hpp"
+#include "facelight/drivers/recording/writer.hpp"
+
+using namespace facelight;
+using namespace facelight::drivers;
+using namespace facelight::drivers::recording;
+namespace fs = std::filesystem;
+
+namespace {
+
+/// An in-memory sink that fails with `failErrno` once it would pass `capacity` bytes (an injected full disk).
+class MemorySink final : public ByteSink {
+ public:
+  explicit MemorySink(std::vector<std::uint8_t>* out, std::size_t capacity = SIZE_MAX, int failErrno = ENOSPC)
+      : out_(out), capacity_(capacity), failErrno_(failErrno) {}
+  Status append(std::span<const iovec> iov) override {
+    std::size_t n = 0;
+    for (const iovec& v : iov) n += v.iov_len;
+    if (out_->size() + n > capacity_) {
+      lastErrno_ = failErrno_;
+      return makeError("memory sink: " + std::string(std::strerror(failErrno_)));
+    }
+    for (const iovec& v : iov) {
+      const auto* p = static_cast<const std::uint8_t*>(v.iov_base);
+      out_->insert(out_->end(), p, p + v.iov_len);
+    }
+    return {};
+  }
+  int lastErrno() const override { return lastErrno_; }
+  Status sync() override { return {}; }
+  std::uint64_t size() const override { return out_->size(); }
+  std::string name() const override { return "memory"; }
+
+ private:
+  std::vector<std::uint8_t>* out_;
+  std::size_t capacity_;
+  int failErrno_;
+  int lastErrno_ = 0;
+};
+
+Timestamp ms(std::int64_t v) { return Timestamp{std::chrono::milliseconds(v)}; }
+
+std::vector<std::uint8_t> jpegBytes(int seed) {
+  cv::Mat img(48, 64, CV_8UC3);
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) img.at<cv::Vec3b>(y, x) = cv::Vec3b(uchar(x * 4 + seed), uchar(y * 5), 128);
+  std::vector<std::uint8_t> out;
+  cv::imencode(".jpg", img, out);
+  return out;
+}
+
+struct Session {
+  std::vector<OwnedFrame> frames;
+  std::vector<ImuSample> imu;
+  std::vector<GpioEvent> gpio;
+  std::string metadata = R"({"board":"test","intrinsics":{"fx":500.5},"site":{"lat":37.9,"lon":23.7}})";
+};
+
+/// Frames of four layouts (padded YUYV, NV12 single buffer, NV12M two planes, MJPEG), IMU and GPIO interleaved.
+Session makeSession(int n) {
+  Session s;
+  FrameFormat yuyv = rawFormat(fourcc::kYuyv, 32, 8, 64);
+  FrameFormat nv12 = rawFormat(fourcc::kNv12, 16, 8, 0);
+  FrameFormat nv12m = rawFormat(fourcc::kNv12M, 16, 6, 16);
+  for (int i = 0; i < n; ++i) {
+    s.frames.push_back(makeSyntheticFrame(yuyv, "front", static_cast<std::uint32_t>(i), ms(33 * i)));
+    s.frames.push_back(
+        makeSyntheticFrame(i % 2 ? nv12 : nv12m, "back", static_cast<std::uint32_t>(100 + i), ms(33 * i + 5)));
+    OwnedFrame jpg;
+    jpg.info.stream = "mjpeg";
+    jpg.info.format = {fourcc::kMjpeg, 64, 48, {{0, 64 * 48 * 2}}};
+    jpg.info.sequence = static_cast<std::uint32_t>(i);
+    jpg.info.stamp = ms(33 * i + 7);
+    jpg.planeBytes.push_back(jpegBytes(i));
+    s.frames.push_back(std::move(jpg));
+    ImuSample m;
+    m.stamp = ms(33 * i + 1);
+    m.accel_mps2 = {0.1 * i, -9.80665, 1e-300};
+    m.gyro_radps = {std::numeric_limits<double>::denorm_min(), -0.0, 3.5};
+    m.mag_uT = {22.5, -4.25, 40.0};
+    m.hasAccel = m.hasGyro = true;
+    m.hasMag = (i % 2) == 0;
+    m.gyroSaturated = (i == 2);
+    m.temperature_C = 31.25;
+    s.imu.push_back(m);
+    s.gpio.push_back({ms(33 * i + 2), i % 2 ? "snapshot" : "calibrate", i % 2 ? GpioEdge::Falling : GpioEdge::Rising});
+  }
+  return s;
+}
+
+std::vector<std::uint8_t> writeSession(const Session& s) {
+  std::vector<std::uint8_t> bytes;
+  auto w = RecordingWriter::create(std::make_unique<MemorySink>(&bytes));
+  EXPECT_TRUE(w.ok());
+  EXPECT_TRUE((*w)->writeMetadata(s.metadata).ok());
+  for (std::size_t i = 0; i < s.frames.size(); ++i) {
+    const auto planes = s.frames[i].planes();
+    EXPECT_TRUE((*w)->writeFrame(s.frames[i].info, planes).ok());
+    if (i % 3 == 2) {
+      EXPECT_TRUE((*w)->writeImu(s.imu[i / 3]).ok());
+      EXPECT_TRUE((*w)->writeGpio(s.gpio[i / 3]).ok());
+    }
+  }
+  return bytes;
+}
+
+void expectSameFrame(const OwnedFrame& want, const FrameInfo& info,
+                     const std::vector<std::span<const std::uint8_t>>& planes) {
+  EXPECT_EQ(info.stream, want.info.stream);
+  EXPECT_EQ(info.format, want.info.format);
+  EXPECT_EQ(info.stamp, want.info.stamp);
+  EXPECT_EQ(info.sequence, want.info.sequence);
+  EXPECT_EQ(info.controls, want.info.controls);
+  EXPECT_EQ(info.flags, want.info.flags);
+  ASSERT_EQ(planes.size(), want.planeBytes.size());
+  for (std::size_t p = 0; p < planes.size(); ++p) {
+    ASSERT_EQ(planes[p].size(), want.planeBytes[p].size());
+    EXPECT_EQ(0, std::memcmp(planes[p].data(), want.planeBytes[p].data(), planes[p].size())) << "plane " << p;
+  }
+}
+
+bool sameDouble(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+}  // namespace
+
+TEST(Recording, RoundTripIsBitExact) {
+  const Session s = makeSession(6);
+  const auto bytes = writeSession(s);
+  auto r = RecordingReader::fromBytes(bytes, "mem", {.strict = true});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const auto& rec = **r;
+  EXPECT_FALSE(rec.truncation());
+  EXPECT_TRUE(rec.problems().empty());
+  EXPECT_EQ(rec.metadata(), s.metadata);
+  const auto frames = rec.recordsOfType(RecordType::Frame);
+  ASSERT_EQ(frames.size(), s.frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    auto f = rec.frame(rec.records()[frames[i]]);
+    ASSERT_TRUE(f.ok()) << f.error().message;
+    expectSameFrame(s.frames[i], f->info, f->planes);
+  }
+  const auto imu = rec.recordsOfType(RecordType::Imu);
+  ASSERT_EQ(imu.size(), s.imu.size());
+  for (std::size_t i = 0; i < imu.size(); ++i) {
+    auto m = rec.imu(rec.records()[imu[i]]);
+    ASSERT_TRUE(m.ok());
+    EXPECT_EQ(m->stamp, s.imu[i].stamp);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_TRUE(sameDouble(m->accel_mps2[k], s.imu[i].accel_mps2[k]));
+      EXPECT_TRUE(sameDouble(m->gyro_radps[k], s.imu[i].gyro_radps[k]));  // -0.0 and denormals survive
+      EXPECT_TRUE(sameDouble(m->mag_uT[k], s.imu[i].mag_uT[k]));
+    }
+    EXPECT_EQ(m->hasMag, s.imu[i].hasMag);
+    EXPECT_EQ(m->gyroSaturated, s.imu[i].gyroSaturated);
+    EXPECT_EQ(m->temperature_C, s.imu[i].temperature_C);
+  }
+  const auto gpio = rec.recordsOfType(RecordType::Gpio);
+  ASSERT_EQ(gpio.size(), s.gpio.size());
+  for (std::size_t i = 0; i < gpio.size(); ++i) {
+    auto g = rec.gpio(rec.records()[gpio[i]]);
+    ASSERT_TRUE(g.ok());
+    EXPECT_EQ(g->stamp, s.gpio[i].stamp);
+    EXPECT_EQ(g->line, s.gpio[i].line);
+    EXPECT_EQ(g->edge, s.gpio[i].edge);
+  }
+  EXPECT_EQ(rec.streams(), (std::vector<std::string>{"front", "back", "mjpeg"}));
+}
+
+TEST(Recording, FileWriterAndMappedReaderAgree) {
+  const Session s = makeSession(3);
+  const fs::path path = fs::temp_directory_path() / ("flrec-" + std::to_string(::getpid()) + ".flrec");
+  fs::remove(path);
+  {
+    auto sink = openFileSink(path.string());
+    ASSERT_TRUE(sink.ok()) << sink.error().message;
+    auto w = RecordingWriter::create(std::move(sink.value()), {.syncEveryRecords = 4});
+    ASSERT_TRUE(w.ok());
+    for (const auto& f : s.frames) ASSERT_TRUE((*w)->writeFrame(f.info, f.planes()).ok());
+  }
+  auto again = openFileSink(path.string());
+  ASSERT_FALSE(again.ok());  // never overwrites a recording
+  EXPECT_NE(again.error().message.find("refusing to overwrite"), std::string::npos);
+  auto r = RecordingReader::open(path.string(), {.strict = true});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const auto frames = (*r)->recordsOfType(RecordType::Frame);
+  ASSERT_EQ(frames.size(), s.frames.size());
+  auto f = (*r)->frame((*r)->records()[frames.back()]);
+  ASSERT_TRUE(f.ok());
+  expectSameFrame(s.frames.back(), f->info, f->planes);
+  fs::remove(path);
+}
+
+TEST(Recording, TruncationAtEveryByteOfTheLastRecordKeepsTheWholeOnes) {
+  const Session s = makeSession(2);
+  const auto bytes = writeSession(s);
+  auto full = RecordingReader::fromBytes(bytes, "mem", {.strict = true});
+  ASSERT_TRUE(full.ok());
+  const std::size_t n = (*full)->records().size();
+  const RecordRef last = (*full)->records().back();
+  for (std::size_t cut = last.offset + 1; cut < bytes.size(); ++cut) {
+    auto r = RecordingReader::fromBytes(std::span(bytes).first(cut), "cut", {.strict = true});
+    ASSERT_TRUE(r.ok()) << "cut at " << cut << ": " << r.error().message;
+    ASSERT_EQ((*r)->records().size(), n - 1) << "cut at " << cut;
+    ASSERT_TRUE((*r)->truncation().has_value());
+    const std::string& msg = *(*r)->truncation();
+    EXPECT_NE(msg.find("record #" + std::to_string(last.index)), std::string::npos) << msg;
+    EXPECT_NE(msg.find("byte offset " + std::to_string(last.offset)), std::string::npos) << msg;
+  }
+  // Cut exactly at a record boundary: a valid, shorter recording, no message.
+  auto r = RecordingReader::fromBytes(std::span(bytes).first(last.offset), "cut", {.strict = true});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ((*r)->records().size(), n - 1);
+  EXPECT_FALSE((*r)->truncation());
+}
+
+TEST(Recording, ChecksumCatchesEveryFlippedPayloadByteAndSaysWhere) {
+  const Session s = makeSession(2);
+  const auto clean = writeSession(s);
+  auto full = RecordingReader::fromBytes(clean, "mem", {.strict = true});
+  ASSERT_TRUE(full.ok());
+  const RecordRef victim = (*full)->records()[3];
+  for (std::size_t k = 4; k < kRecordHeaderSize + victim.length; k += 7) {
+    auto bytes = clean;
+    bytes[victim.offset + k] ^= 0x20;
+    auto strict = RecordingReader::fromBytes(bytes, "bad", {.strict = true});
+    ASSERT_FALSE(strict.ok()) << "flip at +" << k;
+    EXPECT_NE(strict.error().message.find("byte offset " + std::to_string(victim.offset)), std::string::npos)
+        << strict.error().message;
+    EXPECT_NE(strict.error().message.find("record #" + std::to_string(victim.index)), std::string::npos);
+    auto tolerant = RecordingReader::fromBytes(bytes, "bad");
+    ASSERT_TRUE(tolerant.ok());
+    ASSERT_EQ((*tolerant)->problems().size(), 1u) << "flip at +" << k;
+    EXPECT_EQ((*tolerant)->problems()[0].offset, victim.offset);
+    EXPECT_EQ((*tolerant)->records().size(), (*full)->records().size() - 1);  // only the damaged one is lost
+    EXPECT_EQ((*tolerant)->records().back().offset, (*full)->records().back().offset);
+  }
+}
+
+TEST(Recording, BadHeadersAreRefusedWithTheReason) {
+  const auto good = writeSession(makeSession(1));
+  auto expectError = [](std::vector<std::uint8_t> b, const std::string& needle) {
+    auto r = RecordingReader::fromBytes(b, "hdr");
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message.find(needle), std::string::npos) << r.error().message;
+  };
+  expectError({}, "the file header needs 16");
+  expectError(std::vector<std::uint8_t>(good.begin(), good.begin() + 10), "the file header needs 16");
+  auto b = good;
+  b[0] = 'X';
+  expectError(b, "not a facelight recording");
+  b = good;
+  b[8] = 2;  // major 2, checksum now wrong too: the checksum is checked first
+  expectError(b, "header checksum");
+  // A consistent header of major version 2.
+  ByteWriter h;
+  h.bytes({reinterpret_cast<const std::uint8_t*>(kFileMagic), 8});
+  h.u16(2);
+  h.u16(0);
+  h.u32(crc32(h.data()));
+  expectError(h.data(), "version 2.0 is not supported");
+}
+
+TEST(Recording, MalformedPayloadsNameTheFieldAndOffset) {
+  ByteWriter w;
+  w.str16("front");
+  w.u32(fourcc::kYuyv);
+  w.u32(4);
+  w.u32(2);
+  auto f = decodeFrame(w.data(), 1000);
+  ASSERT_FALSE(f.ok());
+  EXPECT_NE(f.error().message.find("stamp_ns"), std::string::npos) << f.error().message;
+  EXPECT_NE(f.error().message.find("byte offset 1019"), std::string::npos) << f.error().message;
+  // A YUYV plane holding fewer bytes than its rows need.
+  OwnedFrame fr = makeSyntheticFrame(rawFormat(fourcc::kYuyv, 8, 4), "x", 1, ms(1));
+  auto planes = fr.planes();
+  planes[0].bytesUsed = 10;
+  ByteWriter w2;
+  encodeFrameHeader(fr.info, planes, w2);
+  w2.bytes({fr.planeBytes[0].data(), 10});
+  auto f2 = decodeFrame(w2.data(), 0);
+  ASSERT_FALSE(f2.ok());
+  EXPECT_NE(f2.error().message.find("holds 10 bytes"), std::string::npos) << f2.error().message;
+  ByteWriter g;
+  g.i64(5);
+  g.u8(7);
+  g.str16("x");
+  auto ge = decodeGpio(g.data(), 0);
+  ASSERT_FALSE(ge.ok());
+  EXPECT_NE(ge.error().message.find("edge 7"), std::string::npos);
+}
+
+TEST(Recording, InjectedDiskFullIsARefusalAndTheFileStaysWhole) {
+  const Session s = makeSession(4);
+  std::vector<std::uint8_t> bytes;
+  auto w = RecordingWriter::create(std::make_unique<MemorySink>(&bytes, 4000));
+  ASSERT_TRUE(w.ok());
+  std::size_t written = 0;
+  Status last;
+  for (const auto& f : s.frames) {
+    last = (*w)->writeFrame(f.info, f.planes());
+    if (!last) break;
+    ++written;
+  }
+  ASSERT_FALSE(last.ok());
+  EXPECT_EQ((*w)->state(), WriterState::DiskFull);
+  EXPECT_NE(last.error().message.find("No space left"), std::string::npos) << last.error().message;
+  EXPECT_FALSE((*w)->writeImu(s.imu[0]).ok());  // refuses further records, does not crash
+  auto r = RecordingReader::fromBytes(bytes, "full", {.strict = true});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ((*r)->records().size(), written);
+  EXPECT_FALSE((*r)->truncation());
+}
+
+TEST(Recording, KernelDevFullRefusesCleanly) {
+  if (::access("/dev/full", W_OK) != 0) GTEST_SKIP() << "/dev/full not writable here";
+  auto sink = openFileSink("/dev/full", /*overwrite=*/true);
+  ASSERT_TRUE(sink.ok()) << sink.error().message;
+  auto w = RecordingWriter::create(std::move(sink.value()));
+  ASSERT_FALSE(w.ok());
+  EXPECT_NE(w.error().message.find("No space left on device"), std::string::npos) << w.error().message;
+}
+
+TEST(Recording, SizeAndDurationLimitsStopAtAWholeRecord) {
+  const Session s = makeSession(8);
+  std::vector<std::uint8_t> bytes;
+  auto w = RecordingWriter::create(std::make_unique<MemorySink>(&bytes), {.maxBytes = 6000});
+  ASSERT_TRUE(w.ok());
+  for (const auto& f : s.frames)
+    if (!(*w)->writeFrame(f.info, f.planes())) break;
+  EXPECT_EQ((*w)->state(), WriterState::LimitReached);
+  EXPECT_LE(bytes.size(), 6000u);
+  auto r = RecordingReader::fromBytes(bytes, "lim", {.strict = true});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ((*r)->records().size(), (*w)->recordsWritten());
+
+  std::vector<std::uint8_t> b2;
+  auto w2 = RecordingWriter::create(std::make_unique<MemorySink>(&b2), {.maxDuration = std::chrono::milliseconds(100)});
+  ASSERT_TRUE(w2.ok());
+  std::size_t n = 0;
+  for (const auto& f : s.frames) {
+    if (!(*w2)->writeFrame(f.info, f.planes())) break;
+    ++n;
+  }
+  EXPECT_EQ((*w2)->state(), WriterState::LimitReached);
+  EXPECT_NE((*w2)->stateMessage().find("duration limit"), std::string::npos);
+  // Frames at 0,5,7,33,38,40,66,71,73,99 ms are within 100 ms; the one at 104 ms is not.
+  EXPECT_EQ(n, 10u);
+}
+
+TEST(Replay, FramesComeBackBitExactWithSeek) {
+  const Session s = makeSession(5);
+  const auto bytes = writeSession(s);
+  auto r = RecordingReader::fromBytes(bytes, "mem");
+  ASSERT_TRUE(r.ok());
+  auto src = ReplayFrameSource::create(*r, {.stream = "back"});
+  ASSERT_TRUE(src.ok()) << src.error().message;
+  ASSERT_TRUE((*src)->start().ok());
+  std::vector<const OwnedFrame*> back;
+  for (const auto& f : s.frames)
+    if (f.info.stream == "back") back.push_back(&f);
+  ASSERT_EQ((*src)->frameCount(), back.size());
+  for (const OwnedFrame* want : back) {
+    NextFrame nf = (*src)->next(std::chrono::milliseconds(100));
+    ASSERT_EQ(nf.status, NextStatus::Frame);
+    std::vector<std::span<const std::uint8_t>> planes;
+    for (const auto& p : nf.frame.planes()) planes.emplace_back(p.data, p.bytesUsed);
+    expectSameFrame(*want, nf.frame.info(), planes);
+  }
+  EXPECT_EQ((*src)->next(std::chrono::milliseconds(1)).status, NextStatus::EndOfStream);
+  ASSERT_TRUE((*src)->seek(back[2]->info.stamp).ok());
+  NextFrame nf = (*src)->next(std::chrono::milliseconds(100));
+  ASSERT_EQ(nf.status, NextStatus::Frame);
+  EXPECT_EQ(nf.frame.sequence(), back[2]->info.sequence);
+  EXPECT_FALSE((*src)->seekToFrame(99).ok());
+  EXPECT_EQ((*src)->stats().frames, back.size() + 1);
+  EXPECT_FALSE((*src)->setControls({}).ok());
+}
+
+TEST(Replay, ThePoolIsTheBackPressure) {
+  const auto bytes = writeSession(makeSession(6));
+  auto r = RecordingReader::fromBytes(bytes, "mem");
+  ASSERT_TRUE(r.ok());
+  auto src = ReplayFrameSource::create(*r, {.stream = "front", .poolSize = 2});
+  ASSERT_TRUE(src.ok());
+  ASSERT_TRUE((*src)->start().ok());
+  NextFrame a = (*src)->next(std::chrono::milliseconds(10));
+  NextFrame b = (*src)->next(std::chrono::milliseconds(10));
+  ASSERT_EQ(a.status, NextStatus::Frame);
+  ASSERT_EQ(b.status, NextStatus::Frame);
+  Frame copy = a.frame;  // a copy shares the slot
+  EXPECT_EQ((*src)->next(std::chrono::milliseconds(10)).status, NextStatus::Timeout);
+  EXPECT_EQ((*src)->stats().poolExhausted, 1u);
+  a.frame.reset();
+  EXPECT_EQ((*src)->next(std::chrono::milliseconds(10)).status, NextStatus::Timeout);  // copy still holds it
+  copy.reset();
+  NextFrame c = (*src)->next(std::chrono::milliseconds(10));
+  ASSERT_EQ(c.status, NextStatus::Frame);
+  EXPECT_EQ(c.frame.sequence(), 2u);  // nothing skipped while waiting
+}
+
+TEST(Replay, SequenceGapsAndReorderedStampsAreCounted) {
+  std::vector<std::uint8_t> bytes;
+  auto w = RecordingWriter::create(std::make_unique<MemorySink>(&bytes));
+  ASSERT_TRUE(w.ok());
+  const FrameFormat fmt = rawFormat(fourcc::kGrey, 8, 4);
+  const std::uint32_t seqs[] = {0, 1, 4, 5, 6, 10};
+  const std::int64_t stamps[] = {0, 33, 133, 120, 200, 333};  // 120 < 133: reordered
+  for (int i = 0; i < 6; ++i) {
+    auto f = makeSyntheticFrame(fmt, "front", seqs[i], ms(stamps[i]));
+    ASSERT_TRUE((*w)->writeFrame(f.info, f.planes()).ok());
+  }
+  auto r = RecordingReader::fromBytes(bytes, "mem");
+  ASSERT_TRUE(r.ok());
+  auto src = ReplayFrameSource::create(*r);
+  ASSERT_TRUE(src.ok());
+  ASSERT_TRUE((*src)->start().ok());
+  while ((*src)->next(std::chrono::milliseconds(10)).status == NextStatus::Frame) {
+  }
+  const FrameSourceStats st = (*src)->stats();
+  EXPECT_EQ(st.frames, 6u);
+  EXPECT_EQ(st.dropped, 2u + 3u);
+  EXPECT_EQ(st.reordered, 1u);
+}
+
+TEST(Replay, RecordedPaceSpacesFramesByTheirStamps) {
+  std::vector<std::uint8_t> bytes;
+  auto w = RecordingWriter::create(std::make_unique<MemorySink>(&bytes));
+  ASSERT_TRUE(w.ok());
+  const FrameFormat fmt = rawFormat(fourcc::kGrey, 8, 4);
+  for (std::uint32_t i = 0; i < 5; ++i) {
+    auto f = makeSyntheticFrame(fmt, "front", i, ms(20 * i));
+    ASSERT_TRUE((*w)->writeFrame(f.info, f.planes()).ok());
+  }
+  auto r = RecordingReader::fromBytes(bytes, "mem");
+  ASSERT_TRUE(r.ok());
+  auto src = ReplayFrameSource::create(*r, {.stream = "", .pace = ReplayPace::Recorded, .speed = 2.0});
+  ASSERT_TRUE(src.ok());
+  ASSERT_TRUE((*src)->start().ok());
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 5; ++i) ASSERT_EQ((*src)->next(std::chrono::seconds(1)).status, NextStatus::Frame);
+  const auto took = std::chrono::steady_clock::now() - t0;
+  EXPECT_GE(took, std::chrono::milliseconds(40));  // 80 ms of stamps at 2x speed; never early
+  // A timeout shorter than the wait returns Timeout and keeps the frame.
+  ASSERT_TRUE((*src)->seekToFrame(0).ok());
+  ASSERT_EQ((*src)->next(std::chrono::seconds(1)).status, NextStatus::Frame);
+  EXPECT_EQ((*src)->next(std::chrono::milliseconds(1)).status, NextStatus::Timeout);
+  EXPECT_EQ((*src)->position(), 1u);
+}
+
+TEST(Replay, ImuAndGpioSamplesReplayInOrderWithSeek) {
+  const Session s = makeSession(5);
+  const auto bytes = writeSession(s);
+  auto r = RecordingReader::fromBytes(bytes, "mem");
+  ASSERT_TRUE(r.ok());
+  ImuReplay imu(*r);
+  ASSERT_EQ(imu.size(), s.imu.size());
+  for (const ImuSample& want : s.imu) {
+    auto got = imu.next(std::chrono::milliseconds(0));
+    ASSERT_TRUE(got);
+    EXPECT_EQ(got->stamp, want.stamp);
+    EXPECT_EQ(got->accel_mps2, want.accel_mps2);
+  }
+  EXPECT_FALSE(imu.next(std::chrono::milliseconds(0)));
+  imu.seek(s.imu[3].stamp);
+  EXPECT_EQ(imu.next(std::chrono::milliseconds(0))->stamp, s.imu[3].stamp);
+  GpioReplay gpio(*r);
+  ASSERT_EQ(gpio.size(), s.gpio.size());
+  EXPECT_EQ(gpio.next(std::chrono::milliseconds(0))->line, "calibrate");
+  EXPECT_EQ(gpio.next(std::chrono::milliseconds(0))->edge, GpioEdge::Falling);
+}
