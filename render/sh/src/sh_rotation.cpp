@@ -60,9 +60,9 @@ Result<Rotation> Rotation::fromMatrix(const Mat3& m, int maxBand) {
   rot.bands_.resize(static_cast<std::size_t>(maxBand + 1));
   rot.bands_[0] = Eigen::MatrixXd::Constant(1, 1, 1.0);
   if (maxBand == 0) return rot;
-  // Band 1 with the CS phase: basis order (m = −1, 0, 1) ∝ (−y, z, −x); the signs cancel in pairs, leaving the
-  // permutation (y, z, x) of R with sign flips where exactly one of the two axes is x or y... (derivation: the
-  // band-1 functions are ±sqrt(3/4π) times a coordinate, and g(s) = f(Rᵀ s)).
+  // Band 1 with the CS phase (numerics.md §1.4, as google ComputeBandRotation): the band-1 functions are
+  // (Y_1,-1, Y_1,0, Y_1,1) = sqrt(3/4π)(−y, z, −x), so R^1 is R permuted to the order (y, z, x) with the sign of
+  // each entry that pairs x or y with z flipped. Checked against re-projection in tests/sh/sh_rotation_test.cpp.
   Eigen::MatrixXd& r1 = rot.bands_[1];
   r1.resize(3, 3);
   r1(0, 0) = m(1, 1);
