@@ -33,7 +33,9 @@ CircularSummary circularSummary(std::span<const double> angles, std::span<const 
   s.resultant = std::min(1.0, std::hypot(c, sn));
   s.meanDefined = s.resultant > kUndefinedResultant;
   s.mean = s.meanDefined ? std::atan2(sn, c) : std::numeric_limits<double>::quiet_NaN();
-  s.circularStd = s.meanDefined ? std::sqrt(-2.0 * std::log(s.resultant)) : std::numeric_limits<double>::infinity();
+  // R̄ within rounding of 1 (identical angles) is a zero spread, not √(−2 ln(1 − ε)) ≈ 1.5e-8.
+  const double r = s.resultant > 1.0 - 8 * std::numeric_limits<double>::epsilon() ? 1.0 : s.resultant;
+  s.circularStd = s.meanDefined ? std::sqrt(-2.0 * std::log(r)) : std::numeric_limits<double>::infinity();
   return s;
 }
 

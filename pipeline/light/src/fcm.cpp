@@ -80,7 +80,8 @@ FcmResult fuzzyCMeans(const Eigen::MatrixXd& X, const FcmSettings& s, const std:
       Eigen::RowVectorXd num = Eigen::RowVectorXd::Zero(dim);
       double den = 0;
       for (Eigen::Index j = 0; j < n; ++j) {
-        const double um = weight(j) * std::pow(r.memberships(i, j), s.fuzziness);
+        const double u = r.memberships(i, j);
+        const double um = weight(j) * (s.fuzziness == 2.0 ? u * u : std::pow(u, s.fuzziness));
         num += um * X.col(j).transpose();
         den += um;
       }

@@ -21,6 +21,15 @@ struct FaceModelBuildSettings {
 /// Progress: (subjects done, subjects total).
 using BuildProgress = std::function<void(std::size_t, std::size_t)>;
 
+/// Photometric stereo of one subject (all its flash images; its ambient crop subtracted where it has one).
+[[nodiscard]] Result<light::SubjectSurface> subjectSurface(const YaleSubject& subject,
+                                                           const light::PhotometricStereoSettings& settings);
+
+/// The mean face of already-solved subjects, resampled to `scale`, with its provenance.
+[[nodiscard]] light::FaceModel meanFaceModel(const std::vector<light::SubjectSurface>& surfaces,
+                                             const std::vector<std::string>& names, const std::string& dataset,
+                                             const FaceModelBuildSettings& settings);
+
 /// `subjects` are the names to use (empty: all). Errors name the file that could not be read or whose size differs.
 [[nodiscard]] Result<light::FaceModel> buildFaceModel(const YaleDataset& ds, const std::vector<std::string>& subjects,
                                                       const FaceModelBuildSettings& settings,

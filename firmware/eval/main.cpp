@@ -1,0 +1,186 @@
+// facelight-eval: evaluations of the estimators against data with known light.
+//
+//   facelight-eval yaleb --data ../shared/data/yaleb-dev [--align crop|detect] [--estimator NAME]...
+//                        [--json FILE] [--report DIR] [--folds K] [--no-sweep]
+//
+// yaleb: leave-subjects-out (default: one fold per subject) over every flash image; prints the tables, and with
+// --report writes report.md, sweep.csv, sweep.md and pareto.png (error against run time over the knob sweep).
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+
+#include "facelight/datasets/progress.hpp"
+#include "facelight/light/shading_estimator.hpp"
+#include "facelight/light/thesis_estimator.hpp"
+#include "report.hpp"
+
+using namespace facelight;
+
+namespace {
+
+double nowMs() {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+eval::EstimatorConfig shading(const std::string& knobs, light::ShadingSettings s, double scale = 0.5) {
+  return {"shading", knobs,
+          [s](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, s, nowMs); }, scale};
+}
+eval::EstimatorConfig thesis(const std::string& knobs, light::ThesisSettings s, double scale = 0.5) {
+  return {"thesis", knobs,
+          [s](const light::FaceModel& m) { return std::make_unique<light::ThesisEstimator>(m, s, nowMs); }, scale};
+}
+eval::EstimatorConfig frontal() {
+  return {"frontal", "default", [](const light::FaceModel&) { return std::make_unique<light::FrontalGuess>(); }, 0.5};
+}
+
+// The knob sweep: each point changes one knob from the default.
+std::vector<eval::EstimatorConfig> sweep(const std::vector<std::string>& names) {
+  std::vector<eval::EstimatorConfig> out;
+  auto want = [&](const char* n) { return std::find(names.begin(), names.end(), n) != names.end(); };
+  if (want("shading")) {
+    for (double scale : {0.25, 0.75}) out.push_back(shading("scale=" + std::to_string(scale).substr(0, 4), {}, scale));
+    for (int stride : {1, 3, 4}) {
+      light::ShadingSettings s;
+      s.stride = stride;
+      s.coarseStride = std::max(stride, 4);
+      out.push_back(shading("stride=" + std::to_string(stride), s));
+    }
+    for (int order : {0, 2}) {
+      light::ShadingSettings s;
+      s.ambientOrder = order;
+      out.push_back(shading("sh_order=" + std::to_string(order), s));
+    }
+    for (int dirs : {60, 500}) {
+      light::ShadingSettings s;
+      s.coarseDirections = dirs;
+      out.push_back(shading("coarse_dirs=" + std::to_string(dirs), s));
+    }
+    {
+      light::ShadingSettings s;
+      s.castShadows = false;
+      out.push_back(shading("no_cast_shadows", s));
+    }
+    {
+      light::ShadingSettings s;
+      s.irlsRounds = 0;
+      out.push_back(shading("irls=0", s));
+    }
+  }
+  if (want("thesis")) {
+    for (int d : {0, 5, 15}) {
+      light::ThesisSettings s;
+      s.bilateralDiameter = d;
+      out.push_back(thesis("bilateral_d=" + std::to_string(d), s));
+    }
+    for (double sc : {10.0, 80.0}) {
+      light::ThesisSettings s;
+      s.bilateralSigmaColor = sc;
+      out.push_back(thesis("sigma_color=" + std::to_string(static_cast<int>(sc)), s));
+    }
+    {
+      light::ThesisSettings s;
+      s.stride = 2;
+      out.push_back(thesis("stride=2", s));
+    }
+    for (int it : {5, 20}) {
+      light::ThesisSettings s;
+      s.fcm.maxIterations = it;
+      out.push_back(thesis("fcm_iter=" + std::to_string(it), s));
+    }
+    out.push_back(thesis("scale=0.25", {}, 0.25));
+  }
+  return out;
+}
+
+bool writeFile(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream f(p);
+  f << text;
+  return static_cast<bool>(f);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"facelight evaluations"};
+  app.require_subcommand(1);
+  auto* y = app.add_subcommand("yaleb", "light estimators on an Extended-Yale-B-style folder, leave-subjects-out");
+  std::string data, align = "crop", json, report;
+  std::vector<std::string> names;
+  int folds = 0;
+  bool noSweep = false;
+  y->add_option("--data", data, "dataset folder")->required();
+  y->add_option("--align", align, "crop: the aligned crops; detect: the project's detector aligns the face")
+      ->check(CLI::IsMember({"crop", "detect"}));
+  y->add_option("--estimator", names, "estimators to run (shading, thesis, frontal); default: all")
+      ->check(CLI::IsMember({"shading", "thesis", "frontal"}));
+  y->add_option("--json", json, "write the default settings' summary as JSON");
+  y->add_option("--report", report, "folder for report.md, sweep.csv, sweep.md, pareto.png");
+  y->add_option("--folds", folds, "leave-subjects-out folds (0: one per subject)");
+  y->add_flag("--no-sweep", noSweep, "skip the knob sweep");
+  CLI11_PARSE(app, argc, argv);
+
+  if (align == "detect") {
+    std::fprintf(stderr, "facelight-eval: --align detect needs the face detector (pipeline/face), not built yet\n");
+    return 2;
+  }
+  auto ds = datasets::scanYaleDataset(data);
+  if (!ds) {
+    std::fprintf(stderr, "facelight-eval: %s\n", ds.error().message.c_str());
+    return 1;
+  }
+  std::printf("dataset %s: %zu subjects, %zu flash images, %zu flagged .bad files skipped on purpose\n", data.c_str(),
+              ds->subjects.size(), ds->imageCount(), ds->badCount());
+  auto ev = eval::YaleEvaluation::prepare(*ds, folds, {});
+  if (!ev) {
+    std::fprintf(stderr, "facelight-eval: %s\n", ev.error().message.c_str());
+    return 1;
+  }
+  std::printf("%zu leave-subjects-out folds; align=crop (each image is the dataset's aligned crop)\n",
+              ev->foldDescriptions().size());
+  if (names.empty()) names = {"shading", "thesis", "frontal"};
+  std::vector<eval::EstimatorConfig> defaults;
+  for (const auto& n : names)
+    defaults.push_back(n == "shading" ? shading("default", {}) : n == "thesis" ? thesis("default", {}) : frontal());
+
+  std::vector<eval::ConfigResult> main, all;
+  for (const auto& c : defaults) {
+    datasets::ProgressBar bar(c.name, ev->imageCount());
+    main.push_back(ev->run(c, [&](std::size_t d, std::size_t) { bar.update(d); }));
+  }
+  const std::string tables = eval::markdownTables(main);
+  std::printf("\n%s\n", tables.c_str());
+  all = main;
+  if (!noSweep && !report.empty()) {
+    const auto points = sweep(names);
+    datasets::ProgressBar bar("sweep", points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      all.push_back(ev->run(points[i], {}));
+      bar.update(i + 1);
+    }
+  }
+  if (!json.empty() && !writeFile(json, eval::summaryJson(main))) {
+    std::fprintf(stderr, "facelight-eval: cannot write %s\n", json.c_str());
+    return 1;
+  }
+  if (!report.empty()) {
+    std::filesystem::create_directories(report);
+    const auto dir = std::filesystem::path(report);
+    std::string md = "# Light estimation on " + data + "\n\n";
+    for (const auto& f : ev->foldDescriptions()) md += "- " + f + "\n";
+    md += "\n" + tables;
+    bool ok = writeFile(dir / "report.md", md) && writeFile(dir / "sweep.csv", eval::sweepCsv(all)) &&
+              writeFile(dir / "sweep.md", "# Error against run time\n\n" + eval::markdownTables(all));
+    ok = ok && eval::writeParetoPlot(all, dir / "pareto.png");
+    for (const auto& r : main)
+      ok = ok && writeFile(dir / ("per_image_" + r.config.name + ".csv"), eval::perImageCsv(r));
+    if (!ok) {
+      std::fprintf(stderr, "facelight-eval: cannot write the report in %s\n", report.c_str());
+      return 1;
+    }
+    std::printf("report: %s/{report.md,sweep.csv,sweep.md,pareto.png}\n", report.c_str());
+    if (all.size() > main.size()) std::printf("\n%s\n", eval::sweepCsv(all).c_str());
+  }
+  return 0;
+}

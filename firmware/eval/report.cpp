@@ -1,0 +1,162 @@
+#include "report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+
+namespace facelight::eval {
+namespace {
+
+std::string fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+std::string label(const ConfigResult& r) {
+  return r.config.name + (r.config.knobs == "default" ? "" : " [" + r.config.knobs + "]");
+}
+
+}  // namespace
+
+std::string markdownTables(const std::vector<ConfigResult>& results) {
+  std::string md =
+      "### Angular error (degrees; a failure counts as 180°)\n\n"
+      "| estimator | n | failures | median | mean | p90 | ms/frame |\n|---|---|---|---|---|---|---|\n";
+  for (const auto& r : results) {
+    const Summary s = summarise(r.images);
+    md += "| " + label(r) + " | " + std::to_string(s.n) + " | " + std::to_string(s.failures) + " | " +
+          fmt("%.2f", s.median) + " | " + fmt("%.2f", s.mean) + " | " + fmt("%.2f", s.p90) + " | " +
+          fmt("%.3f", s.msPerFrame) + " |\n";
+  }
+  md += "\n### Median / p90 error by angle between the light and the camera axis\n\n| estimator |";
+  for (const auto& [lo, hi] : kOffAxisBins)
+    md += " " + fmt("%.0f", lo) + (hi > 180 ? "°+" : "–" + fmt("%.0f", hi) + "°") + " |";
+  md += "\n|---|";
+  for (std::size_t i = 0; i < kOffAxisBins.size(); ++i) md += "---|";
+  md += "\n";
+  for (const auto& r : results) {
+    md += "| " + label(r) + " |";
+    for (const auto& [lo, hi] : kOffAxisBins) {
+      const Summary s = summarise(r.images, lo, hi);
+      md += " " + fmt("%.1f", s.median) + " / " + fmt("%.1f", s.p90) + " (n=" + std::to_string(s.n) + ") |";
+    }
+    md += "\n";
+  }
+  md += "\n### Milliseconds per frame per stage (mean)\n\n| estimator | stage | ms |\n|---|---|---|\n";
+  for (const auto& r : results) {
+    std::map<std::string, double> sum;
+    for (const auto& i : r.images)
+      for (const auto& [k, v] : i.stageMs) sum[k] += v;
+    for (const auto& [k, v] : sum)
+      md += "| " + label(r) + " | " + k + " | " + fmt("%.4f", v / std::max<std::size_t>(1, r.images.size())) + " |\n";
+  }
+  return md;
+}
+
+std::string sweepCsv(const std::vector<ConfigResult>& results) {
+  std::string csv = "estimator,knobs,n,failures,median_deg,mean_deg,p90_deg,ms_per_frame\n";
+  for (const auto& r : results) {
+    const Summary s = summarise(r.images);
+    csv += r.config.name + ",\"" + r.config.knobs + "\"," + std::to_string(s.n) + "," + std::to_string(s.failures) +
+           "," + fmt("%.4f", s.median) + "," + fmt("%.4f", s.mean) + "," + fmt("%.4f", s.p90) + "," +
+           fmt("%.5f", s.msPerFrame) + "\n";
+  }
+  return csv;
+}
+
+std::string summaryJson(const std::vector<ConfigResult>& defaults) {
+  nlohmann::json j;
+  j["estimators"] = nlohmann::json::array();
+  for (const auto& r : defaults) {
+    const Summary s = summarise(r.images);
+    j["estimators"].push_back({{"name", r.config.name},
+                               {"n", s.n},
+                               {"failures", s.failures},
+                               {"median_deg", s.median},
+                               {"mean_deg", s.mean},
+                               {"p90_deg", s.p90},
+                               {"ms_per_frame", s.msPerFrame}});
+  }
+  return j.dump(2) + "\n";
+}
+
+std::string perImageCsv(const ConfigResult& r) {
+  std::string csv = "subject,file,true_az_deg,true_el_deg,est_az_deg,est_el_deg,error_deg,failed,ms\n";
+  for (const auto& i : r.images) {
+    const auto t = azimuthElevationFromCamera(i.truth), e = azimuthElevationFromCamera(i.estimate);
+    csv += i.subject + "," + i.file + "," + fmt("%.2f", radToDeg(t.azimuth)) + "," +
+           fmt("%.2f", radToDeg(t.elevation)) + "," + fmt("%.2f", radToDeg(e.azimuth)) + "," +
+           fmt("%.2f", radToDeg(e.elevation)) + "," + fmt("%.3f", i.error_deg) + "," + (i.failed ? "1" : "0") + "," +
+           fmt("%.4f", i.ms) + "\n";
+  }
+  return csv;
+}
+
+bool writeParetoPlot(const std::vector<ConfigResult>& results, const std::filesystem::path& png) {
+  struct P {
+    double ms, err;
+    std::string name, knobs;
+  };
+  std::vector<P> pts;
+  for (const auto& r : results) {
+    const Summary s = summarise(r.images);
+    if (s.n > 0 && s.msPerFrame > 0) pts.push_back({s.msPerFrame, s.median, r.config.name, r.config.knobs});
+  }
+  if (pts.empty()) return false;
+  const int W = 1000, H = 640, L = 80, R = 30, T = 40, B = 60;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  double xmin = 1e9, xmax = -1e9, ymax = 0;
+  for (const auto& p : pts) xmin = std::min(xmin, p.ms), xmax = std::max(xmax, p.ms), ymax = std::max(ymax, p.err);
+  xmin = std::log10(xmin) - 0.1;
+  xmax = std::log10(xmax) + 0.1;
+  ymax = std::max(5.0, ymax * 1.1);
+  auto X = [&](double ms) { return L + static_cast<int>((std::log10(ms) - xmin) / (xmax - xmin) * (W - L - R)); };
+  auto Y = [&](double e) { return H - B - static_cast<int>(e / ymax * (H - T - B)); };
+  cv::rectangle(img, {L, T}, {W - R, H - B}, cv::Scalar(0, 0, 0), 1);
+  for (double d = std::ceil(xmin); d <= xmax; d += 1) {
+    for (int k = 1; k < 10; ++k) {
+      const double v = std::pow(10.0, d) * k;
+      if (std::log10(v) < xmin || std::log10(v) > xmax) continue;
+      cv::line(img, {X(v), T}, {X(v), H - B}, cv::Scalar(235, 235, 235), 1);
+      if (k == 1) cv::putText(img, fmt("%g ms", v), {X(v) - 20, H - B + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0});
+    }
+  }
+  for (double e = 0; e <= ymax; e += ymax > 40 ? 10 : 5) {
+    cv::line(img, {L, Y(e)}, {W - R, Y(e)}, cv::Scalar(235, 235, 235), 1);
+    cv::putText(img, fmt("%.0f", e), {L - 35, Y(e) + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0});
+  }
+  cv::putText(img, "median angular error (deg) vs time per frame (log) - Yale B, leave-subjects-out", {L, T - 12},
+              cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0});
+  std::map<std::string, cv::Scalar> colour = {
+      {"shading", {200, 80, 0}}, {"thesis", {0, 0, 200}}, {"frontal", {120, 120, 120}}};
+  // Pareto front over all points: sorted by time, keep those that lower the error.
+  std::vector<P> sorted = pts;
+  std::sort(sorted.begin(), sorted.end(), [](const P& a, const P& b) { return a.ms < b.ms; });
+  std::vector<cv::Point> front;
+  double bestErr = 1e9;
+  for (const auto& p : sorted)
+    if (p.err < bestErr) bestErr = p.err, front.push_back({X(p.ms), Y(p.err)});
+  for (std::size_t i = 1; i < front.size(); ++i) cv::line(img, front[i - 1], front[i], cv::Scalar(0, 160, 0), 2);
+  for (const auto& p : pts) {
+    const auto c = colour.count(p.name) ? colour[p.name] : cv::Scalar(0, 0, 0);
+    cv::circle(img, {X(p.ms), Y(p.err)}, 5, c, cv::FILLED);
+    cv::putText(img, p.knobs == "default" ? p.name : p.knobs, {X(p.ms) + 7, Y(p.err) - 4}, cv::FONT_HERSHEY_SIMPLEX,
+                0.35, c);
+  }
+  int ly = T + 20;
+  for (const auto& [n, c] : colour) {
+    cv::circle(img, {W - R - 110, ly - 4}, 5, c, cv::FILLED);
+    cv::putText(img, n, {W - R - 100, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.5, c);
+    ly += 20;
+  }
+  cv::putText(img, "green: Pareto front", {W - R - 170, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 160, 0});
+  return cv::imwrite(png.string(), img);
+}
+
+}  // namespace facelight::eval

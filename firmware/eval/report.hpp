@@ -1,0 +1,22 @@
+#pragma once
+// Tables and pictures of an evaluation: Markdown, CSV, JSON and a PNG of error against run time.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "yaleb_eval.hpp"
+
+namespace facelight::eval {
+
+/// The per-estimator tables (overall, by off-axis angle, per-stage ms) as Markdown.
+[[nodiscard]] std::string markdownTables(const std::vector<ConfigResult>& results);
+/// One CSV row per configuration: name, knobs, n, failures, median, mean, p90, ms.
+[[nodiscard]] std::string sweepCsv(const std::vector<ConfigResult>& results);
+/// `{"estimators":[{"name":..,"n":..,"failures":..,"median_deg":..,"mean_deg":..,"p90_deg":..,"ms_per_frame":..}]}`
+[[nodiscard]] std::string summaryJson(const std::vector<ConfigResult>& defaults);
+/// One row per image: subject, file, true and estimated azimuth/elevation (Yale convention), error, ms.
+[[nodiscard]] std::string perImageCsv(const ConfigResult& r);
+/// Median error against ms per frame for every configuration, the Pareto front joined, written as a PNG.
+[[nodiscard]] bool writeParetoPlot(const std::vector<ConfigResult>& results, const std::filesystem::path& png);
+
+}  // namespace facelight::eval

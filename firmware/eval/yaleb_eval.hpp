@@ -1,0 +1,73 @@
+#pragma once
+// The Yale B evaluation of the light estimators: leave-subjects-out folds (the face model used for a subject never
+// contains that subject), per-image angular error, per-stage time.
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "facelight/datasets/face_model_builder.hpp"
+#include "facelight/datasets/pgm.hpp"
+#include "facelight/light/estimator.hpp"
+
+namespace facelight::eval {
+
+/// Builds an estimator for one fold's model (the model outlives the estimator).
+using EstimatorFactory = std::function<std::unique_ptr<light::LightEstimator>(const light::FaceModel&)>;
+
+struct EstimatorConfig {
+  std::string name;   ///< "shading", "thesis", "frontal"
+  std::string knobs;  ///< "default" or the sweep point, e.g. "stride=4"
+  EstimatorFactory make;
+  double modelScale = 0.5;
+};
+
+struct ImageResult {
+  std::string subject, file;
+  double trueOffAxis_deg = 0;  ///< angle between the light and the camera axis
+  bool failed = false;
+  std::string failure;
+  double error_deg = 0;
+  Vec3 truth{0, 0, -1}, estimate{0, 0, -1};  ///< camera frame
+  double ms = 0;
+  std::map<std::string, double> stageMs;
+};
+
+struct ConfigResult {
+  EstimatorConfig config;
+  std::vector<ImageResult> images;
+};
+
+struct Summary {
+  std::size_t n = 0, failures = 0;
+  double median = 0, mean = 0, p90 = 0, msPerFrame = 0;
+};
+[[nodiscard]] Summary summarise(const std::vector<ImageResult>& r, double minOff = -1, double maxOff = 1e9);
+
+/// Angle bins between the light and the camera axis, degrees: [0,20), [20,45), [45,70), [70,90), [90,180].
+inline const std::vector<std::pair<double, double>> kOffAxisBins = {{0, 20}, {20, 45}, {45, 70}, {70, 90}, {90, 181}};
+
+class YaleEvaluation {
+ public:
+  /// Solves every subject's photometric stereo once (the slow part), with progress.
+  static Result<YaleEvaluation> prepare(const datasets::YaleDataset& ds, int folds,
+                                        const datasets::FaceModelBuildSettings& build);
+  /// Runs one estimator configuration over every image, each with its fold's model. Progress: (done, total).
+  [[nodiscard]] ConfigResult run(const EstimatorConfig& config,
+                                 const std::function<void(std::size_t, std::size_t)>& progress) const;
+  [[nodiscard]] std::size_t imageCount() const;
+  [[nodiscard]] const std::vector<std::string>& foldDescriptions() const { return foldText_; }
+
+ private:
+  const light::FaceModel& modelFor(std::size_t fold, double scale) const;
+  datasets::YaleDataset ds_;
+  datasets::FaceModelBuildSettings build_;
+  std::vector<light::SubjectSurface> surfaces_;
+  std::vector<std::size_t> foldOf_;  ///< subject → fold
+  std::vector<std::string> foldText_;
+  mutable std::map<std::pair<std::size_t, double>, std::unique_ptr<light::FaceModel>> models_;
+  mutable std::map<std::string, datasets::GrayImage> imageCache_;  ///< every image is read once
+};
+
+}  // namespace facelight::eval

@@ -1,0 +1,64 @@
+#pragma once
+// The physically grounded estimator: a robust fit of directional light(s) plus ambient SH irradiance to the face's
+// shading, using the face model's normals, albedo and depth (attached and cast shadows, saturation, head pose):
+//
+//   I(p) = ρ(p) · ( Σ_k s_k · max(n(p)·l_k, 0) · V(p, l_k)  +  Σ_j c_j · B_j(n(p)) )          (Lambert + ambient)
+//
+// ρ, n: model albedo and normal (rotated by the head pose); V: cast-shadow visibility from the model's horizon map;
+// B_j: the ambient basis, real SH of band ≤ ambientOrder in n (Ramamoorthi & Hanrahan 2001: irradiance is
+// well captured by bands 0..2). For a fixed direction the model is linear in (s, c), so the fit is a variable
+// projection (Golub & Pereyra 1973): an exhaustive coarse search over a Fibonacci sphere, then a pattern search on the
+// sphere's tangent plane, inside iteratively re-weighted least squares with Tukey's biweight (the subject's own
+// albedo — eyebrows, eyes, beard — and specular highlights are the outliers). Unlike the thesis's reflected view
+// ray, nothing here is biased at a diffuse brightness peak: the peak is where n ≈ l, and the fit says so.
+//
+// Pure: no I/O, no clocks (timings come from the caller's clock, see `Clock`).
+#include <functional>
+
+#include "facelight/light/estimator.hpp"
+
+namespace facelight::light {
+
+struct ShadingSettings {
+  int stride = 2;              ///< use every stride-th model pixel in x and y
+  int coarseStride = 4;        ///< pixels for the coarse search
+  int coarseDirections = 200;  ///< Fibonacci sphere for the coarse search
+  int ambientOrder = 0;        ///< 0: constant ambient, 1: + linear (4 terms), 2: + quadratic (9 terms)
+  double ambientRidge = 0.5;   ///< Tikhonov weight on ambient bands ≥ 1, relative to the direct term's energy
+  bool castShadows = true;     ///< use the horizon map
+  int horizonBins = 16;
+  int irlsRounds = 2;                ///< Tukey re-weighting rounds after the first fit
+  double tukeyC = 4.685;             ///< in units of the MAD scale
+  double saturatedAt = 250;          ///< 8-bit levels: samples at or above are ignored
+  double minStep_deg = 0.1;          ///< pattern search stops below this step
+  int maxLights = 1;                 ///< >1: search further lights on the residual
+  double secondLightMinGain = 0.15;  ///< a further light must cut the residual by this fraction
+  double overcastRatio = 0.35;       ///< direct/ambient irradiance below this → overcast
+  PrepareSettings prepare;
+};
+
+/// Monotonic milliseconds, supplied by the caller (the firmware's clock; tests pass a fake). May be empty.
+using Clock = std::function<double()>;
+
+class ShadingEstimator final : public LightEstimator {
+ public:
+  ShadingEstimator(const FaceModel& model, ShadingSettings settings, Clock clock = {});
+  [[nodiscard]] std::string name() const override { return "shading"; }
+  [[nodiscard]] LightEstimate estimate(const ImageView& frame, const FaceObservation& face) override;
+  [[nodiscard]] const ShadingSettings& settings() const { return settings_; }
+
+ private:
+  const FaceModel& model_;
+  ShadingSettings settings_;
+  Clock clock_;
+  HorizonMap horizon_;
+  std::vector<Vec3> sphere_;  ///< coarse candidate directions (head frame)
+};
+
+/// N points spread evenly on the unit sphere (the golden-angle spiral; Swinbank & Purser 2006).
+[[nodiscard]] std::vector<Vec3> fibonacciSphere(int n);
+
+/// Real SH basis of band ≤ order (0..2) at unit n, CS phase as conventions.hpp; out has (order+1)² values.
+void shBasisUpTo2(const Vec3& n, int order, double* out);
+
+}  // namespace facelight::light

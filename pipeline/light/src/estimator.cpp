@@ -1,0 +1,129 @@
+#include "facelight/light/estimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace facelight::light {
+namespace {
+
+struct Pixel {
+  float y = 0;
+  Vec3f rgb{0, 0, 0};
+  std::uint8_t lmax = 0, lmin = 0;
+};
+
+// Reads pixel (x, y) of the frame (caller checks bounds). For YUV formats only luma is read.
+Pixel readPixel(const ImageView& f, int x, int y) {
+  Pixel p;
+  const std::uint8_t* row = f.row(y);
+  switch (f.format) {
+    case PixelFormat::Gray8:
+      p.y = row[x];
+      p.rgb = Vec3f::Constant(row[x]);
+      p.lmax = p.lmin = row[x];
+      break;
+    case PixelFormat::Rgb8:
+    case PixelFormat::Bgr8: {
+      const std::uint8_t* px = row + 3 * x;
+      const bool rgb = f.format == PixelFormat::Rgb8;
+      const float r = rgb ? px[0] : px[2], g = px[1], b = rgb ? px[2] : px[0];
+      p.rgb = Vec3f(r, g, b);
+      p.y = 0.2126f * r + 0.7152f * g + 0.0722f * b;  // Rec. 709 luminance
+      p.lmax = std::max({px[0], px[1], px[2]});
+      p.lmin = std::min({px[0], px[1], px[2]});
+      break;
+    }
+    case PixelFormat::Yuyv:
+      p.y = row[2 * x];
+      p.rgb = Vec3f::Constant(p.y);
+      p.lmax = p.lmin = row[2 * x];
+      break;
+    case PixelFormat::Nv12:
+      p.y = row[x];
+      p.rgb = Vec3f::Constant(p.y);
+      p.lmax = p.lmin = row[x];
+      break;
+  }
+  return p;
+}
+
+float linearise(float v, double gamma) {
+  if (gamma == 1.0) return v;
+  return static_cast<float>(255.0 * std::pow(std::clamp(v / 255.0, 0.0, 1.0), gamma));
+}
+
+}  // namespace
+
+FaceObservation alignedCropObservation() {
+  FaceObservation f;
+  f.confidence = 1;
+  return f;
+}
+
+Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObservation& face, const FaceModel& model,
+                                       const PrepareSettings& s) {
+  if (auto st = frame.validate(); !st) return st.error();
+  if (!(face.scale > 0) || !std::isfinite(face.scale) || !face.offset.allFinite() || !std::isfinite(face.roll))
+    return makeError("face observation: scale, roll and offset must be finite and the scale positive");
+  FaceSamples out;
+  out.width = model.width;
+  out.height = model.height;
+  const std::size_t n = static_cast<std::size_t>(model.width) * model.height;
+  out.gray.assign(n, std::numeric_limits<float>::quiet_NaN());
+  out.lightness.assign(n, 0);
+  const bool colour = frame.format == PixelFormat::Rgb8 || frame.format == PixelFormat::Bgr8;
+  if (colour) out.rgb.assign(n, Vec3f::Zero());
+  // Frame pixels per model pixel, and the sub-grid that box-filters them.
+  const double step = face.scale / model.scale;
+  const int k = std::max(1, static_cast<int>(std::ceil(step - 1e-9)));
+  const double c = std::cos(face.roll), sn = std::sin(face.roll);
+  for (int my = 0; my < model.height; ++my) {
+    for (int mx = 0; mx < model.width; ++mx) {
+      float ysum = 0;
+      Vec3f rgbsum = Vec3f::Zero();
+      int lsum = 0, cnt = 0;
+      bool inside = true;
+      for (int sy = 0; sy < k && inside; ++sy) {
+        for (int sx = 0; sx < k && inside; ++sx) {
+          // Sub-sample position in model pixels, then in crop pixels, then in the frame.
+          const double px = mx - 0.5 + (sx + 0.5) / k, py = my - 0.5 + (sy + 0.5) / k;
+          const double cx = (px + 0.5) / model.scale - 0.5, cy = (py + 0.5) / model.scale - 0.5;
+          const double fx = face.scale * (c * cx - sn * cy) + face.offset.x();
+          const double fy = face.scale * (sn * cx + c * cy) + face.offset.y();
+          const int ix = static_cast<int>(std::lround(fx)), iy = static_cast<int>(std::lround(fy));
+          if (ix < 0 || iy < 0 || ix >= frame.width || iy >= frame.height) {
+            inside = false;
+            break;
+          }
+          const Pixel p = readPixel(frame, ix, iy);
+          ysum += linearise(p.y, s.inputGamma);
+          if (colour)
+            rgbsum += Vec3f(linearise(p.rgb.x(), s.inputGamma), linearise(p.rgb.y(), s.inputGamma),
+                            linearise(p.rgb.z(), s.inputGamma));
+          lsum += (p.lmax + p.lmin) / 2;
+          ++cnt;
+        }
+      }
+      if (!inside || cnt == 0) continue;
+      const auto i = model.index(mx, my);
+      out.gray[i] = ysum / cnt;
+      if (colour) out.rgb[i] = rgbsum / static_cast<float>(cnt);
+      out.lightness[i] = static_cast<std::uint8_t>(lsum / cnt);
+    }
+  }
+  return out;
+}
+
+LightEstimate FrontalGuess::estimate(const ImageView& frame, const FaceObservation&) {
+  LightEstimate e;
+  if (auto st = frame.validate(); !st) {
+    e.failure = st.error().message;
+    return e;
+  }
+  e.valid = true;
+  e.lights.push_back(DirectionalLight{Vec3(0, 0, -1), 1.0, kPi / 2, 0.0});
+  return e;
+}
+
+}  // namespace facelight::light

@@ -1,0 +1,384 @@
+#include "facelight/light/shading_estimator.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace facelight::light {
+
+std::vector<Vec3> fibonacciSphere(int n) {
+  std::vector<Vec3> out;
+  out.reserve(static_cast<std::size_t>(std::max(0, n)));
+  const double golden = kPi * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - (2.0 * i + 1.0) / n;
+    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    out.emplace_back(r * std::cos(golden * i), r * std::sin(golden * i), z);
+  }
+  return out;
+}
+
+void shBasisUpTo2(const Vec3& n, int order, double* out) {
+  // Closed forms (Sloan 2008, "Stupid SH tricks", appendix), CS phase included.
+  out[0] = 0.28209479177387814;
+  if (order < 1) return;
+  out[1] = -0.48860251190291992 * n.y();
+  out[2] = 0.48860251190291992 * n.z();
+  out[3] = -0.48860251190291992 * n.x();
+  if (order < 2) return;
+  out[4] = 1.0925484305920791 * n.x() * n.y();
+  out[5] = -1.0925484305920791 * n.y() * n.z();
+  out[6] = 0.31539156525252001 * (3 * n.z() * n.z() - 1);
+  out[7] = -1.0925484305920791 * n.x() * n.z();
+  out[8] = 0.54627421529603954 * (n.x() * n.x() - n.y() * n.y());
+}
+
+namespace {
+
+constexpr int kMaxTerms = 9 + 4;  // ambient basis + up to 4 lights
+
+// One fitting problem: the samples, their weights, and the fixed lights found so far.
+struct Problem {
+  std::vector<std::size_t> modelIndex;  // into the model / horizon map
+  std::vector<Vec3> normal;             // head frame
+  std::vector<double> albedo, value, weight;
+  std::vector<std::array<double, 9>> basis;
+  int ambientTerms = 1;
+  double ambientRidge = 0;
+  std::vector<Vec3> fixedLights;
+};
+
+struct Fit {
+  double cost = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd coef;  // [s_new, s_fixed..., c...]
+};
+
+// The horizon-map lookup for one direction: the azimuth bin and the slope threshold are the same for every pixel.
+struct HorizonQuery {
+  int k0 = 0, k1 = 0;
+  float f = 0, threshold = 0;
+  bool overhead = false, towardsCamera = false;
+  HorizonQuery(const HorizonMap& h, const Vec3& l) {
+    const double rho = std::hypot(l.x(), l.y());
+    overhead = rho < 1e-9;
+    towardsCamera = l.z() < 0;
+    if (overhead) return;
+    double phi = std::atan2(l.y(), l.x());
+    if (phi < 0) phi += 2 * kPi;
+    const double b = phi / (2 * kPi) * h.bins;
+    k0 = static_cast<int>(std::floor(b)) % h.bins;
+    k1 = (k0 + 1) % h.bins;
+    f = static_cast<float>(b - std::floor(b));
+    threshold = static_cast<float>(-l.z() / rho);
+  }
+  bool visible(const HorizonMap& h, std::size_t pixel) const {
+    if (overhead) return towardsCamera;
+    const float s0 = h.slope[pixel * h.bins + k0], s1 = h.slope[pixel * h.bins + k1];
+    // −∞ marks "no surface along this azimuth": visible; interpolate only between finite slopes.
+    const float s = !std::isfinite(s0) ? s1 : !std::isfinite(s1) ? s0 : s0 + f * (s1 - s0);
+    return s <= threshold;
+  }
+};
+
+class Fitter {
+ public:
+  Fitter(const Problem& p, const HorizonMap* horizon) : p_(p), horizon_(horizon) {}
+
+  double shade(std::size_t i, const Vec3& l) const {
+    const double d = p_.normal[i].dot(l);
+    if (d <= 0) return 0;
+    if (horizon_ && !HorizonQuery(*horizon_, l).visible(*horizon_, p_.modelIndex[i])) return 0;
+    return d;
+  }
+
+  // Weighted least squares for the coefficients at direction l; the direct coefficients are kept ≥ 0 by dropping
+  // a light whose coefficient comes out negative (it cannot be a light).
+  Fit solve(const Vec3& l) const {
+    const int nl = 1 + static_cast<int>(p_.fixedLights.size());
+    const int m = nl + p_.ambientTerms;
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTerms, kMaxTerms> ata = Eigen::MatrixXd::Zero(m, m);
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxTerms, 1> atb = Eigen::VectorXd::Zero(m);
+    double btb = 0;
+    std::array<double, kMaxTerms> row{};
+    std::vector<HorizonQuery> q;
+    if (horizon_) {
+      q.emplace_back(*horizon_, l);
+      for (const Vec3& f : p_.fixedLights) q.emplace_back(*horizon_, f);
+    }
+    auto direct = [&](std::size_t i, int k, const Vec3& dir) {
+      const double d = p_.normal[i].dot(dir);
+      if (d <= 0) return 0.0;
+      if (horizon_ && !q[static_cast<std::size_t>(k)].visible(*horizon_, p_.modelIndex[i])) return 0.0;
+      return d;
+    };
+    for (std::size_t i = 0; i < p_.value.size(); ++i) {
+      const double w = p_.weight[i];
+      if (w <= 0) continue;
+      const double rho = p_.albedo[i];
+      row[0] = rho * direct(i, 0, l);
+      for (int k = 1; k < nl; ++k) row[k] = rho * direct(i, k, p_.fixedLights[k - 1]);
+      for (int j = 0; j < p_.ambientTerms; ++j) row[nl + j] = rho * p_.basis[i][j];
+      for (int a = 0; a < m; ++a) {
+        const double wa = w * row[a];
+        atb[a] += wa * p_.value[i];
+        for (int b = a; b < m; ++b) ata(a, b) += wa * row[b];
+      }
+      btb += w * p_.value[i] * p_.value[i];
+    }
+    for (int a = 0; a < m; ++a)
+      for (int b = 0; b < a; ++b) ata(a, b) = ata(b, a);
+    Fit f;
+    ata.diagonal().array() += 1e-9 * (ata.diagonal().array().abs() + 1.0);
+    // Ambient bands ≥ 1 are linear (quadratic) in n like an unshadowed light, so without a prior they absorb a
+    // frontal light whole. A ridge (Tikhonov) prior keeps them for what the direct term cannot explain.
+    for (int j = nl + 1; j < m; ++j) ata(j, j) += p_.ambientRidge * ata(0, 0);
+    f.coef = ata.ldlt().solve(atb);
+    if (!f.coef.allFinite() || f.coef[0] <= 0) return f;  // infinite cost: no light from here
+    f.cost = btb - f.coef.dot(atb);
+    return f;
+  }
+
+ private:
+  const Problem& p_;
+  const HorizonMap* horizon_;
+};
+
+// Orthonormal tangent basis at unit v.
+void tangentBasis(const Vec3& v, Vec3& t1, Vec3& t2) {
+  const Vec3 a = std::abs(v.x()) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
+  t1 = v.cross(a).normalized();
+  t2 = v.cross(t1);
+}
+
+// Pattern search on the sphere: move along ±t1, ±t2 by `step` radians while the cost falls, halve otherwise.
+Vec3 refine(const Fitter& fit, Vec3 l, double step, double minStep, Fit& best, int& evals) {
+  best = fit.solve(l);
+  ++evals;
+  while (step >= minStep) {
+    Vec3 t1, t2;
+    tangentBasis(l, t1, t2);
+    bool moved = false;
+    for (const Vec3& t : {t1, Vec3(-t1), t2, Vec3(-t2)}) {
+      const Vec3 cand = (std::cos(step) * l + std::sin(step) * t).normalized();
+      const Fit f = fit.solve(cand);
+      ++evals;
+      if (f.cost < best.cost) {
+        best = f;
+        l = cand;
+        moved = true;
+        break;
+      }
+    }
+    if (!moved) step *= 0.5;
+  }
+  return l;
+}
+
+double medianOf(std::vector<double> v) {
+  if (v.empty()) return 0;
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+}  // namespace
+
+ShadingEstimator::ShadingEstimator(const FaceModel& model, ShadingSettings settings, Clock clock)
+    : model_(model), settings_(settings), clock_(std::move(clock)) {
+  settings_.ambientOrder = std::clamp(settings_.ambientOrder, 0, 2);
+  settings_.maxLights = std::clamp(settings_.maxLights, 1, 4);
+  settings_.stride = std::max(1, settings_.stride);
+  settings_.coarseStride = std::max(settings_.stride, settings_.coarseStride);
+  if (settings_.castShadows)
+    horizon_ = computeHorizonMap(model_, settings_.horizonBins, std::max(model_.width, model_.height));
+  sphere_ = fibonacciSphere(std::max(8, settings_.coarseDirections));
+}
+
+LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObservation& face) {
+  LightEstimate est;
+  auto now = [&] { return clock_ ? clock_() : 0.0; };
+  double t0 = now();
+  auto lap = [&](const char* stage) {
+    const double t = now();
+    est.timings.push_back({stage, t - t0});
+    t0 = t;
+  };
+  auto samples = prepareFaceSamples(frame, face, model_, settings_.prepare);
+  if (!samples) {
+    est.failure = samples.error().message;
+    return est;
+  }
+  lap("prepare");
+
+  // Samples: valid model pixels on the stride grid, inside the frame, finite and not saturated. Normals stay in the
+  // head frame (the horizon map's frame); the found directions are rotated into the camera frame at the end.
+  const Mat3 R = face.R_cam_head.normalized().toRotationMatrix();
+  const int ambientTerms = (settings_.ambientOrder + 1) * (settings_.ambientOrder + 1);
+  auto build = [&](int stride, Problem& p) {
+    p.ambientTerms = ambientTerms;
+    p.ambientRidge = settings_.ambientRidge;
+    for (int y = 0; y < model_.height; y += stride) {
+      for (int x = 0; x < model_.width; x += stride) {
+        const auto i = model_.index(x, y);
+        const float v = samples->gray[i];
+        if (!model_.valid[i] || !std::isfinite(v) || v >= settings_.saturatedAt) continue;
+        p.modelIndex.push_back(i);
+        p.normal.push_back(model_.normal[i].cast<double>());
+        p.albedo.push_back(model_.albedo[i]);
+        p.value.push_back(v);
+        p.weight.push_back(1.0);
+        std::array<double, 9> b{};
+        // Ambient light is a world/camera quantity: evaluate its basis at the camera-frame normal.
+        shBasisUpTo2(R * p.normal.back(), settings_.ambientOrder, b.data());
+        p.basis.push_back(b);
+      }
+    }
+  };
+  Problem fine, coarse;
+  build(settings_.stride, fine);
+  build(settings_.coarseStride, coarse);
+  if (fine.value.size() < 50) {
+    est.failure =
+        "too few usable face pixels (" + std::to_string(fine.value.size()) + "): face outside the frame, or saturated";
+    return est;
+  }
+  double mean = 0;
+  for (double v : fine.value) mean += v;
+  mean /= static_cast<double>(fine.value.size());
+  if (mean < 1.0) {
+    est.failure = "the face is black (mean level " + std::to_string(mean) + ")";
+    return est;
+  }
+  lap("samples");
+
+  const HorizonMap* hz = settings_.castShadows ? &horizon_ : nullptr;
+  const double coarseStep = std::sqrt(4 * kPi / static_cast<double>(sphere_.size()));
+  const double minStep = degToRad(settings_.minStep_deg);
+  int evals = 0;
+  std::vector<Vec3> lights;  // head frame
+  std::vector<double> costs;
+  Fit best;
+  for (int k = 0; k < settings_.maxLights; ++k) {
+    coarse.fixedLights = lights;
+    fine.fixedLights = lights;
+    std::fill(fine.weight.begin(), fine.weight.end(), 1.0);
+    // Coarse: every candidate on the sphere at the coarse resolution.
+    Fitter cf(coarse, hz);
+    Vec3 l = sphere_[0];
+    double bestCost = std::numeric_limits<double>::infinity();
+    for (const Vec3& d : sphere_) {
+      const Fit f = cf.solve(d);
+      ++evals;
+      if (f.cost < bestCost) bestCost = f.cost, l = d;
+    }
+    if (!std::isfinite(bestCost)) break;
+    // Fine: pattern search, then Tukey IRLS rounds.
+    Fitter ff(fine, hz);
+    Fit fit;
+    l = refine(ff, l, coarseStep, minStep, fit, evals);
+    for (int round = 0; round < settings_.irlsRounds; ++round) {
+      std::vector<double> res(fine.value.size());
+      for (std::size_t i = 0; i < res.size(); ++i) {
+        const double rho = fine.albedo[i];
+        double pred = fit.coef[0] * rho * ff.shade(i, l);
+        const int nl = 1 + static_cast<int>(fine.fixedLights.size());
+        for (int j = 1; j < nl; ++j) pred += fit.coef[j] * rho * ff.shade(i, fine.fixedLights[j - 1]);
+        for (int j = 0; j < ambientTerms; ++j) pred += fit.coef[nl + j] * rho * fine.basis[i][j];
+        res[i] = fine.value[i] - pred;
+      }
+      std::vector<double> absr(res.size());
+      std::transform(res.begin(), res.end(), absr.begin(), [](double r) { return std::abs(r); });
+      const double scale = std::max(0.5, 1.4826 * medianOf(absr));
+      for (std::size_t i = 0; i < res.size(); ++i) {
+        const double u = res[i] / (settings_.tukeyC * scale);
+        fine.weight[i] = std::abs(u) < 1 ? (1 - u * u) * (1 - u * u) : 0.0;
+      }
+      l = refine(ff, l, coarseStep / 4, minStep, fit, evals);
+    }
+    if (!std::isfinite(fit.cost)) break;
+    if (k > 0) {
+      // A further light must earn its place: a real cut in the (unweighted) residual and a real intensity.
+      Problem check = fine;
+      std::fill(check.weight.begin(), check.weight.end(), 1.0);
+      const double before = costs.back();
+      const double after = Fitter(check, hz).solve(l).cost;
+      if (!(after < (1 - settings_.secondLightMinGain) * before) || fit.coef[0] < 0.2 * best.coef[0]) break;
+    }
+    lights.push_back(l);
+    {
+      Problem check = fine;
+      std::fill(check.weight.begin(), check.weight.end(), 1.0);
+      check.fixedLights = std::vector<Vec3>(lights.begin(), lights.end() - 1);
+      costs.push_back(Fitter(check, hz).solve(l).cost);
+    }
+    if (k == 0) best = fit;
+    est.lights.push_back({});
+    auto& out = est.lights.back();
+    out.direction = (R * l).normalized();
+    out.intensity = fit.coef[0];
+    // Angular uncertainty from the cost's curvature along the two tangent directions (Gauss–Newton: σ² · H⁻¹).
+    Vec3 t1, t2;
+    tangentBasis(l, t1, t2);
+    const double h = degToRad(2.0);
+    double curv = 0;
+    for (const Vec3& t : {t1, t2}) {
+      const double cp = ff.solve((std::cos(h) * l + std::sin(h) * t).normalized()).cost;
+      const double cm = ff.solve((std::cos(h) * l - std::sin(h) * t).normalized()).cost;
+      curv += std::max(1e-12, (cp + cm - 2 * fit.cost) / (h * h));
+      evals += 2;
+    }
+    double wsum = 0;
+    for (double w : fine.weight) wsum += w;
+    const double sigma2 = fit.cost / std::max(1.0, wsum - (1 + ambientTerms));
+    out.spread = std::min(kPi, std::sqrt(2 * sigma2 / (0.5 * curv)));  // ½·curvature: cost ≈ ½ H δ²
+    out.confidence =
+        std::clamp(wsum / static_cast<double>(fine.weight.size()), 0.0, 1.0) * std::exp(-out.spread / degToRad(10.0));
+  }
+  lap("fit");
+  if (est.lights.empty()) {
+    est.failure = "no direction explains the shading with a positive light";
+    return est;
+  }
+
+  // Ambient SH: the fitted irradiance coefficients E_j = A_l · L_j (Ramamoorthi & Hanrahan 2001, A_0 = π,
+  // A_1 = 2π/3, A_2 = π/4), reported as radiance L_j per channel (gray frames fill all three).
+  const int nl = static_cast<int>(est.lights.size());
+  Problem all = fine;
+  all.fixedLights = std::vector<Vec3>(lights.begin() + 1, lights.end());
+  const Fit final = Fitter(all, hz).solve(lights[0]);
+  const double A[3] = {kPi, 2 * kPi / 3, kPi / 4};
+  for (int j = 0; j < ambientTerms && final.coef.size() > 0; ++j) {
+    const int l = j == 0 ? 0 : (j < 4 ? 1 : 2);
+    for (auto& ch : est.ambient.channel) ch[static_cast<std::size_t>(j)] = final.coef[nl + j] / A[l];
+  }
+  // Overcast: the direct light's mean irradiance over the face is small against the ambient's.
+  double direct = 0, ambient = 0;
+  for (std::size_t i = 0; i < fine.value.size(); ++i) {
+    direct += final.coef.size() ? final.coef[0] * Fitter(all, hz).shade(i, lights[0]) : 0;
+    double a = 0;
+    for (int j = 0; j < ambientTerms; ++j) a += final.coef[nl + j] * fine.basis[i][j];
+    ambient += std::max(0.0, a);
+  }
+  est.overcast = direct < settings_.overcastRatio * ambient;
+  // Light colour (RGB frames): per-channel intensity with the direction fixed, relative to the luminance fit.
+  if (!samples->rgb.empty()) {
+    Vec3 c;
+    for (int ch = 0; ch < 3; ++ch) {
+      Problem p = all;
+      for (std::size_t i = 0; i < p.value.size(); ++i) p.value[i] = samples->rgb[p.modelIndex[i]][ch];
+      const Fit f = Fitter(p, hz).solve(lights[0]);
+      c[ch] = f.coef.size() ? std::max(0.0, static_cast<double>(f.coef[0])) : 0.0;
+    }
+    if (c.maxCoeff() > 0) {
+      est.lightColour = c / c.maxCoeff();
+      est.colourKnown = true;
+    }
+  }
+  est.valid = true;
+  lap("ambient");
+  (void)evals;
+  return est;
+}
+
+}  // namespace facelight::light

@@ -1,0 +1,119 @@
+#include <gtest/gtest.h>
+
+#include "facelight/light/shading_estimator.hpp"
+#include "facelight/light/thesis_estimator.hpp"
+#include "synthetic_face.hpp"
+
+namespace facelight::light {
+namespace {
+
+using testing::grayView;
+using testing::render;
+using testing::sphereFace;
+
+class ShadingOnSyntheticFace : public ::testing::TestWithParam<std::pair<double, double>> {};
+
+TEST_P(ShadingOnSyntheticFace, RecoversTheLight) {
+  const FaceModel m = sphereFace();
+  const auto [az, el] = GetParam();
+  const Vec3 l = cameraFromAzimuthElevation(degToRad(az), degToRad(el));
+  const auto img = render(m, l, 200, 20);
+  ShadingEstimator est(m, {});
+  const auto e = est.estimate(grayView(img, m.width, m.height), alignedCropObservation());
+  ASSERT_TRUE(e.valid) << e.failure;
+  ASSERT_FALSE(e.lights.empty());
+  EXPECT_LT(radToDeg(angleBetween(e.lights[0].direction, l)), 1.5) << "az " << az << " el " << el;
+  EXPECT_FALSE(e.overcast);
+  EXPECT_GT(e.lights[0].confidence, 0.1);
+}
+
+// Frontal, oblique, grazing, from below, and behind the face plane (azimuth 110°).
+INSTANTIATE_TEST_SUITE_P(Directions, ShadingOnSyntheticFace,
+                         ::testing::Values(std::pair{0.0, 0.0}, std::pair{25.0, 10.0}, std::pair{-50.0, 30.0},
+                                           std::pair{80.0, -20.0}, std::pair{-110.0, 15.0}, std::pair{0.0, 70.0}));
+
+TEST(Shading, HeadRotationIsApplied) {
+  const FaceModel m = sphereFace();
+  const Mat3 R = Eigen::AngleAxisd(degToRad(30), Vec3::UnitY()).toRotationMatrix();  // head turned (yaw)
+  const Vec3 l = cameraFromAzimuthElevation(degToRad(20), degToRad(15));
+  const auto img = render(m, l, 200, 20, R);
+  FaceObservation face = alignedCropObservation();
+  face.R_cam_head = Quat(R);
+  ShadingEstimator est(m, {});
+  const auto e = est.estimate(grayView(img, m.width, m.height), face);
+  ASSERT_TRUE(e.valid) << e.failure;
+  EXPECT_LT(radToDeg(angleBetween(e.lights[0].direction, l)), 1.5);
+  // Ignoring the rotation is wrong by about the rotation.
+  const auto wrong = est.estimate(grayView(img, m.width, m.height), alignedCropObservation());
+  EXPECT_GT(radToDeg(angleBetween(wrong.lights[0].direction, l)), 15);
+}
+
+TEST(Shading, OvercastBlackAndSaturatedFrames) {
+  const FaceModel m = sphereFace();
+  ShadingEstimator est(m, {});
+  const auto flat = render(m, Vec3(0, 0, -1), 0, 120);  // ambient only
+  const auto e = est.estimate(grayView(flat, m.width, m.height), alignedCropObservation());
+  EXPECT_TRUE(!e.valid || e.overcast);
+  std::vector<std::uint8_t> black(static_cast<std::size_t>(m.width) * m.height, 0);
+  const auto b = est.estimate(grayView(black, m.width, m.height), alignedCropObservation());
+  EXPECT_FALSE(b.valid);
+  EXPECT_NE(b.failure.find("black"), std::string::npos);
+  std::vector<std::uint8_t> white(black.size(), 255);
+  const auto w = est.estimate(grayView(white, m.width, m.height), alignedCropObservation());
+  EXPECT_FALSE(w.valid);
+  EXPECT_NE(w.failure.find("saturated"), std::string::npos);
+  ImageView badStride = grayView(black, m.width, m.height);
+  badStride.stride = 3;
+  EXPECT_FALSE(est.estimate(badStride, alignedCropObservation()).valid);
+}
+
+TEST(Shading, ColourOfTheLight) {
+  const FaceModel m = sphereFace();
+  const Vec3 l = cameraFromAzimuthElevation(degToRad(30), degToRad(20));
+  const auto g = render(m, l, 200, 10);
+  const auto r = render(m, l, 100, 10);
+  std::vector<std::uint8_t> rgb(g.size() * 3);
+  for (std::size_t i = 0; i < g.size(); ++i) rgb[3 * i] = g[i], rgb[3 * i + 1] = g[i], rgb[3 * i + 2] = r[i];
+  ShadingEstimator est(m, {});
+  const ImageView v{rgb.data(), m.width, m.height, static_cast<std::size_t>(m.width) * 3, PixelFormat::Rgb8};
+  const auto e = est.estimate(v, alignedCropObservation());
+  ASSERT_TRUE(e.valid) << e.failure;
+  ASSERT_TRUE(e.colourKnown);
+  EXPECT_NEAR(e.lightColour.z() / e.lightColour.x(), 0.5, 0.05);  // blue at half of red
+}
+
+TEST(Thesis, ReflectingTheViewRayIsBiased) {
+  // The thesis's weakness, measured: at the diffuse peak n ≈ l, so the reflected view ray sits at about twice the
+  // light's angle from the camera axis; the shading fit does not have this bias.
+  const FaceModel m = sphereFace(84, 96, false);
+  const Vec3 l = cameraFromAzimuthElevation(degToRad(25), 0);
+  const auto img = render(m, l, 200, 10);
+  ThesisEstimator thesis(m, {});
+  const auto t = thesis.estimate(grayView(img, m.width, m.height), alignedCropObservation());
+  ASSERT_TRUE(t.valid) << t.failure;
+  const double offAxis = radToDeg(angleBetween(t.lights[0].direction, Vec3(0, 0, -1)));
+  EXPECT_GT(offAxis, 35);  // ~2 × 25°, less the thresholding's pull towards the centre
+  ShadingEstimator shading(m, {});
+  const auto s = shading.estimate(grayView(img, m.width, m.height), alignedCropObservation());
+  EXPECT_LT(radToDeg(angleBetween(s.lights[0].direction, l)), 1.5);
+}
+
+TEST(Thesis, BlackFrameIsAnError) {
+  const FaceModel m = sphereFace();
+  std::vector<std::uint8_t> black(static_cast<std::size_t>(m.width) * m.height, 0);
+  ThesisEstimator thesis(m, {});
+  EXPECT_FALSE(thesis.estimate(grayView(black, m.width, m.height), alignedCropObservation()).valid);
+}
+
+TEST(Fibonacci, EvenOnTheSphere) {
+  const auto pts = fibonacciSphere(500);
+  Vec3 mean = Vec3::Zero();
+  for (const auto& p : pts) {
+    EXPECT_NEAR(p.norm(), 1.0, 1e-12);
+    mean += p;
+  }
+  EXPECT_LT((mean / 500).norm(), 1e-3);
+}
+
+}  // namespace
+}  // namespace facelight::light

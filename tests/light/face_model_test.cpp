@@ -1,0 +1,102 @@
+#include "facelight/light/face_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "facelight/light/photometric_stereo.hpp"
+#include "synthetic_face.hpp"
+
+namespace facelight::light {
+namespace {
+
+TEST(FaceModel, SerialiseRoundTripAndCorruption) {
+  FaceModel m = testing::sphereFace(40, 48);
+  m.landmarks = {Vec3(1, 2, 3), Vec3(4, 5, 6)};
+  m.provenance = "test";
+  const auto bytes = serializeFaceModel(m);
+  auto back = parseFaceModel(bytes);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->width, 40);
+  EXPECT_EQ(back->valid, m.valid);
+  EXPECT_EQ(back->landmarks.size(), 2u);
+  EXPECT_EQ(back->provenance, "test");
+  auto flipped = bytes;
+  flipped[bytes.size() / 2] ^= 0x40;
+  auto bad = parseFaceModel(flipped);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("checksum"), std::string::npos);
+  auto shortBytes = bytes;
+  shortBytes.resize(30);
+  EXPECT_FALSE(parseFaceModel(shortBytes).ok());
+  auto wrongMagic = bytes;
+  wrongMagic[0] = 'X';
+  EXPECT_NE(parseFaceModel(wrongMagic).error().message.find("magic"), std::string::npos);
+  EXPECT_FALSE(parseFaceModel({}).ok());
+}
+
+TEST(FaceModel, IntegratingASpheresNormalsGivesTheSphere) {
+  const FaceModel m = testing::sphereFace(60, 60, false);
+  const auto z = integrateNormals(m.width, m.height, m.normal, m.valid, 10.0);
+  // Compare with the true depth up to the free constant.
+  double meanTrue = 0, meanZ = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < z.size(); ++i)
+    if (m.valid[i]) meanTrue += m.depth[i], meanZ += z[i], ++n;
+  meanTrue /= n;
+  meanZ /= n;
+  double worst = 0;
+  for (std::size_t i = 0; i < z.size(); ++i)
+    if (m.valid[i]) worst = std::max(worst, std::abs((z[i] - meanZ) - (m.depth[i] - meanTrue)));
+  EXPECT_LT(worst, 0.6);  // model pixels, over a sphere ~30 px deep
+}
+
+TEST(FaceModel, HorizonMapShadowsBehindTheNose) {
+  const FaceModel m = testing::sphereFace();
+  const HorizonMap h = computeHorizonMap(m, 32, 96);
+  // A grazing light from the image's right (+x): the pixel just left of the nose is in its shadow, the pixel on the
+  // right of the nose is lit; a frontal light reaches both.
+  const Vec3 right = Vec3(1, 0, -0.15).normalized();
+  const int cy = 48, cx = 42;
+  EXPECT_FALSE(h.visible(m.index(cx - 8, cy), right));
+  EXPECT_TRUE(h.visible(m.index(cx + 8, cy), right));
+  EXPECT_TRUE(h.visible(m.index(cx - 8, cy), Vec3(0, 0, -1)));
+  // Behind the face plane, nothing is lit at the centre.
+  EXPECT_FALSE(h.visible(m.index(cx, cy), Vec3(0.3, 0, 1).normalized()));
+}
+
+TEST(PhotometricStereo, RecoversNormalsWithShadowsAndSaturation) {
+  const FaceModel truth = testing::sphereFace(40, 48, false);
+  std::vector<std::vector<std::uint8_t>> imgs;
+  std::vector<PhotometricImage> ps;
+  for (double az = -60; az <= 60; az += 30)
+    for (double el = -30; el <= 45; el += 25) {
+      const Vec3 l = cameraFromAzimuthElevation(degToRad(az), degToRad(el));
+      imgs.push_back(testing::render(truth, l, 300, 0));  // 300: the brightest pixels saturate at 255
+    }
+  std::size_t k = 0;
+  for (double az = -60; az <= 60; az += 30)
+    for (double el = -30; el <= 45; el += 25)
+      ps.push_back({imgs[k++].data(), cameraFromAzimuthElevation(degToRad(az), degToRad(el))});
+  const auto s = photometricStereo(ps, truth.width, truth.height, nullptr, {});
+  double worst = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < truth.valid.size(); ++i) {
+    if (!truth.valid[i] || !s.valid[i] || truth.normal[i].z() > -0.5f) continue;
+    worst = std::max(worst, radToDeg(angleBetween(truth.normal[i].cast<double>(), s.normal[i].cast<double>())));
+    ++n;
+  }
+  EXPECT_GT(n, 500);
+  EXPECT_LT(worst, 3.0);
+}
+
+TEST(FaceModel, ResampleHalvesAndKeepsUnitNormals) {
+  const FaceModel m = testing::sphereFace();
+  const FaceModel h = resampleFaceModel(m, 0.5);
+  EXPECT_EQ(h.width, 42);
+  EXPECT_EQ(h.height, 48);
+  EXPECT_TRUE(h.validate().ok()) << h.validate().error().message;
+}
+
+}  // namespace
+}  // namespace facelight::light
