@@ -1,0 +1,126 @@
+#pragma once
+// The GLES 3.0 renderer of the virtual finds over the back-camera picture (thesis ch. 4; DESIGN.md §1).
+//
+// Light model (all in the world frame = the marker frame, z up):
+//   sky  — SH radiance coefficients (bands chosen per scene), applied through each vertex's transfer vector in the
+//          VERTEX shader: L_sky,c = Σ_i T_i(p) L_c,i (render/prt/transfer.hpp; the lighting is rotated into the
+//          object frame by the sh::Rotation of R_world_objectᵀ, cached per object while pose and light are still);
+//   sun  — a directional light kept out of the SH (numerics.md §1.5: its ringing makes negative light), shaded per
+//          fragment as (ρ/π) E_sun max(n·s, 0) V_sun, V_sun from a shadow map (self-shadowing);
+//   real ground — the marker plane z = 0 is a shadow catcher: it multiplies the camera picture by the fraction of
+//          ground irradiance the virtual objects leave, (E_sun cosθ V_sun + E_sky)/(E_sun cosθ + E_sky), so the
+//          real ground darkens where the virtual object's shadow falls (differential rendering, Debevec 1998, with
+//          sky occlusion of the ground ignored). The ratio is applied to the display-referred picture as
+//          ratio^(1/2.2).
+//   tone mapping — last: Reinhard et al. 2002 global operator (eq. 2 and 4, luminance Rec. 709) on the object's
+//          HDR radiance per fragment, with the log-average taken over the object's vertices (thesis eq. 4.7),
+//          then sRGB encoding. The camera picture is already display-referred and is not tone mapped.
+//   Lambert mode (benchmark baseline): no transfer; the vertex shader uses albedo·(E_sky,DC + sun) only.
+//
+// Threading: render thread only, with the output's GLES 3 context current (Output::beginFrame()).
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "facelight/core/image.hpp"
+#include "facelight/render/gl_camera.hpp"
+#include "facelight/render/prt_asset.hpp"
+#include "facelight/render/sh_coeffs.hpp"
+
+namespace facelight::gl {
+
+inline constexpr int kMaxRenderBand = 8;  ///< 81 coefficients per channel in the vertex shader's uniforms
+
+struct SceneLight {
+  sh::CoeffsRgb sky;  ///< sky radiance, world frame (may be empty: no sky)
+  bool sunEnabled = true;
+  Vec3 sunDirection{0, 0, 1};   ///< unit, world frame, towards the sun
+  Vec3 sunIrradiance{0, 0, 0};  ///< RGB irradiance on a plane facing the sun (same units as the sky radiance·sr)
+  bool sunShadows = true;       ///< shadow map on (self-shadowing and the shadow catcher)
+  friend bool operator==(const SceneLight& a, const SceneLight& b) {
+    return a.sky.channel == b.sky.channel && a.sunEnabled == b.sunEnabled && a.sunDirection == b.sunDirection &&
+           a.sunIrradiance == b.sunIrradiance && a.sunShadows == b.sunShadows;
+  }
+};
+
+enum class ShadingModel { Transfer, Lambert };
+
+struct ToneMapping {
+  double key = 0.18;        ///< Reinhard's a
+  double logAverage = 1.0;  ///< L̄w (set by estimateToneMapping or by hand)
+  double white = 1e30;      ///< L_white in scaled luminance units (1e30: eq. 3, no burn-out)
+  friend bool operator==(const ToneMapping&, const ToneMapping&) = default;
+};
+
+struct RendererOptions {
+  int shadowMapSize = 2048;
+  ShadingModel shading = ShadingModel::Transfer;
+  int maxBand = kMaxRenderBand;  ///< bands of sky lighting used (the scene may need fewer: leave them out)
+  bool shadowCatcher = true;
+  double groundExtent_m = 6.0;  ///< half-size of the shadow-catcher quad around the origin
+};
+
+struct RenderStats {
+  std::uint64_t framesRendered = 0;
+  std::uint64_t framesSkipped = 0;  ///< renderIfChanged() found nothing changed
+  std::uint64_t rotationsComputed = 0;
+  std::uint64_t rotationsReused = 0;
+};
+
+using ObjectId = std::size_t;
+
+class Renderer {
+ public:
+  /// Needs a current GLES 3.0 context; `width`×`height` is the framebuffer size rendered into.
+  [[nodiscard]] static Result<std::unique_ptr<Renderer>> create(int width, int height, const RendererOptions& o = {});
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  /// Uploads a camera frame (any PixelFormat, explicit stride; NV12's UV plane follows the Y plane at the same
+  /// stride). The conversion to RGB happens in the background shader. Errors: an invalid view.
+  [[nodiscard]] Status setBackground(const ImageView& frame);
+  /// A flat sRGB colour (0..1) instead of a picture.
+  void setBackgroundColour(const Vec3& srgb);
+
+  /// Uploads the mesh and its transfer. Errors: a transfer band above kMaxRenderBand, a mismatched asset.
+  [[nodiscard]] Result<ObjectId> addObject(const prt::PrtAsset& asset);
+  void setObjectPose(ObjectId id, const Iso3& T_world_object);
+  void setCamera(const Camera& c);
+  void setLight(const SceneLight& l);
+  void setToneMapping(const ToneMapping& t);
+  void setShadingModel(ShadingModel m);
+  /// Bands of sky lighting used, clamped to [0, kMaxRenderBand].
+  void setMaxBand(int band);
+
+  /// Draws the frame into `framebuffer` (the output's drawFramebuffer()).
+  [[nodiscard]] Status render(unsigned framebuffer);
+  /// Draws only when something changed since the last frame; returns whether it drew.
+  [[nodiscard]] Result<bool> renderIfChanged(unsigned framebuffer);
+
+  /// The object's per-vertex sky radiance (linear RGB, before the sun and tone mapping) as the GPU's vertex shader
+  /// computes it, captured with transform feedback: compared with the CPU twin prt::shade() in the tests.
+  [[nodiscard]] Result<std::vector<Vec3f>> vertexSkyRadiance(ObjectId id);
+  /// The object-frame lighting the vertex shader receives (after rotation and band truncation).
+  [[nodiscard]] sh::CoeffsRgb objectLighting(ObjectId id);
+
+  [[nodiscard]] const RenderStats& stats() const { return stats_; }
+
+ private:
+  struct Impl;
+  explicit Renderer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+  RenderStats stats_;
+};
+
+/// Reinhard parameters for an object: L̄w = exp(mean log(δ + Lw)) over (up to `maxVertices`, evenly strided)
+/// vertices' radiance from the CPU twin (sky transfer + unshadowed sun), thesis eq. 4.7; δ = 1e-4.
+[[nodiscard]] ToneMapping estimateToneMapping(const prt::PrtAsset& asset, const Iso3& T_world_object,
+                                              const SceneLight& light, double key = 0.18,
+                                              std::size_t maxVertices = 4096);
+
+/// The sky lighting in the object frame: rotated by R_world_objectᵀ and truncated to `maxBand`.
+[[nodiscard]] sh::CoeffsRgb lightingInObjectFrame(const sh::CoeffsRgb& worldSky, const Mat3& R_world_object,
+                                                  int maxBand);
+
+}  // namespace facelight::gl

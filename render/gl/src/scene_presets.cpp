@@ -1,0 +1,97 @@
+#include "facelight/render/scene_presets.hpp"
+
+#include <cmath>
+
+#include "facelight/render/procedural.hpp"
+#include "facelight/render/sky_lighting.hpp"
+
+namespace facelight::gl {
+
+std::vector<std::string> siteModelNames() { return {"column_drum", "arch", "wall_stretch"}; }
+
+Result<mesh::Mesh> siteModel(std::string_view name) {
+  if (name == "column_drum") return mesh::columnDrum();
+  if (name == "arch") return mesh::arch();
+  if (name == "wall_stretch") return mesh::wallStretch();
+  return makeError("site model '" + std::string(name) + "': expected column_drum, arch or wall_stretch");
+}
+
+Result<SceneLight> skyLight(const SkyLightOptions& o, std::string* reason) {
+  sky::SkyParams p;
+  p.sunDirection = o.sunDirection;
+  p.turbidity = o.turbidity;
+  p.condition = o.overcast ? sky::SkyCondition::Overcast : sky::SkyCondition::Clear;
+  auto s = sky::Sky::create(p);
+  if (!s) return s.error();
+  sky::LightingPlan plan = o.skyBand >= 0 ? sky::fullPlan(*s, o.skyBand) : sky::planLighting(*s);
+  const sky::SkyLighting l = sky::projectSky(*s, plan);
+  if (reason != nullptr) *reason = plan.reason;
+  SceneLight out;
+  out.sky = l.skyRadiance;
+  out.sunEnabled = l.hasSun && plan.sun;
+  out.sunDirection = l.sunDirection;
+  out.sunIrradiance = l.sunIlluminance;
+  out.sunShadows = plan.sunShadow;
+  return out;
+}
+
+}  // namespace facelight::gl
+
+#include "facelight/render/transfer.hpp"
+
+namespace facelight::gl {
+
+Result<prt::PrtAsset> demoAsset(const DemoScene& s) {
+  if (s.model.ends_with(".flprt")) return prt::readAsset(s.model);
+  auto m = siteModel(s.model);
+  if (!m) return m.error();
+  prt::BakeSettings b;
+  b.kind = s.bakeKind;
+  b.maxBand = s.bakeBand;
+  b.samples = s.bakeSamples;
+  auto t = prt::bakeTransfer(*m, b);
+  if (!t) return t.error();
+  return prt::PrtAsset{std::move(m.value()), std::move(t.value())};
+}
+
+Camera demoCamera(const DemoScene& s) {
+  const double az = degToRad(s.cameraAzimuth_deg);
+  const Vec3 eye(s.cameraDistance_m * std::sin(az), s.cameraDistance_m * std::cos(az), s.cameraHeight_m);
+  return lookAt(eye, Vec3(0, 0, s.cameraTargetHeight_m), s.width, s.height, degToRad(s.horizontalFov_deg));
+}
+
+Result<output::RgbaFrame> renderDemo(const DemoScene& s, const prt::PrtAsset& asset, const ImageView* background) {
+  output::SurfacelessOptions oo;
+  oo.width = s.width;
+  oo.height = s.height;
+  auto out = output::SurfacelessOutput::create(oo);
+  if (!out) return out.error();
+  if (Status st = (*out)->beginFrame(); !st) return st.error();
+  SkyLightOptions so;
+  so.sunDirection = enuFromAzimuthZenith(degToRad(s.sunAzimuth_deg), degToRad(90.0 - s.sunElevation_deg));
+  so.overcast = s.overcast;
+  so.turbidity = s.turbidity;
+  so.skyBand = s.renderBand;
+  auto light = skyLight(so);
+  if (!light) return light.error();
+  RendererOptions ro;
+  ro.shading = s.shading;
+  auto r = Renderer::create(s.width, s.height, ro);
+  if (!r) return r.error();
+  auto id = (*r)->addObject(asset);
+  if (!id) return id.error();
+  (*r)->setObjectPose(*id, Iso3::Identity());
+  (*r)->setCamera(demoCamera(s));
+  (*r)->setLight(*light);
+  (*r)->setToneMapping(estimateToneMapping(asset, Iso3::Identity(), *light));
+  if (background != nullptr) {
+    if (Status st = (*r)->setBackground(*background); !st) return st.error();
+  } else {
+    (*r)->setBackgroundColour(s.backgroundColour);
+  }
+  if (Status st = (*r)->render((*out)->drawFramebuffer()); !st) return st.error();
+  if (Status st = (*out)->present(); !st) return st.error();
+  return (*out)->lastFrame();
+}
+
+}  // namespace facelight::gl

@@ -1,0 +1,189 @@
+#pragma once
+// GLSL ES 3.00 sources of the renderer (private to render/gl). The CPU twins: prt::shade() for the vertex
+// transfer, the Reinhard and sRGB formulas in renderer.cpp's comments for the fragment stage.
+namespace facelight::gl::shaders {
+
+inline constexpr const char* kHeader = R"(#version 300 es
+precision highp float;
+precision highp int;
+precision highp sampler2D;
+precision highp sampler2DShadow;
+)";
+
+// Full-screen triangle; the camera picture, converted per format (BT.601 limited range for YUV).
+inline constexpr const char* kBackgroundVs = R"(
+out vec2 v_uv;
+void main() {
+  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+  v_uv = p;
+  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+}
+)";
+inline constexpr const char* kBackgroundFs = R"(
+uniform int u_format;  // 0 colour, 1 RGB, 2 BGR, 3 gray, 4 YUYV, 5 NV12
+uniform vec3 u_colour;
+uniform sampler2D u_tex0;
+uniform sampler2D u_tex1;
+uniform ivec2 u_size;
+in vec2 v_uv;
+out vec4 o_colour;
+vec3 yuv(float y, float u, float v) {
+  y = 1.164383 * (y - 16.0 / 255.0);
+  u -= 128.0 / 255.0;
+  v -= 128.0 / 255.0;
+  return vec3(y + 1.596027 * v, y - 0.391762 * u - 0.812968 * v, y + 2.017232 * u);
+}
+void main() {
+  ivec2 px = clamp(ivec2(vec2(v_uv.x, 1.0 - v_uv.y) * vec2(u_size)), ivec2(0), u_size - 1);
+  vec3 c;
+  if (u_format == 0) c = u_colour;
+  else if (u_format == 1) c = texelFetch(u_tex0, px, 0).rgb;
+  else if (u_format == 2) c = texelFetch(u_tex0, px, 0).bgr;
+  else if (u_format == 3) c = vec3(texelFetch(u_tex0, px, 0).r);
+  else if (u_format == 4) {
+    vec4 t = texelFetch(u_tex0, ivec2(px.x / 2, px.y), 0);  // Y0 U Y1 V
+    c = yuv((px.x & 1) == 0 ? t.r : t.b, t.g, t.a);
+  } else {
+    vec2 uv = texelFetch(u_tex1, px / 2, 0).rg;
+    c = yuv(texelFetch(u_tex0, px, 0).r, uv.r, uv.g);
+  }
+  o_colour = vec4(clamp(c, 0.0, 1.0), 1.0);
+}
+)";
+
+// Object vertex shader: transfer · lighting per colour (or plain Lambert ambient).
+inline constexpr const char* kObjectVs = R"(
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+uniform mat4 u_model;
+uniform mat4 u_viewProj;
+uniform vec3 u_albedo;
+#ifdef LAMBERT
+uniform vec3 u_ambient;  // radiance the DC sky gives a white surface
+#else
+uniform sampler2D u_transfer;  // RGBA32F, texels [vertex][channel][ceil(n/4)]
+uniform int u_texWidth;
+uniform int u_channels;        // 1: albedo applied here; 3: included in the transfer
+uniform int u_texelsPerChannel;
+uniform int u_texelsUsed;      // bands of this scene: ceil((L+1)^2 / 4)
+uniform vec4 u_light[63];      // [channel][21] object-frame sky radiance SH, zero-padded
+#endif
+out vec3 v_sky;
+out vec3 v_normalW;
+out vec3 v_posW;
+#ifndef LAMBERT
+vec4 transferTexel(int i) { return texelFetch(u_transfer, ivec2(i % u_texWidth, i / u_texWidth), 0); }
+#endif
+void main() {
+  vec4 pw = u_model * vec4(a_position, 1.0);
+  v_posW = pw.xyz;
+  v_normalW = mat3(u_model) * a_normal;
+#ifdef LAMBERT
+  v_sky = u_albedo * u_ambient;
+#else
+  int base = gl_VertexID * u_channels * u_texelsPerChannel;
+  vec3 acc = vec3(0.0);
+  if (u_channels == 1) {
+    for (int k = 0; k < u_texelsUsed; ++k) {
+      vec4 t = transferTexel(base + k);
+      acc += vec3(dot(t, u_light[k]), dot(t, u_light[21 + k]), dot(t, u_light[42 + k]));
+    }
+    acc *= u_albedo;
+  } else {
+    for (int c = 0; c < 3; ++c) {
+      float s = 0.0;
+      for (int k = 0; k < u_texelsUsed; ++k) s += dot(transferTexel(base + c * u_texelsPerChannel + k), u_light[c * 21 + k]);
+      acc[c] = s;
+    }
+  }
+  v_sky = acc;
+#endif
+  gl_Position = u_viewProj * pw;
+}
+)";
+
+// Sun visibility from the shadow map (3×3 PCF of hardware comparisons), shared by the object and the ground.
+inline constexpr const char* kSunVisibility = R"(
+uniform sampler2DShadow u_shadowMap;
+uniform mat4 u_lightViewProj;
+uniform int u_shadowsOn;
+uniform float u_shadowTexel;
+uniform float u_normalOffset;
+float sunVisibility(vec3 p, vec3 n) {
+  if (u_shadowsOn == 0) return 1.0;
+  vec4 lc = u_lightViewProj * vec4(p + n * u_normalOffset, 1.0);
+  vec3 s = lc.xyz / lc.w * 0.5 + 0.5;
+  if (s.x < 0.0 || s.x > 1.0 || s.y < 0.0 || s.y > 1.0 || s.z > 1.0) return 1.0;
+  float v = 0.0;
+  for (int j = -1; j <= 1; ++j)
+    for (int i = -1; i <= 1; ++i) v += texture(u_shadowMap, vec3(s.xy + vec2(i, j) * u_shadowTexel, s.z - 2e-4));
+  return v / 9.0;
+}
+)";
+
+inline constexpr const char* kObjectFs = R"(
+uniform vec3 u_albedo;
+uniform int u_sunOn;
+uniform vec3 u_sunDir;
+uniform vec3 u_sunE;
+uniform float u_keyOverLogAverage;  // Reinhard a / L̄w
+uniform float u_invWhite2;          // 1 / L_white²
+in vec3 v_sky;
+in vec3 v_normalW;
+in vec3 v_posW;
+out vec4 o_colour;
+vec3 srgbEncode(vec3 c) {
+  return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), c));
+}
+void main() {
+  vec3 n = normalize(v_normalW);
+  vec3 L = max(v_sky, vec3(0.0));  // clamp SH ringing (numerics.md §2 pitfalls)
+  if (u_sunOn != 0) {
+    float ndl = max(dot(n, u_sunDir), 0.0);
+    if (ndl > 0.0) L += u_albedo * (1.0 / 3.14159265358979) * u_sunE * ndl * sunVisibility(v_posW, n);
+  }
+  // Reinhard et al. 2002 eq. 2 and 4 on the luminance; the colour keeps its ratios.
+  float Lw = dot(L, vec3(0.2126, 0.7152, 0.0722));
+  float Ls = u_keyOverLogAverage * Lw;
+  float Ld = Ls * (1.0 + Ls * u_invWhite2) / (1.0 + Ls);
+  vec3 c = Lw > 0.0 ? L * (Ld / Lw) : vec3(0.0);
+  o_colour = vec4(srgbEncode(clamp(c, 0.0, 1.0)), 1.0);
+}
+)";
+
+inline constexpr const char* kGroundVs = R"(
+layout(location = 0) in vec3 a_position;
+uniform mat4 u_viewProj;
+out vec3 v_posW;
+void main() {
+  v_posW = a_position;
+  gl_Position = u_viewProj * vec4(a_position, 1.0);
+}
+)";
+inline constexpr const char* kGroundFs = R"(
+uniform float u_sunCosE;  // luminance of E_sun · cos θ on the ground
+uniform float u_skyE;     // luminance of the sky irradiance on the ground
+in vec3 v_posW;
+out vec4 o_colour;
+void main() {
+  float v = sunVisibility(v_posW, vec3(0.0, 0.0, 1.0));
+  float total = u_sunCosE + u_skyE;
+  float ratio = total > 0.0 ? (u_sunCosE * v + u_skyE) / total : 1.0;
+  o_colour = vec4(vec3(pow(ratio, 1.0 / 2.2)), 1.0);  // multiplied into the display-referred picture
+}
+)";
+
+inline constexpr const char* kDepthVs = R"(
+layout(location = 0) in vec3 a_position;
+uniform mat4 u_lightViewProjModel;
+void main() { gl_Position = u_lightViewProjModel * vec4(a_position, 1.0); }
+)";
+inline constexpr const char* kDepthFs = R"(
+void main() {}
+)";
+inline constexpr const char* kFeedbackFs = R"(
+out vec4 o_colour;
+void main() { o_colour = vec4(0.0); }
+)";
+
+}  // namespace facelight::gl::shaders
