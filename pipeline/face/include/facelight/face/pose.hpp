@@ -1,0 +1,66 @@
+#pragma once
+// Head pose from 2-D landmarks: full 3-D rotation against a 3-D landmark template (perspective-n-point), and the
+// in-image similarity (scale, roll, offset) that maps the face model's 168x192 crop frame onto the image.
+#include <optional>
+#include <vector>
+
+#include "facelight/core/conventions.hpp"
+#include "facelight/core/result.hpp"
+
+namespace facelight::face {
+
+/// 3-D landmark positions in the face-model frame: x right (towards the image's right for a frontal face), y down,
+/// z into the head (away from the camera), in pixel units of the model's crop (168x192 for the Yale-B mean face).
+/// For the dlib path the 68 iBUG points in iBUG order (0-16 jaw, 17-26 brows, 27-35 nose, 36-47 eyes, 48-67 mouth).
+struct LandmarkTemplate {
+  std::vector<Vec3> points;
+};
+
+/// An approximate built-in template (68 iBUG points; see generic_template.cpp for where the numbers come from). For
+/// tests and as a fallback; the face model built by facelight-facemodel supplies the measured one.
+[[nodiscard]] const LandmarkTemplate& genericLandmarkTemplate();
+
+/// Pinhole camera without distortion (undistort landmarks before calling if the lens needs it). Pixels.
+struct PinholeIntrinsics {
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  /// A camera whose horizontal field of view is `hfov` radians, principal point at the image centre.
+  [[nodiscard]] static PinholeIntrinsics fromHorizontalFov(int width, int height, double hfov);
+  [[nodiscard]] Status validate() const;
+};
+
+struct HeadPose {
+  Quat R_cam_head = Quat::Identity();  ///< head (model) frame → camera frame
+  Vec3 t_cam_head = Vec3::Zero();      ///< model origin in the camera frame, in the template's units
+  double rmsReprojection_px = 0;       ///< RMS distance between the landmarks and the re-projected template
+};
+
+/// Perspective-n-point: finds R, t minimising the re-projection error of `model` onto `landmarks` (Levenberg–
+/// Marquardt, cv::SOLVEPNP_ITERATIVE, seeded by EPnP: Lepetit, Moreno-Noguer & Fua, IJCV 2009). Needs ≥ 6 finite,
+/// corresponding points; rejects a solution with the head behind the camera.
+[[nodiscard]] Result<HeadPose> solveHeadPose(const std::vector<Vec2>& landmarks, const LandmarkTemplate& model,
+                                             const PinholeIntrinsics& camera);
+
+/// Rotation from yaw (about the head's y, down), pitch (about x, right) and roll (about z, forward), radians:
+/// R = Rz(roll) · Rx(pitch) · Ry(yaw), each right-handed about its axis of the camera frame (x right, y down,
+/// z forward). Used to build test poses and to report them.
+[[nodiscard]] Quat rotationFromYawPitchRoll(double yaw, double pitch, double roll);
+
+/// image = scale · Rot(roll) · model + offset, the convention of FaceObservation (face.hpp).
+struct Similarity2 {
+  double scale = 1;
+  double roll = 0;  ///< radians, image plane, y down (positive turns clockwise on screen)
+  Vec2 offset{0, 0};
+  double rms_px = 0;  ///< RMS residual of the fit, image pixels
+  [[nodiscard]] Vec2 apply(const Vec2& model) const;
+  [[nodiscard]] Vec2 inverse(const Vec2& image) const;  ///< image pixels → model pixels
+};
+
+/// Least-squares similarity from `model` points to `image` points (Umeyama, PAMI 1991, in its 2-D closed form). With
+/// `fixedRoll`, only scale and offset are fitted (linear least squares). Needs ≥ 2 distinct finite points.
+[[nodiscard]] Result<Similarity2> fitSimilarity(const std::vector<Vec2>& model, const std::vector<Vec2>& image,
+                                                std::optional<double> fixedRoll = std::nullopt);
+
+/// The (x, y) of a template's points (its orthographic projection onto the crop plane).
+[[nodiscard]] std::vector<Vec2> templateXY(const LandmarkTemplate& model);
+
+}  // namespace facelight::face

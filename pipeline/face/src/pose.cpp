@@ -1,0 +1,142 @@
+#include "facelight/face/pose.hpp"
+
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <string>
+
+namespace facelight::face {
+namespace {
+
+bool finite(const Vec2& p) { return std::isfinite(p.x()) && std::isfinite(p.y()); }
+
+}  // namespace
+
+PinholeIntrinsics PinholeIntrinsics::fromHorizontalFov(int width, int height, double hfov) {
+  const double f = 0.5 * width / std::tan(0.5 * hfov);
+  return PinholeIntrinsics{f, f, 0.5 * (width - 1), 0.5 * (height - 1)};
+}
+
+Status PinholeIntrinsics::validate() const {
+  if (!(fx > 0 && fy > 0 && std::isfinite(fx) && std::isfinite(fy) && std::isfinite(cx) && std::isfinite(cy)))
+    return makeError("face: camera intrinsics fx=" + std::to_string(fx) + " fy=" + std::to_string(fy) +
+                     " are not positive and finite");
+  return {};
+}
+
+Quat rotationFromYawPitchRoll(double yaw, double pitch, double roll) {
+  return Quat(Eigen::AngleAxisd(roll, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitX()) *
+              Eigen::AngleAxisd(yaw, Vec3::UnitY()));
+}
+
+std::vector<Vec2> templateXY(const LandmarkTemplate& model) {
+  std::vector<Vec2> xy;
+  xy.reserve(model.points.size());
+  for (const Vec3& p : model.points) xy.emplace_back(p.x(), p.y());
+  return xy;
+}
+
+Result<HeadPose> solveHeadPose(const std::vector<Vec2>& landmarks, const LandmarkTemplate& model,
+                               const PinholeIntrinsics& camera) {
+  if (Status s = camera.validate(); !s) return s.error();
+  if (landmarks.size() != model.points.size())
+    return makeError("face: head pose needs one template point per landmark, got " + std::to_string(landmarks.size()) +
+                     " landmarks and " + std::to_string(model.points.size()) + " template points");
+  if (landmarks.size() < 6)
+    return makeError("face: head pose needs at least 6 landmarks, got " + std::to_string(landmarks.size()));
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> img;
+  obj.reserve(landmarks.size());
+  img.reserve(landmarks.size());
+  for (std::size_t i = 0; i < landmarks.size(); ++i) {
+    const Vec3& p = model.points[i];
+    if (!finite(landmarks[i]) || !p.allFinite())
+      return makeError("face: head pose: landmark or template point " + std::to_string(i) + " is not finite");
+    obj.emplace_back(p.x(), p.y(), p.z());
+    img.emplace_back(landmarks[i].x(), landmarks[i].y());
+  }
+  const cv::Matx33d k(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+  cv::Mat rvec, tvec;
+  try {
+    // EPnP gives a closed-form start; Levenberg–Marquardt then minimises the re-projection error from it.
+    if (!cv::solvePnP(obj, img, k, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_EPNP))
+      return makeError("face: head pose: EPnP found no solution (degenerate landmarks?)");
+    if (!cv::solvePnP(obj, img, k, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE))
+      return makeError("face: head pose: iterative PnP did not converge");
+  } catch (const cv::Exception& e) {
+    return makeError(std::string("face: head pose: OpenCV: ") + e.what());
+  }
+  cv::Matx33d rcv;
+  cv::Rodrigues(rvec, rcv);
+  Mat3 r;
+  cv::cv2eigen(rcv, r);
+  const Vec3 t(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+  if (!r.allFinite() || !t.allFinite()) return makeError("face: head pose: solution is not finite");
+
+  HeadPose pose;
+  pose.R_cam_head = Quat(r).normalized();
+  pose.t_cam_head = t;
+  double sum2 = 0;
+  for (std::size_t i = 0; i < landmarks.size(); ++i) {
+    const Vec3 pc = r * model.points[i] + t;
+    if (pc.z() <= 0)
+      return makeError("face: head pose: template point " + std::to_string(i) + " lands behind the camera");
+    const Vec2 proj(camera.fx * pc.x() / pc.z() + camera.cx, camera.fy * pc.y() / pc.z() + camera.cy);
+    sum2 += (proj - landmarks[i]).squaredNorm();
+  }
+  pose.rmsReprojection_px = std::sqrt(sum2 / static_cast<double>(landmarks.size()));
+  return pose;
+}
+
+Vec2 Similarity2::apply(const Vec2& model) const { return scale * (Eigen::Rotation2Dd(roll) * model) + offset; }
+
+Vec2 Similarity2::inverse(const Vec2& image) const { return Eigen::Rotation2Dd(-roll) * (image - offset) / scale; }
+
+Result<Similarity2> fitSimilarity(const std::vector<Vec2>& model, const std::vector<Vec2>& image,
+                                  std::optional<double> fixedRoll) {
+  if (model.size() != image.size())
+    return makeError("face: similarity fit needs as many model points as image points, got " +
+                     std::to_string(model.size()) + " and " + std::to_string(image.size()));
+  if (model.size() < 2)
+    return makeError("face: similarity fit needs at least 2 points, got " + std::to_string(model.size()));
+  const auto n = static_cast<Eigen::Index>(model.size());
+  Eigen::Matrix2Xd src(2, n), dst(2, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (!finite(model[k]) || !finite(image[k]))
+      return makeError("face: similarity fit: point " + std::to_string(k) + " is not finite");
+    src.col(i) = model[k];
+    dst.col(i) = image[k];
+  }
+  const Vec2 ms = src.rowwise().mean();
+  const Vec2 md = dst.rowwise().mean();
+  const Eigen::Matrix2Xd cs = src.colwise() - ms;
+  const Eigen::Matrix2Xd cd = dst.colwise() - md;
+  const double var = cs.squaredNorm();
+  if (!(var > 1e-12 * (1.0 + ms.squaredNorm())))
+    return makeError("face: similarity fit: the model points coincide (no scale or rotation to fit)");
+
+  Similarity2 out;
+  if (fixedRoll) {
+    // Rotation given: image − md = s R (model − ms) is linear in s.
+    const Eigen::Matrix2d rot = Eigen::Rotation2Dd(*fixedRoll).toRotationMatrix();
+    out.roll = *fixedRoll;
+    out.scale = (rot * cs).cwiseProduct(cd).sum() / var;
+  } else {
+    // Umeyama 1991 in 2-D: with centred a (model) and b (image), the rotation that maximises Σ b·R a has
+    // tan(roll) = Σ (a × b) / Σ (a · b), and the scale is |(Σ a·b, Σ a×b)| / Σ |a|². No reflection can arise.
+    const double dot = cs.cwiseProduct(cd).sum();
+    const double cross = (cs.row(0).cwiseProduct(cd.row(1)) - cs.row(1).cwiseProduct(cd.row(0))).sum();
+    out.roll = std::atan2(cross, dot);
+    out.scale = std::hypot(dot, cross) / var;
+  }
+  if (!(out.scale > 0) || !std::isfinite(out.scale))
+    return makeError("face: similarity fit: the image points give no positive scale");
+  out.offset = md - out.scale * (Eigen::Rotation2Dd(out.roll) * ms);
+  double sum2 = 0;
+  for (Eigen::Index i = 0; i < n; ++i) sum2 += (out.apply(src.col(i)) - dst.col(i)).squaredNorm();
+  out.rms_px = std::sqrt(sum2 / static_cast<double>(n));
+  return out;
+}
+
+}  // namespace facelight::face
