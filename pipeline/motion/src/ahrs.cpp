@@ -65,12 +65,15 @@ Status validate(const AhrsSettings& s) {
     return bad("accelMagnitudeTolerance/magFieldTolerance/magDipTolerance_rad", "must be > 0");
   }
   if (!positive(s.magReferenceTimeConstant_s)) return bad("magReferenceTimeConstant_s", "must be > 0");
-  if (!positive(s.recoveryTriggerPeriod_s)) return bad("recoveryTriggerPeriod_s", "must be > 0");
+  if (!positive(s.recoveryTriggerPeriod_s) || !positive(s.magRecoveryTriggerPeriod_s)) {
+    return bad("recoveryTriggerPeriod_s/magRecoveryTriggerPeriod_s", "must be > 0");
+  }
   if (!nonNegative(s.startupPeriod_s) || !nonNegative(s.startupGain)) {
     return bad("startupPeriod_s/startupGain", "must be >= 0");
   }
   if (!positive(s.maxSampleInterval_s)) return bad("maxSampleInterval_s", "must be > 0");
-  if (!nonNegative(s.restThreshold_radps) || !positive(s.restTime_s) || !nonNegative(s.restBiasTimeConstant_s)) {
+  if (!nonNegative(s.restThreshold_radps) || !positive(s.restTime_s) || !nonNegative(s.restBiasTimeConstant_s) ||
+      !positive(s.restTiltTolerance_rad) || !positive(s.restFieldTolerance_rad)) {
     return bad("restThreshold_radps/restTime_s/restBiasTimeConstant_s", "out of range");
   }
   return {};
@@ -248,7 +251,7 @@ Status update(AhrsState& st, const AhrsSettings& s, const ImuSample& sample) {
                                         std::abs(dip - st.magRefDip_rad) > s.magDipTolerance_rad);
       const bool over = (s.magRejection_rad > 0 && d.magError_rad > s.magRejection_rad) || fieldOff;
       const bool recovering =
-          stepTrigger(st.magTrigger_s, d.magRecovering, over, dt, s.recoveryTriggerPeriod_s, d.magRecoveries);
+          stepTrigger(st.magTrigger_s, d.magRecovering, over, dt, s.magRecoveryTriggerPeriod_s, d.magRecoveries);
       useMag = d.initialising || !over || recovering;
       if (useMag) {
         eMag = feedback(eastMeas, eastEst);
@@ -274,10 +277,26 @@ Status update(AhrsState& st, const AhrsSettings& s, const ImuSample& sample) {
     st.gyroBias_radps -= s.biasGain * e * dt;
   }
   const Vec3 corrected = w - st.gyroBias_radps;
-  if (corrected.norm() < s.restThreshold_radps) {
-    st.restElapsed_s += dt;
-  } else {
-    st.restElapsed_s = 0;
+  {
+    const double k = std::min(1.0, dt / 0.2);
+    const bool first = st.restAccel.squaredNorm() == 0;
+    if (sample.hasAccel)
+      st.restAccel = first ? sample.accel_mps2 : Vec3(st.restAccel + k * (sample.accel_mps2 - st.restAccel));
+    if (mag != nullptr) {
+      st.restMag = st.restMag.squaredNorm() == 0 ? *mag : Vec3(st.restMag + k * (*mag - st.restMag));
+    }
+    const bool still =
+        corrected.norm() < s.restThreshold_radps &&
+        (st.restAccelRef.squaredNorm() == 0 || angleBetween(st.restAccel, st.restAccelRef) < s.restTiltTolerance_rad) &&
+        (mag == nullptr || st.restMagRef.squaredNorm() == 0 ||
+         angleBetween(st.restMag, st.restMagRef) < s.restFieldTolerance_rad);
+    if (still && st.restAccelRef.squaredNorm() != 0) {
+      st.restElapsed_s += dt;
+    } else {
+      st.restElapsed_s = 0;
+      st.restAccelRef = st.restAccel;
+      st.restMagRef = st.restMag;
+    }
   }
   d.atRest = st.restElapsed_s >= s.restTime_s;
   if (d.atRest && s.restBiasTimeConstant_s > 0 && !sample.gyroSaturated) {

@@ -38,13 +38,20 @@ struct AhrsSettings {
   double magFieldTolerance = 0.2;             ///< reject when | |m|/|m_ref| − 1 | exceeds this
   double magDipTolerance_rad = degToRad(10);  ///< reject when the dip angle moves this far from the reference
   double magReferenceTimeConstant_s = 20;     ///< how fast the field-strength/dip reference follows accepted samples
-  double recoveryTriggerPeriod_s = 5;
+  double recoveryTriggerPeriod_s = 5;         ///< acceleration recovery (Fusion's default)
+  double magRecoveryTriggerPeriod_s = 20;     ///< magnetic recovery: longer than a magnet passing by (measured in
+                                              ///< facelight-imueval: at 5 s a 6 s pass is adopted as the new field)
   double startupPeriod_s = 3;
   double startupGain = 10;
-  double maxSampleInterval_s = 0.1;          ///< a longer gap is a missing-sample fault: the filter restarts
-  double restThreshold_radps = degToRad(2);  ///< |ω − b̂| below this for restTime_s counts as at rest
-  double restTime_s = 1.0;
-  double restBiasTimeConstant_s = 2.0;  ///< at rest, b̂ follows ω with this time constant (0 disables)
+  double maxSampleInterval_s = 0.1;  ///< a longer gap is a missing-sample fault: the filter restarts
+  /// At rest: |ω − b̂| below restThreshold AND the (low-passed, τ = 0.2 s) gravity and field directions within
+  /// restTiltTolerance / restFieldTolerance of where they were when the rest began, for restTime_s. The
+  /// direction tests keep a slow real rotation (a 1°/s sway) from being learned as bias.
+  double restThreshold_radps = degToRad(2);
+  double restTiltTolerance_rad = degToRad(0.3);
+  double restFieldTolerance_rad = degToRad(0.75);
+  double restTime_s = 2.0;
+  double restBiasTimeConstant_s = 5.0;  ///< at rest, b̂ follows ω with this time constant (0 disables)
 };
 
 [[nodiscard]] Status validate(const AhrsSettings& s);
@@ -80,6 +87,10 @@ struct AhrsState {
   double accelTrigger_s = 0;
   double magTrigger_s = 0;
   double restElapsed_s = 0;
+  Vec3 restAccel{0, 0, 0};  ///< low-passed accelerometer / field, and their values when the rest began
+  Vec3 restMag{0, 0, 0};
+  Vec3 restAccelRef{0, 0, 0};
+  Vec3 restMagRef{0, 0, 0};
   double magRefNorm_uT = 0;  ///< 0: not yet known
   double magRefDip_rad = 0;
   AhrsDiagnostics diag;
