@@ -30,6 +30,8 @@ int main(int argc, char** argv) {
   app.add_option("--height", s.height)->capture_default_str();
   app.add_option("--camera-distance", s.cameraDistance_m, "metres")->capture_default_str();
   app.add_option("--camera-height", s.cameraHeight_m, "metres")->capture_default_str();
+  app.add_option("--camera-target", s.cameraTargetHeight_m, "metres: the camera looks at (0, 0, this)")
+      ->capture_default_str();
   app.add_option("--camera-azimuth", s.cameraAzimuth_deg, "degrees clockwise from north")->capture_default_str();
   app.add_flag("--lambert", lambert, "plain Lambert shading instead of transfer (comparison)");
   app.add_option("-o,--output", out, "PNG to write")->capture_default_str();

@@ -149,6 +149,8 @@ Result<std::unique_ptr<Renderer>> Renderer::create(int width, int height, const 
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+  GLint previousFbo = 0;
+  glGetIntegerv(GL_FRAMEBUFFER_BINDING, &previousFbo);
   impl->shadowFbo = detail::makeFramebuffer();
   glBindFramebuffer(GL_FRAMEBUFFER, impl->shadowFbo.get());
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, impl->shadowMap.get(), 0);
@@ -157,7 +159,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(int width, int height, const 
   glReadBuffer(GL_NONE);
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
     return makeError("renderer: the shadow-map framebuffer is incomplete");
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  glBindFramebuffer(GL_FRAMEBUFFER, static_cast<GLuint>(previousFbo));
   // Shadow-catcher quad on z = 0 (two triangles).
   const float e = static_cast<float>(o.groundExtent_m);
   const float quad[] = {-e, -e, 0, e, -e, 0, e, e, 0, -e, -e, 0, e, e, 0, -e, e, 0};
@@ -567,12 +569,17 @@ Result<std::vector<Vec3f>> Renderer::vertexSkyRadiance(ObjectId id) {
   auto tf = detail::makeTransformFeedback();
   glBindTransformFeedback(GL_TRANSFORM_FEEDBACK, tf.get());
   glBindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, out.get());
+  // Nothing is rasterised, but a draw still needs a complete framebuffer: the shadow map's is always there.
+  GLint previousFbo = 0;
+  glGetIntegerv(GL_FRAMEBUFFER_BINDING, &previousFbo);
+  glBindFramebuffer(GL_FRAMEBUFFER, I.shadowFbo.get());
   glEnable(GL_RASTERIZER_DISCARD);
   glBindVertexArray(o.vao.get());
   glBeginTransformFeedback(GL_POINTS);
   glDrawArrays(GL_POINTS, 0, static_cast<GLsizei>(o.vertexCount));
   glEndTransformFeedback();
   glDisable(GL_RASTERIZER_DISCARD);
+  glBindFramebuffer(GL_FRAMEBUFFER, static_cast<GLuint>(previousFbo));
   glBindVertexArray(0);
   glBindTransformFeedback(GL_TRANSFORM_FEEDBACK, 0);
   std::vector<Vec3f> result(o.vertexCount);

@@ -1,0 +1,359 @@
+// render/gl on llvmpipe. Oracles: the CPU twin prt::shade() (vertex shader, read back by transform feedback);
+// an independent irradiance path sh::evalIrradiance(L_world, R n) for the rotation of the lighting; OpenCV's
+// cvtColor for the YUV conversions; a lit/shadowed ground point for the shadow catcher; golden images.
+//
+// Golden images (tests/gl/golden/*.png) are made by facelight-renderdemo with the scenes below; regenerate with
+//   ./run facelight-renderdemo --model arch --width 320 --height 180 -o tests/gl/golden/arch_sun.png
+//   ./run facelight-renderdemo --model column_drum --overcast --width 320 --height 180 --camera-distance 3
+//         --camera-target 0.3 -o tests/gl/golden/column_overcast.png      (one command line)
+// Tolerance: llvmpipe is deterministic on one machine, but rasterisation rules at edges and float rounding differ
+// between LLVM versions and vector widths: at most 1% of pixels may differ by more than 8 levels, and the mean
+// absolute difference must stay below 1 level.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <opencv2/imgproc.hpp>
+
+#include "facelight/render/output.hpp"
+#include "facelight/render/procedural.hpp"
+#include "facelight/render/renderer.hpp"
+#include "facelight/render/scene_presets.hpp"
+#include "facelight/render/sh_filter.hpp"
+
+namespace fg = facelight::gl;
+namespace fo = facelight::output;
+namespace fp = facelight::prt;
+namespace fm = facelight::mesh;
+using facelight::Iso3;
+using facelight::Vec3;
+using facelight::Vec3f;
+
+namespace {
+
+class GlTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto o = fo::SurfacelessOutput::create({width_, height_, std::nullopt, true});
+    ASSERT_TRUE(o.ok()) << o.error().message;
+    out_ = std::move(o.value());
+    ASSERT_TRUE(out_->beginFrame().ok());
+    auto r = fg::Renderer::create(width_, height_);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    r_ = std::move(r.value());
+  }
+  const fo::RgbaFrame& draw() {
+    EXPECT_TRUE(out_->beginFrame().ok());
+    const auto s = r_->render(out_->drawFramebuffer());
+    EXPECT_TRUE(s.ok()) << s.error().message;
+    EXPECT_TRUE(out_->present().ok());
+    return out_->lastFrame();
+  }
+  int width_ = 160, height_ = 120;
+  std::unique_ptr<fo::SurfacelessOutput> out_;
+  std::unique_ptr<fg::Renderer> r_;
+};
+
+fp::PrtAsset bake(fm::Mesh m, fp::TransferKind kind, int band, int samples) {
+  fp::BakeSettings s;
+  s.kind = kind;
+  s.maxBand = band;
+  s.samples = samples;
+  auto t = fp::bakeTransfer(m, s);
+  EXPECT_TRUE(t.ok());
+  return {std::move(m), std::move(t.value())};
+}
+
+fg::SceneLight sunnyLight(int band) {
+  fg::SkyLightOptions o;
+  o.sunDirection = facelight::enuFromAzimuthZenith(facelight::degToRad(120), facelight::degToRad(50));
+  o.skyBand = band;
+  auto l = fg::skyLight(o);
+  EXPECT_TRUE(l.ok());
+  return *l;
+}
+
+Iso3 tiltedPose() {
+  Iso3 T = Iso3::Identity();
+  T.linear() =
+      (Eigen::AngleAxisd(0.7, Vec3::UnitZ()) * Eigen::AngleAxisd(0.3, Vec3(1, 1, 0).normalized())).toRotationMatrix();
+  T.translation() = Vec3(0.2, -0.1, 0.0);
+  return T;
+}
+
+double pixelMeanAbs(const fo::RgbaFrame& a, const fo::RgbaFrame& b, double* fractionAbove8) {
+  double sum = 0;
+  std::size_t above = 0, n = 0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+    if (i % 4 == 3) continue;
+    const int d = std::abs(int(a.pixels[i]) - int(b.pixels[i]));
+    sum += d;
+    above += d > 8;
+    ++n;
+  }
+  *fractionAbove8 = static_cast<double>(above) / static_cast<double>(n);
+  return sum / static_cast<double>(n);
+}
+
+}  // namespace
+
+TEST_F(GlTest, VertexShaderMatchesCpuTwinShadowed) {
+  const auto a = bake(fm::arch(), fp::TransferKind::Shadowed, 3, 256);
+  auto id = r_->addObject(a);
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  r_->setObjectPose(*id, tiltedPose());
+  r_->setLight(sunnyLight(3));
+  auto gpu = r_->vertexSkyRadiance(*id);
+  ASSERT_TRUE(gpu.ok()) << gpu.error().message;
+  const auto lighting = fg::lightingInObjectFrame(sunnyLight(3).sky, tiltedPose().linear(), 3);
+  double maxRel = 0, scale = 0;
+  for (std::size_t v = 0; v < a.mesh.vertexCount(); ++v)
+    scale = std::max(scale, fp::shade(a.transfer, v, lighting.channel, a.mesh.albedo).maxCoeff());
+  ASSERT_GT(scale, 0.0);
+  for (std::size_t v = 0; v < a.mesh.vertexCount(); ++v) {
+    const Vec3 cpu = fp::shade(a.transfer, v, lighting.channel, a.mesh.albedo);
+    maxRel = std::max(maxRel, (cpu - (*gpu)[v].cast<double>()).cwiseAbs().maxCoeff() / scale);
+  }
+  EXPECT_LT(maxRel, 1e-5);  // float32 dot products of 16 terms against double
+}
+
+TEST_F(GlTest, VertexShaderMatchesCpuTwinInterreflectedBand8) {
+  auto a = bake(fm::columnDrum(), fp::TransferKind::Interreflected, 8, 64);
+  auto id = r_->addObject(a);
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  r_->setLight(sunnyLight(8));
+  auto gpu = r_->vertexSkyRadiance(*id);
+  ASSERT_TRUE(gpu.ok());
+  const auto lighting = fg::lightingInObjectFrame(sunnyLight(8).sky, Eigen::Matrix3d::Identity(), 8);
+  double scale = 0, maxErr = 0;
+  for (std::size_t v = 0; v < a.mesh.vertexCount(); ++v) {
+    const Vec3 cpu = fp::shade(a.transfer, v, lighting.channel, a.mesh.albedo);
+    scale = std::max(scale, cpu.cwiseAbs().maxCoeff());
+    maxErr = std::max(maxErr, (cpu - (*gpu)[v].cast<double>()).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(maxErr, 1e-5 * scale);
+}
+
+TEST_F(GlTest, RotatedLightingEqualsIrradianceAtTheRotatedNormal) {
+  // Unshadowed transfer: L_o = (ρ/π) E_world(R n). E by sh::evalIrradiance on the WORLD coefficients (no SH
+  // rotation on this side): checks the rotation direction and the object-frame bookkeeping.
+  auto m = fm::columnDrum();
+  const auto a = bake(m, fp::TransferKind::Unshadowed, 2, 16384);
+  auto id = r_->addObject(a);
+  ASSERT_TRUE(id.ok());
+  const Iso3 T = tiltedPose();
+  r_->setObjectPose(*id, T);
+  const auto light = sunnyLight(2);
+  r_->setLight(light);
+  auto gpu = r_->vertexSkyRadiance(*id);
+  ASSERT_TRUE(gpu.ok());
+  double worst = 0, scale = 0;
+  for (std::size_t v = 0; v < a.mesh.vertexCount(); v += 7) {
+    const Vec3 nW = T.linear() * a.mesh.normals[v].cast<double>();
+    for (int c = 0; c < 3; ++c) {
+      const double want = a.mesh.albedo[c] / facelight::kPi *
+                          facelight::sh::evalIrradiance(light.sky.channel[static_cast<std::size_t>(c)], nW);
+      scale = std::max(scale, std::fabs(want));
+      worst = std::max(worst, std::fabs(want - (*gpu)[v][c]));
+    }
+  }
+  EXPECT_LT(worst, 5e-3 * scale);  // the Monte-Carlo error of the unshadowed bake at N = 16384
+}
+
+TEST_F(GlTest, BackgroundConversionsMatchOpenCv) {
+  // A 160×120 picture with a padded stride in every format; the renderer shows it 1:1.
+  cv::Mat bgr(height_, width_, CV_8UC3);
+  for (int y = 0; y < height_; ++y)
+    for (int x = 0; x < width_; ++x)
+      bgr.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(static_cast<uchar>(x * 255 / width_), static_cast<uchar>(y * 2), static_cast<uchar>((x * y) % 251));
+  auto expectMatches = [&](const cv::Mat& wantRgb, int tolerance, const char* what) {
+    const auto& f = draw();
+    int worst = 0;
+    for (int y = 0; y < height_; ++y)
+      for (int x = 0; x < width_; ++x)
+        for (int c = 0; c < 3; ++c)
+          worst = std::max(worst, std::abs(int(f.pixels[(static_cast<std::size_t>(y) * width_ + x) * 4 + c]) -
+                                           int(wantRgb.at<cv::Vec3b>(y, x)[c])));
+    EXPECT_LE(worst, tolerance) << what;
+  };
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  // BGR with a stride that is not a multiple of 3 (row-by-row upload path).
+  std::vector<std::uint8_t> padded(static_cast<std::size_t>(height_) * (width_ * 3 + 5));
+  for (int y = 0; y < height_; ++y)
+    std::memcpy(&padded[static_cast<std::size_t>(y) * (width_ * 3 + 5)], bgr.ptr(y), width_ * 3);
+  ASSERT_TRUE(r_->setBackground({padded.data(), width_, height_, static_cast<std::size_t>(width_ * 3 + 5),
+                                 facelight::PixelFormat::Bgr8})
+                  .ok());
+  expectMatches(rgb, 0, "BGR");
+  ASSERT_TRUE(r_->setBackground({rgb.data, width_, height_, rgb.step[0], facelight::PixelFormat::Rgb8}).ok());
+  expectMatches(rgb, 0, "RGB");
+  // YUYV from OpenCV's own RGB→YUV (BT.601 limited range), converted back by OpenCV as the oracle.
+  cv::Mat yuv420;
+  cv::cvtColor(bgr, yuv420, cv::COLOR_BGR2YUV_I420);
+  // NV12: Y plane then interleaved UV, stride = width + 16.
+  const int stride = width_ + 16;
+  std::vector<std::uint8_t> nv12(static_cast<std::size_t>(stride) * height_ * 3 / 2, 0);
+  for (int y = 0; y < height_; ++y) std::memcpy(&nv12[static_cast<std::size_t>(y) * stride], yuv420.ptr(y), width_);
+  const std::uint8_t* u = yuv420.ptr(height_);
+  const std::uint8_t* v = u + (width_ / 2) * (height_ / 2);
+  for (int y = 0; y < height_ / 2; ++y)
+    for (int x = 0; x < width_ / 2; ++x) {
+      nv12[static_cast<std::size_t>(stride) * height_ + static_cast<std::size_t>(y) * stride + 2 * x] =
+          u[y * (width_ / 2) + x];
+      nv12[static_cast<std::size_t>(stride) * height_ + static_cast<std::size_t>(y) * stride + 2 * x + 1] =
+          v[y * (width_ / 2) + x];
+    }
+  cv::Mat nv12Mat(height_ * 3 / 2, width_, CV_8UC1);
+  for (int y = 0; y < height_ * 3 / 2; ++y)
+    std::memcpy(nv12Mat.ptr(y), &nv12[static_cast<std::size_t>(y) * stride], width_);
+  cv::Mat want;
+  cv::cvtColor(nv12Mat, want, cv::COLOR_YUV2RGB_NV12);
+  ASSERT_TRUE(
+      r_->setBackground({nv12.data(), width_, height_, static_cast<std::size_t>(stride), facelight::PixelFormat::Nv12})
+          .ok());
+  expectMatches(want, 2, "NV12");
+  // YUYV: Y0 U Y1 V per pixel pair, from the same planes (chroma shared by the two rows of the 4:2:0 block).
+  std::vector<std::uint8_t> yuyv(static_cast<std::size_t>(height_) * width_ * 2);
+  cv::Mat yuyvMat(height_, width_, CV_8UC2, yuyv.data());
+  for (int y = 0; y < height_; ++y)
+    for (int x = 0; x < width_; x += 2) {
+      std::uint8_t* p = &yuyv[(static_cast<std::size_t>(y) * width_ + x) * 2];
+      p[0] = yuv420.ptr(y)[x];
+      p[1] = u[(y / 2) * (width_ / 2) + x / 2];
+      p[2] = yuv420.ptr(y)[x + 1];
+      p[3] = v[(y / 2) * (width_ / 2) + x / 2];
+    }
+  cv::cvtColor(yuyvMat, want, cv::COLOR_YUV2RGB_YUYV);
+  ASSERT_TRUE(r_->setBackground(
+                    {yuyv.data(), width_, height_, static_cast<std::size_t>(width_ * 2), facelight::PixelFormat::Yuyv})
+                  .ok());
+  expectMatches(want, 2, "YUYV");
+  cv::Mat gray;
+  cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+  cv::Mat gray3;
+  cv::cvtColor(gray, gray3, cv::COLOR_GRAY2RGB);
+  ASSERT_TRUE(r_->setBackground({gray.data, width_, height_, gray.step[0], facelight::PixelFormat::Gray8}).ok());
+  expectMatches(gray3, 0, "gray");
+  // An invalid view is rejected.
+  EXPECT_FALSE(r_->setBackground({nullptr, width_, height_, 0, facelight::PixelFormat::Rgb8}).ok());
+}
+
+TEST_F(GlTest, ShadowCatcherDarkensTheGroundInTheShadowOnly) {
+  // A 1×1×2 m pillar, the sun 45° up in the east: its shadow runs west along −x from x = −0.5 to x = −2.5.
+  const auto a = bake(fm::box(Vec3f(-0.5f, -0.5f, 0), Vec3f(0.5f, 0.5f, 2)), fp::TransferKind::Shadowed, 2, 256);
+  ASSERT_TRUE(r_->addObject(a).ok());
+  fg::SceneLight l;
+  l.sky = facelight::sh::CoeffsRgb::zeros(2);
+  for (int c = 0; c < 3; ++c) l.sky.channel[static_cast<std::size_t>(c)][0] = 2.0 * std::sqrt(facelight::kPi) * 0.2;
+  l.sunDirection = Vec3(1, 0, 1).normalized();
+  l.sunIrradiance = Vec3(5, 5, 5);
+  r_->setLight(l);
+  const fg::Camera cam = fg::lookAt(Vec3(-1, -7, 4), Vec3(-1, 0, 0), width_, height_, 1.2);
+  r_->setCamera(cam);
+  r_->setBackgroundColour(Vec3(0.6, 0.6, 0.6));
+  auto pixelOf = [&](const Vec3& w) {
+    const Vec3 p = cam.T_camera_world * w;
+    return Eigen::Vector2i(static_cast<int>(std::lround(cam.fx * p.x() / p.z() + cam.cx)),
+                           static_cast<int>(std::lround(cam.fy * p.y() / p.z() + cam.cy)));
+  };
+  const auto& f = draw();
+  auto value = [&](const Vec3& w) {
+    const auto px = pixelOf(w);
+    EXPECT_TRUE(px.x() >= 0 && px.x() < width_ && px.y() >= 0 && px.y() < height_);
+    return int(f.pixels[(static_cast<std::size_t>(px.y()) * width_ + px.x()) * 4 + 1]);
+  };
+  const int bg = static_cast<int>(std::lround(0.6 * 255));
+  const int shadow = value(Vec3(-1.5, 0, 0)), lit = value(Vec3(-1.5, 2.0, 0)), behindSun = value(Vec3(1.8, 0, 0));
+  EXPECT_NEAR(lit, bg, 1);
+  EXPECT_NEAR(behindSun, bg, 1);
+  // Expected darkening: E_sky / (E_sun cos45° + E_sky), E_sky = π·0.2 (constant sky, sky occlusion ignored),
+  // applied to the display-referred value as ratio^(1/2.2).
+  const double ratio = (facelight::kPi * 0.2) / (5.0 * std::sqrt(0.5) + facelight::kPi * 0.2);
+  EXPECT_NEAR(shadow, bg * std::pow(ratio, 1 / 2.2), 3);
+  // Without sun shadows the ground is the picture.
+  l.sunShadows = false;
+  r_->setLight(l);
+  const auto& g = draw();
+  const auto px = pixelOf(Vec3(-1.5, 0, 0));
+  EXPECT_NEAR(int(g.pixels[(static_cast<std::size_t>(px.y()) * width_ + px.x()) * 4 + 1]), bg, 1);
+}
+
+TEST_F(GlTest, SkipsRedrawAndReusesRotationWhileNothingChanges) {
+  const auto a = bake(fm::arch(), fp::TransferKind::Shadowed, 2, 64);
+  auto id = r_->addObject(a);
+  ASSERT_TRUE(id.ok());
+  const auto light = sunnyLight(2);
+  r_->setLight(light);
+  r_->setCamera(fg::lookAt(Vec3(0, -6, 2), Vec3(0, 0, 1), width_, height_, 1.0));
+  EXPECT_TRUE(*r_->renderIfChanged(out_->drawFramebuffer()));
+  EXPECT_FALSE(*r_->renderIfChanged(out_->drawFramebuffer()));
+  r_->setLight(light);                       // the same light: no change
+  r_->setObjectPose(*id, Iso3::Identity());  // the same pose
+  EXPECT_FALSE(*r_->renderIfChanged(out_->drawFramebuffer()));
+  EXPECT_EQ(r_->stats().framesSkipped, 2u);
+  EXPECT_EQ(r_->stats().rotationsComputed, 1u);
+  ASSERT_TRUE(r_->render(out_->drawFramebuffer()).ok());  // forced: lighting reused
+  EXPECT_EQ(r_->stats().rotationsComputed, 1u);
+  EXPECT_EQ(r_->stats().rotationsReused, 1u);
+  r_->setObjectPose(*id, tiltedPose());
+  EXPECT_TRUE(*r_->renderIfChanged(out_->drawFramebuffer()));
+  EXPECT_EQ(r_->stats().rotationsComputed, 2u);
+  r_->setMaxBand(1);  // fewer bands: a new truncation
+  EXPECT_EQ(r_->objectLighting(*id).band(), 1);
+}
+
+TEST_F(GlTest, RejectsTooHighBandAndMismatchedAssets) {
+  auto a = bake(fm::box(Vec3f(0, 0, 0), Vec3f(1, 1, 1)), fp::TransferKind::Shadowed, 9, 16);
+  auto r = r_->addObject(a);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("band 9"), std::string::npos);
+  auto b = bake(fm::box(Vec3f(0, 0, 0), Vec3f(1, 1, 1)), fp::TransferKind::Shadowed, 2, 16);
+  b.transfer.coeffs.pop_back();
+  EXPECT_FALSE(r_->addObject(b).ok());
+}
+
+namespace {
+void expectGolden(const fg::DemoScene& s, const std::string& file) {
+  const auto path = std::filesystem::path(FACELIGHT_SOURCE_DIR) / "tests/gl/golden" / file;
+  auto golden = fo::readPng(path);
+  ASSERT_TRUE(golden.ok()) << golden.error().message << " — a missing golden image is a failure; see the header of "
+                           << "tests/gl/gl_test.cpp for the command that makes it";
+  auto asset = fg::demoAsset(s);
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  auto frame = fg::renderDemo(s, *asset);
+  ASSERT_TRUE(frame.ok()) << frame.error().message;
+  ASSERT_EQ(frame->width, golden->width);
+  ASSERT_EQ(frame->height, golden->height);
+  double above = 0;
+  const double mean = pixelMeanAbs(*frame, *golden, &above);
+  EXPECT_LT(mean, 1.0) << file;
+  EXPECT_LT(above, 0.01) << file;
+  if (mean >= 1.0 || above >= 0.01) {
+    const auto failed = std::filesystem::temp_directory_path() / ("failed_" + file);
+    (void)fo::writePng(*frame, failed);
+    ADD_FAILURE() << "rendered frame written to " << failed;
+  }
+}
+}  // namespace
+
+TEST(GlGolden, ArchUnderTheSun) {
+  fg::DemoScene s;
+  s.model = "arch";
+  s.width = 320;
+  s.height = 180;
+  expectGolden(s, "arch_sun.png");
+}
+
+TEST(GlGolden, ColumnDrumOvercast) {
+  fg::DemoScene s;
+  s.model = "column_drum";
+  s.overcast = true;
+  s.width = 320;
+  s.height = 180;
+  s.cameraDistance_m = 3;
+  s.cameraTargetHeight_m = 0.3;
+  expectGolden(s, "column_overcast.png");
+}
