@@ -26,8 +26,8 @@
 namespace facelight::tracking {
 
 struct PoseFilterSettings {
-  double angularAccelNoise = 4.0;  ///< q for rotation, (rad/s^2)^2 / Hz: how hard the hand may turn the unit
-  double linearAccelNoise = 1.0;   ///< q for translation, (m/s^2)^2 / Hz
+  double angularAccelNoise = 0.5;  ///< q for rotation, (rad/s^2)^2 / Hz: how hard the hand may turn the unit
+  double linearAccelNoise = 0.05;  ///< q for translation, (m/s^2)^2 / Hz
   double gateChi2 = 22.46;         ///< chi^2(6 dof) at 0.999
   int resetAfterRejects = 3;
   Duration maxGap = std::chrono::milliseconds(500);
