@@ -48,6 +48,19 @@ int printPosition(const SpaInput& in, SolarAlgorithm algorithm, bool all) {
                 r->deltaPrime_deg, r->alphaPrime_deg, r->hPrime_deg, r->equationOfTime_min);
     std::printf("earth_sun_distance_au=%.9f enu=%.9f,%.9f,%.9f\n", r->r_au, sun.directionEnu.x(), sun.directionEnu.y(),
                 sun.directionEnu.z());
+    Result<SunTimes> times = computeSunTimes(in, 0.0);
+    if (times) {
+      auto hhmmss = [](const std::optional<double>& h) {
+        if (!h) return std::string("none");
+        const int s = static_cast<int>(*h * 3600.0);
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%02d:%02d:%02dZ", s / 3600, (s / 60) % 60, s % 60);
+        return std::string(buf);
+      };
+      std::printf("sunrise=%s transit=%s sunset=%s%s\n", hhmmss(times->sunrise_h).c_str(),
+                  hhmmss(times->transit_h).c_str(), hhmmss(times->sunset_h).c_str(),
+                  times->polarDay ? " polar_day=1" : (times->polarNight ? " polar_night=1" : ""));
+    }
   }
   return 0;
 }

@@ -41,6 +41,7 @@ class SpaReference : public ::testing::Test {
     std::string line;
     std::string section;
     const std::regex assign(R"(([A-Za-z_][A-Za-z0-9_]*)\s*=\s*(-?[0-9][0-9.]*(?:[eE][-+]?[0-9]+)?))");
+    const std::regex clock(R"(^\s*(Sunrise|Sunset):\s+(\d\d):(\d\d):(\d\d) Local Time)");
     const std::regex colon(R"(^\s*([A-Za-z][A-Za-z ]*?):\s+(-?[0-9][0-9.]*(?:[eE][-+]?[0-9]+)?)(\s|$))");
     while (std::getline(f, line)) {
       if (line.rfind("INPUTS", 0) == 0) section = "in";
@@ -53,6 +54,8 @@ class SpaReference : public ::testing::Test {
       } else if (section == "out") {
         std::smatch m;
         if (std::regex_search(line, m, colon)) out_[m[1]] = parsePrinted(m[2]);
+        if (std::regex_search(line, m, clock))
+          clock_[m[1]] = std::stoi(m[2]) * 3600 + std::stoi(m[3]) * 60 + std::stoi(m[4]);
       }
       if (line.find("equation of time") != std::string::npos) {
         std::smatch m;
@@ -85,11 +88,16 @@ class SpaReference : public ::testing::Test {
     Result<SpaResult> r = computeSpa(in);
     ASSERT_TRUE(r.ok()) << r.error().message;
     r_ = *r;
+    Result<SunTimes> times = computeSunTimes(in, tz);
+    ASSERT_TRUE(times.ok()) << times.error().message;
+    times_ = *times;
   }
 
   std::map<std::string, Printed> inputs_, mid_, out_;
+  std::map<std::string, int> clock_;  ///< Sunrise/Sunset, local seconds of day as printed (truncated)
   Printed eot_{};
   SpaResult r_;
+  SunTimes times_;
 };
 
 // Each value must match to the bound we claim (1e-5° or better for angles), or to half a unit of its last printed
@@ -172,6 +180,19 @@ TEST_F(SpaReference, ExpectedOutputBlock) {
     expectPrinted(name.c_str(), it->second.first, ref, it->second.second);
   }
   EXPECT_EQ(out_.size(), ours.size());
+}
+
+TEST_F(SpaReference, SunriseAndSunset) {
+  // spa_tester prints whole seconds by truncation, so our time must fall in [printed, printed + 1 s).
+  ASSERT_EQ(clock_.size(), 2u) << "the reference lists Sunrise and Sunset";
+  ASSERT_TRUE(times_.sunrise_h && times_.sunset_h);
+  for (const auto& [name, printed] : clock_) {
+    const double ours_s = 3600.0 * (name == "Sunrise" ? *times_.sunrise_h : *times_.sunset_h);
+    EXPECT_GE(ours_s, printed - 1e-6) << name;
+    EXPECT_LT(ours_s, printed + 1.0) << name;
+  }
+  EXPECT_FALSE(times_.polarDay);
+  EXPECT_FALSE(times_.polarNight);
 }
 
 }  // namespace

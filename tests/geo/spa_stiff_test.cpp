@@ -151,6 +151,85 @@ TEST(SpaStiff, PolarNightHasNoSunAndNoRefraction) {
   EXPECT_NEAR(atMax.e0_deg, 90.0 - lat + atMax.deltaPrime_deg, 1e-3);
 }
 
+TEST(SunTimes, RiseAndSetAreWhereTheGeometricElevationIsMinus0833) {
+  // Independent check of Appendix A.2's interpolation: evaluate the full SPA at the returned instants; the
+  // geometric elevation there must be h0' = −0.8333° (to 0.005°, a second or two of time), and at transit the
+  // sun must be on the meridian (H′ = 0) at the reported elevation.
+  struct Site {
+    double lat, lon, tz;
+    CivilTime day;
+  };
+  const Site sites[] = {{39.742476, -105.1786, -7, {2003, 10, 17, 0, 0, 0}},
+                        {-33.9, 18.4, 2, {2026, 6, 21, 0, 0, 0}},
+                        {64.1, -21.9, 0, {2026, 3, 20, 0, 0, 0}},
+                        {1.3, 103.8, 8, {2024, 2, 29, 0, 0, 0}},
+                        {-17.7, 178.0, 12, {2026, 12, 31, 0, 0, 0}}};
+  for (const auto& s : sites) {
+    SpaInput in = site(s.lat, s.lon, s.day);
+    Result<SunTimes> t = computeSunTimes(in, s.tz);
+    ASSERT_TRUE(t.ok()) << t.error().message;
+    ASSERT_TRUE(t->sunrise_h && t->sunset_h);
+    for (const auto& [which, hours] :
+         {std::pair{"rise", *t->sunrise_h}, std::pair{"set", *t->sunset_h}, std::pair{"transit", t->transit_h}}) {
+      // Local hours back to a UTC instant on the same UT date as the algorithm's 0 h UT.
+      const double utcHours = hours - s.tz;
+      SpaInput at = in;
+      Result<double> jd = julianDay(s.day);
+      ASSERT_TRUE(jd.ok());
+      const double jd0 = *jd;
+      // Find the instant within ±1 day of 0 h UT whose local time is `hours` and which is closest to the event:
+      // the algorithm reports the event of the UT date, possibly before 0 h UT or after 24 h UT in local terms.
+      double best = 1e9;
+      SpaResult atBest;
+      for (int dayShift = -1; dayShift <= 1; ++dayShift) {
+        const double jdEvent = jd0 + (utcHours + 24.0 * dayShift) / 24.0;
+        // Convert the JD to a civil UTC time (Meeus ch. 7, Gregorian).
+        const double z = std::floor(jdEvent + 0.5);
+        const double f = jdEvent + 0.5 - z;
+        const double alpha = std::floor((z - 1867216.25) / 36524.25);
+        const double a = z + 1 + alpha - std::floor(alpha / 4);
+        const double b = a + 1524;
+        const double c = std::floor((b - 122.1) / 365.25);
+        const double d = std::floor(365.25 * c);
+        const double e = std::floor((b - d) / 30.6001);
+        const double dayFrac = b - d - std::floor(30.6001 * e) + f;
+        at.utc.month = static_cast<int>(e < 14 ? e - 1 : e - 13);
+        at.utc.year = static_cast<int>(at.utc.month > 2 ? c - 4716 : c - 4715);
+        at.utc.day = static_cast<int>(std::floor(dayFrac));
+        const double secs = (dayFrac - at.utc.day) * 86400.0;
+        at.utc.hour = static_cast<int>(secs / 3600);
+        at.utc.minute = static_cast<int>((secs - at.utc.hour * 3600) / 60);
+        at.utc.second = secs - at.utc.hour * 3600 - at.utc.minute * 60;
+        const SpaResult r = spa(at);
+        const double err = std::string(which) == "transit" ? std::abs(std::remainder(r.hPrime_deg, 360.0))
+                                                           : std::abs(r.e0_deg + 0.8333);
+        if (err < best) {
+          best = err;
+          atBest = r;
+        }
+      }
+      EXPECT_LT(best, 0.005) << s.lat << " " << which;
+      if (std::string(which) == "transit") {
+        EXPECT_NEAR(atBest.e0_deg, t->transitElevation_deg, 0.01) << s.lat;
+      }
+    }
+  }
+}
+
+TEST(SunTimes, PolarDayAndNight) {
+  Result<SunTimes> june = computeSunTimes(site(78.22, 15.65, CivilTime{2026, 6, 21, 0, 0, 0}), 2);
+  ASSERT_TRUE(june.ok());
+  EXPECT_TRUE(june->polarDay);
+  EXPECT_FALSE(june->sunrise_h.has_value());
+  EXPECT_GT(june->transitElevation_deg, 30);
+  Result<SunTimes> december = computeSunTimes(site(78.22, 15.65, CivilTime{2026, 12, 21, 0, 0, 0}), 1);
+  ASSERT_TRUE(december.ok());
+  EXPECT_TRUE(december->polarNight);
+  EXPECT_FALSE(december->sunset_h.has_value());
+  EXPECT_LT(december->transitElevation_deg, -10);
+  EXPECT_FALSE(computeSunTimes(site(10, 10, CivilTime{2026, 1, 1, 0, 0, 0}), 25).ok());
+}
+
 TEST(SpaStiff, RefractionAtAndBelowTheHorizon) {
   // Eq. 42 by hand: at e0 = 0, P = 1010 mbar, T = 10 °C, Δe = 1.02 / (60 tan(10.3/5.11 °)) = 0.4830321230741662°.
   EXPECT_NEAR(spaRefractionCorrection_deg(0.0, 1010, 10, 0.5667), 0.4830321230741662, 1e-12);

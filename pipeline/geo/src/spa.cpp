@@ -85,13 +85,13 @@ Status validateSpaInput(const SpaInput& in) {
   return {};
 }
 
-Result<SpaResult> computeSpa(const SpaInput& in) {
-  if (Status s = validateSpaInput(in); !s) return s.error();
+namespace {
+
+// Every step of §3 from a UT1 Julian day; inputs already validated.
+SpaResult computeFromJd(double jdUt1, const SpaInput& in) {
   SpaResult r;
-  // 3.1 Julian day (eq. 4 with UT1 = UTC + ΔUT1), ephemeris day/century/millennium (eqs. 5–7).
-  Result<double> jdUtc = julianDay(in.utc);
-  if (!jdUtc) return jdUtc.error();
-  r.jd = *jdUtc + in.deltaUt1_s / 86400.0;
+  // 3.1 ephemeris day/century/millennium (eqs. 5–7).
+  r.jd = jdUt1;
   r.jde = r.jd + in.deltaT_s / 86400.0;
   r.jc = (r.jd - 2451545.0) / 36525.0;
   r.jce = (r.jde - 2451545.0) / 36525.0;
@@ -204,6 +204,94 @@ Result<SpaResult> computeSpa(const SpaInput& in) {
   if (eot < -20.0) eot += 1440.0;
   r.equationOfTime_min = eot;
   return r;
+}
+
+}  // namespace
+
+Result<SpaResult> computeSpa(const SpaInput& in) {
+  if (Status s = validateSpaInput(in); !s) return s.error();
+  // 3.1 Julian day (eq. 4) on the UT1 scale: UT1 = UTC + ΔUT1.
+  Result<double> jdUtc = julianDay(in.utc);
+  if (!jdUtc) return jdUtc.error();
+  return computeFromJd(*jdUtc + in.deltaUt1_s / 86400.0, in);
+}
+
+Result<SunTimes> computeSunTimes(const SpaInput& in, double timezone_h) {
+  if (Status s = validateSpaInput(in); !s) return s.error();
+  if (!std::isfinite(timezone_h) || std::abs(timezone_h) > 18)
+    return rangeError("timezone_h", timezone_h, "[-18, 18] hours");
+  // Report Appendix A.2. All fractions of a day are relative to 0 h UT of in.utc's date.
+  CivilTime day0 = in.utc;
+  day0.hour = 0;
+  day0.minute = 0;
+  day0.second = 0;
+  Result<double> jd0 = julianDay(day0);
+  if (!jd0) return jd0.error();
+  // A.2.1: apparent sidereal time at Greenwich at 0 UT; A.2.2: α, δ at 0 TT of the day before, the day and the
+  // day after (a JD on the UT scale that is 0 h TT: subtract ΔT).
+  const double nu = computeFromJd(*jd0, in).nu_deg;
+  double alpha[3];
+  double delta[3];
+  for (int i = 0; i < 3; ++i) {
+    const SpaResult r = computeFromJd(*jd0 + (i - 1) - in.deltaT_s / 86400.0, in);
+    alpha[i] = r.alpha_deg;
+    delta[i] = r.delta_deg;
+  }
+  const double sigma = in.longitude_deg;
+  const double phi = rad(in.latitude_deg);
+  constexpr double kH0Prime = -0.8333;  // sun's radius + standard refraction at the horizon
+  SunTimes out;
+  // A.2.3: approximate transit time m0 (fraction of day).
+  const double m0 = (alpha[1] - sigma - nu) / 360.0;
+  // A.2.4: local hour angle at sunrise/sunset H0; |argument| > 1 means no rise or set that day.
+  const double arg =
+      (std::sin(rad(kH0Prime)) - std::sin(phi) * std::sin(rad(delta[1]))) / (std::cos(phi) * std::cos(rad(delta[1])));
+  out.polarNight = arg > 1.0;
+  out.polarDay = arg < -1.0;
+  const double h0 = out.polarNight || out.polarDay ? 0.0 : std::fmod(deg(std::acos(arg)), 180.0);
+  auto limit01 = [](double v) { return v - std::floor(v); };
+  // A.2.5–A.2.6: fractions of day, limited to [0, 1), and their sidereal times.
+  const double m[3] = {limit01(m0), limit01(m0 - h0 / 360.0), limit01(m0 + h0 / 360.0)};
+  double a = alpha[1] - alpha[0];
+  double b = alpha[2] - alpha[1];
+  double ap = delta[1] - delta[0];
+  double bp = delta[2] - delta[1];
+  // A.2.8: differences across the 0/360 wrap are reduced to [0, 1) as the report prescribes.
+  if (std::abs(a) >= 2) a = limit01(a);
+  if (std::abs(b) >= 2) b = limit01(b);
+  if (std::abs(ap) >= 2) ap = limit01(ap);
+  if (std::abs(bp) >= 2) bp = limit01(bp);
+  const double c = b - a;
+  const double cp = bp - ap;
+  double hPrime[3];
+  double h[3];
+  double deltaPrime[3];
+  for (int i = 0; i < 3; ++i) {
+    const double nuI = nu + 360.985647 * m[i];      // A.2.7
+    const double n = m[i] + in.deltaT_s / 86400.0;  // A.2.8
+    const double alphaPrime = alpha[1] + n * (a + b + c * n) / 2.0;
+    deltaPrime[i] = delta[1] + n * (ap + bp + cp * n) / 2.0;
+    double hp = std::fmod(nuI + sigma - alphaPrime, 360.0);  // A.2.9, limited to [−180, 180]
+    if (hp > 180) hp -= 360;
+    if (hp < -180) hp += 360;
+    hPrime[i] = hp;
+    h[i] = deg(std::asin(std::sin(phi) * std::sin(rad(deltaPrime[i])) +
+                         std::cos(phi) * std::cos(rad(deltaPrime[i])) * std::cos(rad(hp))));  // A.2.10
+  }
+  auto toLocalHours = [&](double dayFraction) { return 24.0 * limit01(dayFraction + timezone_h / 24.0); };
+  const double transit = m[0] - hPrime[0] / 360.0;  // A.2.11
+  out.transit_h = toLocalHours(transit);
+  out.transitElevation_deg = h[0];
+  if (!out.polarDay && !out.polarNight) {
+    // A.2.12–A.2.13: one Newton step on the elevation from the interpolated positions.
+    const double rise =
+        m[1] + (h[1] - kH0Prime) / (360.0 * std::cos(rad(deltaPrime[1])) * std::cos(phi) * std::sin(rad(hPrime[1])));
+    const double set =
+        m[2] + (h[2] - kH0Prime) / (360.0 * std::cos(rad(deltaPrime[2])) * std::cos(phi) * std::sin(rad(hPrime[2])));
+    out.sunrise_h = toLocalHours(rise);
+    out.sunset_h = toLocalHours(set);
+  }
+  return out;
 }
 
 }  // namespace facelight::geo

@@ -70,6 +70,19 @@ struct SpaResult {
 /// Full SPA evaluation (report §3). Pure, allocation-free after validation.
 [[nodiscard]] Result<SpaResult> computeSpa(const SpaInput& in);
 
+/// Sun transit, sunrise and sunset of in.utc's date (Appendix A.2; the time of day in in.utc is ignored), as
+/// local hours in [0, 24) for the given time zone (hours east of UTC, e.g. −7 for MST). Sunrise/sunset are the
+/// instants the apparent upper limb touches the horizon (h0′ = −0.8333°). Polar day/night leave them empty.
+struct SunTimes {
+  double transit_h = 0;
+  double transitElevation_deg = 0;  ///< geometric elevation at transit
+  std::optional<double> sunrise_h;
+  std::optional<double> sunset_h;
+  bool polarDay = false;    ///< the sun does not set that day (midnight sun)
+  bool polarNight = false;  ///< the sun does not rise that day
+};
+[[nodiscard]] Result<SunTimes> computeSunTimes(const SpaInput& in, double timezone_h);
+
 /// Eq. 42 on its own: the refraction correction Δe in degrees for topocentric elevation e0 (no refraction),
 /// applied only while the sun's upper limb can be above the horizon, e0 ≥ −(0.26667° + atmosRefract).
 [[nodiscard]] double spaRefractionCorrection_deg(double e0_deg, double pressure_mbar, double temperature_C,
