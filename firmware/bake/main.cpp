@@ -1,4 +1,5 @@
 // facelight-bake MODEL --bands N --samples S -o OUT.flprt
+// facelight-bake report [--model arch] [--out-dir docs/reports]   (report.cpp)
 //   MODEL: a glTF / OBJ / PLY file (assimp), or a procedural site model: column_drum, arch, wall_stretch.
 // Splits each pass over vertex ranges across threads (the result does not depend on the split: tests/prt) and
 // draws a progress bar on stderr.
@@ -14,6 +15,7 @@
 #include "facelight/render/prt_asset.hpp"
 #include "facelight/render/scene_presets.hpp"
 #include "facelight/render/transfer.hpp"
+#include "report.hpp"
 
 namespace {
 
@@ -39,7 +41,7 @@ int main(int argc, char** argv) {
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   bool yUp = true;
   CLI::App app{"Bake per-vertex SH transfer (PRT) of a model into a .flprt asset"};
-  app.add_option("model", model, "glTF/OBJ/PLY file, or column_drum | arch | wall_stretch")->required();
+  app.add_option("model", model, "glTF/OBJ/PLY file, or column_drum | arch | wall_stretch");
   app.add_option("--bands", s.maxBand, "highest SH band L ((L+1)^2 coefficients)")->capture_default_str();
   app.add_option("--samples", s.samples, "directions per vertex (rounded down to a square)")->capture_default_str();
   app.add_option("--kind", kind, "unshadowed | shadowed | interreflected")->capture_default_str();
@@ -50,8 +52,20 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "worker threads")->capture_default_str();
   app.add_option("--backend", backend, "best | embree | brute-force")->capture_default_str();
   app.add_option("--y-up", yUp, "the file is y-up (glTF, most OBJ): rotate to z-up")->capture_default_str();
-  app.add_option("-o,--output", out, "the .flprt asset to write")->required();
+  app.add_option("-o,--output", out, "the .flprt asset to write");
+  facelight::bake::ReportOptions ro;
+  CLI::App* report = app.add_subcommand("report", "transfer error of SH order 1..8 vs brute force, bake/frame time");
+  report->add_option("--model", ro.model, "column_drum | arch | wall_stretch")->capture_default_str();
+  report->add_option("--reference-samples", ro.referenceSamples)->capture_default_str();
+  report->add_option("--bake-samples", ro.bakeSamples)->capture_default_str();
+  report->add_option("--frames", ro.frames)->capture_default_str();
+  report->add_option("--out-dir", ro.outDir, "where the .md, .csv and .png go")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  if (report->parsed()) return facelight::bake::runReport(ro);
+  if (model.empty() || out.empty()) {
+    std::fprintf(stderr, "facelight-bake: MODEL and -o OUT are required (or use the 'report' subcommand)\n");
+    return 2;
+  }
 
   auto k = prt::transferKindFromString(kind);
   if (!k) {
