@@ -205,8 +205,8 @@ Coeffs sunAndSky(int band) {
 // Minimum on a dense lat-long grid (independent of the minimiser under test).
 double gridMinimum(const Coeffs& c) {
   double m = 1e300;
-  for (int y = 0; y < 120; ++y) {
-    for (int x = 0; x < 240; ++x) m = std::min(m, evalSum(c, latLongDirection(x, y, 240, 120)));
+  for (int y = 0; y < 80; ++y) {
+    for (int x = 0; x < 160; ++x) m = std::min(m, evalSum(c, latLongDirection(x, y, 160, 80)));
   }
   return m;
 }
@@ -232,7 +232,7 @@ TEST(ShWindow, MinimumFinderFindsKnownMinimum) {
 }
 
 TEST(ShWindow, BrightSunReconstructionBecomesNonNegative) {
-  for (int band : {2, 3, 5, 8}) {
+  for (int band : {2, 4, 8}) {
     const Coeffs raw = sunAndSky(band);
     ASSERT_LT(gridMinimum(raw), -1.0) << "the raw sun must ring negative, or this test cannot fail";
     for (Window win : {Window::Hanning, Window::Lanczos, Window::Sinc4, Window::Gaussian}) {

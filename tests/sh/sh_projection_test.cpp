@@ -142,11 +142,14 @@ TEST(ShProjection, ProbeRoundTripAndIrradianceAgainstBruteForce) {
     EXPECT_EQ(proj->nonFiniteTexels, 0);
     // Round trip: render the band-8 reconstruction into a map of the same size and project again.
     std::vector<float> rec(pix.size());
+    std::vector<double> basis(81);
     for (int y = 0; y < h; ++y) {
       for (int x = 0; x < w; ++x) {
-        const Vec3 d = latLongDirection(x, y, w, h);
-        for (int k = 0; k < 3; ++k) {
-          rec[static_cast<std::size_t>(3 * (y * w + x) + k)] = static_cast<float>(evalSum(proj->coeffs.channel[k], d));
+        evalBasis(latLongDirection(x, y, w, h), 8, basis);
+        for (std::size_t k = 0; k < 3; ++k) {
+          double v = 0;
+          for (std::size_t i = 0; i < basis.size(); ++i) v += proj->coeffs.channel[k][i] * basis[i];
+          rec[static_cast<std::size_t>(3 * (y * w + x)) + k] = static_cast<float>(v);
         }
       }
     }

@@ -15,6 +15,10 @@
 #include "facelight/render/tonemap.hpp"
 #include "facelight/render/tonemap_glsl.hpp"
 
+// Mesa/LLVM, loaded by EGL, leaves two 56-byte allocations made through libubsan at exit: not ours, and not
+// fixable here. LeakSanitizer reads this hook in the sanitizer build (it is inert elsewhere).
+extern "C" const char* __lsan_default_suppressions() { return "leak:libubsan.so\n"; }
+
 namespace facelight::tonemap {
 namespace {
 

@@ -149,14 +149,14 @@ Result<double> nonNegativeWindowWidth(std::span<const double> coeffs, Window win
     Coeffs c(coeffs.begin(), coeffs.end());
     applyBandWeights(c, windowWeights(window, band, w));
     if (irradiance) convolveIrradiance(c);
-    return minimumOnSphere(c).value;
+    return minimumOnSphere(c, 1024).value;
   };
   // Tolerance: rounding of a non-negative reconstruction can give −1e-16 × DC.
   const double tol = 1e-12 * std::abs(coeffs[0]);
   double hi = 4.0 * (band + 1);
   if (minimumAt(hi) >= -tol) return hi;
-  double lo = 1e-3;  // every family keeps only the DC term here: non-negative because c_00 >= 0
-  for (int i = 0; i < 30; ++i) {
+  double lo = 1e-3;               // every family keeps only the DC term here: non-negative because c_00 >= 0
+  for (int i = 0; i < 24; ++i) {  // width to 4(L+1)/2^24
     const double mid = 0.5 * (lo + hi);
     if (minimumAt(mid) >= -tol) {
       lo = mid;

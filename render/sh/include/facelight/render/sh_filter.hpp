@@ -40,11 +40,11 @@ struct SphereMinimum {
 };
 [[nodiscard]] SphereMinimum minimumOnSphere(std::span<const double> coeffs, int gridPoints = 2048);
 
-/// The width w of `window` (bisection, 30 steps) that makes the reconstruction non-negative everywhere while
-/// blurring least; Filament's auto window generalised to any band count by the numeric minimum above.
-/// `irradiance` tests the reconstruction after convolveIrradiance (what a diffuse surface shows). Returns the
-/// largest checked width, w = 4(L+1), when the unwindowed result is already non-negative. Errors: a negative DC
-/// term (no window can make a negative mean non-negative), non-finite input, Window::None.
+/// The width w of `window` (bisection, 24 steps, 1024-point grid + refinement) that makes the reconstruction
+/// non-negative everywhere while blurring least; Filament's auto window generalised to any band count by the numeric
+/// minimum above. `irradiance` tests the reconstruction after convolveIrradiance (what a diffuse surface shows).
+/// Returns the largest checked width, w = 4(L+1), when the unwindowed result is already non-negative. Errors: a
+/// negative DC term (no window can make a negative mean non-negative), non-finite input, Window::None.
 [[nodiscard]] Result<double> nonNegativeWindowWidth(std::span<const double> coeffs, Window window, bool irradiance);
 /// Windows each channel of c with its own non-negative width (returns the smallest width used).
 [[nodiscard]] Result<double> windowNonNegative(CoeffsRgb& c, Window window, bool irradiance);
