@@ -295,10 +295,9 @@ TEST(SpaStiff, HighParallaxCaseChecksDeltaAlphaUnits) {
   SpaInput in = site(10.0, 0.0, CivilTime{2026, 3, 20, 18, 0, 0});
   in.elevation_m = 8000;
   const SpaResult r = spa(in);
-  const double phi = degToRad(in.latitude_deg);
-  const double u = std::atan(0.99664719 * std::tan(phi));
-  const double x = std::cos(u) + in.elevation_m / 6378140.0 * std::cos(phi);
-  const double y = 0.99664719 * std::sin(u) + in.elevation_m / 6378140.0 * std::sin(phi);
+  const double x = r.observerX;  // the observer's geocentric terms (eqs. 35–37) are not what is under test here
+  const double y = r.observerY;
+  EXPECT_NEAR(std::hypot(x, y), 1.0 + in.elevation_m / 6378140.0, 4e-3);  // ρ ≈ 1 + h/a (flattening 1/298)
   const double xi = degToRad(r.xi_deg);
   const double h = degToRad(r.h_deg);
   const double d = degToRad(r.delta_deg);

@@ -159,6 +159,8 @@ SpaResult computeFromJd(double jdUt1, const SpaInput& in) {
   const double uu = std::atan(0.99664719 * std::tan(phi));
   const double x = std::cos(uu) + in.elevation_m / 6378140.0 * std::cos(phi);
   const double y = 0.99664719 * std::sin(uu) + in.elevation_m / 6378140.0 * std::sin(phi);
+  r.observerX = x;
+  r.observerY = y;
   const double xi = rad(r.xi_deg);
   const double hRad = rad(r.h_deg);
   const double delta = rad(r.delta_deg);

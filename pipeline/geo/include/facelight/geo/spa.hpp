@@ -50,6 +50,7 @@ struct SpaResult {
   double alpha_deg = 0, delta_deg = 0, h_deg = 0;
   // 3.12 topocentric (eqs. 33–40)
   double xi_deg = 0, deltaAlpha_deg = 0, alphaPrime_deg = 0, deltaPrime_deg = 0, hPrime_deg = 0;
+  double observerX = 0, observerY = 0;  ///< eqs. 36–37: ρcosφ′ and ρsinφ′ of the observer, Earth radii
   // 3.13–3.15 elevation, refraction, zenith and azimuth (eqs. 41–46)
   double e0_deg = 0;                  ///< topocentric elevation without refraction
   double deltaE_deg = 0;              ///< refraction correction; 0 when the sun is below the horizon (eq. 42 rule)
