@@ -135,6 +135,71 @@ TEST(SunFusion, SunAtTheZenithAndNonFiniteFace) {
   EXPECT_TRUE(std::isfinite(o.mahalanobis2));
 }
 
+TEST(SunFusion, EndToEndCompassErrorAtTheReferenceSite) {
+  // The SPA reference instant at Golden, CO. The user faces south-west, device upright. The face estimator sees
+  // the true sun (expressed in the front camera through the TRUE orientation); the AHRS heading is 8° off.
+  SpaInput site;
+  site.utc = CivilTime{2003, 10, 17, 19, 30, 30};
+  site.latitude_deg = 39.742476;
+  site.longitude_deg = -105.1786;
+  site.elevation_m = 1830.14;
+  site.pressure_mbar = 820;
+  site.temperature_C = 11;
+  site.deltaT_s = 67;
+  Result<SunPosition> sun = solarPosition(site, SolarAlgorithm::Spa);
+  ASSERT_TRUE(sun.ok());
+  Iso3 front = Iso3::Identity();
+  front.linear() = Vec3(-1, -1, 1).asDiagonal();
+  Iso3 back = Iso3::Identity();
+  back.linear() = Vec3(1, -1, -1).asDiagonal();
+  // Upright facing azimuth 225°: back camera (−z_device) towards 225°, y_device up.
+  const double facing = degToRad(225);
+  Mat3 r;
+  r.col(1) = Vec3(0, 0, 1);
+  r.col(2) = -Vec3(std::sin(facing), std::cos(facing), 0);
+  r.col(0) = r.col(1).cross(r.col(2));
+  const Quat truth(r);
+  const double compassError = degToRad(8);  // the AHRS believes the device is turned 8° further clockwise
+  const Quat believed = Quat(Eigen::AngleAxisd(-compassError, Vec3::UnitZ())) * truth;
+  Result<FrameChain> trueChain = FrameChain::create(front, back, DeviceOrientation{truth, Mat3::Zero()});
+  Result<FrameChain> believedChain =
+      FrameChain::create(front, back, DeviceOrientation{believed, orientationCovariance(degToRad(1), degToRad(5))});
+  ASSERT_TRUE(trueChain.ok() && believedChain.ok());
+  LightEstimate est;
+  est.valid = true;
+  DirectionalLight light;
+  light.direction = trueChain->R_world_front().transpose() * sun->directionEnu;
+  light.spread = degToRad(3);
+  light.confidence = 0.85;
+  est.lights = {light};
+  Result<SunFusionResult> fused = fuseEstimateWithSite(est, *believedChain, site, SolarAlgorithm::Spa);
+  ASSERT_TRUE(fused.ok()) << fused.error().message;
+  EXPECT_EQ(fused->verdict, SunVerdict::Agrees) << fused->reason;
+  // A device believed turned 8° clockwise shows the sun 8° further clockwise too.
+  EXPECT_NEAR(radToDeg(fused->headingOffset), 8.0, 1e-6);
+  // Correcting the believed orientation by the offset recovers the true one.
+  const Quat corrected = headingCorrection(fused->headingOffset) * believed;
+  EXPECT_NEAR(std::abs(corrected.dot(truth)), 1.0, 1e-12);
+  // The fast algorithm gives the same answer to its accuracy, and at night the verdict is night.
+  Result<SunFusionResult> fast = fuseEstimateWithSite(est, *believedChain, site, SolarAlgorithm::Fast);
+  ASSERT_TRUE(fast.ok());
+  EXPECT_NEAR(radToDeg(fast->headingOffset), 8.0, 0.02);
+  SpaInput night = site;
+  night.utc.hour = 5;  // 22:30 local
+  Result<SunFusionResult> dark = fuseEstimateWithSite(est, *believedChain, night);
+  ASSERT_TRUE(dark.ok());
+  EXPECT_EQ(dark->verdict, SunVerdict::Night);
+  // No lights in the estimate by day: overcast.
+  est.lights.clear();
+  Result<SunFusionResult> none = fuseEstimateWithSite(est, *believedChain, site);
+  ASSERT_TRUE(none.ok());
+  EXPECT_EQ(none->verdict, SunVerdict::Overcast);
+  // Invalid site input is an error, not a verdict.
+  SpaInput bad = site;
+  bad.latitude_deg = 95;
+  EXPECT_FALSE(fuseEstimateWithSite(est, *believedChain, bad).ok());
+}
+
 TEST(HeadingOffsetEstimator, CircularWeightedMeanWithForgetting) {
   HeadingOffsetEstimator est(1.0);
   EXPECT_FALSE(est.hasEstimate());

@@ -109,6 +109,25 @@ SunFusionResult fuseSun(const SunFusionInput& in, const SunFusionSettings& st) {
   return out;
 }
 
+Result<SunFusionResult> fuseEstimateWithSite(const LightEstimate& front, const FrameChain& chain, const SpaInput& site,
+                                             SolarAlgorithm algorithm, const SunFusionSettings& settings) {
+  Result<SunPosition> sun = solarPosition(site, algorithm);
+  if (!sun) return sun.error();
+  SunFusionInput in;
+  in.astronomical = *sun;
+  in.faceValid = front.valid && !front.lights.empty();
+  in.faceOvercast = front.overcast;
+  if (in.faceValid) {
+    const DirectionalLight& strongest = front.lights.front();
+    UncertainDirection d;
+    d.direction = strongest.direction.normalized();
+    d.covariance = isotropicTangentCovariance(d.direction, strongest.spread);
+    in.faceSunWorld = chain.frontToWorld(d);
+    in.faceConfidence = strongest.confidence;
+  }
+  return fuseSun(in, settings);
+}
+
 Quat headingCorrection(double headingOffset) {
   // Azimuth is clockwise from north, a rotation about +z (up) by +θ is counter-clockwise seen from above and so
   // lowers every azimuth by θ: rotating by +offset removes the offset.

@@ -66,6 +66,14 @@ struct SunFusionResult {
 
 [[nodiscard]] SunFusionResult fuseSun(const SunFusionInput& in, const SunFusionSettings& settings = {});
 
+/// The whole per-frame step for a site with a known clock: the estimate's strongest light into the world through
+/// `chain`, the astronomical sun for `site` (its utc is the frame's wall-clock time) with `algorithm`, then fuseSun.
+/// An estimate without lights is fused as "no face light" (overcast by day, night by night).
+[[nodiscard]] Result<SunFusionResult> fuseEstimateWithSite(const LightEstimate& front, const FrameChain& chain,
+                                                           const SpaInput& site,
+                                                           SolarAlgorithm algorithm = SolarAlgorithm::Fast,
+                                                           const SunFusionSettings& settings = {});
+
 /// The world rotation (about up) that removes a heading offset: apply as R_world_device' = R · R_world_device.
 [[nodiscard]] Quat headingCorrection(double headingOffset);
 
