@@ -11,6 +11,7 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
+#include "facelight/drivers/recording/imu_replay_source.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 #include "facelight/drivers/recording/replay.hpp"
 #include "facelight/drivers/recording/synthetic.hpp"
@@ -482,4 +483,35 @@ TEST(Replay, ImuAndGpioSamplesReplayInOrderWithSeek) {
   ASSERT_EQ(gpio.size(), s.gpio.size());
   EXPECT_EQ(gpio.next(std::chrono::milliseconds(0))->line, "calibrate");
   EXPECT_EQ(gpio.next(std::chrono::milliseconds(0))->edge, GpioEdge::Falling);
+}
+
+TEST(Replay, ImuReplayImplementsImuSourceAndRejectsReorderedSamples) {
+  std::vector<std::uint8_t> bytes;
+  auto w = RecordingWriter::create(std::make_unique<MemorySink>(&bytes));
+  ASSERT_TRUE(w.ok());
+  for (std::int64_t t : {0, 10, 20, 15, 30}) {
+    ImuSample s;
+    s.stamp = ms(t);
+    s.hasGyro = true;
+    s.gyro_radps = {0.01 * static_cast<double>(t), 0, 0};
+    ASSERT_TRUE((*w)->writeImu(s).ok());
+  }
+  auto r = RecordingReader::fromBytes(bytes, "imu");
+  ASSERT_TRUE(r.ok());
+  ImuReplaySource src(*r);
+  ImuSource& imu = src;  // through the interface the IMU thread uses
+  std::vector<ImuReadStatus> st;
+  std::vector<std::int64_t> stamps;
+  for (int i = 0; i < 6; ++i) {
+    ImuRead rd = imu.next(std::chrono::milliseconds(0));
+    st.push_back(rd.status);
+    if (rd.status == ImuReadStatus::Sample) stamps.push_back(rd.sample.stamp.sinceEpoch.count() / 1'000'000);
+    if (rd.status == ImuReadStatus::Fault) {
+      EXPECT_NE(rd.error.message.find("before its predecessor"), std::string::npos);
+    }
+  }
+  EXPECT_EQ(stamps, (std::vector<std::int64_t>{0, 10, 20, 30}));
+  EXPECT_EQ(st[3], ImuReadStatus::Fault);
+  EXPECT_EQ(st[5], ImuReadStatus::EndOfStream);
+  EXPECT_NE(imu.describe().find("5 IMU samples"), std::string::npos) << imu.describe();
 }
