@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "facelight/render/sh.hpp"
+#include "sh_test_util.hpp"
 
 namespace facelight::sh {
 namespace {
@@ -159,8 +160,8 @@ TEST(ShBasis, HighBandAgainstLongDoubleReference) {
     int band;
     double dblTol, fltTol;
   };
-  for (const Row& r :
-       {Row{1, 1e-15, 3e-7}, Row{8, 1e-14, 4e-6}, Row{16, 3e-14, 1e-5}, Row{30, 1e-13, 4e-5}, Row{40, 2e-13, 8e-5}}) {
+  for (const Row& r : {Row{1, 1e-15, 3e-7}, Row{8, 1e-14, 4e-6}, Row{16, 3e-14, 1e-5}, Row{30, 1e-13, 4e-5},
+                       Row{40, 2e-13, 8e-5}, Row{100, 2e-12, 1e-3}}) {
     const BandError e = maxErrorAtBand(r.band);
     std::printf("band %2d: max |Y - Y_ref| double %.2e float %.2e\n", r.band, e.dbl, e.flt);
     EXPECT_LT(e.dbl, r.dblTol) << "band " << r.band;
@@ -190,14 +191,8 @@ TEST(ShBasis, ParityAndAdditionTheorem) {
   const int band = 20;
   const auto ya = eval(a, band), yna = eval(-a, band), yb = eval(b, band);
   const double t = a.dot(b);
-  double p0 = 1, p1 = t;
   for (int l = 0; l <= band; ++l) {
-    double pl = l == 0 ? 1 : p1;
-    if (l >= 2) {
-      pl = ((2.0 * l - 1) * t * p1 - (l - 1.0) * p0) / l;
-      p0 = p1;
-      p1 = pl;
-    }
+    const double pl = testing::legendre(l, t);
     double sum = 0;
     for (int m = -l; m <= l; ++m) {
       const auto i = static_cast<std::size_t>(shIndex(l, m));

@@ -12,6 +12,7 @@
 
 #include "facelight/render/sh.hpp"
 #include "facelight/render/sh_projection.hpp"
+#include "sh_test_util.hpp"
 
 namespace facelight::sh {
 namespace {
@@ -33,12 +34,7 @@ TEST(ShIrradiance, CosineLobeFactorsMatchClosedForms) {
     double integral = 0;
     for (std::size_t i = 0; i < x.size(); ++i) {
       const double t = 0.5 * (x[i] + 1);
-      double p0 = 1, p1 = t, pl = l == 0 ? 1 : t;
-      for (int k = 2; k <= l; ++k) {
-        pl = ((2.0 * k - 1) * t * p1 - (k - 1.0) * p0) / k;
-        p0 = p1;
-        p1 = pl;
-      }
+      const double pl = testing::legendre(l, t);
       integral += 0.5 * w[i] * t * pl;
     }
     const double expect = 2 * kPi * integral * std::sqrt((2 * l + 1) / (4 * kPi));
@@ -176,12 +172,7 @@ TEST(ShZonal, CapMatchesQuadratureAndTinySunValues) {
     double integral = 0;
     for (std::size_t i = 0; i < x.size(); ++i) {
       const double t = a + (1 - a) * 0.5 * (x[i] + 1);
-      double p0 = 1, p1 = t, pl = l == 0 ? 1 : t;
-      for (int k = 2; k <= l; ++k) {
-        pl = ((2.0 * k - 1) * t * p1 - (k - 1.0) * p0) / k;
-        p0 = p1;
-        p1 = pl;
-      }
+      const double pl = testing::legendre(l, t);
       integral += (1 - a) * 0.5 * w[i] * pl;
     }
     EXPECT_NEAR(z[static_cast<std::size_t>(l)], 2 * kPi * std::sqrt((2 * l + 1) / (4 * kPi)) * integral, 1e-14);

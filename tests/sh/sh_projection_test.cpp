@@ -14,16 +14,12 @@
 
 #include "facelight/render/sh.hpp"
 #include "facelight/render/sh_filter.hpp"
+#include "sh_test_util.hpp"
 
 namespace facelight::sh {
 namespace {
 
-Coeffs randomCoeffs(int band, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  Coeffs c(static_cast<std::size_t>(shCount(band)));
-  for (double& v : c) v = static_cast<double>(rng() >> 11) * 0x1.0p-53 * 2 - 1;
-  return c;
-}
+using testing::randomCoeffs;
 
 double maxDiff(const Coeffs& a, const Coeffs& b) {
   double e = 0;
