@@ -2,9 +2,13 @@
 // configuration read-back, SI scaling against the scene's truth, data-ready handling, timestamps, saturation,
 // and injected NACKs, arbitration loss, stalls and frozen outputs.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
+#include "facelight/drivers/calibration_file.hpp"
 #include "facelight/drivers/icm20948.hpp"
 #include "facelight/drivers/icm20948_registers.hpp"
 #include "facelight/drivers/imu_sim.hpp"
@@ -318,6 +322,34 @@ TEST(Lsm6dsoxLis3mdlTest, IdentityAndConfigurationErrors) {
   auto absent = Lsm6dsoxLis3mdl::open(rig2.bus, rig2.clock, c);
   ASSERT_FALSE(absent.ok());
   EXPECT_NE(absent.error().message.find("LIS3MDL @0x1e"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace facelight::drivers
+
+namespace facelight::drivers {
+namespace {
+
+TEST(CalibrationFileTest, SaveLoadRoundTripAndMissingFile) {
+  const auto dir = std::filesystem::temp_directory_path() / ("facelight-cal-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  motion::UnitCalibration c;
+  c.unitId = "FL-7";
+  c.magHardIron_uT = Vec3(1.5, -2.25, 3);
+  c.fieldStrength_uT = 47.5;
+  ASSERT_TRUE(saveCalibrationFile(dir / "imu.json", c).ok());
+  EXPECT_FALSE(std::filesystem::exists(dir / "imu.json.tmp"));
+  auto back = loadCalibrationFile(dir / "imu.json");
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->magHardIron_uT, c.magHardIron_uT);
+  auto missing = loadCalibrationFile(dir / "none.json");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("none.json"), std::string::npos);
+  std::ofstream(dir / "bad.json") << "{\"format\": \"facelight-imu-calibration\", \"version\": 2}";
+  auto bad = loadCalibrationFile(dir / "bad.json");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("bad.json: key \"version\""), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -110,7 +110,13 @@ TEST(AhrsTest, TenMillionUpdatesKeepUnitNorm) {
   smp.hasAccel = false;  // pure integration: the worst case for norm drift
   ASSERT_TRUE(update(st, s, smp).ok());
   double worst = 0;
-  for (std::int64_t i = 1; i <= 10'000'000; ++i) {
+  // 10^7 updates (1.5 s optimised). Unoptimised sanitizer builds run Eigen ~300x slower, so they check 10^6.
+#if defined(__OPTIMIZE__)
+  constexpr std::int64_t kUpdates = 10'000'000;
+#else
+  constexpr std::int64_t kUpdates = 1'000'000;
+#endif
+  for (std::int64_t i = 1; i <= kUpdates; ++i) {
     smp.stamp = Timestamp{std::chrono::microseconds(1000 * i)};
     if (!update(st, s, smp).ok()) FAIL() << "update " << i;
     if ((i & 0xffff) == 0) worst = std::max(worst, std::abs(st.q_world_device.norm() - 1.0));
@@ -118,7 +124,8 @@ TEST(AhrsTest, TenMillionUpdatesKeepUnitNorm) {
   worst = std::max(worst, std::abs(st.q_world_device.norm() - 1.0));
   EXPECT_LT(worst, 1e-14);
   // And the integrated attitude is the closed form exp(ω t) (10^4 s at 2.1 rad/s: ~3.4e3 turns).
-  const Quat ref(Eigen::AngleAxisd(std::fmod(w.norm() * 1e4, 2 * kPi), w.normalized()));
+  const double seconds = static_cast<double>(kUpdates) * 1e-3;
+  const Quat ref(Eigen::AngleAxisd(std::fmod(w.norm() * seconds, 2 * kPi), w.normalized()));
   EXPECT_LT(quatDistance(st.q_world_device, ref), 1e-6);
 }
 
