@@ -1,13 +1,13 @@
 // Error against run time of the cheap solar series (Meeus ch. 25, as the NOAA calculator) vs NREL SPA.
 // For each latitude, every `stepMinutes` through the year with the sun above the horizon (SPA e0 > 0), the angle
 // between the two geometric (unrefracted) sun directions. Both algorithms are timed over the same sweep with a
-// steady clock (Google Benchmark figures: tests/geo/bench_solar).
+// thread CPU clock (Google Benchmark figures: tests/geo/bench_solar).
 #include "accuracy.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -21,6 +21,12 @@ namespace facelight::sun {
 namespace {
 
 using namespace facelight::geo;
+
+double threadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 struct LatitudeStats {
   double latitude_deg = 0;
@@ -98,6 +104,10 @@ int runAccuracy(const AccuracyOptions& options) {
     s.latitude_deg = lat;
     s.dailyMax_deg.assign(daysInYear, -1.0);
     std::vector<double> errors;
+    // Inputs first, then each algorithm over all of them in one timed block (thread CPU time, so other jobs on
+    // the machine do not inflate it), then the comparison.
+    std::vector<SpaInput> inputs;
+    std::vector<int> dayIndex;
     int month = 1;
     int day = 1;
     for (int dayOfYear = 0; dayOfYear < daysInYear; ++dayOfYear) {
@@ -107,35 +117,54 @@ int runAccuracy(const AccuracyOptions& options) {
         in.latitude_deg = lat;
         in.longitude_deg = options.longitude_deg;
         in.deltaT_s = estimateDeltaT_s(options.year, month);
-        const auto t0 = std::chrono::steady_clock::now();
-        Result<SpaResult> a = computeSpa(in);
-        const auto t1 = std::chrono::steady_clock::now();
-        Result<FastSolarResult> b = computeFastSolar(in);
-        const auto t2 = std::chrono::steady_clock::now();
-        if (!a || !b) {
-          std::cerr << "facelight-sun accuracy: " << (a ? b.error().message : a.error().message) << "\n";
-          return 1;
-        }
-        spaSeconds += std::chrono::duration<double>(t1 - t0).count();
-        fastSeconds += std::chrono::duration<double>(t2 - t1).count();
-        ++evaluations;
-        if (a->e0_deg <= 0) continue;
-        const Vec3 da = enuFromAzimuthZenith(degToRad(a->azimuth_deg), degToRad(a->zenith0_deg));
-        const Vec3 db = enuFromAzimuthZenith(degToRad(b->azimuth_deg), degToRad(b->zenith0_deg));
-        const double err = radToDeg(angleBetween(da, db));
-        errors.push_back(err);
-        s.maxAngle_deg = std::max(s.maxAngle_deg, err);
-        s.sumSq += err * err;
-        s.maxZenith_deg = std::max(s.maxZenith_deg, std::abs(a->zenith0_deg - b->zenith0_deg));
-        s.maxAzimuthOnSky_deg =
-            std::max(s.maxAzimuthOnSky_deg, std::abs(std::remainder(a->azimuth_deg - b->azimuth_deg, 360.0)) *
-                                                std::sin(degToRad(a->zenith0_deg)));
-        s.dailyMax_deg[dayOfYear] = std::max(s.dailyMax_deg[dayOfYear], err);
+        inputs.push_back(in);
+        dayIndex.push_back(dayOfYear);
       }
       if (++day > daysInMonth(options.year, month)) {
         day = 1;
         ++month;
       }
+    }
+    std::vector<SpaResult> spa(inputs.size());
+    std::vector<FastSolarResult> fast(inputs.size());
+    const double t0 = threadCpuSeconds();
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      Result<SpaResult> a = computeSpa(inputs[i]);
+      if (!a) {
+        std::cerr << "facelight-sun accuracy: " << a.error().message << "\n";
+        return 1;
+      }
+      spa[i] = *a;
+    }
+    const double t1 = threadCpuSeconds();
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      Result<FastSolarResult> b = computeFastSolar(inputs[i]);
+      if (!b) {
+        std::cerr << "facelight-sun accuracy: " << b.error().message << "\n";
+        return 1;
+      }
+      fast[i] = *b;
+    }
+    const double t2 = threadCpuSeconds();
+    spaSeconds += t1 - t0;
+    fastSeconds += t2 - t1;
+    evaluations += inputs.size();
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      const SpaResult& a = spa[i];
+      const FastSolarResult& b = fast[i];
+      if (a.e0_deg <= 0) continue;
+      const Vec3 da = enuFromAzimuthZenith(degToRad(a.azimuth_deg), degToRad(a.zenith0_deg));
+      const Vec3 db = enuFromAzimuthZenith(degToRad(b.azimuth_deg), degToRad(b.zenith0_deg));
+      const double err = radToDeg(angleBetween(da, db));
+      errors.push_back(err);
+      s.maxAngle_deg = std::max(s.maxAngle_deg, err);
+      s.sumSq += err * err;
+      s.maxZenith_deg = std::max(s.maxZenith_deg, std::abs(a.zenith0_deg - b.zenith0_deg));
+      s.maxAzimuthOnSky_deg =
+          std::max(s.maxAzimuthOnSky_deg,
+                   std::abs(std::remainder(a.azimuth_deg - b.azimuth_deg, 360.0)) * std::sin(degToRad(a.zenith0_deg)));
+      const int d = dayIndex[i];
+      s.dailyMax_deg[static_cast<std::size_t>(d)] = std::max(s.dailyMax_deg[static_cast<std::size_t>(d)], err);
     }
     s.samples = errors.size();
     if (!errors.empty()) {
@@ -152,7 +181,7 @@ int runAccuracy(const AccuracyOptions& options) {
   md += "# Fast solar series vs NREL SPA\n\n";
   std::snprintf(line, sizeof line,
                 "Year %d, every %d min, longitude %.2f°, sun above the horizon; angle between the geometric sun "
-                "directions. Run time per evaluation (steady clock over the sweep, %zu evaluations each): "
+                "directions. Run time per evaluation (thread CPU time over the sweep, %zu evaluations each): "
                 "SPA %.0f ns, fast %.0f ns (%.1f× cheaper).\n\n",
                 options.year, options.stepMinutes, options.longitude_deg, evaluations, spaNs, fastNs, spaNs / fastNs);
   md += line;
