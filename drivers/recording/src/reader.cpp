@@ -168,32 +168,29 @@ std::string RecordingReader::where(const RecordRef& r) const {
   return name_ + ": record #" + std::to_string(r.index) + " at byte offset " + std::to_string(r.offset) + ": ";
 }
 
+namespace {
+/// Checks the record's type, decodes its payload and prefixes any error with where the record is.
+template <class T, class Decode>
+Result<T> decodeAs(const RecordRef& r, RecordType want, std::span<const std::uint8_t> payload, const std::string& where,
+                   Decode decode) {
+  if (r.type != want) return makeError(where + "is a " + std::string(toString(r.type)) + " record");
+  auto v = decode(payload, r.payloadOffset());
+  if (!v) return makeError(where + v.error().message);
+  return v;
+}
+}  // namespace
+
 Result<FrameRecordView> RecordingReader::frame(const RecordRef& r) const {
-  if (r.type != RecordType::Frame) return makeError(where(r) + "is a " + std::string(toString(r.type)) + " record");
-  auto v = decodeFrame(payload(r), r.payloadOffset());
-  if (!v) return makeError(where(r) + v.error().message);
-  return v;
+  return decodeAs<FrameRecordView>(r, RecordType::Frame, payload(r), where(r), decodeFrame);
 }
-
 Result<ImuSample> RecordingReader::imu(const RecordRef& r) const {
-  if (r.type != RecordType::Imu) return makeError(where(r) + "is a " + std::string(toString(r.type)) + " record");
-  auto v = decodeImu(payload(r), r.payloadOffset());
-  if (!v) return makeError(where(r) + v.error().message);
-  return v;
+  return decodeAs<ImuSample>(r, RecordType::Imu, payload(r), where(r), decodeImu);
 }
-
 Result<GpioEvent> RecordingReader::gpio(const RecordRef& r) const {
-  if (r.type != RecordType::Gpio) return makeError(where(r) + "is a " + std::string(toString(r.type)) + " record");
-  auto v = decodeGpio(payload(r), r.payloadOffset());
-  if (!v) return makeError(where(r) + v.error().message);
-  return v;
+  return decodeAs<GpioEvent>(r, RecordType::Gpio, payload(r), where(r), decodeGpio);
 }
-
 Result<StreamEvent> RecordingReader::event(const RecordRef& r) const {
-  if (r.type != RecordType::Event) return makeError(where(r) + "is a " + std::string(toString(r.type)) + " record");
-  auto v = decodeEvent(payload(r), r.payloadOffset());
-  if (!v) return makeError(where(r) + v.error().message);
-  return v;
+  return decodeAs<StreamEvent>(r, RecordType::Event, payload(r), where(r), decodeEvent);
 }
 
 std::optional<std::string> RecordingReader::metadata() const {
