@@ -1,4 +1,5 @@
 #include <GLES3/gl3.h>
+#include <dlfcn.h>
 
 #include <cstdio>
 #include <cstring>
@@ -9,6 +10,20 @@
 #include "facelight/render/output.hpp"
 
 namespace facelight::output {
+
+namespace {
+/// Mesa unloads its DRI driver when the last display is terminated; the driver's allocations then look leaked to
+/// LeakSanitizer (their only references lived in the unloaded library) and reloading it costs ~100 ms per output.
+/// Pin whichever Mesa drivers are loaded (RTLD_NOLOAD: nothing new is loaded) for the life of the process.
+void keepDriversResident() {
+  for (const char* lib :
+       {"libEGL_mesa.so.0", "libgallium_dri.so", "swrast_dri.so", "kms_swrast_dri.so",
+        "/usr/lib/x86_64-linux-gnu/dri/swrast_dri.so", "/usr/lib/x86_64-linux-gnu/dri/kms_swrast_dri.so",
+        "/usr/lib/aarch64-linux-gnu/dri/v3d_dri.so", "/usr/lib/aarch64-linux-gnu/dri/vc4_dri.so"}) {
+    if (void* h = dlopen(lib, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE)) dlclose(h);
+  }
+}
+}  // namespace
 
 struct SurfacelessOutput::Egl {
   egl::Display display;
@@ -49,6 +64,7 @@ Result<std::unique_ptr<SurfacelessOutput>> SurfacelessOutput::create(const Surfa
   e->context = egl::Context(e->display.get(), c.value(), EGL_NO_SURFACE);
   if (Status s = e->context.makeCurrent(); !s) return makeError("surfaceless output: " + s.error().message);
 
+  keepDriversResident();
   std::unique_ptr<SurfacelessOutput> out(new SurfacelessOutput(options, std::move(e)));
   const auto* r = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   out->renderer_ = r != nullptr ? r : "?";
