@@ -2,8 +2,10 @@
 // geo_test FastSolar.WithinItsClaimedErrorOverAYear). Times advance each iteration so nothing is constant-folded.
 #include <benchmark/benchmark.h>
 
+#include "facelight/geo/frames.hpp"
 #include "facelight/geo/solar.hpp"
 #include "facelight/geo/spa.hpp"
+#include "facelight/geo/sun_fusion.hpp"
 
 namespace {
 
@@ -48,6 +50,41 @@ void BM_SolarFastPosition(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SolarFastPosition);
+
+// The per-frame geometry the daemon adds on top of the solar position: projecting an estimate (2 lights + SH
+// ambient) into the world, and fusing the strongest light with the sun.
+void BM_FrameChainProjectToWorld(benchmark::State& state) {
+  Iso3 front = Iso3::Identity();
+  front.linear() = Vec3(-1, -1, 1).asDiagonal();
+  Iso3 back = Iso3::Identity();
+  back.linear() = Vec3(1, -1, -1).asDiagonal();
+  Result<FrameChain> chain = FrameChain::create(
+      front, back, DeviceOrientation{Quat(0.9, 0.1, -0.3, 0.2).normalized(), orientationCovariance(0.01, 0.05)});
+  LightEstimate est;
+  est.valid = true;
+  est.lights.resize(2);
+  est.lights[0].direction = Vec3(0.3, -0.5, 0.8).normalized();
+  est.lights[1].direction = Vec3(-0.6, 0.1, 0.7).normalized();
+  for (auto _ : state) {
+    ProjectedLightEstimate p = chain->projectToWorld(est);
+    benchmark::DoNotOptimize(p);
+  }
+}
+BENCHMARK(BM_FrameChainProjectToWorld);
+
+void BM_FuseSun(benchmark::State& state) {
+  SunFusionInput in;
+  int minute = 600;
+  in.astronomical = *solarPosition(nextInput(minute), SolarAlgorithm::Spa);
+  const Vec3 d = enuFromAzimuthZenith(in.astronomical.azimuth + 0.1, in.astronomical.zenith);
+  in.faceSunWorld = UncertainDirection{d, isotropicTangentCovariance(d, 0.05)};
+  in.faceConfidence = 0.8;
+  for (auto _ : state) {
+    SunFusionResult r = fuseSun(in);
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_FuseSun);
 
 }  // namespace
 
