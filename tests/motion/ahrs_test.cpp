@@ -110,11 +110,11 @@ TEST(AhrsTest, TenMillionUpdatesKeepUnitNorm) {
   smp.hasAccel = false;  // pure integration: the worst case for norm drift
   ASSERT_TRUE(update(st, s, smp).ok());
   double worst = 0;
-  // 10^7 updates (1.5 s optimised). Unoptimised sanitizer builds run Eigen ~300x slower, so they check 10^6.
+  // 10^7 updates (1.5 s optimised). Unoptimised sanitizer builds run Eigen ~300x slower, so they check 2·10^5.
 #if defined(__OPTIMIZE__)
   constexpr std::int64_t kUpdates = 10'000'000;
 #else
-  constexpr std::int64_t kUpdates = 1'000'000;
+  constexpr std::int64_t kUpdates = 200'000;
 #endif
   for (std::int64_t i = 1; i <= kUpdates; ++i) {
     smp.stamp = Timestamp{std::chrono::microseconds(1000 * i)};

@@ -18,6 +18,17 @@ std::string_view toString(I2cFault f) {
   return "unknown";
 }
 
+void countFailure(I2cStats& stats, I2cFault fault) {
+  ++stats.failures;
+  switch (fault) {
+    case I2cFault::Nack: ++stats.nacks; break;
+    case I2cFault::ArbitrationLost: ++stats.arbitrationLosses; break;
+    case I2cFault::Timeout: ++stats.timeouts; break;
+    case I2cFault::BusError: ++stats.busErrors; break;
+    default: break;
+  }
+}
+
 std::string hexByte(unsigned value) {
   std::array<char, 8> buf{};
   std::snprintf(buf.data(), buf.size(), "0x%02x", value & 0xffu);

@@ -88,14 +88,7 @@ I2cStatus LinuxI2cBus::transfer(std::span<I2cMessage> messages) {
   if (rc == static_cast<int>(msgs.size())) return {};
   const int err = rc < 0 ? errno : EIO;
   const I2cFault fault = rc < 0 ? faultFromErrno(err) : I2cFault::BusError;
-  ++stats_.failures;
-  switch (fault) {
-    case I2cFault::Nack: ++stats_.nacks; break;
-    case I2cFault::ArbitrationLost: ++stats_.arbitrationLosses; break;
-    case I2cFault::Timeout: ++stats_.timeouts; break;
-    case I2cFault::BusError: ++stats_.busErrors; break;
-    default: break;
-  }
+  countFailure(stats_, fault);
   const std::string reason =
       rc < 0 ? std::string(std::strerror(err))
              : "short transfer (" + std::to_string(rc) + " of " + std::to_string(msgs.size()) + " messages)";

@@ -24,14 +24,7 @@ bool SimRegisterDevice::read(std::span<std::uint8_t> out) {
 }
 
 I2cStatus SimI2cBus::fail(I2cFault fault, std::uint16_t address, const std::string& why) {
-  ++stats_.failures;
-  switch (fault) {
-    case I2cFault::Nack: ++stats_.nacks; break;
-    case I2cFault::ArbitrationLost: ++stats_.arbitrationLosses; break;
-    case I2cFault::Timeout: ++stats_.timeouts; break;
-    case I2cFault::BusError: ++stats_.busErrors; break;
-    default: break;
-  }
+  countFailure(stats_, fault);
   return {fault, makeError("i2c: sim-i2c addr " + hexByte(address) + ": " + std::string(toString(fault)) + ": " + why)};
 }
 

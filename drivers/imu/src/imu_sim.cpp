@@ -40,6 +40,16 @@ Timestamp SimSampleClock::tickTime(std::int64_t k) const {
   return start_ + Duration(static_cast<std::int64_t>(std::llround(dt * 1e9)));
 }
 
+std::optional<SensorTruth> SimSensorBase::latchNewSample(bool& fresh) {
+  const std::int64_t k = odr_.tick(clock_.now());
+  fresh = k > latched_;
+  if (!fresh) return std::nullopt;
+  latched_ = k;
+  if (stuck_) return std::nullopt;
+  ++samples_;
+  return scene_.at(odr_.tickTime(k));
+}
+
 // ---- ICM-20948 -----------------------------------------------------------------------------------------------
 
 namespace ir = icm20948;
@@ -80,13 +90,11 @@ void SimIcm20948::reconfigure() {
 }
 
 void SimIcm20948::refresh() {
-  const std::int64_t k = odr_.tick(clock_.now());
-  if (k <= latched_) return;
-  latched_ = k;
-  dataReady_ = true;
-  if (stuck_) return;
-  ++samples_;
-  const SensorTruth truth = scene_.at(odr_.tickTime(k));
+  bool fresh = false;
+  const std::optional<SensorTruth> sample = latchNewSample(fresh);
+  if (fresh) dataReady_ = true;
+  if (!sample) return;
+  const SensorTruth& truth = *sample;
   const int accelFs = (banks_[2][ir::ACCEL_CONFIG] >> 1) & 3;
   const int gyroFs = (banks_[2][ir::GYRO_CONFIG_1] >> 1) & 3;
   const Vec3 a = toChip(truth.specificForce_device_mps2);
@@ -133,13 +141,12 @@ namespace ar = ak09916;
 bool SimAk09916::present() const { return host_.bypassEnabled() && host_.present(); }
 
 void SimAk09916::refresh() {
-  const std::int64_t k = odr_.tick(clock_.now());
-  if (k <= latched_) return;
-  if (latched_ > consumed_) overrun_ = true;
-  latched_ = k;
-  if (stuck_) return;
-  ++samples_;
-  const SensorTruth truth = scene_.at(odr_.tickTime(k));
+  const bool unread = latched_ > consumed_;
+  bool fresh = false;
+  const std::optional<SensorTruth> sample = latchNewSample(fresh);
+  if (fresh && unread) overrun_ = true;
+  if (!sample) return;
+  const SensorTruth& truth = *sample;
   const Vec3 icm = toChip(truth.mag_device_uT);
   const Vec3 ak(icm.x(), -icm.y(), -icm.z());  // AK09916 axes vs the ICM's (DS-000189 §11)
   overflow_ = false;
@@ -217,13 +224,11 @@ void SimLsm6dsox::reset() {
 }
 
 void SimLsm6dsox::refresh() {
-  const std::int64_t k = odr_.tick(clock_.now());
-  if (k <= latched_) return;
-  latched_ = k;
-  ready_ = true;
-  if (stuck_) return;
-  ++samples_;
-  const SensorTruth truth = scene_.at(odr_.tickTime(k));
+  bool fresh = false;
+  const std::optional<SensorTruth> sample = latchNewSample(fresh);
+  if (fresh) ready_ = true;
+  if (!sample) return;
+  const SensorTruth& truth = *sample;
   const int fsXl = (regs_[xr::CTRL1_XL] >> 2) & 3;
   const int fsG = (regs_[xr::CTRL2_G] >> 2) & 3;
   const Vec3 a = toChip(truth.specificForce_device_mps2);
@@ -300,13 +305,11 @@ void SimLis3mdl::reconfigure() {
 }
 
 void SimLis3mdl::refresh() {
-  const std::int64_t k = odr_.tick(clock_.now());
-  if (k <= latched_) return;
-  latched_ = k;
-  ready_ = true;
-  if (stuck_) return;
-  ++samples_;
-  const SensorTruth truth = scene_.at(odr_.tickTime(k));
+  bool fresh = false;
+  const std::optional<SensorTruth> sample = latchNewSample(fresh);
+  if (fresh) ready_ = true;
+  if (!sample) return;
+  const SensorTruth& truth = *sample;
   const Vec3 m = toChip(truth.mag_device_uT);
   const double uTPerLsb = mr::kUtPerGauss / mr::kLsbPerGaussForCode[(regs_[mr::CTRL_REG2] >> 5) & 3];
   for (int i = 0; i < 3; ++i) putLe16(&regs_[mr::OUT_X_L + 2 * i], quantise(m[i], uTPerLsb));

@@ -66,6 +66,9 @@ struct I2cStats {
   std::uint64_t busErrors = 0;
 };
 
+/// Counts one final failure of kind `fault` in `stats` (failures and the per-kind counter).
+void countFailure(I2cStats& stats, I2cFault fault);
+
 class I2cBus {
  public:
   virtual ~I2cBus() = default;

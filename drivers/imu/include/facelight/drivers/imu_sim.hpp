@@ -8,6 +8,7 @@
 // Fault injection beyond the bus's: setStuck() freezes the output registers (data-ready keeps toggling).
 #include <array>
 #include <cstdint>
+#include <optional>
 
 #include "facelight/core/motion_truth.hpp"
 #include "facelight/drivers/clock.hpp"
@@ -44,11 +45,16 @@ class SimSensorBase {
 
  protected:
   [[nodiscard]] Vec3 toChip(const Vec3& device) const { return deviceToChip_ * device; }
+  /// Latches the newest completed sample of odr_ if it is newer than latched_ (sets `fresh`), and returns the
+  /// scene at its time — or nullopt when nothing is new or the output is stuck.
+  [[nodiscard]] std::optional<SensorTruth> latchNewSample(bool& fresh);
   const SensorScene& scene_;
   ManualClock& clock_;
   Mat3 deviceToChip_;
   bool stuck_ = false;
   std::uint64_t samples_ = 0;
+  SimSampleClock odr_;
+  std::int64_t latched_ = -1;  ///< tick in the output registers
 };
 
 class SimIcm20948;
@@ -69,8 +75,6 @@ class SimAk09916 final : public SimRegisterDevice, public SimSensorBase {
   void refresh();
   const SimIcm20948& host_;
   std::uint8_t mode_ = 0;
-  SimSampleClock odr_;
-  std::int64_t latched_ = -1;   ///< tick in the data registers
   std::int64_t consumed_ = -1;  ///< tick released by the last ST2 read
   std::array<std::uint8_t, 6> data_{};
   bool overflow_ = false;
@@ -102,8 +106,6 @@ class SimIcm20948 final : public SimRegisterDevice, public SimSensorBase {
   int bank_ = 0;
   std::uint8_t whoAmI_ = 0xEA;
   Timestamp resetUntil_{};  ///< NACKs until then after DEVICE_RESET
-  SimSampleClock odr_;
-  std::int64_t latched_ = -1;
   bool dataReady_ = false;
   SimAk09916 mag_;
 };
@@ -123,8 +125,6 @@ class SimLsm6dsox final : public SimRegisterDevice, public SimSensorBase {
   void reset();
   void refresh();
   std::array<std::uint8_t, 128> regs_{};
-  SimSampleClock odr_;
-  std::int64_t latched_ = -1;
   bool ready_ = false;
   Timestamp resetUntil_{};
 };
@@ -146,8 +146,6 @@ class SimLis3mdl final : public SimRegisterDevice, public SimSensorBase {
   void refresh();
   std::array<std::uint8_t, 64> regs_{};
   bool autoIncrement_ = false;
-  SimSampleClock odr_;
-  std::int64_t latched_ = -1;
   bool ready_ = false;
 };
 
