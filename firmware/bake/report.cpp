@@ -172,7 +172,7 @@ int runReport(const ReportOptions& o) {
       sl.sky = light.skyRadiance;
       sl.sunDirection = light.sunDirection;
       sl.sunIrradiance = light.sunIlluminance;
-      (*r)->setLight(sl);
+      (void)(*r)->setLight(sl);
       (*r)->setCamera(gl::lookAt(Vec3(0, -6, 1.8), Vec3(0, 0, 1.1), 1280, 720, 1.0));
       std::vector<double> ms;
       for (int f = 0; f < o.frames; ++f) {

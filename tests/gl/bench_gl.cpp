@@ -59,7 +59,7 @@ Fixture& fixture(int band) {
   so.sunDirection = facelight::enuFromAzimuthZenith(facelight::degToRad(135), facelight::degToRad(45));
   so.skyBand = band;
   const auto light = fg::skyLight(so).value();
-  f.renderer->setLight(light);
+  (void)f.renderer->setLight(light);
   f.renderer->setCamera(fg::lookAt(Vec3(0, -3.5, 1.4), Vec3(0, 0, 0.6), 1280, 720, 1.0));
   f.renderer->setBackgroundColour(Vec3(0.5, 0.5, 0.45));
   return cache.emplace(band, std::move(f)).first->second;

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "facelight/render/output.hpp"
@@ -103,7 +104,7 @@ TEST_F(GlTest, VertexShaderMatchesCpuTwinShadowed) {
   auto id = r_->addObject(a);
   ASSERT_TRUE(id.ok()) << id.error().message;
   r_->setObjectPose(*id, tiltedPose());
-  r_->setLight(sunnyLight(3));
+  ASSERT_TRUE(r_->setLight(sunnyLight(3)).ok());
   auto gpu = r_->vertexSkyRadiance(*id);
   ASSERT_TRUE(gpu.ok()) << gpu.error().message;
   const auto lighting = fg::lightingInObjectFrame(sunnyLight(3).sky, tiltedPose().linear(), 3);
@@ -122,7 +123,7 @@ TEST_F(GlTest, VertexShaderMatchesCpuTwinInterreflectedBand8) {
   auto a = bake(fm::columnDrum(), fp::TransferKind::Interreflected, 8, 64);
   auto id = r_->addObject(a);
   ASSERT_TRUE(id.ok()) << id.error().message;
-  r_->setLight(sunnyLight(8));
+  ASSERT_TRUE(r_->setLight(sunnyLight(8)).ok());
   auto gpu = r_->vertexSkyRadiance(*id);
   ASSERT_TRUE(gpu.ok());
   const auto lighting = fg::lightingInObjectFrame(sunnyLight(8).sky, Eigen::Matrix3d::Identity(), 8);
@@ -138,14 +139,23 @@ TEST_F(GlTest, VertexShaderMatchesCpuTwinInterreflectedBand8) {
 TEST_F(GlTest, RotatedLightingEqualsIrradianceAtTheRotatedNormal) {
   // Unshadowed transfer: L_o = (ρ/π) E_world(R n). E by sh::evalIrradiance on the WORLD coefficients (no SH
   // rotation on this side): checks the rotation direction and the object-frame bookkeeping.
-  auto m = fm::columnDrum();
-  const auto a = bake(m, fp::TransferKind::Unshadowed, 2, 16384);
+  // Bake only the vertices checked (every 7th): the unshadowed bake at N = 16384 is slow under ASan.
+  fp::BakeSettings bs;
+  bs.kind = fp::TransferKind::Unshadowed;
+  bs.maxBand = 2;
+  bs.samples = 16384;
+  const auto m = fm::columnDrum();
+  auto baker = fp::TransferBaker::create(m, bs);
+  ASSERT_TRUE(baker.ok());
+  for (std::size_t v = 0; v < m.vertexCount(); v += 7) (*baker)->run(0, v, v + 1);
+  (*baker)->endPass(0);
+  const fp::PrtAsset a{m, (*baker)->result()};
   auto id = r_->addObject(a);
   ASSERT_TRUE(id.ok());
   const Iso3 T = tiltedPose();
   r_->setObjectPose(*id, T);
   const auto light = sunnyLight(2);
-  r_->setLight(light);
+  ASSERT_TRUE(r_->setLight(light).ok());
   auto gpu = r_->vertexSkyRadiance(*id);
   ASSERT_TRUE(gpu.ok());
   double worst = 0, scale = 0;
@@ -250,7 +260,7 @@ TEST_F(GlTest, ShadowCatcherDarkensTheGroundInTheShadowOnly) {
   for (int c = 0; c < 3; ++c) l.sky.channel[static_cast<std::size_t>(c)][0] = 2.0 * std::sqrt(facelight::kPi) * 0.2;
   l.sunDirection = Vec3(1, 0, 1).normalized();
   l.sunIrradiance = Vec3(5, 5, 5);
-  r_->setLight(l);
+  ASSERT_TRUE(r_->setLight(l).ok());
   const fg::Camera cam = fg::lookAt(Vec3(-1, -7, 4), Vec3(-1, 0, 0), width_, height_, 1.2);
   r_->setCamera(cam);
   r_->setBackgroundColour(Vec3(0.6, 0.6, 0.6));
@@ -275,7 +285,7 @@ TEST_F(GlTest, ShadowCatcherDarkensTheGroundInTheShadowOnly) {
   EXPECT_NEAR(shadow, bg * std::pow(ratio, 1 / 2.2), 3);
   // Without sun shadows the ground is the picture.
   l.sunShadows = false;
-  r_->setLight(l);
+  ASSERT_TRUE(r_->setLight(l).ok());
   const auto& g = draw();
   const auto px = pixelOf(Vec3(-1.5, 0, 0));
   EXPECT_NEAR(int(g.pixels[(static_cast<std::size_t>(px.y()) * width_ + px.x()) * 4 + 1]), bg, 1);
@@ -286,11 +296,11 @@ TEST_F(GlTest, SkipsRedrawAndReusesRotationWhileNothingChanges) {
   auto id = r_->addObject(a);
   ASSERT_TRUE(id.ok());
   const auto light = sunnyLight(2);
-  r_->setLight(light);
+  ASSERT_TRUE(r_->setLight(light).ok());
   r_->setCamera(fg::lookAt(Vec3(0, -6, 2), Vec3(0, 0, 1), width_, height_, 1.0));
   EXPECT_TRUE(*r_->renderIfChanged(out_->drawFramebuffer()));
   EXPECT_FALSE(*r_->renderIfChanged(out_->drawFramebuffer()));
-  r_->setLight(light);                       // the same light: no change
+  ASSERT_TRUE(r_->setLight(light).ok());     // the same light: no change
   r_->setObjectPose(*id, Iso3::Identity());  // the same pose
   EXPECT_FALSE(*r_->renderIfChanged(out_->drawFramebuffer()));
   EXPECT_EQ(r_->stats().framesSkipped, 2u);
@@ -356,4 +366,39 @@ TEST(GlGolden, ColumnDrumOvercast) {
   s.cameraDistance_m = 3;
   s.cameraTargetHeight_m = 0.3;
   expectGolden(s, "column_overcast.png");
+}
+
+TEST_F(GlTest, RejectsBadLightAndHandlesSunBelowHorizon) {
+  const auto a = bake(fm::box(Vec3f(-0.5f, -0.5f, 0), Vec3f(0.5f, 0.5f, 1)), fp::TransferKind::Shadowed, 2, 64);
+  ASSERT_TRUE(r_->addObject(a).ok());
+  r_->setCamera(fg::lookAt(Vec3(0, -5, 2), Vec3(0, 0, 0.5), width_, height_, 1.0));
+  r_->setBackgroundColour(Vec3(0.5, 0.5, 0.5));
+  fg::SceneLight l = sunnyLight(2);
+  auto bad = l;
+  bad.sunDirection = Vec3(NAN, 0, 1);
+  EXPECT_FALSE(r_->setLight(bad).ok());
+  bad = l;
+  bad.sunDirection = Vec3::Zero();
+  EXPECT_FALSE(r_->setLight(bad).ok());
+  bad = l;
+  bad.sunIrradiance = Vec3(-1, 0, 0);
+  EXPECT_FALSE(r_->setLight(bad).ok());
+  bad = l;
+  bad.sky.channel[1].pop_back();
+  EXPECT_FALSE(r_->setLight(bad).ok());
+  bad = l;
+  bad.sky.channel[2][3] = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(r_->setLight(bad).ok());
+  // The sun 10° below the horizon: no sun term, no shadow; the ground stays the picture, the object stays finite.
+  l.sunDirection = Vec3(1, 0, -0.17).normalized();
+  ASSERT_TRUE(r_->setLight(l).ok());
+  r_->setToneMapping(fg::estimateToneMapping(a, Iso3::Identity(), l));
+  const auto& f = draw();
+  EXPECT_NEAR(int(f.pixels[(static_cast<std::size_t>(height_ - 2) * width_ + 2) * 4]), 128, 1);
+  // No light at all (night, empty sky): black object, picture unchanged, nothing NaN.
+  fg::SceneLight dark;
+  dark.sunEnabled = false;
+  ASSERT_TRUE(r_->setLight(dark).ok());
+  const auto& g = draw();
+  EXPECT_NEAR(int(g.pixels[(static_cast<std::size_t>(height_ - 2) * width_ + 2) * 4]), 128, 1);
 }

@@ -315,11 +315,22 @@ void Renderer::setCamera(const Camera& c) {
   cur = c;
 }
 
-void Renderer::setLight(const SceneLight& l) {
-  if (l == impl_->light) return;
+Status Renderer::setLight(const SceneLight& l) {
+  if (!l.sunDirection.allFinite() || l.sunDirection.norm() < 1e-12)
+    return makeError("renderer light: the sun direction must be finite and non-zero");
+  if (!l.sunIrradiance.allFinite() || l.sunIrradiance.minCoeff() < 0)
+    return makeError("renderer light: the sun irradiance must be finite and >= 0");
+  const bool empty = l.sky.channel[0].empty() && l.sky.channel[1].empty() && l.sky.channel[2].empty();
+  if (!empty && l.sky.band() < 0)
+    return makeError("renderer light: sky channels must have the same square number of coefficients");
+  for (const auto& ch : l.sky.channel)
+    for (double c : ch)
+      if (!std::isfinite(c)) return makeError("renderer light: non-finite sky coefficient");
+  if (l == impl_->light) return {};
   if (l.sky.channel != impl_->light.sky.channel) ++impl_->lightGeneration;
   impl_->light = l;
   impl_->dirty = true;
+  return {};
 }
 
 void Renderer::setToneMapping(const ToneMapping& t) {

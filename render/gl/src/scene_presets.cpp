@@ -82,7 +82,7 @@ Result<output::RgbaFrame> renderDemo(const DemoScene& s, const prt::PrtAsset& as
   if (!id) return id.error();
   (*r)->setObjectPose(*id, Iso3::Identity());
   (*r)->setCamera(demoCamera(s));
-  (*r)->setLight(*light);
+  if (Status st = (*r)->setLight(*light); !st) return st.error();
   (*r)->setToneMapping(estimateToneMapping(asset, Iso3::Identity(), *light));
   if (background != nullptr) {
     if (Status st = (*r)->setBackground(*background); !st) return st.error();

@@ -87,7 +87,9 @@ class Renderer {
   [[nodiscard]] Result<ObjectId> addObject(const prt::PrtAsset& asset);
   void setObjectPose(ObjectId id, const Iso3& T_world_object);
   void setCamera(const Camera& c);
-  void setLight(const SceneLight& l);
+  /// Rejects (and keeps the previous light): a non-finite or zero sun direction, a negative or non-finite sun
+  /// irradiance, sky channels of unequal or non-square size, non-finite sky coefficients.
+  [[nodiscard]] Status setLight(const SceneLight& l);
   void setToneMapping(const ToneMapping& t);
   void setShadingModel(ShadingModel m);
   /// Bands of sky lighting used, clamped to [0, kMaxRenderBand].
