@@ -52,6 +52,35 @@ void BM_Icm20948Poll(benchmark::State& state) {
 }
 BENCHMARK(BM_Icm20948Poll);
 
+/// The same path with a constant scene: what remains is the driver, the bus model and the register models.
+class ConstantScene final : public facelight::SensorScene {
+ public:
+  [[nodiscard]] facelight::SensorTruth at(facelight::Timestamp) const override {
+    facelight::SensorTruth t;
+    t.specificForce_device_mps2 = facelight::Vec3(0.1, 0.2, 9.8);
+    t.mag_device_uT = facelight::Vec3(20, 5, -40);
+    return t;
+  }
+};
+
+void BM_Icm20948PollConstantScene(benchmark::State& state) {
+  const ConstantScene scene;
+  fd::ManualClock clock{facelight::Timestamp{std::chrono::seconds(40)}};
+  fd::SimI2cBus bus(clock);
+  fd::SimIcm20948 chip(scene, clock);
+  chip.attachTo(bus);
+  fd::Icm20948Config cfg;
+  cfg.sampleRate_Hz = 220;
+  cfg.stuckLimit = 0;  // constant frames are expected here
+  auto dev = fd::Icm20948::open(bus, clock, cfg);
+  if (!dev) {
+    state.SkipWithError(dev.error().message.c_str());
+    return;
+  }
+  pollLoop(state, clock, **dev);
+}
+BENCHMARK(BM_Icm20948PollConstantScene);
+
 void BM_Lsm6dsoxLis3mdlPoll(benchmark::State& state) {
   const fm::SyntheticSensorScene scene(trajectory(), fm::SensorErrorModel{});
   fd::ManualClock clock{facelight::Timestamp{std::chrono::seconds(40)}};
