@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "facelight/datasets/face_model_builder.hpp"
+#include "facelight/datasets/landmark_template.hpp"
 #include "facelight/datasets/progress.hpp"
 
 using namespace facelight;
@@ -86,6 +87,23 @@ int main(int argc, char** argv) {
   if (!model) {
     std::fprintf(stderr, "facelight-facemodel: %s\n", model.error().message.c_str());
     return 1;
+  }
+  // The landmark template in the model's frame: dlib's 68 points on each subject's frontal-lit crop, averaged.
+  if (auto lm = face::DlibLandmarkModel::load(); lm) {
+    auto dlib = face::DlibFaceDetector::create(*lm);
+    std::vector<std::vector<Vec2>> per;
+    for (const auto& s : ds->subjects) {
+      if (std::find(use.begin(), use.end(), s.name) == use.end()) continue;
+      if (auto pts = datasets::subjectLandmarks(s, **dlib); pts)
+        per.push_back(*pts);
+      else
+        std::fprintf(stderr, "facelight-facemodel: landmarks: %s (skipped)\n", pts.error().message.c_str());
+    }
+    model->landmarks = datasets::templateInModelFrame(datasets::landmarkTemplate(per, *model), *model);
+    model->provenance +=
+        "; landmark template from dlib's 68-point predictor on " + std::to_string(per.size()) + " frontal-lit crops";
+  } else {
+    std::fprintf(stderr, "facelight-facemodel: no landmark template: %s\n", lm.error().message.c_str());
   }
   const auto bytes = light::serializeFaceModel(*model);
   std::ofstream f(out, std::ios::binary);

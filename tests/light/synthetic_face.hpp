@@ -24,6 +24,7 @@ inline FaceModel sphereFace(int w = 84, int h = 96, bool nose = true) {
   m.albedo.assign(n, 0.f);
   m.depth.assign(n, 0.f);
   m.valid.assign(n, 0);
+  m.reliability.assign(n, 1.f);
   const double cx = (w - 1) / 2.0, cy = (h - 1) / 2.0, r = 0.48 * std::min(w, h) / 0.95;
   std::vector<double> z(n, 0);
   for (int y = 0; y < h; ++y)

@@ -69,10 +69,11 @@ std::size_t FaceModel::validCount() const {
 Status FaceModel::validate() const {
   if (width <= 0 || height <= 0) return makeError("face model: size is not positive");
   const auto n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
-  if (normal.size() != n || albedo.size() != n || depth.size() != n || valid.size() != n)
+  if (normal.size() != n || albedo.size() != n || depth.size() != n || valid.size() != n || reliability.size() != n)
     return makeError("face model: per-pixel arrays do not match " + std::to_string(width) + "x" +
                      std::to_string(height));
   if (!(scale > 0) || !std::isfinite(scale)) return makeError("face model: scale must be positive");
+  if (modes.size() != modeSigma.size() * n * 3) return makeError("face model: shape modes do not match the size");
   for (std::size_t i = 0; i < n; ++i) {
     if (!valid[i]) continue;
     if (!normal[i].allFinite() || std::abs(normal[i].norm() - 1.0f) > 1e-3f)
@@ -99,6 +100,10 @@ std::vector<std::uint8_t> serializeFaceModel(const FaceModel& m) {
   w.bytes(m.albedo.data(), m.albedo.size() * sizeof(float));
   w.bytes(m.depth.data(), m.depth.size() * sizeof(float));
   w.bytes(m.valid.data(), m.valid.size());
+  w.bytes(m.reliability.data(), m.reliability.size() * sizeof(float));
+  w.put(static_cast<std::uint32_t>(m.modeSigma.size()));
+  w.bytes(m.modeSigma.data(), m.modeSigma.size() * sizeof(float));
+  w.bytes(m.modes.data(), m.modes.size() * sizeof(float));
   for (const auto& p : m.landmarks) w.bytes(p.data(), 3 * sizeof(double));
   w.put(crc32(w.out.data(), w.out.size()));
   return std::move(w.out);
@@ -136,12 +141,21 @@ Result<FaceModel> parseFaceModel(const std::vector<std::uint8_t>& bytes) {
   m.albedo.resize(n);
   m.depth.resize(n);
   m.valid.resize(n);
+  m.reliability.resize(n);
   m.landmarks.resize(nl);
   if (!r.bytes(m.provenance.data(), np, "provenance")) return makeError(r.error);
   for (auto& v : m.normal)
     if (!r.bytes(v.data(), 3 * sizeof(float), "normals")) return makeError(r.error);
   if (!r.bytes(m.albedo.data(), n * sizeof(float), "albedo") || !r.bytes(m.depth.data(), n * sizeof(float), "depth") ||
-      !r.bytes(m.valid.data(), n, "mask"))
+      !r.bytes(m.valid.data(), n, "mask") || !r.bytes(m.reliability.data(), n * sizeof(float), "reliability"))
+    return makeError(r.error);
+  std::uint32_t nm = 0;
+  if (!r.get(nm, "mode count")) return makeError(r.error);
+  if (nm > 64) return makeError("face model: " + std::to_string(nm) + " shape modes is out of range");
+  m.modeSigma.resize(nm);
+  m.modes.resize(static_cast<std::size_t>(nm) * n * 3);
+  if (!r.bytes(m.modeSigma.data(), nm * sizeof(float), "mode sigmas") ||
+      !r.bytes(m.modes.data(), m.modes.size() * sizeof(float), "modes"))
     return makeError(r.error);
   for (auto& p : m.landmarks)
     if (!r.bytes(p.data(), 3 * sizeof(double), "landmarks")) return makeError(r.error);
@@ -164,6 +178,10 @@ FaceModel resampleFaceModel(const FaceModel& m, double newScale) {
   out.albedo.assign(n, 0.f);
   out.depth.assign(n, 0.f);
   out.valid.assign(n, 0);
+  out.reliability.assign(n, 0.f);
+  // Modes keep their per-subject standard deviation; resampling averages them like the other fields.
+  out.modeSigma = m.modeSigma;
+  out.modes.assign(m.modeSigma.size() * n * 3, 0.f);
   // Box-average when shrinking (each new pixel covers 1/f old pixels), bilinear when growing.
   const int r = std::max(0, static_cast<int>(std::floor(0.5 / f - 0.5 + 1e-9)));
   for (int y = 0; y < out.height; ++y) {
@@ -172,7 +190,8 @@ FaceModel resampleFaceModel(const FaceModel& m, double newScale) {
       const int x0 = static_cast<int>(std::floor(sx)), y0 = static_cast<int>(std::floor(sy));
       const double fx = sx - x0, fy = sy - y0;
       Vec3f nsum = Vec3f::Zero();
-      double asum = 0, dsum = 0, wsum = 0;
+      std::vector<double> msum(m.modes.empty() ? 0 : m.modeSigma.size() * 3, 0.0);
+      double asum = 0, dsum = 0, rsum = 0, wsum = 0;
       bool ok = true;
       for (int dy = -r; dy <= r + 1 && ok; ++dy) {
         for (int dx = -r; dx <= r + 1 && ok; ++dx) {
@@ -194,6 +213,9 @@ FaceModel resampleFaceModel(const FaceModel& m, double newScale) {
           nsum += static_cast<float>(w) * m.normal[i];
           asum += w * m.albedo[i];
           dsum += w * m.depth[i];
+          rsum += w * m.reliability[i];
+          for (std::size_t k = 0; k < m.modeSigma.size(); ++k)
+            for (int c = 0; c < 3; ++c) msum[k * 3 + c] += w * m.modes[(k * m.normal.size() + i) * 3 + c];
           wsum += w;
         }
       }
@@ -203,6 +225,9 @@ FaceModel resampleFaceModel(const FaceModel& m, double newScale) {
       out.normal[o] = nsum.normalized();
       out.albedo[o] = static_cast<float>(asum / wsum);
       out.depth[o] = static_cast<float>(dsum / wsum * f);  // depth is in model pixels
+      out.reliability[o] = static_cast<float>(rsum / wsum);
+      for (std::size_t k = 0; k < m.modeSigma.size(); ++k)
+        for (int c = 0; c < 3; ++c) out.modes[(k * n + o) * 3 + c] = static_cast<float>(msum[k * 3 + c] / wsum);
     }
   }
   for (const auto& p : m.landmarks)

@@ -154,6 +154,7 @@ FaceModel buildMeanFace(const std::vector<SubjectSurface>& subjects, const MeanF
   m.albedo.assign(n, 0.f);
   m.depth.assign(n, 0.f);
   m.valid.assign(n, 0);
+  m.reliability.assign(n, 0.f);
   std::vector<double> subjectMedian;
   for (const auto& sub : subjects) {
     std::vector<double> a;
@@ -177,8 +178,39 @@ FaceModel buildMeanFace(const std::vector<SubjectSurface>& subjects, const MeanF
     m.valid[i] = 1;
     m.normal[i] = sum.normalized().cast<float>();
     m.albedo[i] = static_cast<float>(median(albedos));  // robust to one subject's beard or glasses
+    double var = 0;
+    for (double a : albedos) var += (a - m.albedo[i]) * (a - m.albedo[i]);
+    const double cv2 = var / static_cast<double>(albedos.size()) / std::max(1e-6, double(m.albedo[i]) * m.albedo[i]);
+    // Agreement 1 → 1; each 0.05 lost in agreement, or an albedo spread of 25 %, halves the weight.
+    m.reliability[i] = static_cast<float>(std::exp2(-(1.0 - agreement) / 0.05) / (1.0 + cv2 / 0.0625));
   }
   m.depth = integrateNormals(m.width, m.height, m.normal, m.valid, s.maxGradient);
+
+  // Shape modes: PCA of each subject's b = (ρ/median ρ)·n about the mean b̄ = ρ̄·n̄ over the valid region (a
+  // subject's missing pixel takes the mean, i.e. no deviation). With S subjects ≪ 3N pixels, the eigenvectors of the
+  // S×S Gram matrix give the modes (the "snapshot" method, Sirovich 1987).
+  const int S = static_cast<int>(subjects.size());
+  const int K = std::min(s.modes, S - 1);
+  if (K > 0) {
+    Eigen::MatrixXd X = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(3 * n), S);
+    for (int k = 0; k < S; ++k)
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!m.valid[i] || !subjects[static_cast<std::size_t>(k)].valid[i]) continue;
+        const auto& sub = subjects[static_cast<std::size_t>(k)];
+        const Vec3 b = sub.normal[i].cast<double>() * (sub.albedo[i] / subjectMedian[static_cast<std::size_t>(k)]);
+        const Vec3 mean = m.normal[i].cast<double>() * m.albedo[i];
+        X.block<3, 1>(static_cast<Eigen::Index>(3 * i), k) = b - mean;
+      }
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(X.transpose() * X);
+    for (int j = 0; j < K; ++j) {
+      const Eigen::Index col = S - 1 - j;  // eigenvalues ascend
+      const double lambda = eig.eigenvalues()[col];
+      if (!(lambda > 1e-12)) break;
+      const Eigen::VectorXd mode = X * eig.eigenvectors().col(col) / std::sqrt(lambda);
+      m.modeSigma.push_back(static_cast<float>(std::sqrt(lambda / std::max(1, S - 1))));
+      for (Eigen::Index r = 0; r < mode.size(); ++r) m.modes.push_back(static_cast<float>(mode[r]));
+    }
+  }
   return m;
 }
 

@@ -43,6 +43,11 @@ struct Problem {
   std::vector<std::size_t> modelIndex;  // into the model / horizon map
   std::vector<Vec3> normal;             // head frame
   std::vector<double> albedo, value, weight;
+  std::vector<double> prior;  // the model's per-pixel reliability; IRLS weights multiply it
+  std::vector<Vec3> meanB;    // ρ̄·n̄ of the model at the sample (head frame)
+  std::vector<Vec3> modes;    // sample-major: modes[i*K + k]
+  std::vector<double> modeSigma;
+  [[nodiscard]] double modeSigmaOf(int k) const { return modeSigma[static_cast<std::size_t>(k)]; }
   std::vector<std::array<double, 9>> basis;
   int ambientTerms = 1;
   double ambientRidge = 0;
@@ -175,6 +180,42 @@ Vec3 refine(const Fitter& fit, Vec3 l, double step, double minStep, Fit& best, i
   return l;
 }
 
+// The individual face: with the light l fixed, the image model is linear in (s, β = s·α, c) over the lit, visible
+// samples: I ≈ s·b̄·l + Σ_k β_k (m_k·l) + ρ c, with a Gaussian prior α_k ~ N(0, σ_k²) (ridge σ_n²/(s²σ_k²) on β_k).
+// The samples' normals and albedo become those of b = b̄ + Σ α_k m_k. Returns false when the fit is unusable.
+bool fitShape(Problem& p, const Fitter& ff, const Vec3& l, const Fit& current, int K, int ambientTerms) {
+  const int m = 1 + K + ambientTerms;
+  Eigen::MatrixXd ata = Eigen::MatrixXd::Zero(m, m);
+  Eigen::VectorXd atb = Eigen::VectorXd::Zero(m);
+  Eigen::VectorXd row(m);
+  double wsum = 0;
+  for (std::size_t i = 0; i < p.value.size(); ++i) {
+    const double w = p.weight[i];
+    if (w <= 0) continue;
+    const bool lit = ff.shade(i, l) > 0;
+    row[0] = lit ? p.meanB[i].dot(l) : 0.0;
+    for (int k = 0; k < K; ++k) row[1 + k] = lit ? p.modes[i * K + static_cast<std::size_t>(k)].dot(l) : 0.0;
+    for (int j = 0; j < ambientTerms; ++j) row[1 + K + j] = p.meanB[i].norm() * p.basis[i][j];
+    ata.noalias() += w * row * row.transpose();
+    atb += w * p.value[i] * row;
+    wsum += w;
+  }
+  const double s0 = current.coef[0];
+  const double noise = std::max(1e-6, current.cost / std::max(1.0, wsum));
+  for (int k = 0; k < K; ++k) ata(1 + k, 1 + k) += noise / (s0 * s0 * std::pow(p.modeSigmaOf(k), 2));
+  const Eigen::VectorXd x = ata.ldlt().solve(atb);
+  if (!x.allFinite() || x[0] <= 0) return false;
+  for (std::size_t i = 0; i < p.value.size(); ++i) {
+    Vec3 b = p.meanB[i];
+    for (int k = 0; k < K; ++k) b += (x[1 + k] / x[0]) * p.modes[i * K + static_cast<std::size_t>(k)];
+    const double rho = b.norm();
+    if (!(rho > 1e-6)) continue;
+    p.albedo[i] = rho;
+    p.normal[i] = b / rho;
+  }
+  return true;
+}
+
 double medianOf(std::vector<double> v) {
   if (v.empty()) return 0;
   auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
@@ -215,8 +256,10 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
   // head frame (the horizon map's frame); the found directions are rotated into the camera frame at the end.
   const Mat3 R = face.R_cam_head.normalized().toRotationMatrix();
   const int ambientTerms = (settings_.ambientOrder + 1) * (settings_.ambientOrder + 1);
+  const int shapeModes = std::min(settings_.shapeModes, model_.modeCount());
   auto build = [&](int stride, Problem& p) {
     p.ambientTerms = ambientTerms;
+    for (int k = 0; k < shapeModes; ++k) p.modeSigma.push_back(model_.modeSigma[static_cast<std::size_t>(k)]);
     p.ambientRidge = settings_.ambientRidge;
     for (int y = 0; y < model_.height; y += stride) {
       for (int x = 0; x < model_.width; x += stride) {
@@ -227,7 +270,10 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
         p.normal.push_back(model_.normal[i].cast<double>());
         p.albedo.push_back(model_.albedo[i]);
         p.value.push_back(v);
-        p.weight.push_back(1.0);
+        p.weight.push_back(settings_.useReliability ? model_.reliability[i] : 1.0);
+        p.prior.push_back(p.weight.back());
+        p.meanB.push_back(p.normal.back() * p.albedo.back());
+        for (int k = 0; k < shapeModes; ++k) p.modes.push_back(model_.mode(k, i));
         std::array<double, 9> b{};
         // Ambient light is a world/camera quantity: evaluate its basis at the camera-frame normal.
         shBasisUpTo2(R * p.normal.back(), settings_.ambientOrder, b.data());
@@ -262,7 +308,7 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
   for (int k = 0; k < settings_.maxLights; ++k) {
     coarse.fixedLights = lights;
     fine.fixedLights = lights;
-    std::fill(fine.weight.begin(), fine.weight.end(), 1.0);
+    fine.weight = fine.prior;
     // Coarse: every candidate on the sphere at the coarse resolution.
     Fitter cf(coarse, hz);
     Vec3 l = sphere_[0];
@@ -292,15 +338,21 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
       const double scale = std::max(0.5, 1.4826 * medianOf(absr));
       for (std::size_t i = 0; i < res.size(); ++i) {
         const double u = res[i] / (settings_.tukeyC * scale);
-        fine.weight[i] = std::abs(u) < 1 ? (1 - u * u) * (1 - u * u) : 0.0;
+        fine.weight[i] = fine.prior[i] * (std::abs(u) < 1 ? (1 - u * u) * (1 - u * u) : 0.0);
       }
       l = refine(ff, l, coarseStep / 4, minStep, fit, evals);
+    }
+    if (k == 0 && shapeModes > 0 && std::isfinite(fit.cost)) {
+      for (int it = 0; it < settings_.shapeIterations; ++it) {
+        if (!fitShape(fine, ff, l, fit, shapeModes, ambientTerms)) break;
+        l = refine(ff, l, coarseStep / 8, minStep, fit, evals);
+      }
     }
     if (!std::isfinite(fit.cost)) break;
     if (k > 0) {
       // A further light must earn its place: a real cut in the (unweighted) residual and a real intensity.
       Problem check = fine;
-      std::fill(check.weight.begin(), check.weight.end(), 1.0);
+      check.weight = check.prior;
       const double before = costs.back();
       const double after = Fitter(check, hz).solve(l).cost;
       if (!(after < (1 - settings_.secondLightMinGain) * before) || fit.coef[0] < 0.2 * best.coef[0]) break;
@@ -308,7 +360,7 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
     lights.push_back(l);
     {
       Problem check = fine;
-      std::fill(check.weight.begin(), check.weight.end(), 1.0);
+      check.weight = check.prior;
       check.fixedLights = std::vector<Vec3>(lights.begin(), lights.end() - 1);
       costs.push_back(Fitter(check, hz).solve(l).cost);
     }

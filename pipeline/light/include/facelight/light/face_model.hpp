@@ -27,11 +27,24 @@ struct FaceModel {
   std::vector<float> albedo;  ///< relative albedo
   std::vector<float> depth;   ///< model pixels, + into the head
   std::vector<std::uint8_t> valid;
+  /// How far the training subjects agree at the pixel, in [0, 1]: their normals' mean resultant length and the
+  /// spread of their albedo (eyes, brows, beard and the silhouette vary between people). Estimators weight by it.
+  std::vector<float> reliability;
+  /// Principal modes of the training subjects' b = ρ·n fields about the mean (PCA; Blanz & Vetter 1999 in spirit):
+  /// mode k at pixel i is modes[(k*N + i)*3 + c]; unit-norm modes, modeSigma[k] the subjects' standard deviation
+  /// along it. Lets an estimator fit the individual face in front of it instead of the mean one.
+  std::vector<float> modes;
+  std::vector<float> modeSigma;
   std::vector<Vec3> landmarks;  ///< 68-point template (model frame), may be empty
   std::string provenance;       ///< how it was built (tool, data, subjects, settings)
 
   [[nodiscard]] std::size_t index(int x, int y) const { return static_cast<std::size_t>(y) * width + x; }
   [[nodiscard]] std::size_t validCount() const;
+  [[nodiscard]] int modeCount() const { return static_cast<int>(modeSigma.size()); }
+  [[nodiscard]] Vec3 mode(int k, std::size_t i) const {
+    const float* p = &modes[(static_cast<std::size_t>(k) * normal.size() + i) * 3];
+    return {p[0], p[1], p[2]};
+  }
   /// Checks sizes, unit normals, finite values.
   [[nodiscard]] Status validate() const;
 };

@@ -43,6 +43,7 @@ struct MeanFaceSettings {
   double minValidFraction = 0.5;     ///< of subjects with a valid fit at the pixel
   double minNormalAgreement = 0.85;  ///< mean resultant length of the subjects' unit normals
   double maxGradient = 4.0;  ///< |∂z/∂x|, |∂z/∂y| clamp for integration (grazing normals at the silhouette)
+  int modes = 8;             ///< principal modes of the subjects' ρ·n fields kept (≤ subjects − 1)
 };
 
 /// Averages subjects (albedo normalised per subject by its median), integrates depth from the mean normals by a

@@ -20,17 +20,20 @@
 namespace facelight::light {
 
 struct ShadingSettings {
-  int stride = 2;              ///< use every stride-th model pixel in x and y
-  int coarseStride = 4;        ///< pixels for the coarse search
-  int coarseDirections = 200;  ///< Fibonacci sphere for the coarse search
+  int stride = 3;              ///< use every stride-th model pixel in x and y
+  int coarseStride = 6;        ///< pixels for the coarse search
+  int coarseDirections = 120;  ///< Fibonacci sphere for the coarse search
   int ambientOrder = 0;        ///< 0: constant ambient, 1: + linear (4 terms), 2: + quadratic (9 terms)
   double ambientRidge = 0.5;   ///< Tikhonov weight on ambient bands ≥ 1, relative to the direct term's energy
   bool castShadows = true;     ///< use the horizon map
+  bool useReliability = true;  ///< weight pixels by the model's between-subject agreement
+  int shapeModes = 8;          ///< fit the individual face along this many of the model's principal modes (0: mean)
+  int shapeIterations = 2;     ///< alternations of shape fit and direction refinement
   int horizonBins = 16;
   int irlsRounds = 2;                ///< Tukey re-weighting rounds after the first fit
   double tukeyC = 4.685;             ///< in units of the MAD scale
   double saturatedAt = 250;          ///< 8-bit levels: samples at or above are ignored
-  double minStep_deg = 0.1;          ///< pattern search stops below this step
+  double minStep_deg = 0.25;         ///< pattern search stops below this step
   int maxLights = 1;                 ///< >1: search further lights on the residual
   double secondLightMinGain = 0.15;  ///< a further light must cut the residual by this fraction
   double overcastRatio = 0.35;       ///< direct/ambient irradiance below this → overcast
