@@ -18,7 +18,9 @@ TEST_P(ShadingOnSyntheticFace, RecoversTheLight) {
   const auto [az, el] = GetParam();
   const Vec3 l = cameraFromAzimuthElevation(degToRad(az), degToRad(el));
   const auto img = render(m, l, 200, 20);
-  ShadingEstimator est(m, {});
+  ShadingSettings settings;
+  settings.horizonBins = 32;  // the renderer's: the test checks the search, not the horizon map's binning
+  ShadingEstimator est(m, settings);
   const auto e = est.estimate(grayView(img, m.width, m.height), alignedCropObservation());
   ASSERT_TRUE(e.valid) << e.failure;
   ASSERT_FALSE(e.lights.empty());
