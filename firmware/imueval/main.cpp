@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -70,6 +71,12 @@ struct RunResult {
   std::uint64_t samples = 0, accelRejections = 0, magRejections = 0, recoveries = 0, saturations = 0, errors = 0;
   std::vector<std::array<double, 3>> series;  // t, tilt deg, heading deg (signed), decimated to 20 Hz
 };
+
+double threadCpuNs() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e9 + static_cast<double>(ts.tv_nsec);
+}
 
 fm::AhrsSettings settingsFor(const Config& c, double declination) {
   fm::AhrsSettings s;
@@ -139,19 +146,19 @@ RunResult run(const Config& c, const fm::FieldWalkTrajectory& traj, const std::v
   const fm::AhrsSettings settings = settingsFor(c, traj.options().declination_rad);
   fm::AhrsState st;
   std::vector<fl::Quat> est(samples.size());
-  // Timed loop: the filter only (ground truth and statistics are outside). The machine is shared, so the loop
-  // runs three times from the same start and the fastest pass counts (each pass is bit-identical).
+  // Timed loop: the filter only (ground truth and statistics are outside), on the thread's CPU clock. The
+  // machine is shared, so the loop runs three times from the same start and the fastest pass counts (each
+  // pass is bit-identical).
   double best = 1e300;
   for (int pass = 0; pass < 3; ++pass) {
     st = fm::AhrsState{};
     r.errors = 0;
-    const auto t0 = std::chrono::steady_clock::now();
+    const double t0 = threadCpuNs();
     for (std::size_t i = 0; i < samples.size(); ++i) {
       if (!fm::update(st, settings, samples[i]).ok()) ++r.errors;
       est[i] = st.q_world_device;
     }
-    const auto t1 = std::chrono::steady_clock::now();
-    best = std::min(best, std::chrono::duration<double, std::nano>(t1 - t0).count());
+    best = std::min(best, threadCpuNs() - t0);
   }
   r.samples = samples.size();
   r.ns_per_update = best / static_cast<double>(std::max<std::size_t>(1, samples.size()));
@@ -361,7 +368,7 @@ int main(int argc, char** argv) {
                          "register simulator"
                        : "ideal samples")
      << ", seed " << seed << ")\n\n"
-     << "Errors after 10 s of settling, in degrees; cost is the filter update alone (steady_clock over the loop).\n"
+     << "Errors after 10 s of settling, in degrees; cost is the filter update alone (thread CPU time, best of 3).\n"
      << "Command: `facelight-imueval --rates " << rates << " --gains " << gains << " --variants " << variants
      << (throughDriver ? " --through-driver" : "") << "`\n\n"
      << "| variant | rate Hz | gain | ns/update | tilt RMS | tilt max | heading RMS | heading p95 | heading max |"
