@@ -1,5 +1,6 @@
 #include "report.hpp"
 
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -65,6 +66,12 @@ std::string Table::csv() const {
   line(header);
   for (const auto& r : rows) line(r);
   return s.str();
+}
+
+double threadCpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
 std::string fmt(double v, int decimals) {

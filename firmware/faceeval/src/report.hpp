@@ -32,6 +32,9 @@ struct Table {
   [[nodiscard]] std::string csv() const;
 };
 
+/// CPU time of the calling thread, milliseconds: per-frame costs that do not depend on how loaded the machine is.
+[[nodiscard]] double threadCpu_ms();
+
 [[nodiscard]] std::string fmt(double v, int decimals = 1);
 [[nodiscard]] double median(std::vector<double> v);  ///< NaN for an empty vector
 [[nodiscard]] double mean(const std::vector<double>& v);

@@ -102,9 +102,9 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
           return 1;
         }
         for (int k = 0; k < kFrames; ++k) {
-          const auto t0 = std::chrono::steady_clock::now();
+          const double t0 = threadCpu_ms();
           auto r = tracker->update(viewOf(frames[static_cast<std::size_t>(k)]));
-          acc.ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+          acc.ms.push_back(threadCpu_ms() - t0);
           ++acc.frames;
           if (!r || !r->has_value()) {
             ++acc.lost;
@@ -119,7 +119,7 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
   }
   progress.done();
   Table t;
-  t.header = {"front path", "frames", "lost %", "landmark err median px", "p90 px", "ms/frame mean"};
+  t.header = {"front path", "frames", "lost %", "landmark err median px", "p90 px", "CPU ms/frame mean"};
   for (auto& [name, acc] : accs) {
     std::vector<double> e = acc.err;
     std::sort(e.begin(), e.end());

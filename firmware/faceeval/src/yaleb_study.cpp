@@ -174,9 +174,9 @@ int runYalebStudy(const StudyOptions& options) {
         std::cerr << "\n" << frame.error().message << "\n";
         continue;
       }
-      const auto t0 = std::chrono::steady_clock::now();
+      const double t0 = threadCpu_ms();
       auto faces = (*det)->detect(viewOf(*frame));
-      out[i].ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      out[i].ms = threadCpu_ms() - t0;
       if (!faces) {
         std::cerr << "\n" << samples[i].image.file.string() << ": " << faces.error().message << "\n";
         continue;
@@ -191,13 +191,17 @@ int runYalebStudy(const StudyOptions& options) {
       for (const Vec2& p : f.landmarks) out[i].landmarks.push_back(p - Vec2(origin.x, origin.y));
       out[i].crop = face::Similarity2{f.scale, f.roll, f.offset - Vec2(origin.x, origin.y), 0};
     }
+    // A line per finished combination, so a long run shows (and keeps) its partial results.
+    const Row r = summarise(combo.name, samples, out, loaded->dataset.subjects.size());
+    std::cerr << "\nfaceeval: " << combo.name << ": " << r.found << "/" << r.n << " found, " << fmt(r.msMedian)
+              << " CPU ms/frame\n";
   }
   progress.done();
 
   Table table;
   table.header = {"combination", "n", "found", "rate %"};
   for (const char* b : kBinName) table.header.push_back(std::string("rate % ") + b + "°");
-  for (const char* h : {"false faces", "ms/frame median", "ms/frame mean", "landmark spread px", "align px"})
+  for (const char* h : {"false faces", "CPU ms/frame median", "CPU ms/frame mean", "landmark spread px", "align px"})
     table.header.push_back(h);
   std::vector<Row> rows;
   for (const Combo& c : combos) {
@@ -254,7 +258,9 @@ int runYalebStudy(const StudyOptions& options) {
       "; a face counts when the best detection's box centre is inside the pasted crop. Misses, "
       "false faces and unreadable files (" +
       std::to_string(readErrors) +
-      ") all count against the rate. Light angle: between the flash direction and the camera axis.";
+      ") all count against the rate. Light angle: between the flash direction and the camera axis. Times: CPU time of "
+      "the detecting thread per frame (pre-processing, detection, landmarks), so that a shared "
+      "machine does not inflate them.";
   const std::string md = "# Face detection on " + options.data.string() + "\n\n" + how + "\n\n" + table.markdown() +
                          "\nLandmark spread: per subject, RMS distance of each landmark from its mean over the "
                          "subject's detected images (crop pixels; dlib inner points 17-67, Haar the eye centres), "

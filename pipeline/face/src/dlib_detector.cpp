@@ -153,17 +153,17 @@ Result<FaceObservation> DlibFaceDetector::fitLandmarks(const ImageView& frame, c
         boxFromLandmarks(obs.landmarks, options_.model.points.empty() ? genericLandmarkTemplate() : options_.model);
     if (b) obs.landmarks = predict(impl_->model->impl().predictor, img, f, *b);
   }
-  std::optional<PinholeIntrinsics> cam = options_.camera;
-  if (!cam) cam = PinholeIntrinsics::fromHorizontalFov(frame.width, frame.height, degToRad(60));
+  const std::optional<PinholeIntrinsics> cam =
+      options_.camera.value_or(PinholeIntrinsics::assumed(frame.width, frame.height));
   if (Status s = completeFromLandmarks(obs, options_.model, cam); !s) return s.error();
   return obs;
 }
 
 Result<std::vector<FaceObservation>> DlibFaceDetector::detect(const ImageView& frame) {
-  auto gray = grayView(frame, impl_->scratch);
-  if (!gray) return gray.error();
-  auto pre = preprocess(*gray, options_.preprocess);
-  if (!pre) return pre.error();
+  auto prepared = prepareFrame(frame, options_.preprocess, impl_->scratch);
+  if (!prepared) return prepared.error();
+  const cv::Mat* pre = &prepared->pre;
+  const cv::Mat* gray = &prepared->gray;
   const double f = options_.preprocess.resize;
   std::vector<dlib::rect_detection> dets;
   {
@@ -182,8 +182,8 @@ Result<std::vector<FaceObservation>> DlibFaceDetector::detect(const ImageView& f
     lmScale = f;
   }
   const LandmarkTemplate& t = options_.model.points.empty() ? genericLandmarkTemplate() : options_.model;
-  std::optional<PinholeIntrinsics> cam = options_.camera;
-  if (!cam) cam = PinholeIntrinsics::fromHorizontalFov(frame.width, frame.height, degToRad(60));
+  const std::optional<PinholeIntrinsics> cam =
+      options_.camera.value_or(PinholeIntrinsics::assumed(frame.width, frame.height));
 
   std::vector<FaceObservation> out;
   out.reserve(dets.size());

@@ -71,10 +71,9 @@ Result<std::unique_ptr<HaarFaceDetector>> HaarFaceDetector::create(const HaarOpt
 }
 
 Result<std::vector<FaceObservation>> HaarFaceDetector::detect(const ImageView& frame) {
-  auto gray = grayView(frame, impl_->scratch);
-  if (!gray) return gray.error();
-  auto pre = preprocess(*gray, options_.preprocess);
-  if (!pre) return pre.error();
+  auto prepared = prepareFrame(frame, options_.preprocess, impl_->scratch);
+  if (!prepared) return prepared.error();
+  const cv::Mat* pre = &prepared->pre;
   const double f = options_.preprocess.resize;
   const int minFace = std::max(24, static_cast<int>(options_.minFaceSize_px * f));  // 24 px: the cascade window
 

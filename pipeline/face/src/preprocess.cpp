@@ -4,6 +4,8 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "facelight/face/image_convert.hpp"
+
 namespace facelight::face {
 
 std::string PreprocessOptions::name() const {
@@ -63,6 +65,14 @@ Result<cv::Mat> preprocess(const cv::Mat& gray, const PreprocessOptions& opt) {
     img = out;
   }
   return img;
+}
+
+Result<PreparedFrame> prepareFrame(const ImageView& frame, const PreprocessOptions& opt, cv::Mat& scratch) {
+  auto gray = grayView(frame, scratch);
+  if (!gray) return gray.error();
+  auto pre = preprocess(*gray, opt);
+  if (!pre) return pre.error();
+  return PreparedFrame{*gray, *pre};
 }
 
 }  // namespace facelight::face

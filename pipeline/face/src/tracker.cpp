@@ -73,8 +73,8 @@ Result<std::optional<FaceObservation>> FaceTracker::track(const ImageView& frame
       }
     }
     if (4 * lostPoints > static_cast<int>(p0.size())) return std::optional<FaceObservation>{};
-    std::optional<PinholeIntrinsics> cam = dopt.camera;
-    if (!cam) cam = PinholeIntrinsics::fromHorizontalFov(frame.width, frame.height, degToRad(60));
+    const std::optional<PinholeIntrinsics> cam =
+        dopt.camera.value_or(PinholeIntrinsics::assumed(frame.width, frame.height));
     if (Status s = completeFromLandmarks(obs, dopt.model, cam); !s) return s.error();
     auto box = boxFromLandmarks(obs.landmarks, model);
     if (!box) return box.error();

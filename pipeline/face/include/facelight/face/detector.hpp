@@ -110,7 +110,7 @@ struct DlibOptions {
   bool landmarksOnPreprocessed = true;
   /// 3-D template for the head pose; empty → no PnP (R_cam_head stays identity, poseFromLandmarks false).
   LandmarkTemplate model;
-  std::optional<PinholeIntrinsics> camera;  ///< needed with `model`; absent → a 60° horizontal FOV at the frame size
+  std::optional<PinholeIntrinsics> camera;  ///< needed with `model`; absent → PinholeIntrinsics::assumed(frame size)
 };
 
 class DlibFaceDetector final : public FaceDetector {

@@ -25,6 +25,10 @@ struct PinholeIntrinsics {
   double fx = 0, fy = 0, cx = 0, cy = 0;
   /// A camera whose horizontal field of view is `hfov` radians, principal point at the image centre.
   [[nodiscard]] static PinholeIntrinsics fromHorizontalFov(int width, int height, double hfov);
+  /// The camera assumed when none is given: 60° horizontal field of view (a typical phone/board front camera).
+  [[nodiscard]] static PinholeIntrinsics assumed(int width, int height) {
+    return fromHorizontalFov(width, height, degToRad(60));
+  }
   [[nodiscard]] Status validate() const;
 };
 

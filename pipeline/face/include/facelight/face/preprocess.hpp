@@ -5,6 +5,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "facelight/core/image.hpp"
 #include "facelight/core/result.hpp"
 
 namespace facelight::face {
@@ -29,5 +30,13 @@ struct PreprocessOptions {
 /// Applies `opt` to an 8-bit gray image (gamma → CLAHE or equalisation → resampling). The identity returns `gray`
 /// itself (no copy). Coordinates in the result are `opt.resize` times those in `gray`.
 [[nodiscard]] Result<cv::Mat> preprocess(const cv::Mat& gray, const PreprocessOptions& opt);
+
+/// What a detector starts from: the frame's luminance (grayView) and its pre-processed version.
+struct PreparedFrame {
+  cv::Mat gray;  ///< borrows the frame or `scratch`
+  cv::Mat pre;   ///< `gray` itself when the options are the identity
+};
+[[nodiscard]] Result<PreparedFrame> prepareFrame(const ImageView& frame, const PreprocessOptions& opt,
+                                                 cv::Mat& scratch);
 
 }  // namespace facelight::face
