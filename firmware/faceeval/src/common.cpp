@@ -41,6 +41,8 @@ Result<Combo> parseCombo(const std::string& name) {
     if (tok == "none") continue;
     if (tok == "histeq") {
       c.pre.equalize = true;
+    } else if (tok == "lmraw" && c.dlib) {
+      c.landmarksOnRaw = true;
     } else if (tok == "refine" && c.dlib) {
       c.refine = true;
     } else if (tok.rfind("gamma", 0) == 0 && (v = number(tok.substr(5)))) {
@@ -83,6 +85,7 @@ Result<std::unique_ptr<face::FaceDetector>> makeDetector(const Combo& combo) {
   o.preprocess = combo.pre;
   o.refineLandmarks = combo.refine;
   o.adjustThreshold = combo.threshold;
+  o.landmarksOnPreprocessed = !combo.landmarksOnRaw;
   auto d = face::DlibFaceDetector::create(*model, o);
   if (!d) return d.error();
   return std::unique_ptr<face::FaceDetector>(std::move(*d));

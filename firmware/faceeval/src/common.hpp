@@ -17,10 +17,12 @@ struct Combo {
   bool dlib = true;  ///< else Haar
   face::PreprocessOptions pre;
   bool refine = false;
-  double threshold = 0;  ///< dlib adjustThreshold
+  double threshold = 0;         ///< dlib adjustThreshold
+  bool landmarksOnRaw = false;  ///< dlib: fit the landmarks on the plain frame, not the pre-processed one
 };
 
-/// "haar/..." or "dlib/..." followed by '+'-joined tokens: none, gammaG, histeq, claheC, xF (resize), refine, thrT.
+/// "haar/..." or "dlib/..." followed by '+'-joined tokens: none, gammaG, histeq, claheC, xF (resize), refine, thrT,
+/// lmraw (landmarks on the plain frame).
 [[nodiscard]] Result<Combo> parseCombo(const std::string& name);
 
 /// Builds the detector of a combination (the dlib model is loaded once, on first use, and shared).

@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   common(yaleb);
   yaleb->add_option("--combo", opt.combos,
                     "combination(s) to run, e.g. dlib/none, haar/gamma0.5+clahe2, dlib/clahe2+refine, "
-                    "dlib/x0.5, dlib/none+thr-0.5 (default: the standard list)");
+                    "dlib/x0.5, dlib/none+thr-0.5, dlib/clahe2+lmraw (default: the standard list)");
   auto* track = app.add_subcommand("track", "detect every N frames and track between: error and time");
   common(track);
   track->add_option("--detect-every", detectEvery, "detection intervals to compare")->check(CLI::PositiveNumber);

@@ -99,8 +99,13 @@ Row summarise(const std::string& name, const std::vector<Sample>& samples, const
         mine.push_back(&out[i]);
         if (samples[i].frontal) frontal = &out[i];
       }
+    // A chain may mix detectors: the spread is taken over the outcomes with the commoner landmark set (68 or 2).
+    std::size_t n68 = 0;
+    for (const Outcome* o : mine) n68 += o->landmarks.size() == 68 ? 1 : 0;
+    const std::size_t np = 2 * n68 >= mine.size() ? 68 : 2;
+    std::erase_if(mine, [&](const Outcome* o) { return o->landmarks.size() != np; });
+    if (frontal && frontal->landmarks.size() != np) frontal = nullptr;
     if (mine.size() >= 3) {
-      const std::size_t np = mine.front()->landmarks.size();
       const std::size_t first = np == 68 ? 17 : 0;
       double acc = 0;
       for (std::size_t p = first; p < np; ++p) {
