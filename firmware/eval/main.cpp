@@ -11,6 +11,7 @@
 #include <fstream>
 
 #include "facelight/datasets/progress.hpp"
+#include "facelight/face/preprocess.hpp"
 #include "facelight/light/shading_estimator.hpp"
 #include "facelight/light/thesis_estimator.hpp"
 #include "report.hpp"
@@ -119,12 +120,16 @@ int main(int argc, char** argv) {
   y->add_option("--report", report, "folder for report.md, sweep.csv, sweep.md, pareto.png");
   y->add_option("--folds", folds, "leave-subjects-out folds (0: one per subject)");
   y->add_flag("--no-sweep", noSweep, "skip the knob sweep");
+  eval::DetectSettings detect;
+  std::vector<int> pad{640, 480};
+  std::string padMode = "gray", pose = "pnp";
+  y->add_option("--pad", pad, "--align detect: frame W H each crop is centred in")->expected(2);
+  y->add_option("--pad-mode", padMode, "--align detect: gray (128) or replicate (edges) around the crop")
+      ->check(CLI::IsMember({"gray", "replicate"}));
+  y->add_option("--pose", pose, "--align detect: pnp (3-D head pose from landmarks) or roll (in-plane only)")
+      ->check(CLI::IsMember({"pnp", "roll"}));
   CLI11_PARSE(app, argc, argv);
 
-  if (align == "detect") {
-    std::fprintf(stderr, "facelight-eval: --align detect needs the face detector (pipeline/face), not built yet\n");
-    return 2;
-  }
   auto ds = datasets::scanYaleDataset(data);
   if (!ds) {
     std::fprintf(stderr, "facelight-eval: %s\n", ds.error().message.c_str());
@@ -137,22 +142,51 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "facelight-eval: %s\n", ev.error().message.c_str());
     return 1;
   }
-  std::printf("%zu leave-subjects-out folds; align=crop (each image is the dataset's aligned crop)\n",
-              ev->foldDescriptions().size());
+  const bool detecting = align == "detect";
+  if (detecting) {
+    detect.frameWidth = pad[0];
+    detect.frameHeight = pad[1];
+    detect.replicateBorder = padMode == "replicate";
+    detect.headPose = pose == "pnp";
+    face::PreprocessOptions plain, lifted, upsampled;
+    lifted.gamma = 0.5;
+    lifted.claheClip = 2.0;
+    upsampled.gamma = 0.5;
+    upsampled.claheClip = 2.0;
+    upsampled.resize = 2.0;
+    detect.stages = {plain, lifted, upsampled};
+    if (auto st = ev->prepareDetection(); !st) {
+      std::fprintf(stderr, "facelight-eval: %s\n", st.error().message.c_str());
+      return 1;
+    }
+  }
+  std::printf("%zu leave-subjects-out folds; align=%s\n", ev->foldDescriptions().size(),
+              detecting ? ("detect: each crop centred in a " + std::to_string(pad[0]) + "x" + std::to_string(pad[1]) +
+                           " frame (" + padMode +
+                           " around it); dlib HOG + 68 landmarks, stages none → gamma0.5+clahe2 "
+                           "→ x2; pose " +
+                           pose)
+                              .c_str()
+                        : "crop (each image is the dataset's aligned crop)");
   if (names.empty()) names = {"shading", "thesis", "frontal"};
   std::vector<eval::EstimatorConfig> defaults;
   for (const auto& n : names)
     defaults.push_back(n == "shading" ? shading("default", {}) : n == "thesis" ? thesis("default", {}) : frontal());
 
-  std::vector<eval::ConfigResult> main, all;
+  std::vector<eval::ConfigResult> main, all, cropRuns;
   for (const auto& c : defaults) {
     datasets::ProgressBar bar(c.name, ev->imageCount());
-    main.push_back(ev->run(c, [&](std::size_t d, std::size_t) { bar.update(d); }));
+    main.push_back(ev->run(
+        c, [&](std::size_t d, std::size_t) { bar.update(d); }, detecting ? &detect : nullptr));
   }
-  const std::string tables = eval::markdownTables(main);
+  std::string tables = eval::markdownTables(main);
+  if (detecting) {
+    for (const auto& c : defaults) cropRuns.push_back(ev->run(c, {}));
+    tables = eval::detectionTables(main, cropRuns) + "\n" + tables;
+  }
   std::printf("\n%s\n", tables.c_str());
   all = main;
-  if (!noSweep && !report.empty()) {
+  if (!noSweep && !report.empty() && !detecting) {
     const auto points = sweep(names);
     datasets::ProgressBar bar("sweep", points.size());
     for (std::size_t i = 0; i < points.size(); ++i) {

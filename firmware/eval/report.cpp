@@ -59,6 +59,47 @@ std::string markdownTables(const std::vector<ConfigResult>& results) {
   return md;
 }
 
+std::string detectionTables(const std::vector<ConfigResult>& detect, const std::vector<ConfigResult>& crop) {
+  std::string md;
+  if (detect.empty()) return md;
+  const auto& imgs = detect.front().images;
+  std::size_t found = 0;
+  double ms = 0;
+  std::map<std::string, std::size_t> byStage;
+  for (const auto& i : imgs) {
+    found += i.detected ? 1 : 0;
+    ms += i.detectMs;
+    if (i.detected) ++byStage[i.detector];
+  }
+  md += "### Detection (a missed face is a failure of every estimator)\n\n";
+  md += "- found " + std::to_string(found) + " of " + std::to_string(imgs.size()) + " faces (" +
+        fmt("%.1f", 100.0 * found / std::max<std::size_t>(1, imgs.size())) + " %), detection " +
+        fmt("%.1f", ms / std::max<std::size_t>(1, imgs.size())) + " ms per frame (mean, all stages tried)\n";
+  for (const auto& [k, v] : byStage) md += "- found by stage `" + k + "`: " + std::to_string(v) + "\n";
+  md += "\n| off-axis | n | detected |\n|---|---|---|\n";
+  for (const auto& [lo, hi] : kOffAxisBins) {
+    std::size_t n = 0, d = 0;
+    for (const auto& i : imgs)
+      if (i.trueOffAxis_deg >= lo && i.trueOffAxis_deg < hi) ++n, d += i.detected ? 1 : 0;
+    md += "| " + fmt("%.0f", lo) + "–" + fmt("%.0f", std::min(hi, 180.0)) + "° | " + std::to_string(n) + " | " +
+          fmt("%.1f", 100.0 * d / std::max<std::size_t>(1, n)) + " % |\n";
+  }
+  md +=
+      "\n### Error on the detected faces: detect vs crop alignment (same images)\n\n"
+      "| estimator | n | median detect | median crop | p90 detect | p90 crop | extra median "
+      "|\n|---|---|---|---|---|---|---|\n";
+  for (std::size_t k = 0; k < detect.size() && k < crop.size(); ++k) {
+    std::vector<ImageResult> a, b;
+    for (std::size_t i = 0; i < detect[k].images.size() && i < crop[k].images.size(); ++i)
+      if (detect[k].images[i].detected) a.push_back(detect[k].images[i]), b.push_back(crop[k].images[i]);
+    const Summary sa = summarise(a), sb = summarise(b);
+    md += "| " + detect[k].config.name + " | " + std::to_string(sa.n) + " | " + fmt("%.2f", sa.median) + " | " +
+          fmt("%.2f", sb.median) + " | " + fmt("%.2f", sa.p90) + " | " + fmt("%.2f", sb.p90) + " | " +
+          fmt("%+.2f", sa.median - sb.median) + " |\n";
+  }
+  return md;
+}
+
 std::string sweepCsv(const std::vector<ConfigResult>& results) {
   std::string csv = "estimator,knobs,n,failures,median_deg,mean_deg,p90_deg,ms_per_frame\n";
   for (const auto& r : results) {

@@ -10,6 +10,10 @@ namespace facelight::eval {
 
 /// The per-estimator tables (overall, by off-axis angle, per-stage ms) as Markdown.
 [[nodiscard]] std::string markdownTables(const std::vector<ConfigResult>& results);
+/// --align detect: detection rate (overall, per stage, per off-axis bin), detection time, and the error on the faces
+/// found against the crop mode's error on the same images.
+[[nodiscard]] std::string detectionTables(const std::vector<ConfigResult>& detect,
+                                          const std::vector<ConfigResult>& crop);
 /// One CSV row per configuration: name, knobs, n, failures, median, mean, p90, ms.
 [[nodiscard]] std::string sweepCsv(const std::vector<ConfigResult>& results);
 /// `{"estimators":[{"name":..,"n":..,"failures":..,"median_deg":..,"mean_deg":..,"p90_deg":..,"ms_per_frame":..}]}`

@@ -5,8 +5,10 @@
 #include <cmath>
 #include <numeric>
 
+#include "facelight/datasets/landmark_template.hpp"
 #include "facelight/datasets/pgm.hpp"
 #include "facelight/datasets/progress.hpp"
+#include "facelight/face/image_convert.hpp"
 
 namespace facelight::eval {
 
@@ -66,6 +68,20 @@ Result<YaleEvaluation> YaleEvaluation::prepare(const datasets::YaleDataset& ds, 
   return ev;
 }
 
+Status YaleEvaluation::prepareDetection() {
+  auto lm = face::DlibLandmarkModel::load();
+  if (!lm) return lm.error();
+  landmarkModel_ = *lm;
+  auto dlib = face::DlibFaceDetector::create(landmarkModel_);
+  if (!dlib) return dlib.error();
+  landmarks_.clear();
+  for (const auto& s : ds_.subjects) {
+    auto pts = datasets::subjectLandmarks(s, **dlib);
+    landmarks_.push_back(pts ? *pts : std::vector<Vec2>{});
+  }
+  return {};
+}
+
 std::size_t YaleEvaluation::imageCount() const { return ds_.imageCount(); }
 
 const light::FaceModel& YaleEvaluation::modelFor(std::size_t fold, double scale) const {
@@ -83,7 +99,8 @@ const light::FaceModel& YaleEvaluation::modelFor(std::size_t fold, double scale)
 }
 
 ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
-                                 const std::function<void(std::size_t, std::size_t)>& progress) const {
+                                 const std::function<void(std::size_t, std::size_t)>& progress,
+                                 const DetectSettings* detect) const {
   ConfigResult out;
   out.config = config;
   const std::size_t total = imageCount();
@@ -93,6 +110,20 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
     const auto& subj = ds_.subjects[s];
     const auto& model = modelFor(foldOf_[s], config.modelScale);
     auto estimator = config.make(model);
+    // --align detect: this fold's detectors, with the landmark template of its training subjects only.
+    std::vector<std::unique_ptr<face::DlibFaceDetector>> detectors;
+    if (detect && landmarkModel_) {
+      std::vector<std::vector<Vec2>> train;
+      for (std::size_t o = 0; o < ds_.subjects.size(); ++o)
+        if (foldOf_[o] != foldOf_[s] && landmarks_[o].size() == 68) train.push_back(landmarks_[o]);
+      for (const auto& stage : detect->stages) {
+        face::DlibOptions opt;
+        opt.preprocess = stage;
+        if (detect->headPose) opt.model = datasets::landmarkTemplate(train, model);
+        auto d = face::DlibFaceDetector::create(landmarkModel_, opt);
+        if (d) detectors.push_back(std::move(*d));
+      }
+    }
     for (const auto& yi : subj.images) {
       ImageResult r;
       r.subject = subj.name;
@@ -113,8 +144,38 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         cached = imageCache_.emplace(yi.file.string(), std::move(*read)).first;
       }
       const datasets::GrayImage& img = cached->second;
+      FaceObservation obs = light::alignedCropObservation();
+      cv::Mat padded;
+      ImageView frame = img.view();
+      if (detect) {
+        const cv::Mat crop(img.height, img.width, CV_8U, const_cast<std::uint8_t*>(img.pixels.data()));
+        auto p = face::padIntoFrame(crop, detect->frameWidth, detect->frameHeight,
+                                    detect->replicateBorder ? face::PadMode::Replicate : face::PadMode::MidGray);
+        if (p) padded = *p;
+        frame = ImageView{padded.data, padded.cols, padded.rows, padded.step[0], PixelFormat::Gray8};
+        const auto td = Clock::now();
+        r.detected = false;
+        for (auto& d : detectors) {
+          auto faces = d->detect(frame);
+          if (faces && !faces->empty()) {
+            obs = faces->front();
+            if (!detect->headPose) obs.R_cam_head = Quat(Eigen::AngleAxisd(obs.roll, Vec3::UnitZ()));
+            r.detected = true;
+            r.detector = d->name();
+            break;
+          }
+        }
+        r.detectMs = std::chrono::duration<double, std::milli>(Clock::now() - td).count();
+        if (!r.detected) {
+          r.failed = true;
+          r.failure = "no face found";
+          out.images.push_back(std::move(r));
+          if (progress) progress(++done, total);
+          continue;
+        }
+      }
       const auto t0 = Clock::now();
-      const LightEstimate e = estimator->estimate(img.view(), light::alignedCropObservation());
+      const LightEstimate e = estimator->estimate(frame, obs);
       r.ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       for (const auto& t : e.timings) r.stageMs[t.stage] += t.ms;
       if (!e.valid || e.lights.empty()) {

@@ -9,6 +9,7 @@
 
 #include "facelight/datasets/face_model_builder.hpp"
 #include "facelight/datasets/pgm.hpp"
+#include "facelight/face/detector.hpp"
 #include "facelight/light/estimator.hpp"
 
 namespace facelight::eval {
@@ -23,6 +24,15 @@ struct EstimatorConfig {
   double modelScale = 0.5;
 };
 
+/// --align detect: the crop is centred in a padded frame and the project's detector finds and aligns the face.
+struct DetectSettings {
+  int frameWidth = 640, frameHeight = 480;
+  bool replicateBorder = false;  ///< false: mid-gray (128) around the crop
+  bool headPose = true;          ///< full 3-D pose by PnP against the fold's landmark template; false: roll only
+  /// Pre-processing stages tried in order until dlib finds a face (facelight-faceeval measures each alone).
+  std::vector<face::PreprocessOptions> stages;
+};
+
 struct ImageResult {
   std::string subject, file;
   double trueOffAxis_deg = 0;  ///< angle between the light and the camera axis
@@ -32,6 +42,9 @@ struct ImageResult {
   Vec3 truth{0, 0, -1}, estimate{0, 0, -1};  ///< camera frame
   double ms = 0;
   std::map<std::string, double> stageMs;
+  bool detected = true;  ///< --align detect: a face was found (else failed, counted, never dropped)
+  std::string detector;  ///< which pre-processing stage found it
+  double detectMs = 0;
 };
 
 struct ConfigResult {
@@ -55,7 +68,10 @@ class YaleEvaluation {
                                         const datasets::FaceModelBuildSettings& build);
   /// Runs one estimator configuration over every image, each with its fold's model. Progress: (done, total).
   [[nodiscard]] ConfigResult run(const EstimatorConfig& config,
-                                 const std::function<void(std::size_t, std::size_t)>& progress) const;
+                                 const std::function<void(std::size_t, std::size_t)>& progress,
+                                 const DetectSettings* detect = nullptr) const;
+  /// Loads dlib's landmark model and measures every subject's landmarks (for the folds' templates).
+  [[nodiscard]] Status prepareDetection();
   [[nodiscard]] std::size_t imageCount() const;
   [[nodiscard]] const std::vector<std::string>& foldDescriptions() const { return foldText_; }
 
@@ -64,7 +80,9 @@ class YaleEvaluation {
   datasets::YaleDataset ds_;
   datasets::FaceModelBuildSettings build_;
   std::vector<light::SubjectSurface> surfaces_;
-  std::vector<std::size_t> foldOf_;  ///< subject → fold
+  std::shared_ptr<const face::DlibLandmarkModel> landmarkModel_;
+  std::vector<std::vector<Vec2>> landmarks_;  ///< per subject (empty where the predictor failed)
+  std::vector<std::size_t> foldOf_;           ///< subject → fold
   std::vector<std::string> foldText_;
   mutable std::map<std::pair<std::size_t, double>, std::unique_ptr<light::FaceModel>> models_;
   mutable std::map<std::string, datasets::GrayImage> imageCache_;  ///< every image is read once
