@@ -148,13 +148,13 @@ int main(int argc, char** argv) {
     detect.frameHeight = pad[1];
     detect.replicateBorder = padMode == "replicate";
     detect.headPose = pose == "pnp";
-    face::PreprocessOptions plain, lifted, upsampled;
-    lifted.gamma = 0.5;
-    lifted.claheClip = 2.0;
-    upsampled.gamma = 0.5;
-    upsampled.claheClip = 2.0;
-    upsampled.resize = 2.0;
-    detect.stages = {plain, lifted, upsampled};
+    // facelight-faceeval's best combination on these crops (99.3 % found): gamma 0.5 + CLAHE 2, threshold −1;
+    // plain dlib behind it.
+    eval::DetectSettings::Stage lifted, plain;
+    lifted.preprocess.gamma = 0.5;
+    lifted.preprocess.claheClip = 2.0;
+    lifted.adjustThreshold = -1.0;
+    detect.stages = {lifted, plain};
     if (auto st = ev->prepareDetection(); !st) {
       std::fprintf(stderr, "facelight-eval: %s\n", st.error().message.c_str());
       return 1;

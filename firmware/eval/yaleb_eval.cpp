@@ -118,7 +118,8 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         if (foldOf_[o] != foldOf_[s] && landmarks_[o].size() == 68) train.push_back(landmarks_[o]);
       for (const auto& stage : detect->stages) {
         face::DlibOptions opt;
-        opt.preprocess = stage;
+        opt.preprocess = stage.preprocess;
+        opt.adjustThreshold = stage.adjustThreshold;
         if (detect->headPose) opt.model = datasets::landmarkTemplate(train, model);
         auto d = face::DlibFaceDetector::create(landmarkModel_, opt);
         if (d) detectors.push_back(std::move(*d));

@@ -29,8 +29,13 @@ struct DetectSettings {
   int frameWidth = 640, frameHeight = 480;
   bool replicateBorder = false;  ///< false: mid-gray (128) around the crop
   bool headPose = true;          ///< full 3-D pose by PnP against the fold's landmark template; false: roll only
-  /// Pre-processing stages tried in order until dlib finds a face (facelight-faceeval measures each alone).
-  std::vector<face::PreprocessOptions> stages;
+  /// dlib stages (pre-processing, detector threshold) tried in order until one finds a face; facelight-faceeval
+  /// measures each alone.
+  struct Stage {
+    face::PreprocessOptions preprocess;
+    double adjustThreshold = 0;
+  };
+  std::vector<Stage> stages;
 };
 
 struct ImageResult {
