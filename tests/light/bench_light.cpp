@@ -28,11 +28,11 @@ const light::FaceModel& model() {
   return m;
 }
 
-// A real face lit from the side (yaleB01, A+050E-20) when ../shared is there.
+// A real face lit from the side (yaleB01, A+050E+00) when ../shared is there.
 const datasets::GrayImage* face() {
   static const std::optional<datasets::GrayImage> img = []() -> std::optional<datasets::GrayImage> {
     auto r = datasets::readPgm(std::filesystem::path(FACELIGHT_SHARED_DIR) /
-                               "data/yaleb-dev/yaleB01/yaleB01_P00A+050E-20.pgm");
+                               "data/yaleb-dev/yaleB01/yaleB01_P00A+050E+00.pgm");
     if (!r) return std::nullopt;
     return std::move(*r);
   }();
