@@ -29,6 +29,7 @@ class Writer {
     out.insert(out.end(), p, p + sizeof(T));
   }
   void bytes(const void* p, std::size_t n) {
+    if (n == 0) return;  // an empty field may have no storage (data() == nullptr)
     const auto* b = static_cast<const std::uint8_t*>(p);
     out.insert(out.end(), b, b + n);
   }
@@ -43,6 +44,7 @@ class Reader {
     return bytes(&v, sizeof(T), what);
   }
   bool bytes(void* p, std::size_t n, const char* what) {
+    if (n == 0) return true;  // memcpy's pointers must be valid even for 0 bytes
     if (n > end_ - pos_) {
       error = std::string("face model: truncated in ") + what + " at byte " + std::to_string(pos_);
       return false;
