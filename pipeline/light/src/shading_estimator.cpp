@@ -238,13 +238,8 @@ ShadingEstimator::ShadingEstimator(const FaceModel& model, ShadingSettings setti
 
 LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObservation& face) {
   LightEstimate est;
-  auto now = [&] { return clock_ ? clock_() : 0.0; };
-  double t0 = now();
-  auto lap = [&](const char* stage) {
-    const double t = now();
-    est.timings.push_back({stage, t - t0});
-    t0 = t;
-  };
+  StageTimer timer(clock_, est);
+  auto lap = [&](const char* stage) { timer.lap(stage); };
   auto samples = prepareFaceSamples(frame, face, model_, settings_.prepare);
   if (!samples) {
     est.failure = samples.error().message;

@@ -41,18 +41,13 @@ DirectionalLight lightFromCluster(const std::vector<Vector>& v, const std::vecto
 
 }  // namespace
 
-ThesisEstimator::ThesisEstimator(const FaceModel& model, ThesisSettings settings, std::function<double()> clock)
+ThesisEstimator::ThesisEstimator(const FaceModel& model, ThesisSettings settings, Clock clock)
     : model_(model), settings_(settings), clock_(std::move(clock)) {}
 
 LightEstimate ThesisEstimator::estimate(const ImageView& frame, const FaceObservation& face) {
   LightEstimate est;
-  auto now = [&] { return clock_ ? clock_() : 0.0; };
-  double t0 = now();
-  auto lap = [&](const char* stage) {
-    const double t = now();
-    est.timings.push_back({stage, t - t0});
-    t0 = t;
-  };
+  StageTimer timer(clock_, est);
+  auto lap = [&](const char* stage) { timer.lap(stage); };
   auto samples = prepareFaceSamples(frame, face, model_, settings_.prepare);
   if (!samples) {
     est.failure = samples.error().message;

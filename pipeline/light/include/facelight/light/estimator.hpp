@@ -1,6 +1,7 @@
 #pragma once
 // Light estimation from a face: the common interface, the frame preparation both estimators share, and the
 // fixed-guess baseline. Frames: see conventions.hpp (camera) and face_model.hpp (model/head frame).
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,6 +34,26 @@ struct PrepareSettings {
 
 /// A face observation that says "the frame is the model's aligned crop" (the --align crop evaluation).
 [[nodiscard]] FaceObservation alignedCropObservation();
+
+/// Monotonic milliseconds, supplied by the caller (the firmware's clock; tests pass none). Pure code never reads one.
+using Clock = std::function<double()>;
+
+/// Appends each stage's time to an estimate's timings, measured with the caller's clock (zeros without one).
+class StageTimer {
+ public:
+  StageTimer(const Clock& clock, LightEstimate& estimate) : clock_(clock), est_(estimate), t0_(now()) {}
+  void lap(const char* stage) {
+    const double t = now();
+    est_.timings.push_back({stage, t - t0_});
+    t0_ = t;
+  }
+
+ private:
+  [[nodiscard]] double now() const { return clock_ ? clock_() : 0.0; }
+  const Clock& clock_;
+  LightEstimate& est_;
+  double t0_;
+};
 
 class LightEstimator {
  public:

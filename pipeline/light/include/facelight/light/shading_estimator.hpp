@@ -40,9 +40,6 @@ struct ShadingSettings {
   PrepareSettings prepare;
 };
 
-/// Monotonic milliseconds, supplied by the caller (the firmware's clock; tests pass a fake). May be empty.
-using Clock = std::function<double()>;
-
 class ShadingEstimator final : public LightEstimator {
  public:
   ShadingEstimator(const FaceModel& model, ShadingSettings settings, Clock clock = {});

@@ -31,14 +31,14 @@ struct ThesisSettings {
 
 class ThesisEstimator final : public LightEstimator {
  public:
-  ThesisEstimator(const FaceModel& model, ThesisSettings settings, std::function<double()> clock = {});
+  ThesisEstimator(const FaceModel& model, ThesisSettings settings, Clock clock = {});
   [[nodiscard]] std::string name() const override { return "thesis"; }
   [[nodiscard]] LightEstimate estimate(const ImageView& frame, const FaceObservation& face) override;
 
  private:
   const FaceModel& model_;
   ThesisSettings settings_;
-  std::function<double()> clock_;
+  Clock clock_;
 };
 
 }  // namespace facelight::light
