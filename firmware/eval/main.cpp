@@ -163,8 +163,8 @@ int main(int argc, char** argv) {
   std::printf("%zu leave-subjects-out folds; align=%s\n", ev->foldDescriptions().size(),
               detecting ? ("detect: each crop centred in a " + std::to_string(pad[0]) + "x" + std::to_string(pad[1]) +
                            " frame (" + padMode +
-                           " around it); dlib HOG + 68 landmarks, stages none → gamma0.5+clahe2 "
-                           "→ x2; pose " +
+                           " around it); dlib HOG + 68 landmarks, stages gamma0.5+clahe2+thr-1 "
+                           "→ none; pose " +
                            pose)
                               .c_str()
                         : "crop (each image is the dataset's aligned crop)");
