@@ -122,7 +122,9 @@ int main(int argc, char** argv) {
   y->add_flag("--no-sweep", noSweep, "skip the knob sweep");
   eval::DetectSettings detect;
   std::vector<int> pad{640, 480};
-  std::string padMode = "gray", pose = "pnp";
+  // Roll-only is the default: measured on yaleb-dev (3 folds) it adds +1.34° median error over crop alignment, PnP
+  // against the mean template +3.01° (landmark noise on harshly lit faces becomes pitch/yaw error).
+  std::string padMode = "gray", pose = "roll";
   y->add_option("--pad", pad, "--align detect: frame W H each crop is centred in")->expected(2);
   y->add_option("--pad-mode", padMode, "--align detect: gray (128) or replicate (edges) around the crop")
       ->check(CLI::IsMember({"gray", "replicate"}));
