@@ -115,6 +115,17 @@ Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObserva
   return out;
 }
 
+std::optional<FaceSamples> prepareStage(const ImageView& frame, const FaceObservation& face, const FaceModel& model,
+                                        const PrepareSettings& s, LightEstimate& estimate, StageTimer& timer) {
+  auto samples = prepareFaceSamples(frame, face, model, s);
+  if (!samples) {
+    estimate.failure = samples.error().message;
+    return std::nullopt;
+  }
+  timer.lap("prepare");
+  return std::move(*samples);
+}
+
 LightEstimate FrontalGuess::estimate(const ImageView& frame, const FaceObservation&) {
   LightEstimate e;
   if (auto st = frame.validate(); !st) {

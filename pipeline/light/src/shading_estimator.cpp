@@ -240,12 +240,8 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
   LightEstimate est;
   StageTimer timer(clock_, est);
   auto lap = [&](const char* stage) { timer.lap(stage); };
-  auto samples = prepareFaceSamples(frame, face, model_, settings_.prepare);
-  if (!samples) {
-    est.failure = samples.error().message;
-    return est;
-  }
-  lap("prepare");
+  auto samples = prepareStage(frame, face, model_, settings_.prepare, est, timer);
+  if (!samples) return est;
 
   // Samples: valid model pixels on the stride grid, inside the frame, finite and not saturated. Normals stay in the
   // head frame (the horizon map's frame); the found directions are rotated into the camera frame at the end.

@@ -48,12 +48,8 @@ LightEstimate ThesisEstimator::estimate(const ImageView& frame, const FaceObserv
   LightEstimate est;
   StageTimer timer(clock_, est);
   auto lap = [&](const char* stage) { timer.lap(stage); };
-  auto samples = prepareFaceSamples(frame, face, model_, settings_.prepare);
-  if (!samples) {
-    est.failure = samples.error().message;
-    return est;
-  }
-  lap("prepare");
+  auto samples = prepareStage(frame, face, model_, settings_.prepare, est, timer);
+  if (!samples) return est;
   // Steps 1–2: lightness (computed in prepare), bilateral filter.
   cv::Mat L(model_.height, model_.width, CV_8U, samples->lightness.data());
   cv::Mat filtered;

@@ -3,6 +3,7 @@
 // fixed-guess baseline. Frames: see conventions.hpp (camera) and face_model.hpp (model/head frame).
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,12 @@ class StageTimer {
   LightEstimate& est_;
   double t0_;
 };
+
+/// The first stage every estimator shares: prepareFaceSamples, timed as "prepare"; on failure the reason goes into
+/// `estimate.failure` and nothing is returned.
+[[nodiscard]] std::optional<FaceSamples> prepareStage(const ImageView& frame, const FaceObservation& face,
+                                                      const FaceModel& model, const PrepareSettings& s,
+                                                      LightEstimate& estimate, StageTimer& timer);
 
 class LightEstimator {
  public:
