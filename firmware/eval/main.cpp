@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <map>
+#include <stdexcept>
 
 #include "facelight/datasets/progress.hpp"
 #include "facelight/face/preprocess.hpp"
@@ -95,6 +97,53 @@ std::vector<eval::EstimatorConfig> sweep(const std::vector<std::string>& names) 
   return out;
 }
 
+// --set key=value: one shading knob away from its default (experiments without a rebuild). Returns an error text.
+std::string applyKnob(light::ShadingSettings& s, datasets::FaceModelBuildSettings& b, double& scale,
+                      const std::string& kv) {
+  const auto eq = kv.find('=');
+  if (eq == std::string::npos) return "--set wants key=value, got '" + kv + "'";
+  const std::string k = kv.substr(0, eq);
+  double v = 0;
+  try {
+    std::size_t used = 0;
+    v = std::stod(kv.substr(eq + 1), &used);
+    if (used != kv.size() - eq - 1) throw std::invalid_argument("trailing");
+  } catch (const std::exception&) {
+    return "--set " + k + ": '" + kv.substr(eq + 1) + "' is not a number";
+  }
+  const int i = static_cast<int>(v);
+  const std::map<std::string, std::function<void()>> knobs = {
+      {"stride", [&] { s.stride = i; }},
+      {"coarse_stride", [&] { s.coarseStride = i; }},
+      {"coarse_dirs", [&] { s.coarseDirections = i; }},
+      {"sh_order", [&] { s.ambientOrder = i; }},
+      {"ridge", [&] { s.ambientRidge = v; }},
+      {"cast_shadows", [&] { s.castShadows = i != 0; }},
+      {"reliability", [&] { s.useReliability = i != 0; }},
+      {"shape_modes", [&] { s.shapeModes = i; }},
+      {"shape_iterations", [&] { s.shapeIterations = i; }},
+      {"horizon_bins", [&] { s.horizonBins = i; }},
+      {"irls", [&] { s.irlsRounds = i; }},
+      {"tukey_c", [&] { s.tukeyC = v; }},
+      {"saturated_at", [&] { s.saturatedAt = v; }},
+      {"min_step_deg", [&] { s.minStep_deg = v; }},
+      {"max_lights", [&] { s.maxLights = i; }},
+      {"gamma", [&] { s.prepare.inputGamma = v; }},
+      {"model_scale", [&] { scale = v; }},
+      {"model_modes", [&] { b.mean.modes = i; }},
+      {"model_min_agreement", [&] { b.mean.minNormalAgreement = v; }},
+      {"model_min_valid", [&] { b.mean.minValidFraction = v; }},
+  };
+  const auto it = knobs.find(k);
+  if (it == knobs.end()) {
+    std::string names;
+    for (const auto& [n, f] : knobs) names += " " + n;
+    return "--set: unknown knob '" + k + "'; knobs:" + names;
+  }
+  it->second();
+  return {};
+}
+
 bool writeFile(const std::filesystem::path& p, const std::string& text) {
   std::ofstream f(p);
   f << text;
@@ -120,6 +169,8 @@ int main(int argc, char** argv) {
   y->add_option("--report", report, "folder for report.md, sweep.csv, sweep.md, pareto.png");
   y->add_option("--folds", folds, "leave-subjects-out folds (0: one per subject)");
   y->add_flag("--no-sweep", noSweep, "skip the knob sweep");
+  std::vector<std::string> knobs;
+  y->add_option("--set", knobs, "shading/model knob key=value for the default run (e.g. sh_order=2); repeatable");
   eval::DetectSettings detect;
   std::vector<int> pad{640, 480};
   // Roll-only is the default: measured on yaleb-dev (3 folds) it adds +1.34° median error over crop alignment, PnP
@@ -139,7 +190,18 @@ int main(int argc, char** argv) {
   }
   std::printf("dataset %s: %zu subjects, %zu flash images, %zu flagged .bad files skipped on purpose\n", data.c_str(),
               ds->subjects.size(), ds->imageCount(), ds->badCount());
-  auto ev = eval::YaleEvaluation::prepare(*ds, folds, {});
+  light::ShadingSettings shadingDefaults;
+  datasets::FaceModelBuildSettings build;
+  double shadingScale = 0.5;
+  for (const auto& kv : knobs) {
+    if (const auto err = applyKnob(shadingDefaults, build, shadingScale, kv); !err.empty()) {
+      std::fprintf(stderr, "facelight-eval: %s\n", err.c_str());
+      return 2;
+    }
+  }
+  std::string knobText = knobs.empty() ? "default" : "";
+  for (const auto& kv : knobs) knobText += (knobText.empty() ? "" : ",") + kv;
+  auto ev = eval::YaleEvaluation::prepare(*ds, folds, build);
   if (!ev) {
     std::fprintf(stderr, "facelight-eval: %s\n", ev.error().message.c_str());
     return 1;
@@ -173,7 +235,9 @@ int main(int argc, char** argv) {
   if (names.empty()) names = {"shading", "thesis", "frontal"};
   std::vector<eval::EstimatorConfig> defaults;
   for (const auto& n : names)
-    defaults.push_back(n == "shading" ? shading("default", {}) : n == "thesis" ? thesis("default", {}) : frontal());
+    defaults.push_back(n == "shading"  ? shading(knobText, shadingDefaults, shadingScale)
+                       : n == "thesis" ? thesis("default", {})
+                                       : frontal());
 
   std::vector<eval::ConfigResult> main, all, cropRuns;
   for (const auto& c : defaults) {
