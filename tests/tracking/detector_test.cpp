@@ -12,6 +12,8 @@
 
 extern "C" {
 #include <apriltag/apriltag.h>
+#include <apriltag/common/image_u8.h>
+#include <apriltag/common/pjpeg.h>
 #include <apriltag/tag16h5.h>
 #include <apriltag/tag25h9.h>
 #include <apriltag/tag36h11.h>
@@ -25,16 +27,31 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The AprilTag library's own detection test (AprilRobotics/apriltag test/test_detection.c) accepts a corner when
-// each coordinate is within 1e-1 px of the reference.
+// The AprilTag library's own detection test (AprilRobotics/apriltag test/test_detection.c, the version whose
+// reference files ../shared/data/apriltag holds) decodes the JPEG with the library's own baseline decoder
+// (pjpeg_create_from_file + pjpeg_to_u8_baseline: the Y plane, its integer IDCT), runs a default detector with
+// quad_decimate = 1 and refine_edges = false (so quad_sigma 0, nthreads 1, decode_sharpening 0.25, 2 corrected
+// bits), and accepts a detection when every corner coordinate, in the library's corner-origin pixels, is within
+// 1e-1 px of the reference. We do the same. (libjpeg-turbo through OpenCV decodes +-1 grey level differently on
+// some pixels, which alone moved 3 of the 47 corners by 0.10-0.14 px.)
 constexpr double kLibraryCornerTolerance_px = 0.1;
-// The library's test decodes the JPEG with its own baseline decoder (pjpeg), which Debian's libapriltag does not
-// export; we decode with libjpeg-turbo through OpenCV. The two IDCTs differ by +-1 grey level on some pixels, which
-// moves 3 of the 47 reference corners by 0.10-0.14 px (measured; neither libjpeg's float IDCT nor an exact double
-// IDCT on the file's own coefficients brings them under 0.1). Every detection must be within this slack, and all
-// but those few within the library's own 0.1 px.
-constexpr double kDecoderSlack_px = 0.15;
-constexpr int kMaxBeyondLibraryTolerance = 3;
+
+// With the library's decoder, settings and comparison, 45 of the 47 reference detections come out identical to
+// the 4 printed decimals. These two do not: Debian 12 ships libapriltag 3.3.0, and the references were recorded in
+// 2024 by the library's master, after "Stop adding duplicate points to the clusters" (AprilRobotics/apriltag
+// PR #308) changed which edge points the quad fit weighs. The library's own test program, built from Debian's
+// 3.3.0 sources (at -O0, -O2 and -O3 -march=native alike), reports the same two mismatches by the same amounts;
+// nothing on our side of the library changes them. Each is pinned by its measured deviation, so a library update
+// that fixes it fails here until the entry is removed.
+struct KnownLibraryVersionDifference {
+  const char* stem;
+  int referenceLine;  ///< 0-based line of the reference file
+  double measured_px;
+};
+constexpr KnownLibraryVersionDifference kKnownDifferences[] = {
+    {"33369213973_9d9bb4cc96_c", 2, 0.1057},
+    {"34139872896_defdb2f8d9_c", 8, 0.1399},
+};
 
 struct RefDetection {
   int id;
@@ -59,7 +76,6 @@ std::vector<RefDetection> readReference(const fs::path& path) {
 }
 
 TagDetectorSettings librarySettings() {
-  // The data README: quad_decimate = 1, refine_edges = false; the rest are the library defaults.
   TagDetectorSettings s;
   s.decimate = 1.0f;
   s.refineEdges = false;
@@ -70,7 +86,24 @@ TagDetectorSettings librarySettings() {
   return s;
 }
 
-// The reference file is in the library's pixel convention (origin at the image corner): add the offset back.
+// The JPEG decoded as the library's test decodes it, copied into a Mat (the library's image_u8 is freed here).
+cv::Mat decodeLikeTheLibrary(const fs::path& jpg) {
+  int err = 0;
+  pjpeg_t* pj = pjpeg_create_from_file(jpg.c_str(), 0, &err);
+  if (pj == nullptr) return {};
+  image_u8_t* im = pjpeg_to_u8_baseline(pj);
+  cv::Mat out;
+  if (im != nullptr) {
+    out = cv::Mat(im->height, im->width, CV_8UC1);
+    for (int y = 0; y < im->height; ++y)
+      std::memcpy(out.ptr(y), im->buf + y * im->stride, static_cast<std::size_t>(im->width));
+    image_u8_destroy(im);
+  }
+  pjpeg_destroy(pj);
+  return out;
+}
+
+// Largest coordinate difference in the library's pixel convention (origin at the image corner): add the offset back.
 double maxCornerDelta(const TagDetection& d, const RefDetection& r) {
   double m = 0;
   for (std::size_t c = 0; c < 4; ++c) {
@@ -80,16 +113,18 @@ double maxCornerDelta(const TagDetection& d, const RefDetection& r) {
   return m;
 }
 
+const char* const kPhotographs[] = {"33369213973_9d9bb4cc96_c", "34085369442_304b6bafd9_c", "34139872896_defdb2f8d9_c"};
+
 TEST(TagDetectorReal, LibraryTestPhotographs) {
   const fs::path dir = fs::path(FACELIGHT_SHARED_DIR) / "data" / "apriltag";
   if (!fs::exists(dir)) GTEST_SKIP() << "shared AprilTag photographs not found at " << dir;
   Result<AprilTagDetector> det = AprilTagDetector::create(librarySettings());
   ASSERT_TRUE(det.ok()) << det.error().message;
-  int images = 0, total = 0, beyond = 0;
-  for (const char* stem : {"33369213973_9d9bb4cc96_c", "34085369442_304b6bafd9_c", "34139872896_defdb2f8d9_c"}) {
+  int images = 0, total = 0, within = 0;
+  for (const char* stem : kPhotographs) {
     const fs::path jpg = dir / (std::string(stem) + ".jpg"), txt = dir / (std::string(stem) + ".txt");
     if (!fs::exists(jpg) || !fs::exists(txt)) GTEST_SKIP() << "missing " << jpg << " or " << txt;
-    const cv::Mat gray = cv::imread(jpg.string(), cv::IMREAD_GRAYSCALE);
+    const cv::Mat gray = decodeLikeTheLibrary(jpg);
     ASSERT_FALSE(gray.empty()) << jpg;
     const std::vector<RefDetection> ref = readReference(txt);
     ASSERT_FALSE(ref.empty()) << txt;
@@ -97,7 +132,8 @@ TEST(TagDetectorReal, LibraryTestPhotographs) {
     ASSERT_TRUE(got.ok()) << got.error().message;
     EXPECT_EQ(got->tags.size(), ref.size()) << stem << ": detection count";
     std::vector<bool> used(got->tags.size(), false);
-    for (const RefDetection& r : ref) {
+    for (std::size_t line = 0; line < ref.size(); ++line) {
+      const RefDetection& r = ref[line];
       double best = 1e9;
       std::size_t bestIdx = 0;
       for (std::size_t i = 0; i < got->tags.size(); ++i) {
@@ -105,17 +141,68 @@ TEST(TagDetectorReal, LibraryTestPhotographs) {
         const double d = maxCornerDelta(got->tags[i], r);
         if (d < best) best = d, bestIdx = i;
       }
-      EXPECT_LE(best, kDecoderSlack_px) << stem << ": reference tag " << r.id << " at (" << r.corners[0].transpose()
-                                        << ") not matched";
-      if (best <= kDecoderSlack_px) used[bestIdx] = true;
-      if (best > kLibraryCornerTolerance_px) ++beyond;
+      const KnownLibraryVersionDifference* known = nullptr;
+      for (const KnownLibraryVersionDifference& k : kKnownDifferences)
+        if (std::string(k.stem) == stem && static_cast<std::size_t>(k.referenceLine) == line) known = &k;
+      if (known != nullptr) {
+        EXPECT_NEAR(best, known->measured_px, 1e-3)
+            << stem << " line " << line << ": the known libapriltag 3.3.0 difference changed; re-measure";
+      } else {
+        EXPECT_LE(best, kLibraryCornerTolerance_px)
+            << stem << ": reference line " << line << " (tag " << r.id << " at " << r.corners[0].transpose()
+            << ") not matched within the library's 0.1 px";
+        if (best <= kLibraryCornerTolerance_px) ++within;
+      }
+      if (best <= 0.2) used[bestIdx] = true;
       ++total;
     }
     ++images;
   }
   EXPECT_EQ(images, 3);
-  EXPECT_EQ(total, 47);  // the data README lists 47 detections
-  EXPECT_LE(beyond, kMaxBeyondLibraryTolerance) << "corners beyond the library's 0.1 px";
+  EXPECT_EQ(total, 47);  // the reference files list 47 detections
+  EXPECT_EQ(within, 45);
+}
+
+// The wrapper adds nothing: on the same pixels it reports exactly what a bare libapriltag detector reports (shifted
+// by the pixel-origin convention only), with no copy of a Gray8 frame.
+TEST(TagDetectorReal, WrapperEqualsTheBareLibraryOnThePhotographs) {
+  const fs::path dir = fs::path(FACELIGHT_SHARED_DIR) / "data" / "apriltag";
+  if (!fs::exists(dir)) GTEST_SKIP() << "shared AprilTag photographs not found at " << dir;
+  Result<AprilTagDetector> det = AprilTagDetector::create(librarySettings());
+  ASSERT_TRUE(det.ok());
+  apriltag_family_t* fam = tag36h11_create();
+  apriltag_detector_t* td = apriltag_detector_create();
+  td->quad_decimate = 1;
+  td->refine_edges = false;
+  apriltag_detector_add_family(td, fam);
+  for (const char* stem : kPhotographs) {
+    const fs::path jpg = dir / (std::string(stem) + ".jpg");
+    if (!fs::exists(jpg)) GTEST_SKIP() << "missing " << jpg;
+    cv::Mat gray = decodeLikeTheLibrary(jpg);
+    ASSERT_FALSE(gray.empty());
+    image_u8_t im{gray.cols, gray.rows, static_cast<std::int32_t>(gray.step[0]), gray.data};
+    zarray_t* raw = apriltag_detector_detect(td, &im);
+    Result<TagDetections> got = det->detect(viewOf(gray), Timestamp{});
+    ASSERT_TRUE(got.ok());
+    EXPECT_FALSE(got->copiedFrame);
+    ASSERT_EQ(static_cast<std::size_t>(zarray_size(raw)), got->tags.size()) << stem;
+    int matched = 0;
+    for (int i = 0; i < zarray_size(raw); ++i) {
+      apriltag_detection_t* d = nullptr;
+      zarray_get(raw, i, &d);
+      for (const TagDetection& t : got->tags) {
+        bool same = t.id == d->id;
+        for (std::size_t c = 0; c < 4 && same; ++c)
+          same = t.corners[c].x() + kLibraryPixelOffset == d->p[c][0] &&
+                 t.corners[c].y() + kLibraryPixelOffset == d->p[c][1];
+        matched += same ? 1 : 0;
+      }
+    }
+    EXPECT_EQ(matched, zarray_size(raw)) << stem;
+    apriltag_detections_destroy(raw);
+  }
+  apriltag_detector_destroy(td);
+  tag36h11_destroy(fam);
 }
 
 TEST(TagFamily, BitmapMatchesLibraryRendering) {
