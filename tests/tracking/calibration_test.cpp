@@ -2,87 +2,168 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "calibration_scene.hpp"
 #include "facelight/tracking/synthetic.hpp"
 
 namespace facelight::tracking {
 namespace {
 
-CameraIntrinsics trueCamera() {
-  CameraIntrinsics c;
-  c.width = 640;
-  c.height = 480;
-  c.fx = 600;
-  c.fy = 606;
-  c.cx = 326.5;
-  c.cy = 234.0;
-  c.distortion = {-0.22, 0.06, 0.0, 0.0, 0.0};  // radial only: tangential terms trade off against cx, cy
-  return c;
-}
+using testing::calibrationBoardPoses;
+using testing::calibrationTruth;
+using testing::fieldProjectionError;
 
-std::vector<Iso3> boardPoses(const CameraIntrinsics& cam) {
-  // Varied tilts (Zhang 2000 §3.3: views must not be parallel), and boards pushed towards the image corners so the
-  // radial terms are seen where they are large.
-  std::vector<Iso3> poses;
-  const double tilts[][3] = {{0, 0, 0},   {25, 0, 5},    {-25, 0, -5},   {0, 25, 10},   {0, -25, -10},
-                             {20, 20, 0}, {-20, 20, 15}, {20, -20, -15}, {-20, -20, 0}, {30, 10, 30}};
-  const double offsets[][2] = {{0, 0},   {-120, -85}, {120, -85}, {-120, 85}, {120, 85},
-                               {0, -90}, {0, 90},     {-125, 0},  {125, 0},   {40, 30}};
-  for (int i = 0; i < 10; ++i) {
-    Iso3 p = lookAtTarget(0.6, degToRad(tilts[i][0]), degToRad(tilts[i][2]), Vec2(offsets[i][0], offsets[i][1]), &cam);
-    p.linear() = p.linear() * Eigen::AngleAxisd(degToRad(tilts[i][1]), Vec3::UnitY()).toRotationMatrix();
-    poses.push_back(p);
+struct Session {
+  std::vector<BoardView> views;
+  std::vector<std::vector<Vec2>> truth;  ///< the exact projections, in the detected order
+};
+
+Session renderSession(const CameraIntrinsics& cam, const ChessboardSpec& board, int supersample) {
+  Session s;
+  RenderSettings rs;
+  rs.supersample = supersample;
+  const std::vector<Vec3> pts = chessboardCornerPoints(board.cols, board.rows, board.square_m);
+  for (const Iso3& pose : calibrationBoardPoses(cam)) {
+    const cv::Mat img = renderScene(cam, {chessboardTarget(board.cols, board.rows, board.square_m, pose)}, rs);
+    Result<std::vector<Vec2>> corners = findChessboard(viewOf(img), board);
+    EXPECT_TRUE(corners.ok()) << corners.error().message;
+    if (!corners.ok()) continue;
+    std::vector<Vec2> t;
+    for (const Vec3& p : pts) t.push_back(cam.project(pose * p));
+    // cv::findChessboardCorners may report the board from its other end.
+    if (((*corners)[0] - t[0]).norm() > ((*corners)[0] - t.back()).norm()) std::reverse(t.begin(), t.end());
+    s.views.push_back({"view" + std::to_string(s.views.size()), *corners});
+    s.truth.push_back(std::move(t));
   }
-  return poses;
+  return s;
 }
 
-TEST(Calibration, RecoversIntrinsicsFromSyntheticChessboards) {
-  const CameraIntrinsics truth = trueCamera();
+// The renderer is the oracle of every calibration test, so it is checked against the lens model first: corners
+// found in a strongly distorted render sit where the true camera projects them. A wrong pixel-centre convention
+// shows as a mean offset (0.5 px), a wrong inverse mapping as a radial error growing with radius.
+TEST(SyntheticRenderer, DistortedChessboardCornersMatchTheLensModel) {
+  const CameraIntrinsics truth = calibrationTruth();
+  const ChessboardSpec board{9, 6, 0.03};
+  const Session s = renderSession(truth, board, 4);
+  ASSERT_EQ(s.views.size(), 10u);
+  Vec2 mean = Vec2::Zero();
+  double ss = 0;
+  std::array<double, 5> radial{}, count{};
+  int n = 0;
+  for (std::size_t v = 0; v < s.views.size(); ++v)
+    for (std::size_t i = 0; i < s.truth[v].size(); ++i) {
+      const Vec2 d = s.views[v].corners[i] - s.truth[v][i];
+      mean += d;
+      ss += d.squaredNorm();
+      ++n;
+      const Vec2 r = s.truth[v][i] - Vec2(truth.cx, truth.cy);
+      const std::size_t bin = std::min<std::size_t>(4, static_cast<std::size_t>(r.norm() / 75));
+      radial[bin] += d.dot(r.normalized());
+      count[bin] += 1;
+    }
+  mean /= n;
+  EXPECT_LT(std::abs(mean.x()), 0.02) << "mean corner offset " << mean.transpose();
+  EXPECT_LT(std::abs(mean.y()), 0.02) << "mean corner offset " << mean.transpose();
+  EXPECT_LT(std::sqrt(ss / n), 0.09) << "corner rms against the lens model";
+  for (std::size_t b = 0; b < radial.size(); ++b)
+    if (count[b] >= 20) {
+      EXPECT_LT(std::abs(radial[b] / count[b]), 0.04) << "radial error at r ~ " << 75 * b << " px";
+    }
+}
+
+// Intrinsics from ten synthetic views, with and without strong distortion. Supersampling matters: at 2x2 samples
+// per pixel the corners scatter by 0.10 px rms (worst 0.34) around the lens model and the fit lands up to ~1 px off
+// at the field edge (k1 = -0.22: 1.06 px; no distortion: 0.50 px); at 8x8 the rms is 0.05-0.07 px and the field
+// error 0.37-0.43 px. Exact corners recover the camera exactly; exact corners plus 0.06 px white noise give
+// 0.45-0.79 px with k1 = -0.22 and 0.15-0.62 px without (six seeds): the edge error is the variance of this view
+// set, about doubled by strong barrel distortion, not a bias of the renderer (see the test above).
+void expectRecovers(const CameraIntrinsics& truth, double maxFieldError_px) {
+  const ChessboardSpec board{9, 6, 0.03};
+  const Session s = renderSession(truth, board, 8);
+  ASSERT_EQ(s.views.size(), 10u);
+  CalibrationSettings cs;
+  cs.zeroTangentDist = true;
+  Result<CalibrationResult> r = calibrateCamera(s.views, board, 640, 480, cs);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_LT(r->rms_px, 0.1);
+  ASSERT_EQ(r->views.size(), s.views.size());
+  for (const ViewResidual& v : r->views) EXPECT_LT(v.rms_px, 0.15) << v.name;
+  EXPECT_NEAR(r->camera.fx, truth.fx, 0.002 * truth.fx);
+  EXPECT_NEAR(r->camera.fy, truth.fy, 0.002 * truth.fy);
+  EXPECT_NEAR(r->camera.cx, truth.cx, 1.0);
+  EXPECT_NEAR(r->camera.cy, truth.cy, 1.0);
+  EXPECT_NEAR(r->camera.distortion[0], truth.distortion[0], 0.01);
+  EXPECT_NEAR(r->camera.distortion[1], truth.distortion[1], 0.03);
+  EXPECT_LT(fieldProjectionError(r->camera, truth), maxFieldError_px)
+      << "fx " << r->camera.fx << " fy " << r->camera.fy << " cx " << r->camera.cx << " cy " << r->camera.cy << " k "
+      << r->camera.distortion[0] << " " << r->camera.distortion[1];
+  // Round trip through the YAML file the tool writes.
+  Result<std::string> yaml = writeCalibrationYaml(r->camera, {r->rms_px, static_cast<int>(s.views.size()), "", "9x6"});
+  ASSERT_TRUE(yaml.ok());
+  Result<CameraIntrinsics> back = parseCalibrationYaml(*yaml, "calib.yaml");
+  ASSERT_TRUE(back.ok());
+  EXPECT_DOUBLE_EQ(back->fx, r->camera.fx);
+}
+
+TEST(Calibration, RecoversIntrinsicsFromDistortedSyntheticChessboards) { expectRecovers(calibrationTruth(true), 0.6); }
+TEST(Calibration, RecoversIntrinsicsFromUndistortedSyntheticChessboards) {
+  expectRecovers(calibrationTruth(false), 0.6);
+}
+
+TEST(Calibration, ExactCornersRecoverTheCameraExactly) {
+  const CameraIntrinsics truth = calibrationTruth();
   const ChessboardSpec board{9, 6, 0.03};
   std::vector<BoardView> views;
-  RenderSettings rs;
-  rs.supersample = 2;
-  for (const Iso3& pose : boardPoses(truth)) {
-    const cv::Mat img = renderScene(truth, {chessboardTarget(board.cols, board.rows, board.square_m, pose)}, rs);
-    Result<std::vector<Vec2>> corners = findChessboard(viewOf(img), board);
-    ASSERT_TRUE(corners.ok()) << corners.error().message;
-    views.push_back({"view" + std::to_string(views.size()), *corners});
+  for (const Iso3& pose : calibrationBoardPoses(truth)) {
+    BoardView v{"exact", {}};
+    for (const Vec3& p : chessboardCornerPoints(board.cols, board.rows, board.square_m))
+      v.corners.push_back(truth.project(pose * p));
+    views.push_back(std::move(v));
   }
   CalibrationSettings cs;
   cs.zeroTangentDist = true;
   Result<CalibrationResult> r = calibrateCamera(views, board, 640, 480, cs);
   ASSERT_TRUE(r.ok()) << r.error().message;
-  EXPECT_LT(r->rms_px, 0.2);
-  ASSERT_EQ(r->views.size(), views.size());
-  for (const ViewResidual& v : r->views) EXPECT_LT(v.rms_px, 0.3) << v.name;
-  EXPECT_NEAR(r->camera.fx, truth.fx, 0.005 * truth.fx);
-  EXPECT_NEAR(r->camera.fy, truth.fy, 0.005 * truth.fy);
-  EXPECT_NEAR(r->camera.cx, truth.cx, 2.0);
-  EXPECT_NEAR(r->camera.cy, truth.cy, 2.0);
-  EXPECT_NEAR(r->camera.distortion[0], truth.distortion[0], 0.02);
-  EXPECT_NEAR(r->camera.distortion[1], truth.distortion[1], 0.05);
-  // Independent check of the whole model: projection against the true camera across the field the boards covered
-  // (normalised |x| <= 0.3, |y| <= 0.22; beyond it the polynomial extrapolates). Without distortion this is
-  // < 0.5 px; with k1 = -0.22 the estimate carries a ~1 px bias at the field edge (cx, cy low by ~0.5 px, k2 high),
-  // which 10 synthetic views did not remove — not yet explained (the distortion resampling is a suspect).
-  double worst = 0;
-  for (double x : {-0.3, 0.0, 0.3})
-    for (double y : {-0.22, 0.0, 0.22}) {
-      const Vec3 p(x, y, 1.0);
-      worst = std::max(worst, (r->camera.project(p) - truth.project(p)).norm());
-    }
-  EXPECT_LT(worst, 1.5) << "fx " << r->camera.fx << " fy " << r->camera.fy << " cx " << r->camera.cx << " cy "
-                        << r->camera.cy << " k " << r->camera.distortion[0] << " " << r->camera.distortion[1] << " "
-                        << r->camera.distortion[2] << " " << r->camera.distortion[3];
-  // Round trip through the YAML file the tool writes.
-  Result<std::string> yaml = writeCalibrationYaml(r->camera, {r->rms_px, static_cast<int>(views.size()), "", "9x6"});
-  ASSERT_TRUE(yaml.ok());
-  Result<CameraIntrinsics> back = parseCalibrationYaml(*yaml, "calib.yaml");
-  ASSERT_TRUE(back.ok());
-  EXPECT_DOUBLE_EQ(back->fx, r->camera.fx);
+  EXPECT_LT(r->rms_px, 1e-3);  // corners go to OpenCV as float: ~1e-5 px rounding
+  EXPECT_LT(fieldProjectionError(r->camera, truth), 0.01);
+}
+
+TEST(ViewSelection, MeanCornerDistanceIsOrderTolerant) {
+  const std::vector<Vec2> a{{0, 0}, {10, 0}, {20, 0}};
+  std::vector<Vec2> b = a;
+  for (Vec2& p : b) p += Vec2(3, 4);
+  EXPECT_DOUBLE_EQ(meanCornerDistance(a, b), 5.0);
+  std::vector<Vec2> reversed(a.rbegin(), a.rend());
+  EXPECT_DOUBLE_EQ(meanCornerDistance(a, reversed), 0.0);
+  EXPECT_TRUE(std::isinf(meanCornerDistance(a, {{0, 0}})));
+  EXPECT_TRUE(std::isinf(meanCornerDistance({}, {})));
+}
+
+TEST(ViewSelection, SkipsNearDuplicatesAndStopsWhenFull) {
+  ViewSelector sel(2.0, 3);
+  const std::vector<Vec2> base{{100, 100}, {120, 100}, {140, 100}, {100, 120}};
+  auto shifted = [&](double dx) {
+    std::vector<Vec2> v = base;
+    for (Vec2& p : v) p.x() += dx;
+    return v;
+  };
+  EXPECT_TRUE(std::isinf(sel.nearestDistance(base)));
+  EXPECT_TRUE(sel.offer({"a", base}));
+  EXPECT_FALSE(sel.offer({"a again", shifted(1.5)}));  // 1.5 px: the same view
+  EXPECT_DOUBLE_EQ(sel.nearestDistance(shifted(1.5)), 1.5);
+  EXPECT_TRUE(sel.offer({"b", shifted(2.5)}));
+  EXPECT_FALSE(sel.offer({"c", shifted(3.0)}));  // 0.5 px from b
+  EXPECT_TRUE(sel.offer({"d", shifted(30)}));
+  EXPECT_TRUE(sel.full());
+  EXPECT_FALSE(sel.offer({"e", shifted(90)}));
+  ASSERT_EQ(sel.views().size(), 3u);
+  EXPECT_EQ(sel.views()[1].name, "b");
 }
 
 TEST(Calibration, RejectsBadInput) {

@@ -1,6 +1,8 @@
 #include "facelight/tracking/calibration.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -62,6 +64,29 @@ Result<std::vector<Vec2>> findChessboard(const ImageView& image, const Chessboar
   out.reserve(corners.size());
   for (const cv::Point2f& p : corners) out.emplace_back(p.x, p.y);
   return out;
+}
+
+double meanCornerDistance(const std::vector<Vec2>& a, const std::vector<Vec2>& b) {
+  if (a.empty() || a.size() != b.size()) return std::numeric_limits<double>::infinity();
+  double straight = 0, reversed = 0;
+  const std::size_t n = a.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    straight += (a[i] - b[i]).norm();
+    reversed += (a[i] - b[n - 1 - i]).norm();
+  }
+  return std::min(straight, reversed) / static_cast<double>(n);
+}
+
+double ViewSelector::nearestDistance(const std::vector<Vec2>& corners) const {
+  double best = std::numeric_limits<double>::infinity();
+  for (const BoardView& v : views_) best = std::min(best, meanCornerDistance(corners, v.corners));
+  return best;
+}
+
+bool ViewSelector::offer(BoardView view) {
+  if (full() || nearestDistance(view.corners) < minShift_) return false;
+  views_.push_back(std::move(view));
+  return true;
 }
 
 int CalibrationSettings::opencvFlags() const {

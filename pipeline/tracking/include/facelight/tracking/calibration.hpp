@@ -28,6 +28,30 @@ struct BoardView {
 /// Find the board's inner corners (sub-pixel) in a Gray8 (or Bgr8/Rgb8) view; an error when the board is not seen.
 [[nodiscard]] Result<std::vector<Vec2>> findChessboard(const ImageView& image, const ChessboardSpec& board);
 
+/// Mean distance (pixels) between corresponding corners of two views of the same board; +inf when the corner
+/// counts differ or are zero. The board's corner order may come out reversed (a 180-degree turn of the view): the
+/// smaller of the straight and the reversed pairing is returned, so a turned copy of a view is still a copy.
+[[nodiscard]] double meanCornerDistance(const std::vector<Vec2>& a, const std::vector<Vec2>& b);
+
+/// Keeps the views a calibration learns from: a view is a near-duplicate (skipped) when its mean corner distance
+/// to some accepted view is below `minMeanShift_px` (a camera held still, or a recording of a still board, yields
+/// hundreds of identical views that only weight one pose).
+class ViewSelector {
+ public:
+  explicit ViewSelector(double minMeanShift_px, std::size_t maxViews) : minShift_(minMeanShift_px), max_(maxViews) {}
+  /// The smallest mean corner distance to an accepted view (+inf if none yet).
+  [[nodiscard]] double nearestDistance(const std::vector<Vec2>& corners) const;
+  /// Accepts the view unless it is a near-duplicate or the selector is full; returns whether it was accepted.
+  bool offer(BoardView view);
+  [[nodiscard]] bool full() const { return views_.size() >= max_; }
+  [[nodiscard]] const std::vector<BoardView>& views() const { return views_; }
+
+ private:
+  double minShift_;
+  std::size_t max_;
+  std::vector<BoardView> views_;
+};
+
 struct CalibrationSettings {
   bool fixPrincipalPoint = false;
   bool fixAspectRatio = false;
