@@ -70,6 +70,16 @@ std::vector<eval::EstimatorConfig> sweep(const std::vector<std::string>& names) 
       s.irlsRounds = 0;
       out.push_back(shading("irls=0", s));
     }
+    {
+      light::ShadingSettings s;
+      s.levenbergMarquardt = false;
+      out.push_back(shading("search=pattern", s));
+    }
+    {
+      light::ShadingSettings s;
+      s.shapeModes = 0;
+      out.push_back(shading("shape_modes=0", s));
+    }
   }
   if (want("thesis")) {
     for (int d : {0, 5, 15}) {
@@ -128,6 +138,8 @@ std::string applyKnob(light::ShadingSettings& s, datasets::FaceModelBuildSetting
       {"saturated_at", [&] { s.saturatedAt = v; }},
       {"min_step_deg", [&] { s.minStep_deg = v; }},
       {"max_lights", [&] { s.maxLights = i; }},
+      {"lm", [&] { s.levenbergMarquardt = i != 0; }},
+      {"lm_iterations", [&] { s.lmIterations = i; }},
       {"gamma", [&] { s.prepare.inputGamma = v; }},
       {"model_scale", [&] { scale = v; }},
       {"model_modes", [&] { b.mean.modes = i; }},

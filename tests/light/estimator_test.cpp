@@ -18,15 +18,40 @@ TEST_P(ShadingOnSyntheticFace, RecoversTheLight) {
   const auto [az, el] = GetParam();
   const Vec3 l = cameraFromAzimuthElevation(degToRad(az), degToRad(el));
   const auto img = render(m, l, 200, 20);
-  ShadingSettings settings;
-  settings.horizonBins = 32;  // the renderer's: the test checks the search, not the horizon map's binning
-  ShadingEstimator est(m, settings);
-  const auto e = est.estimate(grayView(img, m.width, m.height), alignedCropObservation());
-  ASSERT_TRUE(e.valid) << e.failure;
-  ASSERT_FALSE(e.lights.empty());
-  EXPECT_LT(radToDeg(angleBetween(e.lights[0].direction, l)), 1.5) << "az " << az << " el " << el;
-  EXPECT_FALSE(e.overcast);
-  EXPECT_GT(e.lights[0].confidence, 0.1);
+  for (const bool lm : {true, false}) {  // both local searches: Levenberg–Marquardt and the pattern search
+    ShadingSettings settings;
+    settings.horizonBins = 32;  // the renderer's: the test checks the search, not the horizon map's binning
+    settings.levenbergMarquardt = lm;
+    ShadingEstimator est(m, settings);
+    const auto e = est.estimate(grayView(img, m.width, m.height), alignedCropObservation());
+    ASSERT_TRUE(e.valid) << e.failure;
+    ASSERT_FALSE(e.lights.empty());
+    EXPECT_LT(radToDeg(angleBetween(e.lights[0].direction, l)), 1.5) << "az " << az << " el " << el << " lm " << lm;
+    EXPECT_FALSE(e.overcast);
+    EXPECT_GT(e.lights[0].confidence, 0.1);
+  }
+}
+
+TEST(Prepare, GammaTableAndSampleStride) {
+  const FaceModel m = sphereFace();
+  std::vector<std::uint8_t> img(static_cast<std::size_t>(m.width) * m.height);
+  for (std::size_t i = 0; i < img.size(); ++i) img[i] = static_cast<std::uint8_t>(i % 256);
+  PrepareSettings s;
+  s.inputGamma = 2.2;
+  s.sampleStride = 3;
+  const auto out = prepareFaceSamples(grayView(img, m.width, m.height), alignedCropObservation(), m, s);
+  ASSERT_TRUE(out) << out.error().message;
+  for (int y = 0; y < m.height; ++y) {
+    for (int x = 0; x < m.width; ++x) {
+      const float v = out->gray[m.index(x, y)];
+      if (x % 3 != 0 || y % 3 != 0) {
+        EXPECT_TRUE(std::isnan(v)) << x << "," << y;  // not on the sample grid: left out
+        continue;
+      }
+      const double raw = img[m.index(x, y)];
+      EXPECT_NEAR(v, 255.0 * std::pow(raw / 255.0, 2.2), 1e-3) << x << "," << y;
+    }
+  }
 }
 
 // Frontal, oblique, grazing, from below, and behind the face plane (azimuth 110°).

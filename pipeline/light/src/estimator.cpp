@@ -1,6 +1,7 @@
 #include "facelight/light/estimator.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -48,10 +49,30 @@ Pixel readPixel(const ImageView& f, int x, int y) {
   return p;
 }
 
-float linearise(float v, double gamma) {
-  if (gamma == 1.0) return v;
-  return static_cast<float>(255.0 * std::pow(std::clamp(v / 255.0, 0.0, 1.0), gamma));
-}
+// Linearisation of 8-bit-scale values: v ↦ 255 (v/255)^γ, tabulated at integer levels and interpolated between them
+// (luminance of an RGB pixel is fractional), so a frame costs no pow() per pixel.
+class Linearise {
+ public:
+  explicit Linearise(double gamma) : identity_(gamma == 1.0) {
+    if (identity_) return;
+    for (int v = 0; v < 257; ++v)
+      lut_[static_cast<std::size_t>(v)] = static_cast<float>(255.0 * std::pow(std::min(v, 255) / 255.0, gamma));
+  }
+  float operator()(float v) const {
+    if (identity_) return v;
+    const float c = std::clamp(v, 0.0f, 255.0f);
+    const auto i = static_cast<std::size_t>(c);
+    const float f = c - static_cast<float>(i);
+    return lut_[i] + f * (lut_[i + 1] - lut_[i]);
+  }
+
+ private:
+  bool identity_;
+  std::array<float, 257> lut_{};
+};
+
+// Nearest pixel index; the callers' coordinates are bounded by the frame (plus a margin), far from int overflow.
+int nearest(double v) { return static_cast<int>(std::floor(v + 0.5)); }
 
 }  // namespace
 
@@ -78,8 +99,10 @@ Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObserva
   const double step = face.scale / model.scale;
   const int k = std::max(1, static_cast<int>(std::ceil(step - 1e-9)));
   const double c = std::cos(face.roll), sn = std::sin(face.roll);
-  for (int my = 0; my < model.height; ++my) {
-    for (int mx = 0; mx < model.width; ++mx) {
+  const Linearise linearise(s.inputGamma);
+  const int every = std::max(1, s.sampleStride);
+  for (int my = 0; my < model.height; my += every) {
+    for (int mx = 0; mx < model.width; mx += every) {
       float ysum = 0;
       Vec3f rgbsum = Vec3f::Zero();
       int lsum = 0, cnt = 0;
@@ -91,16 +114,18 @@ Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObserva
           const double cx = (px + 0.5) / model.scale - 0.5, cy = (py + 0.5) / model.scale - 0.5;
           const double fx = face.scale * (c * cx - sn * cy) + face.offset.x();
           const double fy = face.scale * (sn * cx + c * cy) + face.offset.y();
-          const int ix = static_cast<int>(std::lround(fx)), iy = static_cast<int>(std::lround(fy));
+          if (!(std::abs(fx) < 1e9 && std::abs(fy) < 1e9)) {
+            inside = false;
+            break;
+          }
+          const int ix = nearest(fx), iy = nearest(fy);
           if (ix < 0 || iy < 0 || ix >= frame.width || iy >= frame.height) {
             inside = false;
             break;
           }
           const Pixel p = readPixel(frame, ix, iy);
-          ysum += linearise(p.y, s.inputGamma);
-          if (colour)
-            rgbsum += Vec3f(linearise(p.rgb.x(), s.inputGamma), linearise(p.rgb.y(), s.inputGamma),
-                            linearise(p.rgb.z(), s.inputGamma));
+          ysum += linearise(p.y);
+          if (colour) rgbsum += Vec3f(linearise(p.rgb.x()), linearise(p.rgb.y()), linearise(p.rgb.z()));
           lsum += (p.lmax + p.lmin) / 2;
           ++cnt;
         }

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 namespace facelight::light {
 
@@ -86,9 +87,46 @@ struct HorizonQuery {
   }
 };
 
+// The weighted least squares at one candidate direction. Only the new light's column depends on the direction, so
+// everything else — the ambient and fixed-light blocks of the normal equations, bᵀb, and the per-sample products
+// w·ρ², w·ρ·v, w·ρ²·B_j, the fixed lights' shading — is computed once here: a solve then costs one dot product, one
+// horizon lookup and (1 + fixed + ambient) multiply-adds per lit sample. The Fitter captures the problem's weights,
+// normals, albedo and fixed lights at construction: build a new one after changing them.
 class Fitter {
  public:
-  Fitter(const Problem& p, const HorizonMap* horizon) : p_(p), horizon_(horizon) {}
+  Fitter(const Problem& p, const HorizonMap* horizon)
+      : p_(p), horizon_(horizon), nf_(static_cast<int>(p.fixedLights.size())), na_(p.ambientTerms) {
+    m_ = 1 + nf_ + na_;
+    base_ata_ = Eigen::MatrixXd::Zero(m_, m_);
+    base_atb_ = Eigen::VectorXd::Zero(m_);
+    std::vector<HorizonQuery> fq;
+    if (horizon_)
+      for (const Vec3& f : p_.fixedLights) fq.emplace_back(*horizon_, f);
+    std::array<double, kMaxTerms> row{};
+    for (std::size_t i = 0; i < p_.value.size(); ++i) {
+      const double w = p_.weight[i];
+      if (w <= 0) continue;
+      const double rho = p_.albedo[i];
+      active_.push_back(i);
+      wrr_.push_back(w * rho * rho);
+      wrv_.push_back(w * rho * p_.value[i]);
+      // Columns 1.. of the row (the new light's column 0 is filled per direction).
+      for (int k = 0; k < nf_; ++k) {
+        double d = p_.normal[i].dot(p_.fixedLights[static_cast<std::size_t>(k)]);
+        if (d <= 0 || (horizon_ && !fq[static_cast<std::size_t>(k)].visible(*horizon_, p_.modelIndex[i]))) d = 0;
+        row[1 + k] = rho * d;
+      }
+      for (int j = 0; j < na_; ++j) row[1 + nf_ + j] = rho * p_.basis[i][static_cast<std::size_t>(j)];
+      for (int a = 1; a < m_; ++a) {
+        const double wa = w * row[a];
+        base_atb_[a] += wa * p_.value[i];
+        for (int b = a; b < m_; ++b) base_ata_(a, b) += wa * row[b];
+        cross_.push_back(wa * rho);  // w·ρ·row[a]: multiplies d to give column 0's cross term with column a
+        rows_.push_back(row[a]);
+      }
+      btb_ += w * p_.value[i] * p_.value[i];
+    }
+  }
 
   double shade(std::size_t i, const Vec3& l) const {
     const double d = p_.normal[i].dot(l);
@@ -100,53 +138,94 @@ class Fitter {
   // Weighted least squares for the coefficients at direction l; the direct coefficients are kept ≥ 0 by dropping
   // a light whose coefficient comes out negative (it cannot be a light).
   Fit solve(const Vec3& l) const {
-    const int nl = 1 + static_cast<int>(p_.fixedLights.size());
-    const int m = nl + p_.ambientTerms;
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTerms, kMaxTerms> ata = Eigen::MatrixXd::Zero(m, m);
-    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxTerms, 1> atb = Eigen::VectorXd::Zero(m);
-    double btb = 0;
-    std::array<double, kMaxTerms> row{};
-    std::vector<HorizonQuery> q;
-    if (horizon_) {
-      q.emplace_back(*horizon_, l);
-      for (const Vec3& f : p_.fixedLights) q.emplace_back(*horizon_, f);
+    const int m = m_;
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTerms, kMaxTerms> ata = base_ata_;
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxTerms, 1> atb = base_atb_;
+    std::optional<HorizonQuery> q;
+    if (horizon_) q.emplace(*horizon_, l);
+    std::array<double, kMaxTerms> col0{};  // Σ w ρ² d · row[a]/ρ for a ≥ 1, and Σ w ρ² d² at 0
+    double a0b = 0;
+    const std::size_t stride = static_cast<std::size_t>(m - 1);
+    for (std::size_t s = 0; s < active_.size(); ++s) {
+      const std::size_t i = active_[s];
+      const double d = p_.normal[i].dot(l);
+      if (d <= 0) continue;
+      if (q && !q->visible(*horizon_, p_.modelIndex[i])) continue;
+      col0[0] += wrr_[s] * d * d;
+      a0b += wrv_[s] * d;
+      const double* c = cross_.data() + s * stride;
+      for (std::size_t a = 0; a < stride; ++a) col0[a + 1] += c[a] * d;
     }
-    auto direct = [&](std::size_t i, int k, const Vec3& dir) {
-      const double d = p_.normal[i].dot(dir);
-      if (d <= 0) return 0.0;
-      if (horizon_ && !q[static_cast<std::size_t>(k)].visible(*horizon_, p_.modelIndex[i])) return 0.0;
-      return d;
-    };
-    for (std::size_t i = 0; i < p_.value.size(); ++i) {
-      const double w = p_.weight[i];
-      if (w <= 0) continue;
-      const double rho = p_.albedo[i];
-      row[0] = rho * direct(i, 0, l);
-      for (int k = 1; k < nl; ++k) row[k] = rho * direct(i, k, p_.fixedLights[k - 1]);
-      for (int j = 0; j < p_.ambientTerms; ++j) row[nl + j] = rho * p_.basis[i][j];
-      for (int a = 0; a < m; ++a) {
-        const double wa = w * row[a];
-        atb[a] += wa * p_.value[i];
-        for (int b = a; b < m; ++b) ata(a, b) += wa * row[b];
-      }
-      btb += w * p_.value[i] * p_.value[i];
-    }
+    ata(0, 0) = col0[0];
+    atb[0] = a0b;
+    for (int a = 1; a < m; ++a) ata(0, a) = col0[static_cast<std::size_t>(a)];
     for (int a = 0; a < m; ++a)
       for (int b = 0; b < a; ++b) ata(a, b) = ata(b, a);
     Fit f;
     ata.diagonal().array() += 1e-9 * (ata.diagonal().array().abs() + 1.0);
     // Ambient bands ≥ 1 are linear (quadratic) in n like an unshadowed light, so without a prior they absorb a
     // frontal light whole. A ridge (Tikhonov) prior keeps them for what the direct term cannot explain.
-    for (int j = nl + 1; j < m; ++j) ata(j, j) += p_.ambientRidge * ata(0, 0);
+    for (int j = 1 + nf_ + 1; j < m; ++j) ata(j, j) += p_.ambientRidge * ata(0, 0);
     f.coef = ata.ldlt().solve(atb);
     if (!f.coef.allFinite() || f.coef[0] <= 0) return f;  // infinite cost: no light from here
-    f.cost = btb - f.coef.dot(atb);
+    f.cost = btb_ - f.coef.dot(atb);
     return f;
+  }
+
+  // One Levenberg–Marquardt step of the joint problem in (α₁, α₂, coefficients), where l(α) = normalise(l + α₁t₁ +
+  // α₂t₂): residual r = v − s·ρ·max(n·l, 0)·V − Σ_a c_a·row_a, ∂r/∂α_k = −s·ρ·(n·t_k) where lit, ∂r/∂c_a = −row_a
+  // (Gauss–Newton on the full Jacobian: Golub & Pereyra's variable projection converges like it near the optimum).
+  // Returns the tangent step (α₁, α₂); the caller re-solves the coefficients exactly at the new direction.
+  Eigen::Vector2d lmStep(const Vec3& l, const Vec3& t1, const Vec3& t2, const Fit& fit, double lambda) const {
+    const int m = m_, n = 2 + m;
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTerms + 2, kMaxTerms + 2> jtj =
+        Eigen::MatrixXd::Zero(n, n);
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxTerms + 2, 1> jtr = Eigen::VectorXd::Zero(n);
+    std::array<double, kMaxTerms + 2> j{};
+    std::optional<HorizonQuery> q;
+    if (horizon_) q.emplace(*horizon_, l);
+    const std::size_t stride = static_cast<std::size_t>(m - 1);
+    const double sl = fit.coef[0];
+    for (std::size_t s = 0; s < active_.size(); ++s) {
+      const std::size_t i = active_[s];
+      const double w = p_.weight[i], rho = p_.albedo[i];
+      double d = p_.normal[i].dot(l);
+      const bool lit = d > 0 && (!q || q->visible(*horizon_, p_.modelIndex[i]));
+      if (!lit) d = 0;
+      const double* row = rows_.data() + s * stride;
+      double pred = sl * rho * d;
+      for (std::size_t a = 0; a < stride; ++a) pred += fit.coef[static_cast<Eigen::Index>(a + 1)] * row[a];
+      const double r = p_.value[i] - pred;
+      j[0] = lit ? sl * rho * p_.normal[i].dot(t1) : 0.0;
+      j[1] = lit ? sl * rho * p_.normal[i].dot(t2) : 0.0;
+      j[2] = rho * d;
+      for (std::size_t a = 0; a < stride; ++a) j[3 + a] = row[a];
+      for (int a = 0; a < n; ++a) {
+        const double wa = w * j[static_cast<std::size_t>(a)];
+        jtr[a] += wa * r;
+        for (int b = a; b < n; ++b) jtj(a, b) += wa * j[static_cast<std::size_t>(b)];
+      }
+    }
+    for (int a = 0; a < n; ++a)
+      for (int b = 0; b < a; ++b) jtj(a, b) = jtj(b, a);
+    for (int a = 0; a < n; ++a) jtj(a, a) *= 1 + lambda;
+    jtj.diagonal().array() += 1e-12 * (jtj.diagonal().array().abs().maxCoeff() + 1.0);
+    const Eigen::VectorXd x = jtj.ldlt().solve(jtr);
+    if (!x.allFinite()) return Eigen::Vector2d::Zero();
+    return x.head<2>();
   }
 
  private:
   const Problem& p_;
   const HorizonMap* horizon_;
+  int nf_, na_, m_ = 0;
+  std::vector<std::size_t> active_;  // samples with positive weight
+  std::vector<double> wrr_, wrv_;    // per active sample: w·ρ², w·ρ·v
+  std::vector<double> cross_;        // per active sample, (m − 1) values: w·ρ·(column a ≥ 1 of its row)
+  std::vector<double> rows_;         // per active sample, (m − 1) values: column a ≥ 1 of its row
+  Eigen::MatrixXd base_ata_;         // upper triangle, rows/columns ≥ 1 (column 0 is per direction)
+  Eigen::VectorXd base_atb_;
+  double btb_ = 0;
 };
 
 // Orthonormal tangent basis at unit v.
@@ -176,6 +255,36 @@ Vec3 refine(const Fitter& fit, Vec3 l, double step, double minStep, Fit& best, i
       }
     }
     if (!moved) step *= 0.5;
+  }
+  return l;
+}
+
+// Levenberg–Marquardt on the sphere from l: far fewer solves than the pattern search (each step is one pass over
+// the samples plus one exact solve), stopping when the step falls below minStep or after maxIter steps.
+Vec3 refineLm(const Fitter& fit, Vec3 l, double maxStep, double minStep, int maxIter, Fit& best, int& evals) {
+  best = fit.solve(l);
+  ++evals;
+  if (!std::isfinite(best.cost)) return l;
+  double lambda = 1e-3;
+  for (int it = 0; it < maxIter; ++it) {
+    Vec3 t1, t2;
+    tangentBasis(l, t1, t2);
+    Eigen::Vector2d a = fit.lmStep(l, t1, t2, best, lambda);
+    const double len = a.norm();
+    if (!(len > 0)) break;
+    if (len > maxStep) a *= maxStep / len;
+    const Vec3 cand = (l + a[0] * t1 + a[1] * t2).normalized();
+    const Fit f = fit.solve(cand);
+    ++evals;
+    if (f.cost < best.cost) {
+      best = f;
+      l = cand;
+      lambda = std::max(1e-6, lambda * 0.3);
+      if (std::min(len, maxStep) < minStep) break;
+    } else {
+      lambda *= 10;
+      if (lambda > 1e4) break;
+    }
   }
   return l;
 }
@@ -231,6 +340,8 @@ ShadingEstimator::ShadingEstimator(const FaceModel& model, ShadingSettings setti
   settings_.maxLights = std::clamp(settings_.maxLights, 1, 4);
   settings_.stride = std::max(1, settings_.stride);
   settings_.coarseStride = std::max(settings_.stride, settings_.coarseStride);
+  // Only the pixels both sample grids use are resampled from the frame.
+  settings_.prepare.sampleStride = std::gcd(settings_.stride, settings_.coarseStride);
   if (settings_.castShadows)
     horizon_ = computeHorizonMap(model_, settings_.horizonBins, std::max(model_.width, model_.height));
   sphere_ = fibonacciSphere(std::max(8, settings_.coarseDirections));
@@ -293,6 +404,11 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
   const double coarseStep = std::sqrt(4 * kPi / static_cast<double>(sphere_.size()));
   const double minStep = degToRad(settings_.minStep_deg);
   int evals = 0;
+  // Local search from a start within `step` of the optimum.
+  auto search = [&](const Fitter& f, const Vec3& start, double step, Fit& out) {
+    return settings_.levenbergMarquardt ? refineLm(f, start, step, minStep, settings_.lmIterations, out, evals)
+                                        : refine(f, start, step, minStep, out, evals);
+  };
   std::vector<Vec3> lights;  // head frame
   std::vector<double> costs;
   Fit best;
@@ -311,16 +427,17 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
     }
     if (!std::isfinite(bestCost)) break;
     // Fine: pattern search, then Tukey IRLS rounds.
-    Fitter ff(fine, hz);
+    std::optional<Fitter> ff;
+    ff.emplace(fine, hz);
     Fit fit;
-    l = refine(ff, l, coarseStep, minStep, fit, evals);
+    l = search(*ff, l, coarseStep, fit);
     for (int round = 0; round < settings_.irlsRounds; ++round) {
       std::vector<double> res(fine.value.size());
       for (std::size_t i = 0; i < res.size(); ++i) {
         const double rho = fine.albedo[i];
-        double pred = fit.coef[0] * rho * ff.shade(i, l);
+        double pred = fit.coef[0] * rho * ff->shade(i, l);
         const int nl = 1 + static_cast<int>(fine.fixedLights.size());
-        for (int j = 1; j < nl; ++j) pred += fit.coef[j] * rho * ff.shade(i, fine.fixedLights[j - 1]);
+        for (int j = 1; j < nl; ++j) pred += fit.coef[j] * rho * ff->shade(i, fine.fixedLights[j - 1]);
         for (int j = 0; j < ambientTerms; ++j) pred += fit.coef[nl + j] * rho * fine.basis[i][j];
         res[i] = fine.value[i] - pred;
       }
@@ -331,12 +448,14 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
         const double u = res[i] / (settings_.tukeyC * scale);
         fine.weight[i] = fine.prior[i] * (std::abs(u) < 1 ? (1 - u * u) * (1 - u * u) : 0.0);
       }
-      l = refine(ff, l, coarseStep / 4, minStep, fit, evals);
+      ff.emplace(fine, hz);  // the weights changed
+      l = search(*ff, l, coarseStep / 4, fit);
     }
     if (k == 0 && shapeModes > 0 && std::isfinite(fit.cost)) {
       for (int it = 0; it < settings_.shapeIterations; ++it) {
-        if (!fitShape(fine, ff, l, fit, shapeModes, ambientTerms)) break;
-        l = refine(ff, l, coarseStep / 8, minStep, fit, evals);
+        if (!fitShape(fine, *ff, l, fit, shapeModes, ambientTerms)) break;
+        ff.emplace(fine, hz);  // the normals and albedo changed
+        l = search(*ff, l, coarseStep / 8, fit);
       }
     }
     if (!std::isfinite(fit.cost)) break;
@@ -366,8 +485,8 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
     const double h = degToRad(2.0);
     double curv = 0;
     for (const Vec3& t : {t1, t2}) {
-      const double cp = ff.solve((std::cos(h) * l + std::sin(h) * t).normalized()).cost;
-      const double cm = ff.solve((std::cos(h) * l - std::sin(h) * t).normalized()).cost;
+      const double cp = ff->solve((std::cos(h) * l + std::sin(h) * t).normalized()).cost;
+      const double cm = ff->solve((std::cos(h) * l - std::sin(h) * t).normalized()).cost;
       curv += std::max(1e-12, (cp + cm - 2 * fit.cost) / (h * h));
       evals += 2;
     }
@@ -397,8 +516,9 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
   }
   // Overcast: the direct light's mean irradiance over the face is small against the ambient's.
   double direct = 0, ambient = 0;
+  const Fitter allFit(all, hz);
   for (std::size_t i = 0; i < fine.value.size(); ++i) {
-    direct += final.coef.size() ? final.coef[0] * Fitter(all, hz).shade(i, lights[0]) : 0;
+    direct += final.coef.size() ? final.coef[0] * allFit.shade(i, lights[0]) : 0;
     double a = 0;
     for (int j = 0; j < ambientTerms; ++j) a += final.coef[nl + j] * fine.basis[i][j];
     ambient += std::max(0.0, a);

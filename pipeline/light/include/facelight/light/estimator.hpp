@@ -25,6 +25,7 @@ struct FaceSamples {
 
 struct PrepareSettings {
   double inputGamma = 1.0;  ///< 1: linear sensor data (Yale B); 2.2: an sRGB-encoded camera stream
+  int sampleStride = 1;     ///< fill only model pixels whose x and y are multiples of this (others stay NaN / 0)
 };
 
 /// Samples `frame` at the model's pixel centres through the face's similarity transform

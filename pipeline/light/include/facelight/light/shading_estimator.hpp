@@ -7,10 +7,11 @@
 // ρ, n: model albedo and normal (rotated by the head pose); V: cast-shadow visibility from the model's horizon map;
 // B_j: the ambient basis, real SH of band ≤ ambientOrder in n (Ramamoorthi & Hanrahan 2001: irradiance is
 // well captured by bands 0..2). For a fixed direction the model is linear in (s, c), so the fit is a variable
-// projection (Golub & Pereyra 1973): an exhaustive coarse search over a Fibonacci sphere, then a pattern search on the
-// sphere's tangent plane, inside iteratively re-weighted least squares with Tukey's biweight (the subject's own
-// albedo — eyebrows, eyes, beard — and specular highlights are the outliers). Unlike the thesis's reflected view
-// ray, nothing here is biased at a diffuse brightness peak: the peak is where n ≈ l, and the fit says so.
+// projection (Golub & Pereyra 1973): an exhaustive coarse search over a Fibonacci sphere, then Levenberg–Marquardt
+// (or a derivative-free pattern search) on the sphere's tangent plane, inside iteratively re-weighted least squares
+// with Tukey's biweight (the subject's own albedo — eyebrows, eyes, beard — and specular highlights are the outliers).
+// Unlike the thesis's reflected view ray, nothing here is biased at a diffuse brightness peak: the peak is where n ≈ l,
+// and the fit says so.
 //
 // Pure: no I/O, no clocks (timings come from the caller's clock, see `Clock`).
 #include <functional>
@@ -30,11 +31,13 @@ struct ShadingSettings {
   int shapeModes = 8;          ///< fit the individual face along this many of the model's principal modes (0: mean)
   int shapeIterations = 2;     ///< alternations of shape fit and direction refinement
   int horizonBins = 16;
-  int irlsRounds = 2;                ///< Tukey re-weighting rounds after the first fit
-  double tukeyC = 4.685;             ///< in units of the MAD scale
-  double saturatedAt = 250;          ///< 8-bit levels: samples at or above are ignored
-  double minStep_deg = 0.25;         ///< pattern search stops below this step
-  int maxLights = 1;                 ///< >1: search further lights on the residual
+  int irlsRounds = 2;              ///< Tukey re-weighting rounds after the first fit
+  double tukeyC = 4.685;           ///< in units of the MAD scale
+  double saturatedAt = 250;        ///< 8-bit levels: samples at or above are ignored
+  double minStep_deg = 0.25;       ///< the local search stops below this step
+  bool levenbergMarquardt = true;  ///< local search: Levenberg–Marquardt (true) or the derivative-free pattern search
+  int lmIterations = 8;            ///< Levenberg–Marquardt steps per local search
+  int maxLights = 1;               ///< >1: search further lights on the residual
   double secondLightMinGain = 0.15;  ///< a further light must cut the residual by this fraction
   double overcastRatio = 0.35;       ///< direct/ambient irradiance below this → overcast
   PrepareSettings prepare;
