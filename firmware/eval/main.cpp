@@ -17,6 +17,7 @@
 #include "facelight/light/shading_estimator.hpp"
 #include "facelight/light/thesis_estimator.hpp"
 #include "report.hpp"
+#include "synth_eval.hpp"
 
 using namespace facelight;
 
@@ -193,7 +194,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"gray", "replicate"}));
   y->add_option("--pose", pose, "--align detect: pnp (3-D head pose from landmarks) or roll (in-plane only)")
       ->check(CLI::IsMember({"pnp", "roll"}));
+  // facelight-eval synth (synth_eval.hpp): rendered faces with continuous, multiple and ambient light, rotated heads.
+  eval::SynthOptions synthOptions;
+  auto* synthCommand = eval::addSynthCommand(app, synthOptions);
   CLI11_PARSE(app, argc, argv);
+  if (synthCommand->parsed()) return eval::runSynth(synthOptions);
 
   auto ds = datasets::scanYaleDataset(data);
   if (!ds) {
