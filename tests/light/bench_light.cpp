@@ -1,15 +1,17 @@
 // Benchmarks of light estimation (issue 2's speed targets: estimation ≤ 1 ms per face; the whole front path
-// detect + landmarks + estimate ≤ 10 ms per 640x480 frame, amortised). One core: run with taskset -c 0.
+// detect + track + estimate ≤ 10 ms per 640x480 frame, amortised). One core: run with taskset -c 0.
 //   ./run bench BM_       or   build/tests/light/bench_light
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <opencv2/imgproc.hpp>
 
 #include "facelight/datasets/pgm.hpp"
 #include "facelight/face/detector.hpp"
 #include "facelight/face/image_convert.hpp"
+#include "facelight/face/tracker.hpp"
 #include "facelight/light/shading_estimator.hpp"
 #include "facelight/light/thesis_estimator.hpp"
 
@@ -67,37 +69,45 @@ void BM_Thesis(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(est.estimate(face()->view(), light::alignedCropObservation()));
 }
 
-// The front path on a 640x480 frame: dlib HOG detection + 68 landmarks + PnP + estimation. With N > 1 the detector
-// runs every N frames and the landmarks are re-fitted in the previous box in between (tracking).
+// The whole front path per 640x480 frame: a 30-frame sequence of a face (yaleB01, frontal light) moving 3 px per
+// frame; dlib HOG detection every N frames, tracking between (landmark refit or optical flow; face/tracker.hpp), and
+// the shading estimate on every frame. facelight-faceeval track gives what the tracking costs in error.
 void BM_FrontPath(benchmark::State& state) {
-  if (!face()) return state.SkipWithError("../shared absent");
+  static const auto img = datasets::readPgm(std::filesystem::path(FACELIGHT_SHARED_DIR) /
+                                            "data/yaleb-dev/yaleB01/yaleB01_P00A+000E+00.pgm");
+  if (!img) return state.SkipWithError("../shared absent");
   static auto lm = face::DlibLandmarkModel::load();
   if (!lm) return state.SkipWithError(lm.error().message.c_str());
-  face::DlibOptions opt;
-  opt.model.points.clear();
-  for (const auto& p : model().landmarks)
-    opt.model.points.emplace_back((p.x() + 0.5) / model().scale - 0.5, (p.y() + 0.5) / model().scale - 0.5,
-                                  p.z() / model().scale);
-  auto det = face::DlibFaceDetector::create(*lm, opt);
+  auto det = face::DlibFaceDetector::create(*lm, {});
   if (!det) return state.SkipWithError(det.error().message.c_str());
-  const cv::Mat crop(face()->height, face()->width, CV_8U, const_cast<std::uint8_t*>(face()->pixels.data()));
+  const cv::Mat crop(img->height, img->width, CV_8U, const_cast<std::uint8_t*>(img->pixels.data()));
   auto padded = face::padIntoFrame(crop, 640, 480, face::PadMode::MidGray);
-  const ImageView frame{padded->data, padded->cols, padded->rows, padded->step[0], PixelFormat::Gray8};
-  light::ShadingEstimator est(model(), {});
-  const int every = static_cast<int>(state.range(0));
-  int n = 0;
-  std::optional<FaceObservation> last;
-  for (auto _ : state) {
-    if (!last || n % every == 0) {
-      auto faces = (*det)->detect(frame);
-      if (faces && !faces->empty()) last = faces->front();
-    } else {
-      auto obs = (*det)->fitLandmarks(frame, last->box);
-      if (obs) last = *obs;
-    }
-    ++n;
-    if (last) benchmark::DoNotOptimize(est.estimate(frame, *last));
+  std::vector<cv::Mat> seq;
+  for (int k = 0; k < 30; ++k) {
+    cv::Mat moved;
+    cv::warpAffine(*padded, moved, cv::Matx23d(1, 0, 3.0 * k - 45, 0, 1, 0), padded->size(), cv::INTER_LINEAR,
+                   cv::BORDER_REPLICATE);
+    seq.push_back(moved);
   }
+  const auto method = state.range(1) == 0 ? face::TrackMethod::LandmarkRefit : face::TrackMethod::OpticalFlow;
+  auto tracker = face::FaceTracker::create(**det, face::TrackerOptions{static_cast<int>(state.range(0)), method, 8.0});
+  if (!tracker) return state.SkipWithError(tracker.error().message.c_str());
+  light::ShadingEstimator est(model(), {});
+  std::size_t k = 0, estimates = 0;
+  for (auto _ : state) {
+    const cv::Mat& f = seq[k++ % seq.size()];
+    const ImageView frame{f.data, f.cols, f.rows, f.step[0], PixelFormat::Gray8};
+    auto obs = tracker->update(frame);
+    if (obs && obs->has_value()) {
+      FaceObservation o = **obs;
+      o.R_cam_head = Quat(Eigen::AngleAxisd(o.roll, Vec3::UnitZ()));
+      benchmark::DoNotOptimize(est.estimate(frame, o));
+      ++estimates;
+    }
+  }
+  state.counters["estimated_fraction"] =
+      static_cast<double>(estimates) / static_cast<double>(std::max<std::size_t>(k, 1));
+  state.SetLabel(method == face::TrackMethod::LandmarkRefit ? "refit" : "flow");
 }
 
 }  // namespace
@@ -107,5 +117,9 @@ BENCHMARK(BM_ShadingMeanFaceOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingNoCastShadows)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingStride)->Arg(2)->Arg(4)->Arg(6)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Thesis)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_FrontPath)->Arg(1)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FrontPath)
+    ->ArgsProduct({{1, 10, 30}, {0, 1}})
+    ->ArgNames({"N", "flow"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
 BENCHMARK_MAIN();

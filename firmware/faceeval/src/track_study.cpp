@@ -3,10 +3,14 @@
 #include <chrono>
 #include <cmath>
 #include <iostream>
+#include <map>
+#include <memory>
 #include <opencv2/imgproc.hpp>
 
 #include "common.hpp"
+#include "facelight/datasets/face_model_builder.hpp"
 #include "facelight/face/tracker.hpp"
+#include "facelight/light/shading_estimator.hpp"
 #include "report.hpp"
 #include "study.hpp"
 
@@ -24,6 +28,12 @@ cv::Matx23d motion(int k, int w, int h) {
   m.at<double>(0, 2) += 24 * std::sin(t);
   m.at<double>(1, 2) += 12 * std::sin(2 * t + 0.5);
   return cv::Matx23d(m);
+}
+
+// The image rotation of the motion is a rotation of the whole scene about the optical axis: the light turns with it.
+Vec3 lightInFrame(const cv::Matx23d& m, const Vec3& l) {
+  const double phi = std::atan2(m(1, 0), m(0, 0));
+  return Eigen::AngleAxisd(phi, Vec3::UnitZ()) * l;
 }
 
 Vec2 apply(const cv::Matx23d& m, const Vec2& p) {
@@ -53,9 +63,30 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
     std::cerr << det.error().message << "\n";
     return 1;
   }
+  // Light estimation on the tracked faces: each subject's face model leaves that subject out (its photometric
+  // stereo and the other subjects' mean face, as facelight-eval yaleb does).
+  std::vector<std::optional<light::SubjectSurface>> surfaces(loaded->dataset.subjects.size());
+  std::map<std::size_t, std::unique_ptr<light::FaceModel>> models;
+  auto modelFor = [&](std::size_t subject) -> Result<const light::FaceModel*> {
+    if (auto it = models.find(subject); it != models.end()) return it->second.get();
+    std::vector<light::SubjectSurface> train;
+    std::vector<std::string> names;
+    for (std::size_t o = 0; o < surfaces.size(); ++o) {
+      if (o == subject) continue;
+      if (!surfaces[o]) {
+        auto surf = datasets::subjectSurface(loaded->dataset.subjects[o], {});
+        if (!surf) return surf.error();
+        surfaces[o] = std::move(*surf);
+      }
+      train.push_back(*surfaces[o]);
+      names.push_back(loaded->dataset.subjects[o].name);
+    }
+    auto m = std::make_unique<light::FaceModel>(datasets::meanFaceModel(train, names, "leave-one-out", {}));
+    return models.emplace(subject, std::move(m)).first->second.get();
+  };
   struct Acc {
-    std::vector<double> err;
-    std::vector<double> ms;
+    std::vector<double> err, lightErr;
+    std::vector<double> ms, msWithLight;
     std::size_t lost = 0, frames = 0;
   };
   std::vector<std::pair<std::string, Acc>> accs;
@@ -91,6 +122,12 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
                      cv::BORDER_REPLICATE);
       frames.push_back(moved);
     }
+    auto faceModel = modelFor(s.subject);
+    if (!faceModel) {
+      std::cerr << faceModel.error().message << "\n";
+      return 1;
+    }
+    light::ShadingEstimator estimator(**faceModel, {});
     std::size_t a = 0;
     for (int n : detectEvery)
       for (auto m : {face::TrackMethod::LandmarkRefit, face::TrackMethod::OpticalFlow}) {
@@ -114,27 +151,46 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
           double sum2 = 0;
           for (std::size_t i = 17; i < 68; ++i) sum2 += ((*r)->landmarks[i] - apply(mk, truth0[i])).squaredNorm();
           acc.err.push_back(std::sqrt(sum2 / 51));
+          // The light from the tracked face (roll-only pose, facelight-eval's default), timed with the tracking.
+          FaceObservation obs = **r;
+          obs.R_cam_head = Quat(Eigen::AngleAxisd(obs.roll, Vec3::UnitZ()));
+          const double t1 = threadCpu_ms();
+          const LightEstimate e = estimator.estimate(viewOf(frames[static_cast<std::size_t>(k)]), obs);
+          acc.msWithLight.push_back(acc.ms.back() + threadCpu_ms() - t1);
+          acc.lightErr.push_back(
+              e.valid && !e.lights.empty()
+                  ? radToDeg(angleBetween(e.lights.front().direction, lightInFrame(mk, s.image.lightDirection())))
+                  : 180.0);
         }
       }
   }
   progress.done();
   Table t;
-  t.header = {"front path", "frames", "lost %", "landmark err median px", "p90 px", "CPU ms/frame mean"};
-  for (auto& [name, acc] : accs) {
-    std::vector<double> e = acc.err;
+  t.header = {"front path",      "frames",
+              "lost %",          "landmark err median px",
+              "p90 px",          "light err median °",
+              "p90 °",           "CPU ms/frame: face",
+              "+ light estimate"};
+  auto p90of = [](std::vector<double> e) {
     std::sort(e.begin(), e.end());
-    const double p90 = e.empty() ? NAN : e[static_cast<std::size_t>(0.9 * static_cast<double>(e.size() - 1))];
+    return e.empty() ? NAN : e[static_cast<std::size_t>(0.9 * static_cast<double>(e.size() - 1))];
+  };
+  for (auto& [name, acc] : accs) {
     t.rows.push_back(
         {name, std::to_string(acc.frames),
          fmt(100.0 * static_cast<double>(acc.lost) / static_cast<double>(std::max<std::size_t>(acc.frames, 1))),
-         fmt(median(acc.err), 2), fmt(p90, 2), fmt(mean(acc.ms), 2)});
+         fmt(median(acc.err), 2), fmt(p90of(acc.err), 2), fmt(median(acc.lightErr), 2), fmt(p90of(acc.lightErr), 2),
+         fmt(mean(acc.ms), 2), fmt(mean(acc.msWithLight), 2)});
   }
   const std::string md =
       "# Detect every N frames, track between\n\n" + std::to_string(seqs.size() - noReference) + " sequences of " +
       std::to_string(kFrames) +
       " frames (frontal and ±50° side light of each subject; the padded crop turned ±8°, scaled ±6 %, moved ±24/±12 "
       "px). Truth: the landmarks dlib finds on the still frame, carried by the known motion; error over the inner "
-      "points 17-67, image pixels (interocular ≈ 97). Lost frames count as lost, not as errors. " +
+      "points 17-67, image pixels (interocular ≈ 97). Light: the shading estimator (defaults, roll-only pose) on each "
+      "tracked frame against the flash direction turned with the image, face model leaving the subject out. CPU "
+      "times are per frame with and without the estimate (lost frames: tracking time only). Lost frames count as "
+      "lost, not as errors. " +
       std::to_string(noReference) + " sequences had no reference detection and were not run.\n\n" + t.markdown();
   std::cout << md;
   if (options.report) {
