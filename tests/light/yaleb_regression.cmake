@@ -1,8 +1,9 @@
 # Runs facelight-eval on the dev data and asserts issue 2's targets for the best estimator (--align crop):
-# median ≤ 5°, p90 ≤ 12°. Skips (exit 77) where ../shared is absent.
+# median ≤ 5°, p90 ≤ 12°. Skips where ../shared is absent: prints "SKIP: ..." (the test's SKIP_REGULAR_EXPRESSION)
+# and returns; cmake_language(EXIT) would need CMake 3.29, Debian 12 has 3.25.
 if(NOT EXISTS "${DATA}")
   message("SKIP: ${DATA} absent")
-  cmake_language(EXIT 77)
+  return()
 endif()
 execute_process(COMMAND "${EVAL}" yaleb --data "${DATA}" --estimator shading --estimator thesis --estimator frontal
                         --json "${OUT}" --no-sweep RESULT_VARIABLE rc)

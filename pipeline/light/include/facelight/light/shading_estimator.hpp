@@ -24,12 +24,14 @@ struct ShadingSettings {
   int stride = 3;              ///< use every stride-th model pixel in x and y
   int coarseStride = 6;        ///< pixels for the coarse search
   int coarseDirections = 120;  ///< Fibonacci sphere for the coarse search
-  int ambientOrder = 0;        ///< 0: constant ambient, 1: + linear (4 terms), 2: + quadratic (9 terms)
-  double ambientRidge = 0.5;   ///< Tikhonov weight on ambient bands ≥ 1, relative to the direct term's energy
-  bool castShadows = true;     ///< use the horizon map
-  bool useReliability = true;  ///< weight pixels by the model's between-subject agreement
-  int shapeModes = 8;          ///< fit the individual face along this many of the model's principal modes (0: mean)
-  int shapeIterations = 2;     ///< alternations of shape fit and direction refinement
+  int ambientOrder = 0;  ///< reported ambient: 0 constant, 1 + linear (4 terms), 2 + quadratic (9); the search uses 0
+  double ambientRidge = 0.5;  ///< Tikhonov weight on ambient bands ≥ 1, relative to the direct term's energy
+  bool castShadows = true;    ///< use the horizon map
+  /// Weight pixels by the model's between-subject agreement. Off: measured on yaleb-dev (18 leave-one-out folds)
+  /// 7.80° median / 17.2° p90 without, 8.24° / 18.3° with — the variable regions (nose, brow) carry the direction.
+  bool useReliability = false;
+  int shapeModes = 8;       ///< fit the individual face along this many of the model's principal modes (0: mean)
+  int shapeIterations = 2;  ///< alternations of shape fit and direction refinement
   int horizonBins = 16;
   int irlsRounds = 2;              ///< Tukey re-weighting rounds after the first fit
   double tukeyC = 4.685;           ///< in units of the MAD scale
