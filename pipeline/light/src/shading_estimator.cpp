@@ -414,8 +414,20 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
                                         : refine(f, start, step, minStep, out, evals);
   };
   std::vector<Vec3> lights;  // head frame
-  std::vector<double> costs;
-  Fit best;
+  // The fit of lights[0] with the others held, at the model's prior weights (the gate's unweighted residual).
+  auto priorFit = [&](const std::vector<Vec3>& ls) {
+    Problem check = fine;
+    check.weight = check.prior;
+    check.fixedLights.assign(ls.begin() + 1, ls.end());
+    return Fitter(check, hz).solve(ls[0]);
+  };
+  auto others = [](const std::vector<Vec3>& ls, std::size_t j) {
+    std::vector<Vec3> o;
+    for (std::size_t i = 0; i < ls.size(); ++i)
+      if (i != j) o.push_back(ls[i]);
+    return o;
+  };
+  double cost = std::numeric_limits<double>::infinity();
   for (int k = 0; k < settings_.maxLights; ++k) {
     coarse.fixedLights = lights;
     fine.fixedLights = lights;
@@ -430,12 +442,12 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
       if (f.cost < bestCost) bestCost = f.cost, l = d;
     }
     if (!std::isfinite(bestCost)) break;
-    // Fine: pattern search, then Tukey IRLS rounds.
+    // Fine: local search, then Tukey IRLS rounds.
     std::optional<Fitter> ff;
     ff.emplace(fine, hz);
     Fit fit;
     l = search(*ff, l, coarseStep, fit);
-    for (int round = 0; round < settings_.irlsRounds; ++round) {
+    for (int round = 0; round < settings_.irlsRounds && std::isfinite(fit.cost); ++round) {
       std::vector<double> res(fine.value.size());
       for (std::size_t i = 0; i < res.size(); ++i) {
         const double rho = fine.albedo[i];
@@ -463,24 +475,45 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
       }
     }
     if (!std::isfinite(fit.cost)) break;
-    if (k > 0) {
-      // A further light must earn its place: a real cut in the (unweighted) residual and a real intensity.
-      Problem check = fine;
-      check.weight = check.prior;
-      const double before = costs.back();
-      const double after = Fitter(check, hz).solve(l).cost;
-      if (!(after < (1 - settings_.secondLightMinGain) * before) || fit.coef[0] < 0.2 * best.coef[0]) break;
+    if (k == 0) {
+      lights = {l};
+      cost = priorFit(lights).cost;
+      continue;
     }
-    lights.push_back(l);
-    {
-      Problem check = fine;
-      check.weight = check.prior;
-      check.fixedLights = std::vector<Vec3>(lights.begin(), lights.end() - 1);
-      costs.push_back(Fitter(check, hz).solve(l).cost);
+    // A further light: first every light again with the others held (two rounds of coordinate descent) — a greedy
+    // first light that settled between two true ones moves to its own once the new one explains the other side.
+    std::vector<Vec3> trial = lights;
+    trial.push_back(l);
+    for (int round = 0; round < 2; ++round) {
+      for (std::size_t j = 0; j < trial.size(); ++j) {
+        fine.fixedLights = others(trial, j);
+        const Fitter fj(fine, hz);
+        Fit fjFit;
+        const Vec3 moved = search(fj, trial[j], coarseStep / 4, fjFit);
+        if (std::isfinite(fjFit.cost)) trial[j] = moved;
+      }
     }
-    if (k == 0) best = fit;
-    est.lights.push_back({});
-    auto& out = est.lights.back();
+    // It must earn its place: a real cut in the (unweighted) residual, and every light a real intensity.
+    const Fit after = priorFit(trial);
+    if (!(after.cost < (1 - settings_.secondLightMinGain) * cost)) break;
+    const auto nt = static_cast<Eigen::Index>(trial.size());
+    if (after.coef.head(nt).minCoeff() < 0.2 * after.coef.head(nt).maxCoeff()) break;
+    lights = trial;
+    cost = after.cost;
+  }
+  // Each light's intensity and angular uncertainty with the others held, strongest first.
+  struct Out {
+    Vec3 l;
+    DirectionalLight light;
+  };
+  std::vector<Out> outs;
+  for (std::size_t j = 0; j < lights.size(); ++j) {
+    fine.fixedLights = others(lights, j);
+    const Fitter fj(fine, hz);
+    const Vec3& l = lights[j];
+    const Fit fit = fj.solve(l);
+    if (!std::isfinite(fit.cost)) continue;
+    DirectionalLight out;
     out.direction = (R * l).normalized();
     out.intensity = fit.coef[0];
     // Angular uncertainty from the cost's curvature along the two tangent directions (Gauss–Newton: σ² · H⁻¹).
@@ -489,8 +522,8 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
     const double h = degToRad(2.0);
     double curv = 0;
     for (const Vec3& t : {t1, t2}) {
-      const double cp = ff->solve((std::cos(h) * l + std::sin(h) * t).normalized()).cost;
-      const double cm = ff->solve((std::cos(h) * l - std::sin(h) * t).normalized()).cost;
+      const double cp = fj.solve((std::cos(h) * l + std::sin(h) * t).normalized()).cost;
+      const double cm = fj.solve((std::cos(h) * l - std::sin(h) * t).normalized()).cost;
       curv += std::max(1e-12, (cp + cm - 2 * fit.cost) / (h * h));
       evals += 2;
     }
@@ -500,6 +533,14 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
     out.spread = std::min(kPi, std::sqrt(2 * sigma2 / (0.5 * curv)));  // ½·curvature: cost ≈ ½ H δ²
     out.confidence =
         std::clamp(wsum / static_cast<double>(fine.weight.size()), 0.0, 1.0) * std::exp(-out.spread / degToRad(10.0));
+    outs.push_back({l, out});
+  }
+  std::stable_sort(outs.begin(), outs.end(),
+                   [](const Out& a, const Out& b) { return a.light.intensity > b.light.intensity; });
+  lights.clear();
+  for (const Out& o : outs) {
+    lights.push_back(o.l);
+    est.lights.push_back(o.light);
   }
   lap("fit");
   if (est.lights.empty()) {
