@@ -129,6 +129,7 @@ std::string applyKnob(light::ShadingSettings& s, datasets::FaceModelBuildSetting
       {"coarse_dirs", [&] { s.coarseDirections = i; }},
       {"sh_order", [&] { s.ambientOrder = i; }},
       {"ridge", [&] { s.ambientRidge = v; }},
+      {"refine_with_ambient", [&] { s.refineWithAmbient = i != 0; }},
       {"cast_shadows", [&] { s.castShadows = i != 0; }},
       {"reliability", [&] { s.useReliability = i != 0; }},
       {"shape_modes", [&] { s.shapeModes = i; }},

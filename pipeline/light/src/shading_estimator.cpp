@@ -501,6 +501,18 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
     lights = trial;
     cost = after.cost;
   }
+  // With a directional ambient asked for, the directions are refined once more with it in the fit, locally from
+  // the constant-ambient solution (the global search cannot have it: see searchTerms).
+  if (ambientTerms > searchTerms && settings_.refineWithAmbient && !lights.empty()) {
+    fine.ambientTerms = ambientTerms;
+    for (std::size_t j = 0; j < lights.size(); ++j) {
+      fine.fixedLights = others(lights, j);
+      const Fitter fj(fine, hz);
+      Fit f;
+      const Vec3 moved = search(fj, lights[j], coarseStep / 8, f);
+      if (std::isfinite(f.cost)) lights[j] = moved;
+    }
+  }
   // Each light's intensity and angular uncertainty with the others held, strongest first.
   struct Out {
     Vec3 l;
@@ -529,7 +541,7 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
     }
     double wsum = 0;
     for (double w : fine.weight) wsum += w;
-    const double sigma2 = fit.cost / std::max(1.0, wsum - (1 + searchTerms));
+    const double sigma2 = fit.cost / std::max(1.0, wsum - (1 + fine.ambientTerms));
     out.spread = std::min(kPi, std::sqrt(2 * sigma2 / (0.5 * curv)));  // ½·curvature: cost ≈ ½ H δ²
     out.confidence =
         std::clamp(wsum / static_cast<double>(fine.weight.size()), 0.0, 1.0) * std::exp(-out.spread / degToRad(10.0));

@@ -25,8 +25,9 @@ struct ShadingSettings {
   int coarseStride = 6;        ///< pixels for the coarse search
   int coarseDirections = 120;  ///< Fibonacci sphere for the coarse search
   int ambientOrder = 0;  ///< reported ambient: 0 constant, 1 + linear (4 terms), 2 + quadratic (9); the search uses 0
-  double ambientRidge = 0.5;  ///< Tikhonov weight on ambient bands ≥ 1, relative to the direct term's energy
-  bool castShadows = true;    ///< use the horizon map
+  bool refineWithAmbient = true;  ///< ambientOrder ≥ 1: refine the found directions with that ambient in the fit
+  double ambientRidge = 0.5;      ///< Tikhonov weight on ambient bands ≥ 1, relative to the direct term's energy
+  bool castShadows = true;        ///< use the horizon map
   /// Weight pixels by the model's between-subject agreement. Off: measured on yaleb-dev (18 leave-one-out folds)
   /// 7.80° median / 17.2° p90 without, 8.24° / 18.3° with — the variable regions (nose, brow) carry the direction.
   bool useReliability = false;
