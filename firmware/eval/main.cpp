@@ -12,6 +12,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "calibration_eval.hpp"
 #include "facelight/datasets/progress.hpp"
 #include "facelight/face/preprocess.hpp"
 #include "facelight/light/shading_estimator.hpp"
@@ -183,6 +184,10 @@ int main(int argc, char** argv) {
   y->add_option("--report", report, "folder for report.md, sweep.csv, sweep.md, pareto.png");
   y->add_option("--folds", folds, "leave-subjects-out folds (0: one per subject)");
   y->add_flag("--no-sweep", noSweep, "skip the knob sweep");
+  std::vector<int> calibrateK;
+  y->add_option("--calibrate", calibrateK,
+                "per-user calibration study: K frames per subject with a known light calibrate the user (e.g. 1 3 10)")
+      ->check(CLI::PositiveNumber);
   std::vector<std::string> knobs;
   y->add_option("--set", knobs, "shading/model knob key=value for the default run (e.g. sh_order=2); repeatable");
   eval::DetectSettings detect;
@@ -267,6 +272,12 @@ int main(int argc, char** argv) {
   if (detecting) {
     for (const auto& c : defaults) cropRuns.push_back(ev->run(c, {}));
     tables = eval::detectionTables(main, cropRuns) + "\n" + tables;
+  }
+  if (!calibrateK.empty()) {
+    for (const auto& r : main) {
+      if (r.config.name == "frontal") continue;
+      tables += "\n" + eval::calibrationMarkdown(r.config.name, eval::userCalibrationStudy(r, calibrateK, 5, 1));
+    }
   }
   std::printf("\n%s\n", tables.c_str());
   all = main;

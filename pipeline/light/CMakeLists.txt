@@ -8,6 +8,7 @@ add_library(facelight_light STATIC
   src/photometric_stereo.cpp
   src/shading_estimator.cpp
   src/thesis_estimator.cpp
+  src/user_calibration.cpp
 )
 target_include_directories(facelight_light PUBLIC include)
 target_link_libraries(facelight_light PUBLIC facelight_core ${OpenCV_LIBS})
