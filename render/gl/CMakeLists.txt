@@ -9,4 +9,4 @@ add_library(facelight_gl STATIC
   src/scene_presets.cpp
 )
 target_include_directories(facelight_gl PUBLIC include PRIVATE src)
-target_link_libraries(facelight_gl PUBLIC facelight_core facelight_prt facelight_sh facelight_sky facelight_mesh facelight_output PkgConfig::GLESV2)
+target_link_libraries(facelight_gl PUBLIC facelight_core facelight_prt facelight_sh facelight_sky facelight_mesh facelight_output facelight_tonemap PkgConfig::GLESV2)

@@ -9,7 +9,9 @@
 #include "facelight/render/sh.hpp"
 #include "facelight/render/sh_filter.hpp"
 #include "facelight/render/sh_rotation.hpp"
+#include "facelight/render/tonemap_glsl.hpp"
 #include "gl_objects.hpp"
+#include "facelight/render/tonemap_glsl.hpp"
 #include "shaders.hpp"
 
 namespace facelight::gl {
@@ -114,6 +116,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(int width, int height, const 
   impl->options.maxBand = std::clamp(o.maxBand, 0, kMaxRenderBand);
   const std::string h = shaders::kHeader;
   const std::string lambertDefine = "#define LAMBERT 1\n";
+  const std::string tonemapGlsl(tonemap::kReinhardGlslFunction);
   const char* varyings[] = {"v_sky"};
   struct Spec {
     Program* out;
@@ -123,9 +126,10 @@ Result<std::unique_ptr<Renderer>> Renderer::create(int width, int height, const 
   };
   const Spec specs[] = {
       {&impl->background, "background", h + shaders::kBackgroundVs, h + shaders::kBackgroundFs, false},
-      {&impl->object, "object", h + shaders::kObjectVs, h + shaders::kSunVisibility + shaders::kObjectFs, false},
+      {&impl->object, "object", h + shaders::kObjectVs, h + shaders::kSunVisibility + tonemapGlsl + shaders::kObjectFs,
+       false},
       {&impl->lambert, "lambert", h + lambertDefine + shaders::kObjectVs,
-       h + shaders::kSunVisibility + shaders::kObjectFs, false},
+       h + shaders::kSunVisibility + tonemapGlsl + shaders::kObjectFs, false},
       {&impl->ground, "ground", h + shaders::kGroundVs, h + shaders::kSunVisibility + shaders::kGroundFs, false},
       {&impl->depth, "depth", h + shaders::kDepthVs, h + shaders::kDepthFs, false},
       {&impl->feedback, "feedback", h + shaders::kObjectVs, h + shaders::kFeedbackFs, true},
@@ -527,8 +531,9 @@ Status Renderer::render(unsigned framebuffer) {
               static_cast<float>(sunDir.z()));
   glUniform3f(loc(prog, "u_sunE"), static_cast<float>(L.sunIrradiance.x()), static_cast<float>(L.sunIrradiance.y()),
               static_cast<float>(L.sunIrradiance.z()));
-  glUniform1f(loc(prog, "u_keyOverLogAverage"), static_cast<float>(I.tone.key / std::max(I.tone.logAverage, 1e-12)));
-  glUniform1f(loc(prog, "u_invWhite2"), static_cast<float>(1.0 / (I.tone.white * I.tone.white)));
+  glUniform1f(loc(prog, "uTmScale"), static_cast<float>(I.tone.key / std::max(I.tone.logAverage, 1e-12)));
+  glUniform1f(loc(prog, "uTmInvWhite2"), static_cast<float>(1.0 / (I.tone.white * I.tone.white)));
+  glUniform1i(loc(prog, "uTmSrgb"), 1);
   for (std::size_t id = 0; id < I.objects.size(); ++id) {
     const auto& o = I.objects[id];
     const Eigen::Matrix4f model = o.T_world_object.matrix().cast<float>();

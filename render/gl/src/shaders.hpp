@@ -126,15 +126,10 @@ uniform vec3 u_albedo;
 uniform int u_sunOn;
 uniform vec3 u_sunDir;
 uniform vec3 u_sunE;
-uniform float u_keyOverLogAverage;  // Reinhard a / L̄w
-uniform float u_invWhite2;          // 1 / L_white²
 in vec3 v_sky;
 in vec3 v_normalW;
 in vec3 v_posW;
 out vec4 o_colour;
-vec3 srgbEncode(vec3 c) {
-  return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), c));
-}
 void main() {
   vec3 n = normalize(v_normalW);
   vec3 L = max(v_sky, vec3(0.0));  // clamp SH ringing (numerics.md §2 pitfalls)
@@ -142,12 +137,9 @@ void main() {
     float ndl = max(dot(n, u_sunDir), 0.0);
     if (ndl > 0.0) L += u_albedo * (1.0 / 3.14159265358979) * u_sunE * ndl * sunVisibility(v_posW, n);
   }
-  // Reinhard et al. 2002 eq. 2 and 4 on the luminance; the colour keeps its ratios.
-  float Lw = dot(L, vec3(0.2126, 0.7152, 0.0722));
-  float Ls = u_keyOverLogAverage * Lw;
-  float Ld = Ls * (1.0 + Ls * u_invWhite2) / (1.0 + Ls);
-  vec3 c = Lw > 0.0 ? L * (Ld / Lw) : vec3(0.0);
-  o_colour = vec4(srgbEncode(clamp(c, 0.0, 1.0)), 1.0);
+  // Reinhard et al. 2002 eq. 2 and 4 on the luminance, then sRGB: render/tonemap's GLSL twin of its CPU operator
+  // (tonemap_glsl.hpp, pasted in before this source), so there is one tone-mapping formula in the project.
+  o_colour = vec4(facelightReinhard(L), 1.0);
 }
 )";
 
