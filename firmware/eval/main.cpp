@@ -142,6 +142,7 @@ std::string applyKnob(light::ShadingSettings& s, datasets::FaceModelBuildSetting
       {"min_step_deg", [&] { s.minStep_deg = v; }},
       {"max_lights", [&] { s.maxLights = i; }},
       {"lm", [&] { s.levenbergMarquardt = i != 0; }},
+      {"register_px", [&] { s.registrationRadius_px = i; }},
       {"lm_iterations", [&] { s.lmIterations = i; }},
       {"gamma", [&] { s.prepare.inputGamma = v; }},
       {"model_scale", [&] { scale = v; }},

@@ -348,6 +348,25 @@ ShadingEstimator::ShadingEstimator(const FaceModel& model, ShadingSettings setti
 }
 
 LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObservation& face) {
+  if (settings_.registrationRadius_px <= 0) return estimateAligned(frame, face);
+  // Photometric registration: the face's position refined by the fit itself — each shift of the frame-to-model
+  // mapping (in crop pixels, rotated with the face) is fitted, the lowest residual wins.
+  LightEstimate best;
+  const int r = settings_.registrationRadius_px;
+  const double c = std::cos(face.roll), sn = std::sin(face.roll);
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      FaceObservation f = face;
+      f.offset += face.scale * Vec2(c * dx - sn * dy, sn * dx + c * dy);
+      LightEstimate e = estimateAligned(frame, f);
+      if (!e.valid) continue;
+      if (!best.valid || e.residualRms < best.residualRms) best = std::move(e);
+    }
+  }
+  return best.valid ? best : estimateAligned(frame, face);
+}
+
+LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const FaceObservation& face) {
   LightEstimate est;
   StageTimer timer(clock_, est);
   auto lap = [&](const char* stage) { timer.lap(stage); };
@@ -567,6 +586,11 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
   all.ambientTerms = ambientTerms;
   all.fixedLights = std::vector<Vec3>(lights.begin() + 1, lights.end());
   const Fit final = Fitter(all, hz).solve(lights[0]);
+  {
+    double wsum = 0;
+    for (double w : all.weight) wsum += w;
+    est.residualRms = std::sqrt(std::max(0.0, final.cost) / std::max(1e-9, wsum));
+  }
   const double A[3] = {kPi, 2 * kPi / 3, kPi / 4};
   for (int j = 0; j < ambientTerms && final.coef.size() > 0; ++j) {
     const int l = j == 0 ? 0 : (j < 4 ? 1 : 2);

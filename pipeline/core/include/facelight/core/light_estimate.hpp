@@ -35,9 +35,10 @@ struct LightEstimate {
   ShRgb ambient;                         ///< the light that is not in `lights`
   Vec3 lightColour{1, 1, 1};             ///< relative RGB of the strongest light (1,1,1 for gray frames)
   bool colourKnown = false;
-  bool overcast = false;  ///< no dominant direct light: the scene is lit diffusely
-  bool valid = false;     ///< false when the estimator could not produce an estimate
-  std::string failure;    ///< why, when !valid
+  bool overcast = false;   ///< no dominant direct light: the scene is lit diffusely
+  double residualRms = 0;  ///< fitting estimators: RMS residual of the final fit (8-bit levels), a quality figure
+  bool valid = false;      ///< false when the estimator could not produce an estimate
+  std::string failure;     ///< why, when !valid
   std::vector<StageTiming> timings;
 };
 

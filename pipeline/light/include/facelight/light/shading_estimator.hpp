@@ -43,6 +43,7 @@ struct ShadingSettings {
   int maxLights = 1;               ///< >1: search further lights on the residual
   double secondLightMinGain = 0.15;  ///< a further light must cut the residual by this fraction
   double overcastRatio = 0.35;       ///< direct/ambient irradiance below this → overcast
+  int registrationRadius_px = 0;     ///< >0: also fit the face shifted by up to this many crop pixels, keep the best
   PrepareSettings prepare;
 };
 
@@ -54,6 +55,7 @@ class ShadingEstimator final : public LightEstimator {
   [[nodiscard]] const ShadingSettings& settings() const { return settings_; }
 
  private:
+  [[nodiscard]] LightEstimate estimateAligned(const ImageView& frame, const FaceObservation& face);
   const FaceModel& model_;
   ShadingSettings settings_;
   Clock clock_;
