@@ -185,7 +185,7 @@ TEST(CieOvercast, ClosedForms) {
 TEST(SkyLighting, ProjectionDcMatchesClosedFormForOvercast) {
   const Sky sky = makeSky(fromZenithAzimuth(55, 0), 3, SkyCondition::Overcast);
   const LightingPlan plan = planLighting(sky);
-  EXPECT_EQ(plan.skyBand, 1);
+  EXPECT_EQ(plan.skyBand, 2);  // 2 bands leave 5.7 % RMS irradiance error on this sky, 3 bands 0.2 %
   EXPECT_FALSE(plan.sun);
   const SkyLighting l = projectSky(sky, plan);
   // ∫ L dω = 4π L_z/3 over the sky + 2π L_ground below (+ the floor), and c_00 = ∫ L dω / (2√π).

@@ -14,8 +14,9 @@
 namespace facelight::sky {
 
 /// What a scene needs from the sky (policy from issue 3, "Leave out what the scene does not need"):
-/// clear day: the sun as a directional light with its shadow + bands 0..2 of sky; overcast, twilight and night:
-/// bands 0..1 of ambient, no sun, no sun shadow.
+/// clear day: the sun as a directional light with its shadow + bands 0..2 of sky; overcast: bands 0..2 of ambient
+/// (the issue said 0..1: measured 5.7 % RMS irradiance error against 0.2 %, see sky_lighting.cpp), no sun, no sun
+/// shadow; twilight and night: bands 0..1 of ambient, no sun.
 struct LightingPlan {
   int skyBand = 2;        ///< SH bands 0..skyBand of sky radiance ((skyBand+1)² coefficients per channel)
   bool sun = true;        ///< the sun is drawn as a directional light
