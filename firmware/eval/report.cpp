@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
@@ -16,6 +17,16 @@ std::string fmt(const char* f, double v) {
   char b[64];
   std::snprintf(b, sizeof b, f, v);
   return b;
+}
+
+/// p-quantile of `v` (sorted in place), linear between ranks; 0 for an empty vector.
+double quantile(std::vector<double>& v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double pos = p * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const auto hi = std::min(v.size() - 1, lo + 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
 std::string label(const ConfigResult& r) {
@@ -59,6 +70,63 @@ std::string markdownTables(const std::vector<ConfigResult>& results) {
   return md;
 }
 
+std::string alignmentTable(const std::vector<ImageResult>& imgs) {
+  // Per detected face: the found similarity against the crop's own (scale 1, roll 0, offset = where it was pasted),
+  // and how far the found mapping moves the crop's pixels (centre, and RMS over a 9x9 grid spanning the crop).
+  std::vector<double> scale, roll, cx, cy, rms;
+  std::map<std::string, std::vector<Vec2>> centreBySubject;
+  for (const auto& i : imgs) {
+    if (!i.detected || i.cropWidth <= 0) continue;
+    const Eigen::Rotation2Dd rot(i.foundRoll);
+    auto found = [&](const Vec2& p) -> Vec2 { return i.foundScale * (rot * p) + i.foundOffset; };
+    const Vec2 c(0.5 * (i.cropWidth - 1), 0.5 * (i.cropHeight - 1));
+    const Vec2 dc = found(c) - (c + i.cropOrigin);
+    double sum2 = 0;
+    for (int gy = 0; gy < 9; ++gy)
+      for (int gx = 0; gx < 9; ++gx) {
+        const Vec2 p(gx / 8.0 * (i.cropWidth - 1), gy / 8.0 * (i.cropHeight - 1));
+        sum2 += (found(p) - (p + i.cropOrigin)).squaredNorm();
+      }
+    scale.push_back(100.0 * (i.foundScale - 1.0));
+    roll.push_back(radToDeg(i.foundRoll));
+    cx.push_back(dc.x());
+    cy.push_back(dc.y());
+    rms.push_back(std::sqrt(sum2 / 81.0));
+    centreBySubject[i.subject].push_back(dc);
+  }
+  if (rms.empty()) return {};
+  auto mean = [](const std::vector<double>& v) {
+    return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(std::max<std::size_t>(1, v.size()));
+  };
+  std::string md =
+      "\n### Alignment found vs the crop's own (detected faces; crop frame = scale 1, roll 0, pasted origin)\n\n"
+      "| quantity | mean | p10 | median | p90 |\n|---|---|---|---|---|\n";
+  auto row = [&](const char* name, std::vector<double> v) {
+    const double m = mean(v);
+    md += std::string("| ") + name + " | " + fmt("%+.3f", m) + " | " + fmt("%+.3f", quantile(v, 0.1)) + " | " +
+          fmt("%+.3f", quantile(v, 0.5)) + " | " + fmt("%+.3f", quantile(v, 0.9)) + " |\n";
+  };
+  row("scale − 1 (%)", scale);
+  row("roll (°)", roll);
+  row("crop-centre shift x (px)", cx);
+  row("crop-centre shift y (px)", cy);
+  row("RMS shift over the crop (px)", rms);
+  // Between-subject (the spread of the subjects' mean centre shifts) against within-subject (each subject's shifts
+  // about its own mean, i.e. what the light does to the landmarks).
+  std::vector<double> between, within;
+  for (const auto& [name, v] : centreBySubject) {
+    Vec2 m = Vec2::Zero();
+    for (const auto& d : v) m += d;
+    m /= static_cast<double>(v.size());
+    between.push_back(m.norm());
+    for (const auto& d : v) within.push_back((d - m).norm());
+  }
+  md += "\n- centre shift: per-subject mean |shift| median " + fmt("%.2f", quantile(between, 0.5)) + " px (max " +
+        fmt("%.2f", quantile(between, 1.0)) + "), within-subject |shift − subject mean| median " +
+        fmt("%.2f", quantile(within, 0.5)) + " px, p90 " + fmt("%.2f", quantile(within, 0.9)) + "\n";
+  return md;
+}
+
 std::string detectionTables(const std::vector<ConfigResult>& detect, const std::vector<ConfigResult>& crop) {
   std::string md;
   if (detect.empty()) return md;
@@ -84,6 +152,7 @@ std::string detectionTables(const std::vector<ConfigResult>& detect, const std::
     md += "| " + fmt("%.0f", lo) + "–" + fmt("%.0f", std::min(hi, 180.0)) + "° | " + std::to_string(n) + " | " +
           fmt("%.1f", 100.0 * d / std::max<std::size_t>(1, n)) + " % |\n";
   }
+  md += alignmentTable(imgs);
   md +=
       "\n### Error on the detected faces: detect vs crop alignment (same images)\n\n"
       "| estimator | n | median detect | median crop | p90 detect | p90 crop | extra median "
@@ -96,6 +165,11 @@ std::string detectionTables(const std::vector<ConfigResult>& detect, const std::
     md += "| " + detect[k].config.name + " | " + std::to_string(sa.n) + " | " + fmt("%.2f", sa.median) + " | " +
           fmt("%.2f", sb.median) + " | " + fmt("%.2f", sa.p90) + " | " + fmt("%.2f", sb.p90) + " | " +
           fmt("%+.2f", sa.median - sb.median) + " |\n";
+    // Every image, a missed face counted as a 180° failure (never dropped), against crop alignment on them all.
+    const Summary fa = summarise(detect[k].images), fb = summarise(crop[k].images);
+    md += "| " + detect[k].config.name + " (all, " + std::to_string(fa.failures) + " failures as 180°) | " +
+          std::to_string(fa.n) + " | " + fmt("%.2f", fa.median) + " | " + fmt("%.2f", fb.median) + " | " +
+          fmt("%.2f", fa.p90) + " | " + fmt("%.2f", fb.p90) + " | " + fmt("%+.2f", fa.median - fb.median) + " |\n";
   }
   return md;
 }
@@ -128,13 +202,18 @@ std::string summaryJson(const std::vector<ConfigResult>& defaults) {
 }
 
 std::string perImageCsv(const ConfigResult& r) {
-  std::string csv = "subject,file,true_az_deg,true_el_deg,est_az_deg,est_el_deg,error_deg,failed,ms\n";
+  std::string csv =
+      "subject,file,true_az_deg,true_el_deg,est_az_deg,est_el_deg,error_deg,failed,ms,detected,found_scale,"
+      "found_roll_deg,found_offset_x,found_offset_y,crop_origin_x,crop_origin_y\n";
   for (const auto& i : r.images) {
     const auto t = azimuthElevationFromCamera(i.truth), e = azimuthElevationFromCamera(i.estimate);
     csv += i.subject + "," + i.file + "," + fmt("%.2f", radToDeg(t.azimuth)) + "," +
            fmt("%.2f", radToDeg(t.elevation)) + "," + fmt("%.2f", radToDeg(e.azimuth)) + "," +
            fmt("%.2f", radToDeg(e.elevation)) + "," + fmt("%.3f", i.error_deg) + "," + (i.failed ? "1" : "0") + "," +
-           fmt("%.4f", i.ms) + "\n";
+           fmt("%.4f", i.ms) + "," + (i.detected ? "1" : "0") + "," + fmt("%.5f", i.foundScale) + "," +
+           fmt("%.4f", radToDeg(i.foundRoll)) + "," + fmt("%.3f", i.foundOffset.x()) + "," +
+           fmt("%.3f", i.foundOffset.y()) + "," + fmt("%.1f", i.cropOrigin.x()) + "," + fmt("%.1f", i.cropOrigin.y()) +
+           "\n";
   }
   return csv;
 }

@@ -14,11 +14,15 @@ namespace facelight::eval {
 /// found against the crop mode's error on the same images.
 [[nodiscard]] std::string detectionTables(const std::vector<ConfigResult>& detect,
                                           const std::vector<ConfigResult>& crop);
+/// --align detect: the similarity found on each detected face against the crop's own alignment (scale 1, roll 0,
+/// offset = where the crop was pasted): mean / p10 / median / p90 of the scale, roll and the crop's displacement.
+[[nodiscard]] std::string alignmentTable(const std::vector<ImageResult>& images);
 /// One CSV row per configuration: name, knobs, n, failures, median, mean, p90, ms.
 [[nodiscard]] std::string sweepCsv(const std::vector<ConfigResult>& results);
 /// `{"estimators":[{"name":..,"n":..,"failures":..,"median_deg":..,"mean_deg":..,"p90_deg":..,"ms_per_frame":..}]}`
 [[nodiscard]] std::string summaryJson(const std::vector<ConfigResult>& defaults);
-/// One row per image: subject, file, true and estimated azimuth/elevation (Yale convention), error, ms.
+/// One row per image: subject, file, true and estimated azimuth/elevation (Yale convention), error, ms; with
+/// --align detect also whether the face was found and the similarity found (scale, roll, offset, the crop's origin).
 [[nodiscard]] std::string perImageCsv(const ConfigResult& r);
 /// Median error against ms per frame for every configuration, the Pareto front joined, written as a PNG.
 [[nodiscard]] bool writeParetoPlot(const std::vector<ConfigResult>& results, const std::filesystem::path& png);

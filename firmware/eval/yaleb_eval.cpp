@@ -98,6 +98,79 @@ const light::FaceModel& YaleEvaluation::modelFor(std::size_t fold, double scale)
   return *slot;
 }
 
+namespace {
+
+/// The detector options of one stage: its pre-processing and threshold, the settings' similarity weights.
+face::DlibOptions detectOptions(const DetectSettings& detect, const DetectSettings::Stage& stage) {
+  face::DlibOptions opt;
+  opt.preprocess = stage.preprocess;
+  opt.adjustThreshold = stage.adjustThreshold;
+  opt.similarity = detect.similarity;
+  opt.refineLandmarks = detect.refineLandmarks;
+  opt.jitterBoxes = detect.jitterBoxes;
+  return opt;
+}
+
+Result<cv::Mat> padded(const datasets::GrayImage& img, const DetectSettings& detect) {
+  const cv::Mat crop(img.height, img.width, CV_8U, const_cast<std::uint8_t*>(img.pixels.data()));
+  return face::padIntoFrame(crop, detect.frameWidth, detect.frameHeight,
+                            detect.replicateBorder ? face::PadMode::Replicate : face::PadMode::MidGray);
+}
+
+}  // namespace
+
+const datasets::GrayImage* YaleEvaluation::image(const std::filesystem::path& file, std::string* error) const {
+  auto cached = imageCache_.find(file.string());
+  if (cached == imageCache_.end()) {
+    auto read = datasets::readPgm(file);
+    if (!read) {
+      if (error) *error = read.error().message;
+      return nullptr;
+    }
+    cached = imageCache_.emplace(file.string(), std::move(*read)).first;
+  }
+  return &cached->second;
+}
+
+const std::vector<std::vector<Vec2>>& YaleEvaluation::detectedFrontalLandmarks(const DetectSettings& detect) const {
+  // What the landmarks depend on: the frame, the border, refinement, jitter, the stages' pre-processing and
+  // thresholds (refinement's box also depends on the weights, the same for every key here in one process).
+  std::string key = std::to_string(detect.frameWidth) + "x" + std::to_string(detect.frameHeight) +
+                    (detect.replicateBorder ? "r" : "g") + (detect.refineLandmarks ? "+refine" : "") + "+jitter" +
+                    std::to_string(detect.jitterBoxes);
+  for (const auto& st : detect.stages) key += "|" + st.preprocess.name() + "@" + std::to_string(st.adjustThreshold);
+  auto& slot = detectedFrontal_[key];
+  if (!slot.empty() || !landmarkModel_) return slot;
+  std::vector<std::unique_ptr<face::DlibFaceDetector>> detectors;
+  for (const auto& stage : detect.stages) {
+    face::DlibOptions opt = detectOptions(detect, stage);  // generic template: only the raw landmarks are kept
+    auto d = face::DlibFaceDetector::create(landmarkModel_, opt);
+    if (d) detectors.push_back(std::move(*d));
+  }
+  slot.assign(ds_.subjects.size(), {});
+  for (std::size_t s = 0; s < ds_.subjects.size(); ++s) {
+    const auto& imgs = ds_.subjects[s].images;
+    const auto it = std::find_if(imgs.begin(), imgs.end(), [](const datasets::YaleImage& y) {
+      return y.azimuth_deg == 0 && y.elevation_deg == 0;
+    });
+    if (it == imgs.end()) continue;
+    const datasets::GrayImage* img = image(it->file, nullptr);
+    if (!img) continue;
+    auto frame = padded(*img, detect);
+    if (!frame) continue;
+    const Vec2 origin((detect.frameWidth - img->width) / 2, (detect.frameHeight - img->height) / 2);
+    const ImageView view{frame->data, frame->cols, frame->rows, frame->step[0], PixelFormat::Gray8};
+    for (auto& d : detectors) {
+      auto faces = d->detect(view);
+      if (faces && !faces->empty() && faces->front().landmarks.size() == 68) {
+        for (const Vec2& q : faces->front().landmarks) slot[s].push_back(q - origin);
+        break;
+      }
+    }
+  }
+  return slot;
+}
+
 ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
                                  const std::function<void(std::size_t, std::size_t)>& progress,
                                  const DetectSettings* detect) const {
@@ -113,14 +186,26 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
     // --align detect: this fold's detectors, with the landmark template of its training subjects only.
     std::vector<std::unique_ptr<face::DlibFaceDetector>> detectors;
     if (detect && landmarkModel_) {
+      const auto& detected = detectedFrontalLandmarks(*detect);
       std::vector<std::vector<Vec2>> train;
-      for (std::size_t o = 0; o < ds_.subjects.size(); ++o)
-        if (foldOf_[o] != foldOf_[s] && landmarks_[o].size() == 68) train.push_back(landmarks_[o]);
+      for (std::size_t o = 0; o < ds_.subjects.size(); ++o) {
+        if (foldOf_[o] == foldOf_[s]) continue;
+        const auto& pts =
+            detect->templateSource == DetectSettings::Template::DetectedFrontal ? detected[o] : landmarks_[o];
+        if (pts.size() == 68) train.push_back(pts);
+      }
+      const DetectSettings::Template src = detect->templateSource;
+      face::LandmarkTemplate tpl;
+      if (src == DetectSettings::Template::Generic) {
+        // The generic (x, y) lifted with this fold's model depth, so that PnP sees the same depth as the others.
+        std::vector<Vec2> g = face::templateXY(face::genericLandmarkTemplate());
+        tpl = datasets::landmarkTemplate({g}, model);
+      } else if (!train.empty()) {
+        tpl = datasets::landmarkTemplate(train, model);
+      }
       for (const auto& stage : detect->stages) {
-        face::DlibOptions opt;
-        opt.preprocess = stage.preprocess;
-        opt.adjustThreshold = stage.adjustThreshold;
-        if (detect->headPose) opt.model = datasets::landmarkTemplate(train, model);
+        face::DlibOptions opt = detectOptions(*detect, stage);
+        opt.model = tpl;
         auto d = face::DlibFaceDetector::create(landmarkModel_, opt);
         if (d) detectors.push_back(std::move(*d));
       }
@@ -132,34 +217,42 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
       const Vec3 truth = yi.lightDirection();
       r.truth = truth;
       r.trueOffAxis_deg = radToDeg(angleBetween(truth, Vec3(0, 0, -1)));
-      auto cached = imageCache_.find(yi.file.string());
-      if (cached == imageCache_.end()) {
-        auto read = datasets::readPgm(yi.file);
-        if (!read) {
-          r.failed = true;
-          r.failure = read.error().message;
-          out.images.push_back(r);
-          if (progress) progress(++done, total);
-          continue;
-        }
-        cached = imageCache_.emplace(yi.file.string(), std::move(*read)).first;
+      std::string readError;
+      const datasets::GrayImage* cachedImage = image(yi.file, &readError);
+      if (!cachedImage) {
+        r.failed = true;
+        r.failure = readError;
+        out.images.push_back(r);
+        if (progress) progress(++done, total);
+        continue;
       }
-      const datasets::GrayImage& img = cached->second;
+      const datasets::GrayImage& img = *cachedImage;
       FaceObservation obs = light::alignedCropObservation();
-      cv::Mat padded;
+      cv::Mat paddedFrame;
       ImageView frame = img.view();
       if (detect) {
-        const cv::Mat crop(img.height, img.width, CV_8U, const_cast<std::uint8_t*>(img.pixels.data()));
-        auto p = face::padIntoFrame(crop, detect->frameWidth, detect->frameHeight,
-                                    detect->replicateBorder ? face::PadMode::Replicate : face::PadMode::MidGray);
-        if (p) padded = *p;
-        frame = ImageView{padded.data, padded.cols, padded.rows, padded.step[0], PixelFormat::Gray8};
+        auto p = padded(img, *detect);
+        if (p) paddedFrame = *p;
+        r.cropOrigin = Vec2((detect->frameWidth - img.width) / 2, (detect->frameHeight - img.height) / 2);
+        r.cropWidth = img.width;
+        r.cropHeight = img.height;
+        frame =
+            ImageView{paddedFrame.data, paddedFrame.cols, paddedFrame.rows, paddedFrame.step[0], PixelFormat::Gray8};
         const auto td = Clock::now();
         r.detected = false;
         for (auto& d : detectors) {
           auto faces = d->detect(frame);
           if (faces && !faces->empty()) {
             obs = faces->front();
+            r.foundScale = obs.scale;
+            r.foundRoll = obs.roll;
+            r.foundOffset = obs.offset;
+            if (detect->cropAlignment) {
+              obs.scale = 1;
+              obs.roll = 0;
+              obs.offset = r.cropOrigin;
+              obs.R_cam_head = Quat::Identity();
+            }
             if (!detect->headPose) obs.R_cam_head = Quat(Eigen::AngleAxisd(obs.roll, Vec3::UnitZ()));
             r.detected = true;
             r.detector = d->name();

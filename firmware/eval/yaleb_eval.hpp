@@ -29,6 +29,25 @@ struct DetectSettings {
   int frameWidth = 640, frameHeight = 480;
   bool replicateBorder = false;  ///< false: mid-gray (128) around the crop
   bool headPose = true;          ///< full 3-D pose by PnP against the fold's landmark template; false: roll only
+  // The landmark → crop-frame similarity. Measured on yaleb-dev (`--align detect --estimator shading --folds 3`,
+  // roll-only pose): the extra median / p90 error over --align crop on the same detected faces, each change in turn.
+  /// The template the landmark similarity (and PnP) maps onto.
+  enum class Template {
+    Generic,          ///< face::genericLandmarkTemplate(): its mean includes every dev subject, so optimistic here
+    CropFrontal,      ///< datasets::subjectLandmarks of the training subjects: bare frontal crops, plain image
+    DetectedFrontal,  ///< the training subjects' frontal crops through this detect path (padded, stages, found box)
+  };
+  /// DetectedFrontal is measured the way the test faces are; CropFrontal is off by +1.7 px (y) against them (inner
+  /// points: CropFrontal +1.34 / 22.8°, Generic +1.08 / 22.3°).
+  Template templateSource = Template::DetectedFrontal;
+  /// Landmark weights: no mouth, eyes x2, brows x0.5 (+0.80 / 21.9°) beat the inner points 17-67 with equal weight
+  /// (generic template: +1.08 / 22.3° → +0.73 / 21.7°).
+  face::SimilarityFit similarity{0.0, 0.5, 1.0, 2.0, 0.0, 0.0};
+  bool refineLandmarks = true;  ///< face::DlibOptions::refineLandmarks: +0.80 / 21.9° → +0.78 / 21.1°
+  int jitterBoxes = 6;          ///< face::DlibOptions::jitterBoxes (median of 7 fits): → +0.67 / 21.0°
+  /// Diagnostic: detect (misses still fail) but estimate with the crop's own alignment (scale 1, roll 0, the pasted
+  /// origin). Must reproduce --align crop exactly; it does (8.29° = 8.29°), so the frame conventions agree.
+  bool cropAlignment = false;
   /// dlib stages (pre-processing, detector threshold) tried in order until one finds a face; facelight-faceeval
   /// measures each alone.
   struct Stage {
@@ -50,6 +69,11 @@ struct ImageResult {
   bool detected = true;  ///< --align detect: a face was found (else failed, counted, never dropped)
   std::string detector;  ///< which pre-processing stage found it
   double detectMs = 0;
+  /// --align detect: the similarity found (frame = foundScale · Rot(foundRoll) · crop + foundOffset) and where the
+  /// crop was pasted. The crop's own alignment, which --align crop uses, is scale 1, roll 0, offset = cropOrigin.
+  double foundScale = 1, foundRoll = 0;
+  Vec2 foundOffset{0, 0}, cropOrigin{0, 0};
+  int cropWidth = 0, cropHeight = 0;
 };
 
 struct ConfigResult {
@@ -87,7 +111,12 @@ class YaleEvaluation {
   std::vector<light::SubjectSurface> surfaces_;
   std::shared_ptr<const face::DlibLandmarkModel> landmarkModel_;
   std::vector<std::vector<Vec2>> landmarks_;  ///< per subject (empty where the predictor failed)
-  std::vector<std::size_t> foldOf_;           ///< subject → fold
+  /// Per subject: the landmarks of its frontal-lit crop found through a detect path (crop pixels; empty if missed),
+  /// keyed by the settings that produce them.
+  mutable std::map<std::string, std::vector<std::vector<Vec2>>> detectedFrontal_;
+  [[nodiscard]] const std::vector<std::vector<Vec2>>& detectedFrontalLandmarks(const DetectSettings& detect) const;
+  [[nodiscard]] const datasets::GrayImage* image(const std::filesystem::path& file, std::string* error) const;
+  std::vector<std::size_t> foldOf_;  ///< subject → fold
   std::vector<std::string> foldText_;
   mutable std::map<std::pair<std::size_t, double>, std::unique_ptr<light::FaceModel>> models_;
   mutable std::map<std::string, datasets::GrayImage> imageCache_;  ///< every image is read once

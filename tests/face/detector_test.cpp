@@ -154,6 +154,40 @@ TEST_F(DlibTest, RefinementAndPreprocessingStillFindTheFace) {
   EXPECT_LT((faces->front().offset - kCropOrigin).norm(), 15.0);
 }
 
+TEST_F(DlibTest, JitteredBoxesAndAWeightedSimilarityStillPlaceTheCrop) {
+  DlibOptions o;
+  o.jitterBoxes = 6;
+  o.similarity = SimilarityFit{0.0, 0.5, 1.0, 2.0, 0.0, 0.0};  // the --align detect weights: no mouth, eyes x2
+  auto det = detector(o);
+  EXPECT_EQ(det->name(), "dlib/none+jitter6");
+  auto plain = detector();
+  for (const char* s : {"yaleB01", "yaleB07"}) {
+    auto f = frontal(s);
+    ASSERT_TRUE(f) << s;
+    auto faces = det->detect(view(*f));
+    auto ref = plain->detect(view(*f));
+    ASSERT_TRUE(faces.ok() && ref.ok());
+    ASSERT_EQ(faces->size(), 1u) << s;
+    ASSERT_EQ(ref->size(), 1u) << s;
+    const FaceObservation& face = faces->front();
+    EXPECT_NEAR(face.scale, 1.0, 0.12) << s;
+    EXPECT_LT((face.offset - kCropOrigin).norm(), 15.0) << s;
+    // The median of seven fits stays close to the single fit on a frontal-lit face.
+    double sum2 = 0;
+    for (std::size_t i = 0; i < 68; ++i) sum2 += (face.landmarks[i] - ref->front().landmarks[i]).squaredNorm();
+    EXPECT_LT(std::sqrt(sum2 / 68), 3.0) << s;
+  }
+  DlibOptions bad;
+  bad.jitterBoxes = 7;
+  EXPECT_FALSE(DlibFaceDetector::create(*model_, bad).ok());
+  bad.jitterBoxes = 2;
+  bad.jitterFraction = 0.6;
+  EXPECT_FALSE(DlibFaceDetector::create(*model_, bad).ok());
+  bad.jitterFraction = 0.05;
+  bad.similarity.eyes = -1;
+  EXPECT_FALSE(DlibFaceDetector::create(*model_, bad).ok());
+}
+
 TEST_F(DlibTest, BadFramesAndOptionsAreClearErrors) {
   auto det = detector();
   EXPECT_FALSE(det->detect(ImageView{}).ok());

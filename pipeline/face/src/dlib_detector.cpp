@@ -38,22 +38,35 @@ Result<std::shared_ptr<const DlibLandmarkModel>> DlibLandmarkModel::load(const s
 
 // ---- landmarks → similarity, box, pose ----------------------------------------------------------------------------
 
-Result<Similarity2> fitLandmarkSimilarity(const std::vector<Vec2>& landmarks68, const LandmarkTemplate& model) {
+std::vector<double> SimilarityFit::weights68() const {
+  std::vector<double> w(68);
+  for (std::size_t i = 0; i < 68; ++i) w[i] = i <= 16 ? jaw : i <= 26 ? brows : i <= 35 ? nose : i <= 47 ? eyes : mouth;
+  return w;
+}
+
+Status SimilarityFit::validate() const {
+  for (double w : {jaw, brows, nose, eyes, mouth})
+    if (!(w >= 0) || !std::isfinite(w)) return makeError("face: similarity group weights must be finite and >= 0");
+  if (!(huber_px >= 0) || !std::isfinite(huber_px))
+    return makeError("face: similarity Huber threshold must be finite and >= 0");
+  return {};
+}
+
+Result<Similarity2> fitLandmarkSimilarity(const std::vector<Vec2>& landmarks68, const LandmarkTemplate& model,
+                                          const SimilarityFit& fit) {
   if (landmarks68.size() != 68 || model.points.size() != 68)
     return makeError("face: landmark similarity needs 68 landmarks and a 68-point template, got " +
                      std::to_string(landmarks68.size()) + " and " + std::to_string(model.points.size()));
-  std::vector<Vec2> src, dst;
-  src.reserve(51);
-  dst.reserve(51);
-  for (std::size_t i = 17; i < 68; ++i) {
-    src.emplace_back(model.points[i].head<2>());
-    dst.push_back(landmarks68[i]);
-  }
-  return fitSimilarity(src, dst);
+  if (Status s = fit.validate(); !s) return s.error();
+  const std::vector<Vec2> src = templateXY(model);
+  const std::vector<double> w = fit.weights68();
+  if (fit.huber_px > 0) return fitRobustSimilarity(src, landmarks68, w, fit.huber_px);
+  return fitWeightedSimilarity(src, landmarks68, w);
 }
 
-Result<Rect> boxFromLandmarks(const std::vector<Vec2>& landmarks68, const LandmarkTemplate& model) {
-  auto sim = fitLandmarkSimilarity(landmarks68, model);
+Result<Rect> boxFromLandmarks(const std::vector<Vec2>& landmarks68, const LandmarkTemplate& model,
+                              const SimilarityFit& fit) {
+  auto sim = fitLandmarkSimilarity(landmarks68, model, fit);
   if (!sim) return sim.error();
   const Rect& m = kDlibBoxInModel;
   const Vec2 c = sim->apply(Vec2(m.x + 0.5 * m.width, m.y + 0.5 * m.height));
@@ -61,10 +74,28 @@ Result<Rect> boxFromLandmarks(const std::vector<Vec2>& landmarks68, const Landma
   return Rect{c.x() - 0.5 * w, c.y() - 0.5 * h, w, h};
 }
 
+Result<std::vector<Vec2>> medianLandmarks(const std::vector<std::vector<Vec2>>& fits) {
+  if (fits.empty()) return makeError("face: median of landmark fits needs at least one fit");
+  const std::size_t n = fits.front().size();
+  for (const auto& f : fits)
+    if (f.size() != n) return makeError("face: median of landmark fits: the fits have different lengths");
+  std::vector<Vec2> out(n);
+  std::vector<double> xs(fits.size()), ys(fits.size());
+  const std::size_t m = fits.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < m; ++k) xs[k] = fits[k][i].x(), ys[k] = fits[k][i].y();
+    std::sort(xs.begin(), xs.end());
+    std::sort(ys.begin(), ys.end());
+    out[i] = m % 2 == 1 ? Vec2(xs[m / 2], ys[m / 2])
+                        : Vec2(0.5 * (xs[m / 2 - 1] + xs[m / 2]), 0.5 * (ys[m / 2 - 1] + ys[m / 2]));
+  }
+  return out;
+}
+
 Status completeFromLandmarks(FaceObservation& face, const LandmarkTemplate& model,
-                             const std::optional<PinholeIntrinsics>& camera) {
+                             const std::optional<PinholeIntrinsics>& camera, const SimilarityFit& fit) {
   const LandmarkTemplate& t = model.points.empty() ? genericLandmarkTemplate() : model;
-  auto sim = fitLandmarkSimilarity(face.landmarks, t);
+  auto sim = fitLandmarkSimilarity(face.landmarks, t, fit);
   if (!sim) return sim.error();
   face.scale = sim->scale;
   face.roll = sim->roll;
@@ -102,6 +133,10 @@ Result<std::unique_ptr<DlibFaceDetector>> DlibFaceDetector::create(std::shared_p
   if (options.camera)
     if (Status s = options.camera->validate(); !s) return s.error();
   if (!std::isfinite(options.adjustThreshold)) return makeError("face: dlib adjustThreshold is not finite");
+  if (Status s = options.similarity.validate(); !s) return s.error();
+  if (options.jitterBoxes < 0 || options.jitterBoxes > 6 ||
+      !(options.jitterFraction >= 0 && options.jitterFraction < 0.5))
+    return makeError("face: dlib box jitter needs 0-6 boxes and a fraction in [0, 0.5)");
   auto impl = std::make_unique<Impl>();
   impl->model = std::move(model);
   return std::unique_ptr<DlibFaceDetector>(new DlibFaceDetector(std::move(impl), std::move(options)));
@@ -110,6 +145,7 @@ Result<std::unique_ptr<DlibFaceDetector>> DlibFaceDetector::create(std::shared_p
 std::string DlibFaceDetector::name() const {
   std::string n = "dlib/" + options_.preprocess.name();
   if (options_.refineLandmarks) n += "+refine";
+  if (options_.jitterBoxes > 0) n += "+jitter" + std::to_string(options_.jitterBoxes);
   if (options_.adjustThreshold != 0) n += "+thr" + std::to_string(options_.adjustThreshold).substr(0, 5);
   return n;
 }
@@ -126,6 +162,34 @@ std::vector<Vec2> predict(const dlib::shape_predictor& sp, const cv::Mat& img, d
   pts.reserve(shape.num_parts());
   for (unsigned long i = 0; i < shape.num_parts(); ++i)
     pts.emplace_back(static_cast<double>(shape.part(i).x()) / f, static_cast<double>(shape.part(i).y()) / f);
+  return pts;
+}
+
+/// The landmarks from `box`: with jitter, the coordinate-wise median over the box and its jittered copies; with
+/// refinement, once more from the box the first landmarks imply.
+std::vector<Vec2> shapeFromBox(const dlib::shape_predictor& sp, const cv::Mat& img, double f, const Rect& box,
+                               const DlibOptions& o, const LandmarkTemplate& t) {
+  auto fit = [&](const Rect& b) {
+    if (o.jitterBoxes <= 0) return predict(sp, img, f, b);
+    const double j = o.jitterFraction;
+    // (dx, dy, ds) in box sizes: left, right, up, down, smaller, larger.
+    constexpr double kPattern[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+    std::vector<std::vector<Vec2>> fits{predict(sp, img, f, b)};
+    for (int k = 0; k < std::min(o.jitterBoxes, 6); ++k) {
+      const double* p = kPattern[k];
+      const double s = 1 + j * p[2];
+      const double cx = b.x + 0.5 * b.width + j * p[0] * b.width, cy = b.y + 0.5 * b.height + j * p[1] * b.height;
+      fits.push_back(
+          predict(sp, img, f, Rect{cx - 0.5 * s * b.width, cy - 0.5 * s * b.height, s * b.width, s * b.height}));
+    }
+    auto med = medianLandmarks(fits);
+    return med ? *med : fits.front();
+  };
+  std::vector<Vec2> pts = fit(box);
+  if (o.refineLandmarks) {
+    auto b = boxFromLandmarks(pts, t, o.similarity);
+    if (b) pts = fit(*b);
+  }
   return pts;
 }
 
@@ -147,15 +211,11 @@ Result<FaceObservation> DlibFaceDetector::fitLandmarks(const ImageView& frame, c
   }
   FaceObservation obs;
   obs.box = box;
-  obs.landmarks = predict(impl_->model->impl().predictor, img, f, box);
-  if (options_.refineLandmarks) {
-    auto b =
-        boxFromLandmarks(obs.landmarks, options_.model.points.empty() ? genericLandmarkTemplate() : options_.model);
-    if (b) obs.landmarks = predict(impl_->model->impl().predictor, img, f, *b);
-  }
+  const LandmarkTemplate& t = options_.model.points.empty() ? genericLandmarkTemplate() : options_.model;
+  obs.landmarks = shapeFromBox(impl_->model->impl().predictor, img, f, box, options_, t);
   const std::optional<PinholeIntrinsics> cam =
       options_.camera.value_or(PinholeIntrinsics::assumed(frame.width, frame.height));
-  if (Status s = completeFromLandmarks(obs, options_.model, cam); !s) return s.error();
+  if (Status s = completeFromLandmarks(obs, options_.model, cam, options_.similarity); !s) return s.error();
   return obs;
 }
 
@@ -192,12 +252,8 @@ Result<std::vector<FaceObservation>> DlibFaceDetector::detect(const ImageView& f
     obs.box = Rect{d.rect.left() / f, d.rect.top() / f, (d.rect.right() - d.rect.left() + 1) / f,
                    (d.rect.bottom() - d.rect.top() + 1) / f};
     obs.confidence = d.detection_confidence;
-    obs.landmarks = predict(impl_->model->impl().predictor, lmImage, lmScale, obs.box);
-    if (options_.refineLandmarks) {
-      auto b = boxFromLandmarks(obs.landmarks, t);
-      if (b) obs.landmarks = predict(impl_->model->impl().predictor, lmImage, lmScale, *b);
-    }
-    if (Status s = completeFromLandmarks(obs, options_.model, cam); !s) return s.error();
+    obs.landmarks = shapeFromBox(impl_->model->impl().predictor, lmImage, lmScale, obs.box, options_, t);
+    if (Status s = completeFromLandmarks(obs, options_.model, cam, options_.similarity); !s) return s.error();
     out.push_back(std::move(obs));
   }
   return out;

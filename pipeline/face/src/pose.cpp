@@ -139,4 +139,79 @@ Result<Similarity2> fitSimilarity(const std::vector<Vec2>& model, const std::vec
   return out;
 }
 
+Result<Similarity2> fitWeightedSimilarity(const std::vector<Vec2>& model, const std::vector<Vec2>& image,
+                                          const std::vector<double>& weights) {
+  if (model.size() != image.size() || model.size() != weights.size())
+    return makeError("face: weighted similarity fit needs one model point, image point and weight each, got " +
+                     std::to_string(model.size()) + ", " + std::to_string(image.size()) + " and " +
+                     std::to_string(weights.size()));
+  double wsum = 0;
+  Vec2 ms = Vec2::Zero(), md = Vec2::Zero();
+  std::size_t used = 0;
+  for (std::size_t i = 0; i < model.size(); ++i) {
+    const double w = weights[i];
+    if (!(w >= 0) || !std::isfinite(w))
+      return makeError("face: weighted similarity fit: weight " + std::to_string(i) + " is negative or not finite");
+    if (w == 0) continue;
+    if (!finite(model[i]) || !finite(image[i]))
+      return makeError("face: weighted similarity fit: point " + std::to_string(i) + " is not finite");
+    wsum += w;
+    ms += w * model[i];
+    md += w * image[i];
+    ++used;
+  }
+  if (used < 2) return makeError("face: weighted similarity fit needs at least 2 points with a positive weight");
+  ms /= wsum;
+  md /= wsum;
+  double var = 0, dot = 0, cross = 0;
+  for (std::size_t i = 0; i < model.size(); ++i) {
+    const double w = weights[i];
+    if (w == 0) continue;
+    const Vec2 a = model[i] - ms, b = image[i] - md;
+    var += w * a.squaredNorm();
+    dot += w * a.dot(b);
+    cross += w * (a.x() * b.y() - a.y() * b.x());
+  }
+  if (!(var > 1e-12 * wsum * (1.0 + ms.squaredNorm())))
+    return makeError("face: weighted similarity fit: the weighted model points coincide");
+  Similarity2 out;
+  out.roll = std::atan2(cross, dot);
+  out.scale = std::hypot(dot, cross) / var;
+  if (!(out.scale > 0) || !std::isfinite(out.scale))
+    return makeError("face: weighted similarity fit: the image points give no positive scale");
+  out.offset = md - out.scale * (Eigen::Rotation2Dd(out.roll) * ms);
+  double sum2 = 0;
+  for (std::size_t i = 0; i < model.size(); ++i)
+    if (weights[i] > 0) sum2 += weights[i] * (out.apply(model[i]) - image[i]).squaredNorm();
+  out.rms_px = std::sqrt(sum2 / wsum);
+  return out;
+}
+
+Result<Similarity2> fitRobustSimilarity(const std::vector<Vec2>& model, const std::vector<Vec2>& image,
+                                        const std::vector<double>& weights, double huber_k, int iterations) {
+  if (!(huber_k > 0) || !std::isfinite(huber_k))
+    return makeError("face: robust similarity fit: the Huber threshold must be positive and finite");
+  if (iterations < 1) return makeError("face: robust similarity fit needs at least one re-weighting");
+  auto fit = fitWeightedSimilarity(model, image, weights);
+  if (!fit) return fit;
+  std::vector<double> w(weights.size());
+  for (int it = 0; it < iterations; ++it) {
+    for (std::size_t i = 0; i < weights.size(); ++i) {
+      if (weights[i] == 0) {
+        w[i] = 0;
+        continue;
+      }
+      const double r = (fit->apply(model[i]) - image[i]).norm() / fit->scale;
+      w[i] = weights[i] * (r <= huber_k ? 1.0 : huber_k / r);
+    }
+    auto next = fitWeightedSimilarity(model, image, w);
+    if (!next) return next;
+    const bool converged = std::abs(next->scale - fit->scale) < 1e-9 * fit->scale &&
+                           std::abs(next->roll - fit->roll) < 1e-9 && (next->offset - fit->offset).norm() < 1e-7;
+    fit = next;
+    if (converged) break;
+  }
+  return fit;
+}
+
 }  // namespace facelight::face

@@ -98,6 +98,20 @@ class DlibLandmarkModel {
   std::unique_ptr<Impl> impl_;
 };
 
+/// Which of the 68 landmarks the in-image similarity (scale, roll, offset) is fitted on, with what weight per iBUG
+/// group, and whether robustly.
+struct SimilarityFit {
+  double jaw = 0;    ///< 0-16: the contour moves with side light and head turns
+  double brows = 1;  ///< 17-26
+  double nose = 1;   ///< 27-35
+  double eyes = 1;   ///< 36-47
+  double mouth = 1;  ///< 48-67
+  /// > 0: robust fit (fitRobustSimilarity) with this Huber threshold in template pixels; 0: weighted least squares.
+  double huber_px = 0;
+  [[nodiscard]] std::vector<double> weights68() const;
+  [[nodiscard]] Status validate() const;
+};
+
 struct DlibOptions {
   PreprocessOptions preprocess;
   /// Added to the HOG detector's SVM threshold; negative values find more faces (and more false ones). dlib's own
@@ -108,6 +122,12 @@ struct DlibOptions {
   bool refineLandmarks = false;
   /// Run the shape predictor on the pre-processed image (else on the plain gray frame).
   bool landmarksOnPreprocessed = true;
+  /// Box jitter: besides the box itself, run the shape predictor from this many boxes shifted / scaled by
+  /// `jitterFraction` of the box size (left, right, up, down, smaller, larger, in that order; at most 6) and take each
+  /// landmark's coordinate-wise median. Costs one fit (~1 ms) per box. 0 = off.
+  int jitterBoxes = 0;
+  double jitterFraction = 0.05;
+  SimilarityFit similarity;  ///< the landmark → crop-frame similarity fit
   /// 3-D template for the head pose; empty → no PnP (R_cam_head stays identity, poseFromLandmarks false).
   LandmarkTemplate model;
   std::optional<PinholeIntrinsics> camera;  ///< needed with `model`; absent → PinholeIntrinsics::assumed(frame size)
@@ -133,18 +153,24 @@ class DlibFaceDetector final : public FaceDetector {
   DlibOptions options_;
 };
 
-/// The similarity from the template's (x, y) onto 68 landmarks, fitted on the inner points 17-67 (the jaw line is
-/// the least stable under side light and head turns).
+/// The similarity from the template's (x, y) onto 68 landmarks, fitted with `fit`'s group weights (by default the
+/// inner points 17-67: the jaw line is the least stable under side light and head turns).
 [[nodiscard]] Result<Similarity2> fitLandmarkSimilarity(const std::vector<Vec2>& landmarks68,
-                                                        const LandmarkTemplate& model);
+                                                        const LandmarkTemplate& model, const SimilarityFit& fit = {});
 
 /// The box dlib's HOG detector would report for a face with these 68 landmarks: kDlibBoxInModel carried through the
 /// landmark similarity (its centre and scale; the box stays axis-aligned).
-[[nodiscard]] Result<Rect> boxFromLandmarks(const std::vector<Vec2>& landmarks68, const LandmarkTemplate& model);
+[[nodiscard]] Result<Rect> boxFromLandmarks(const std::vector<Vec2>& landmarks68, const LandmarkTemplate& model,
+                                            const SimilarityFit& fit = {});
+
+/// The coordinate-wise median of several fits of the same landmarks (each the same length; an even count takes the
+/// mean of the two middle values). Errors: no fit, or fits of different lengths.
+[[nodiscard]] Result<std::vector<Vec2>> medianLandmarks(const std::vector<std::vector<Vec2>>& fits);
 
 /// Completes `face` from its 68 landmarks: scale, roll, offset from fitLandmarkSimilarity and, with a template and a
 /// camera, R_cam_head from solveHeadPose (poseFromLandmarks = true).
 [[nodiscard]] Status completeFromLandmarks(FaceObservation& face, const LandmarkTemplate& model,
-                                           const std::optional<PinholeIntrinsics>& camera);
+                                           const std::optional<PinholeIntrinsics>& camera,
+                                           const SimilarityFit& fit = {});
 
 }  // namespace facelight::face

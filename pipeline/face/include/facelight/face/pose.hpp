@@ -64,6 +64,19 @@ struct Similarity2 {
 [[nodiscard]] Result<Similarity2> fitSimilarity(const std::vector<Vec2>& model, const std::vector<Vec2>& image,
                                                 std::optional<double> fixedRoll = std::nullopt);
 
+/// Weighted least-squares similarity: minimises Σ w_i |s R model_i + t − image_i|² (Umeyama 1991 with the centroids
+/// and cross-covariance weighted). Weights must be finite and ≥ 0, at least 2 distinct points with w > 0; points with
+/// w = 0 are ignored (and may be non-finite). rms_px is the weighted RMS residual.
+[[nodiscard]] Result<Similarity2> fitWeightedSimilarity(const std::vector<Vec2>& model, const std::vector<Vec2>& image,
+                                                        const std::vector<double>& weights);
+
+/// Robust similarity: iteratively re-weighted least squares from the weighted fit, each point's weight times the
+/// Huber weight min(1, k / r) of its residual r measured in model units (|image − fit| / scale), so that one badly
+/// placed landmark pulls with a bounded force (Huber 1964). `iterations` re-weightings (≥ 1); k > 0, model pixels.
+[[nodiscard]] Result<Similarity2> fitRobustSimilarity(const std::vector<Vec2>& model, const std::vector<Vec2>& image,
+                                                      const std::vector<double>& weights, double huber_k,
+                                                      int iterations = 10);
+
 /// The (x, y) of a template's points (its orthographic projection onto the crop plane).
 [[nodiscard]] std::vector<Vec2> templateXY(const LandmarkTemplate& model);
 
