@@ -108,6 +108,7 @@ face::DlibOptions detectOptions(const DetectSettings& detect, const DetectSettin
   opt.similarity = detect.similarity;
   opt.refineLandmarks = detect.refineLandmarks;
   opt.jitterBoxes = detect.jitterBoxes;
+  opt.jitterFraction = detect.jitterFraction;
   return opt;
 }
 
@@ -137,7 +138,7 @@ const std::vector<std::vector<Vec2>>& YaleEvaluation::detectedFrontalLandmarks(c
   // thresholds (refinement's box also depends on the weights, the same for every key here in one process).
   std::string key = std::to_string(detect.frameWidth) + "x" + std::to_string(detect.frameHeight) +
                     (detect.replicateBorder ? "r" : "g") + (detect.refineLandmarks ? "+refine" : "") + "+jitter" +
-                    std::to_string(detect.jitterBoxes);
+                    std::to_string(detect.jitterBoxes) + "@" + std::to_string(detect.jitterFraction);
   for (const auto& st : detect.stages) key += "|" + st.preprocess.name() + "@" + std::to_string(st.adjustThreshold);
   auto& slot = detectedFrontal_[key];
   if (!slot.empty() || !landmarkModel_) return slot;

@@ -45,6 +45,9 @@ struct DetectSettings {
   face::SimilarityFit similarity{0.0, 0.5, 1.0, 2.0, 0.0, 0.0};
   bool refineLandmarks = true;  ///< face::DlibOptions::refineLandmarks: +0.80 / 21.9° → +0.78 / 21.1°
   int jitterBoxes = 6;          ///< face::DlibOptions::jitterBoxes (median of 7 fits): → +0.67 / 21.0°
+  /// face::DlibOptions::jitterFraction: 0.05 → 0.08 of the box: +0.60 / 20.6°. (A Huber fit, 3 px, instead: +0.75 /
+  /// 20.4°, not kept: SimilarityFit::huber_px stays 0.)
+  double jitterFraction = 0.08;
   /// Diagnostic: detect (misses still fail) but estimate with the crop's own alignment (scale 1, roll 0, the pasted
   /// origin). Must reproduce --align crop exactly; it does (8.29° = 8.29°), so the frame conventions agree.
   bool cropAlignment = false;
