@@ -193,8 +193,8 @@ int main(int argc, char** argv) {
   y->add_option("--set", knobs, "shading/model knob key=value for the default run (e.g. sh_order=2); repeatable");
   eval::DetectSettings detect;
   std::vector<int> pad{640, 480};
-  // Roll-only is the default: measured on yaleb-dev (3 folds) it adds +1.34° median error over crop alignment, PnP
-  // against the mean template +3.01° (landmark noise on harshly lit faces becomes pitch/yaw error).
+  // Roll-only is the default: measured on yaleb-dev (3 folds) it adds +0.60° median error over crop alignment, PnP
+  // against the fold's template +1.77° (landmark noise on harshly lit faces becomes pitch/yaw error).
   std::string padMode = "gray", pose = "roll";
   y->add_option("--pad", pad, "--align detect: frame W H each crop is centred in")->expected(2);
   y->add_option("--pad-mode", padMode, "--align detect: gray (128) or replicate (edges) around the crop")
