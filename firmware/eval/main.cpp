@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <stdexcept>
 
@@ -62,26 +63,16 @@ std::vector<eval::EstimatorConfig> sweep(const std::vector<std::string>& names) 
       s.coarseDirections = dirs;
       out.push_back(shading("coarse_dirs=" + std::to_string(dirs), s));
     }
-    {
+    // One knob away from the defaults.
+    auto point = [&](const char* label, const std::function<void(light::ShadingSettings&)>& change) {
       light::ShadingSettings s;
-      s.castShadows = false;
-      out.push_back(shading("no_cast_shadows", s));
-    }
-    {
-      light::ShadingSettings s;
-      s.irlsRounds = 0;
-      out.push_back(shading("irls=0", s));
-    }
-    {
-      light::ShadingSettings s;
-      s.levenbergMarquardt = false;
-      out.push_back(shading("search=pattern", s));
-    }
-    {
-      light::ShadingSettings s;
-      s.shapeModes = 0;
-      out.push_back(shading("shape_modes=0", s));
-    }
+      change(s);
+      out.push_back(shading(label, s));
+    };
+    point("no_cast_shadows", [](auto& s) { s.castShadows = false; });
+    point("irls=0", [](auto& s) { s.irlsRounds = 0; });
+    point("search=pattern", [](auto& s) { s.levenbergMarquardt = false; });
+    point("shape_modes=0", [](auto& s) { s.shapeModes = 0; });
   }
   if (want("thesis")) {
     for (int d : {0, 5, 15}) {

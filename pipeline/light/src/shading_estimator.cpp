@@ -89,9 +89,9 @@ struct HorizonQuery {
 
 // The weighted least squares at one candidate direction. Only the new light's column depends on the direction, so
 // everything else — the ambient and fixed-light blocks of the normal equations, bᵀb, and the per-sample products
-// w·ρ², w·ρ·v, w·ρ²·B_j, the fixed lights' shading — is computed once here: a solve then costs one dot product, one
-// horizon lookup and (1 + fixed + ambient) multiply-adds per lit sample. The Fitter captures the problem's weights,
-// normals, albedo and fixed lights at construction: build a new one after changing them.
+// w·ρ, w·ρ², w·ρ·v and rows (ρ·B_j, the fixed lights' ρ·shading) — is computed once here: a solve then costs one
+// dot product, one horizon lookup and (1 + fixed + ambient) multiply-adds per lit sample. The Fitter captures the
+// problem's weights, normals, albedo and fixed lights at construction: build a new one after changing them.
 class Fitter {
  public:
   Fitter(const Problem& p, const HorizonMap* horizon)
@@ -108,6 +108,7 @@ class Fitter {
       if (w <= 0) continue;
       const double rho = p_.albedo[i];
       active_.push_back(i);
+      wr_.push_back(w * rho);
       wrr_.push_back(w * rho * rho);
       wrv_.push_back(w * rho * p_.value[i]);
       // Columns 1.. of the row (the new light's column 0 is filled per direction).
@@ -121,7 +122,6 @@ class Fitter {
         const double wa = w * row[a];
         base_atb_[a] += wa * p_.value[i];
         for (int b = a; b < m_; ++b) base_ata_(a, b) += wa * row[b];
-        cross_.push_back(wa * rho);  // w·ρ·row[a]: multiplies d to give column 0's cross term with column a
         rows_.push_back(row[a]);
       }
       btb_ += w * p_.value[i] * p_.value[i];
@@ -143,7 +143,7 @@ class Fitter {
     Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxTerms, 1> atb = base_atb_;
     std::optional<HorizonQuery> q;
     if (horizon_) q.emplace(*horizon_, l);
-    std::array<double, kMaxTerms> col0{};  // Σ w ρ² d · row[a]/ρ for a ≥ 1, and Σ w ρ² d² at 0
+    std::array<double, kMaxTerms> col0{};  // Σ w ρ d · row[a] for a ≥ 1, and Σ w ρ² d² at 0
     double a0b = 0;
     const std::size_t stride = static_cast<std::size_t>(m - 1);
     for (std::size_t s = 0; s < active_.size(); ++s) {
@@ -153,8 +153,9 @@ class Fitter {
       if (q && !q->visible(*horizon_, p_.modelIndex[i])) continue;
       col0[0] += wrr_[s] * d * d;
       a0b += wrv_[s] * d;
-      const double* c = cross_.data() + s * stride;
-      for (std::size_t a = 0; a < stride; ++a) col0[a + 1] += c[a] * d;
+      const double* row = rows_.data() + s * stride;
+      const double wd = wr_[s] * d;  // column 0 is ρ·d: its cross term with column a is Σ w·ρ·d·row_a
+      for (std::size_t a = 0; a < stride; ++a) col0[a + 1] += wd * row[a];
     }
     ata(0, 0) = col0[0];
     atb[0] = a0b;
@@ -219,11 +220,10 @@ class Fitter {
   const Problem& p_;
   const HorizonMap* horizon_;
   int nf_, na_, m_ = 0;
-  std::vector<std::size_t> active_;  // samples with positive weight
-  std::vector<double> wrr_, wrv_;    // per active sample: w·ρ², w·ρ·v
-  std::vector<double> cross_;        // per active sample, (m − 1) values: w·ρ·(column a ≥ 1 of its row)
-  std::vector<double> rows_;         // per active sample, (m − 1) values: column a ≥ 1 of its row
-  Eigen::MatrixXd base_ata_;         // upper triangle, rows/columns ≥ 1 (column 0 is per direction)
+  std::vector<std::size_t> active_;     // samples with positive weight
+  std::vector<double> wr_, wrr_, wrv_;  // per active sample: w·ρ, w·ρ², w·ρ·v
+  std::vector<double> rows_;            // per active sample, (m − 1) values: column a ≥ 1 of its row
+  Eigen::MatrixXd base_ata_;            // upper triangle, rows/columns ≥ 1 (column 0 is per direction)
   Eigen::VectorXd base_atb_;
   double btb_ = 0;
 };
@@ -351,7 +351,7 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
   if (settings_.registrationRadius_px <= 0) return estimateAligned(frame, face);
   // Photometric registration: the face's position refined by the fit itself — each shift of the frame-to-model
   // mapping (in crop pixels, rotated with the face) is fitted, the lowest residual wins.
-  LightEstimate best;
+  LightEstimate best, centre;
   const int r = settings_.registrationRadius_px;
   const double c = std::cos(face.roll), sn = std::sin(face.roll);
   for (int dy = -r; dy <= r; ++dy) {
@@ -359,11 +359,11 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
       FaceObservation f = face;
       f.offset += face.scale * Vec2(c * dx - sn * dy, sn * dx + c * dy);
       LightEstimate e = estimateAligned(frame, f);
-      if (!e.valid) continue;
-      if (!best.valid || e.residualRms < best.residualRms) best = std::move(e);
+      if (e.valid && (!best.valid || e.residualRms < best.residualRms)) best = e;
+      if (dx == 0 && dy == 0) centre = std::move(e);
     }
   }
-  return best.valid ? best : estimateAligned(frame, face);
+  return best.valid ? best : centre;  // no shift fitted: the unshifted answer says why
 }
 
 LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const FaceObservation& face) {
@@ -446,6 +446,16 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
       if (i != j) o.push_back(ls[i]);
     return o;
   };
+  // Every light refined locally (within `step`) with the others held, in turn.
+  auto refineEach = [&](std::vector<Vec3>& ls, double step) {
+    for (std::size_t j = 0; j < ls.size(); ++j) {
+      fine.fixedLights = others(ls, j);
+      const Fitter fj(fine, hz);
+      Fit f;
+      const Vec3 moved = search(fj, ls[j], step, f);
+      if (std::isfinite(f.cost)) ls[j] = moved;
+    }
+  };
   double cost = std::numeric_limits<double>::infinity();
   for (int k = 0; k < settings_.maxLights; ++k) {
     coarse.fixedLights = lights;
@@ -503,15 +513,7 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
     // first light that settled between two true ones moves to its own once the new one explains the other side.
     std::vector<Vec3> trial = lights;
     trial.push_back(l);
-    for (int round = 0; round < 2; ++round) {
-      for (std::size_t j = 0; j < trial.size(); ++j) {
-        fine.fixedLights = others(trial, j);
-        const Fitter fj(fine, hz);
-        Fit fjFit;
-        const Vec3 moved = search(fj, trial[j], coarseStep / 4, fjFit);
-        if (std::isfinite(fjFit.cost)) trial[j] = moved;
-      }
-    }
+    for (int round = 0; round < 2; ++round) refineEach(trial, coarseStep / 4);
     // It must earn its place: a real cut in the (unweighted) residual, and every light a real intensity.
     const Fit after = priorFit(trial);
     if (!(after.cost < (1 - settings_.secondLightMinGain) * cost)) break;
@@ -524,13 +526,7 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
   // the constant-ambient solution (the global search cannot have it: see searchTerms).
   if (ambientTerms > searchTerms && settings_.refineWithAmbient && !lights.empty()) {
     fine.ambientTerms = ambientTerms;
-    for (std::size_t j = 0; j < lights.size(); ++j) {
-      fine.fixedLights = others(lights, j);
-      const Fitter fj(fine, hz);
-      Fit f;
-      const Vec3 moved = search(fj, lights[j], coarseStep / 8, f);
-      if (std::isfinite(f.cost)) lights[j] = moved;
-    }
+    refineEach(lights, coarseStep / 8);
   }
   // Each light's intensity and angular uncertainty with the others held, strongest first.
   struct Out {
