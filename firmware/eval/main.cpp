@@ -196,7 +196,21 @@ int main(int argc, char** argv) {
   eval::SynthOptions synthOptions;
   auto* synthCommand = eval::addSynthCommand(app, synthOptions);
   CLI11_PARSE(app, argc, argv);
-  if (synthCommand->parsed()) return eval::runSynth(synthOptions);
+  if (synthCommand->parsed()) {
+    datasets::FaceModelBuildSettings unusedBuild;
+    double unusedScale = 1;
+    for (const auto& kv : synthOptions.knobs) {
+      if (kv.rfind("model_", 0) == 0) {
+        std::fprintf(stderr, "facelight-eval synth: --set %s: model knobs apply to yaleb only\n", kv.c_str());
+        return 2;
+      }
+      if (const std::string err = applyKnob(synthOptions.shading, unusedBuild, unusedScale, kv); !err.empty()) {
+        std::fprintf(stderr, "facelight-eval synth: %s\n", err.c_str());
+        return 2;
+      }
+    }
+    return eval::runSynth(synthOptions);
+  }
 
   auto ds = datasets::scanYaleDataset(data);
   if (!ds) {

@@ -17,6 +17,7 @@
 #include "facelight/datasets/face_model_builder.hpp"
 #include "facelight/datasets/progress.hpp"
 #include "facelight/datasets/yaleb.hpp"
+#include "facelight/face/pose.hpp"
 #include "facelight/light/shading_estimator.hpp"
 #include "facelight/light/thesis_estimator.hpp"
 #include "synth_render.hpp"
@@ -25,9 +26,14 @@
 namespace facelight::eval {
 namespace {
 
-enum class Scenario { Sun, SunSky, Overcast, TwoLights, HeadRotation };
-constexpr Scenario kScenarios[] = {Scenario::Sun, Scenario::SunSky, Scenario::Overcast, Scenario::TwoLights,
-                                   Scenario::HeadRotation};
+enum class Scenario { Sun, SunSky, Overcast, TwoLights, HeadRotation, HeadTurnView };
+constexpr Scenario kScenarios[] = {Scenario::Sun,       Scenario::SunSky,       Scenario::Overcast,
+                                   Scenario::TwoLights, Scenario::HeadRotation, Scenario::HeadTurnView};
+// The scenarios with a sky (their ambient SH error is reported) and with a turned head.
+bool hasSky(Scenario s) {
+  return s == Scenario::Overcast || s == Scenario::SunSky || s == Scenario::HeadRotation || s == Scenario::HeadTurnView;
+}
+bool turnsHead(Scenario s) { return s == Scenario::HeadRotation || s == Scenario::HeadTurnView; }
 const char* scenarioName(Scenario s) {
   switch (s) {
     case Scenario::Sun: return "sun";
@@ -35,6 +41,7 @@ const char* scenarioName(Scenario s) {
     case Scenario::Overcast: return "overcast";
     case Scenario::TwoLights: return "two-lights";
     case Scenario::HeadRotation: return "head-rotation";
+    case Scenario::HeadTurnView: return "head-turn-view";
   }
   return "?";
 }
@@ -126,17 +133,20 @@ Frame sampleFrame(Scenario sc, std::size_t i, std::uint64_t seed, std::size_t su
   f.scenario = sc;
   f.index = i;
   f.subject = i % subjects;
-  Rng r(mix(mix(seed) ^ mix(static_cast<std::uint64_t>(sc) * 1000003ULL + i)));
+  // head-turn-view draws the frames of head-rotation: the two differ only in who registers the turned face.
+  const Scenario drawn = sc == Scenario::HeadTurnView ? Scenario::HeadRotation : sc;
+  Rng r(mix(mix(seed) ^ mix(static_cast<std::uint64_t>(drawn) * 1000003ULL + i)));
   const double cap = degToRad(100);
   auto sun = [&](double intensity) { return DirectionalLight{uniformCap(r, kTowardsCamera, cap), intensity, 0, 1}; };
   switch (sc) {
     case Scenario::Sun: f.lighting.lights = {sun(1.0)}; break;
     case Scenario::SunSky:
-    case Scenario::HeadRotation: {
+    case Scenario::HeadRotation:
+    case Scenario::HeadTurnView: {
       f.lighting.lights = {sun(1.0)};
       f.lighting.ambient =
           clearSky(randomUp(r), f.lighting.lights[0].direction, uniform(r, 0.1, 0.3), uniform(r, 0.1, 0.5));
-      if (sc == Scenario::HeadRotation) {
+      if (turnsHead(sc)) {
         const double yaw = degToRad(uniform(r, -30, 30)), pitch = degToRad(uniform(r, -30, 30)),
                      roll = degToRad(uniform(r, -20, 20));
         f.R_cam_head = Quat(Eigen::AngleAxisd(roll, Vec3::UnitZ()) * Eigen::AngleAxisd(yaw, Vec3::UnitY()) *
@@ -179,28 +189,33 @@ struct SynthEstimator {
   std::string name;
   std::vector<Scenario> scenarios;
   std::function<std::unique_ptr<light::LightEstimator>(const light::FaceModel&)> make;
+  /// head-turn-view: register the view by the in-plane similarity (the pose only rotates the normals) instead of
+  /// the turned head's weak-perspective view — the live path before the 3-D registration, kept to measure it.
+  bool flatRegistration = false;
   [[nodiscard]] bool runsOn(Scenario s) const {
     return std::find(scenarios.begin(), scenarios.end(), s) != scenarios.end();
   }
 };
 
-std::vector<SynthEstimator> estimators() {
+std::vector<SynthEstimator> estimators(const light::ShadingSettings& base) {
   const std::vector<Scenario> all(std::begin(kScenarios), std::end(kScenarios));
-  light::ShadingSettings two;
+  light::ShadingSettings two = base;
   two.maxLights = 2;
-  light::ShadingSettings sh2;
+  light::ShadingSettings sh2 = base;
   sh2.ambientOrder = 2;
   return {
       {"shading", all,
-       [](const light::FaceModel& m) {
-         return std::make_unique<light::ShadingEstimator>(m, light::ShadingSettings{}, nowMs);
-       }},
+       [base](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, base, nowMs); }},
       {"shading-l2",
        {Scenario::Sun, Scenario::TwoLights},
        [two](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, two, nowMs); }},
       {"shading-sh2",
-       {Scenario::SunSky, Scenario::Overcast, Scenario::HeadRotation},
+       {Scenario::SunSky, Scenario::Overcast, Scenario::HeadRotation, Scenario::HeadTurnView},
        [sh2](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, sh2, nowMs); }},
+      {"shading-flat",
+       {Scenario::HeadTurnView},
+       [base](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, base, nowMs); },
+       true},
       {"thesis", all,
        [](const light::FaceModel& m) {
          return std::make_unique<light::ThesisEstimator>(m, light::ThesisSettings{}, nowMs);
@@ -391,7 +406,49 @@ CLI::App* addSynthCommand(CLI::App& app, SynthOptions& o) {
   s->add_option("--count", o.count, "frames per scenario")->check(CLI::PositiveNumber);
   s->add_option("--seed", o.seed, "random seed of the lighting, rotation and noise");
   s->add_option("--folds", o.folds, "leave-subjects-out folds (0: one per subject)");
+  s->add_option("--set", o.knobs, "shading knob key=value (as facelight-eval yaleb --set); repeatable");
   return s;
+}
+
+// The observations of a turned head's camera view, from perfect landmarks: every (second) valid model pixel's crop
+// point, with the model's depth, against where the subject's true surface at that crop point appears in the view.
+// `turned`: the weak-perspective fit with the true rotation (what the dlib + PnP path computes from its 68 points);
+// `flat`: the in-plane similarity fit, the true rotation kept for the normals.
+struct ViewRegistration {
+  FaceObservation turned, flat;
+};
+Result<ViewRegistration> registerView(const light::FaceModel& model, const synth::TrueFace& face, const Quat& R) {
+  const synth::ViewTransform vt = synth::viewTransform(face, R);
+  face::LandmarkTemplate points;
+  std::vector<Vec2> image;
+  for (int y = 0; y < model.height; y += 2)
+    for (int x = 0; x < model.width; x += 2) {
+      const std::size_t i = model.index(x, y);
+      if (!model.valid[i] || !std::isfinite(model.depth[i])) continue;
+      const double cx = (x + 0.5) / model.scale - 0.5, cy = (y + 0.5) / model.scale - 0.5;
+      const int tx = std::clamp(static_cast<int>(std::lround(cx)), 0, face.width - 1);
+      const int ty = std::clamp(static_cast<int>(std::lround(cy)), 0, face.height - 1);
+      if (!face.valid[face.index(tx, ty)]) continue;
+      points.points.emplace_back(cx, cy, model.depth[i] / model.scale);
+      image.push_back(vt.apply(Vec3(cx, cy, face.depth[face.index(tx, ty)])).head<2>());
+    }
+  const std::vector<double> w(image.size(), 1.0);
+  auto turned = face::fitWeakPerspective(points, image, R, w);
+  if (!turned) return turned.error();
+  auto flat = face::fitWeightedSimilarity(face::templateXY(points), image, w);
+  if (!flat) return flat.error();
+  ViewRegistration out;
+  out.turned = light::alignedCropObservation();
+  out.turned.R_cam_head = R;
+  out.turned.poseFromLandmarks = true;
+  out.turned.scale = turned->scale;
+  out.turned.offset = turned->offset;
+  out.flat = light::alignedCropObservation();
+  out.flat.R_cam_head = R;
+  out.flat.scale = flat->scale;
+  out.flat.roll = flat->roll;
+  out.flat.offset = flat->offset;
+  return out;
 }
 
 int runSynth(const SynthOptions& o) {
@@ -440,7 +497,7 @@ int runSynth(const SynthOptions& o) {
   // How much of each model's face the rendered subject did not measure (filled, dark albedo): the part of the face
   // where the image cannot agree with any model.
   double filledShare = 0;
-  const auto ests = estimators();
+  const auto ests = estimators(o.shading);
   std::map<std::pair<std::size_t, std::size_t>, std::unique_ptr<light::LightEstimator>> instances;
   std::vector<Run> runs;
   for (Scenario sc : kScenarios)
@@ -490,11 +547,22 @@ int runSynth(const SynthOptions& o) {
       rs.readNoise = 1.0;
       rs.shotGain = 0.04;  // σ ≈ 2.8 levels at 200
       rs.seed = mix(o.seed ^ mix(static_cast<std::uint64_t>(f.scenario) * 7919ULL + f.index + 17));
+      rs.frontalise = f.scenario != Scenario::HeadTurnView;
       const auto img = synth::renderFromLinear(face, linear, rs);
       const ImageView frame{img.data(), face.width, face.height, static_cast<std::size_t>(face.width),
                             PixelFormat::Gray8};
       FaceObservation obs = light::alignedCropObservation();
       obs.R_cam_head = f.R_cam_head;
+      FaceObservation flatObs = obs;
+      if (f.scenario == Scenario::HeadTurnView) {
+        auto reg = registerView(model, face, f.R_cam_head);
+        if (!reg) {
+          std::fprintf(stderr, "facelight-eval synth: %s\n", reg.error().message.c_str());
+          return 1;
+        }
+        obs = reg->turned;
+        flatObs = reg->flat;
+      }
       std::vector<DirectionalLight> truthLights = f.lighting.lights;
       std::sort(truthLights.begin(), truthLights.end(),
                 [](const DirectionalLight& a, const DirectionalLight& b) { return a.intensity > b.intensity; });
@@ -510,7 +578,7 @@ int runSynth(const SynthOptions& o) {
         r.truth = f.primary;
         r.trueOffAxis_deg = radToDeg(angleBetween(f.primary, kTowardsCamera));
         const double t0 = nowMs();
-        const LightEstimate est = inst->estimate(frame, obs);
+        const LightEstimate est = inst->estimate(frame, ests[e].flatRegistration ? flatObs : obs);
         r.ms = nowMs() - t0;
         for (const auto& t : est.timings) r.stageMs[t.stage] += t.ms;
         Extra x;
@@ -535,9 +603,7 @@ int runSynth(const SynthOptions& o) {
           x.errStrong = err(0);
           x.errWeak = err(1);
         }
-        if (est.valid && (f.scenario == Scenario::Overcast || f.scenario == Scenario::SunSky ||
-                          f.scenario == Scenario::HeadRotation))
-          ambientErrors(f.lighting.ambient, est.ambient.channel[0], x);
+        if (est.valid && hasSky(f.scenario)) ambientErrors(f.lighting.ambient, est.ambient.channel[0], x);
         perFrame += std::string(scenarioName(f.scenario)) + "," + std::to_string(f.index) + "," + r.subject + "," +
                     ests[e].name + "," + fmt("%.4f", r.truth.x()) + "," + fmt("%.4f", r.truth.y()) + "," +
                     fmt("%.4f", r.truth.z()) + "," + fmt("%.4f", r.estimate.x()) + "," + fmt("%.4f", r.estimate.y()) +
@@ -580,6 +646,7 @@ int runSynth(const SynthOptions& o) {
   std::map<std::string, FlagStats> flags;
   std::map<std::string, bool> ranOvercast;
   for (const auto& r : runs) {
+    if (r.scenario == Scenario::HeadTurnView) continue;  // head-rotation's frames again: counted once
     for (const auto& x : r.extra) {
       auto& fs = flags[r.estimator];
       if (x.overcastTruth)
@@ -618,7 +685,7 @@ int runSynth(const SynthOptions& o) {
         e["false_second_rate"] = t.countTwo / n;
       }
     }
-    if (r.scenario == Scenario::Overcast || r.scenario == Scenario::SunSky || r.scenario == Scenario::HeadRotation) {
+    if (hasSky(r.scenario)) {
       std::vector<double> rel, dir;
       for (const auto& x : r.extra) rel.push_back(x.shRelError), dir.push_back(x.shDirError);
       const auto qr = quantiles(rel);
@@ -631,7 +698,8 @@ int runSynth(const SynthOptions& o) {
     j["estimators"].push_back(e);
   }
   md +=
-      "\n### Overcast flag (positives: the `overcast` frames; negatives: every other scenario the estimator ran on)"
+      "\n### Overcast flag (positives: the `overcast` frames; negatives: every other scenario the estimator ran on, "
+      "head-turn-view left out: it repeats head-rotation's frames)"
       "\n\n| estimator | TP | FP | FN | TN | precision | recall |\n|---|---|---|---|---|---|---|\n";
   for (const auto& [name, fs] : flags) {
     if (!ranOvercast[name]) continue;
@@ -645,8 +713,7 @@ int runSynth(const SynthOptions& o) {
       "brightest direction (`–` where the estimator fits no band 1).\n\n"
       "| scenario | estimator | n | rel median / p90 | band-1 dir median / p90 (deg) |\n|---|---|---|---|---|\n";
   for (const auto& r : runs) {
-    if (!(r.scenario == Scenario::Overcast || r.scenario == Scenario::SunSky || r.scenario == Scenario::HeadRotation))
-      continue;
+    if (!hasSky(r.scenario)) continue;
     if (r.estimator == "frontal") continue;
     std::vector<double> rel, dir;
     for (const auto& x : r.extra) rel.push_back(x.shRelError), dir.push_back(x.shDirError);
@@ -707,9 +774,12 @@ int runSynth(const SynthOptions& o) {
         "sky, every second frame with a sun at 2–10 % of its mean irradiance — the primary error is measured "
         "against the light vector (Gershun: ∫L(ω)ω dω, sun included); `two-lights` sun + a second light 40–140° "
         "away at 0.3–1.0 of it, both within 100° of the axis — primary error against the stronger; "
-        "`head-rotation` `sun-sky` with yaw, pitch ±30°, roll ±20°.\n\n"
+        "`head-rotation` `sun-sky` with yaw, pitch ±30°, roll ±20°; `head-turn-view` the same frames, but the "
+        "estimators get the camera's view itself and register it from the pose (below).\n\n"
         "Estimators: `shading` (defaults), `shading-l2` (maxLights = 2), `shading-sh2` (ambientOrder = 2), "
-        "`thesis` (defaults: up to 3 FCM lights), `frontal` (the fixed guess).\n\n"
+        "`shading-flat` (head-turn-view only: the view registered by the in-plane similarity, the pose rotating only "
+        "the normals — the live path before the 3-D registration), `thesis` (defaults: up to 3 FCM lights), "
+        "`frontal` (the fixed guess).\n\n"
         "**What the head-rotation test covers and what not.** The face is rotated about its centroid and projected "
         "orthographically (z-buffered rasterisation of its depth map), the camera view gets the sensor noise, then "
         "the crop the estimators read is resampled from the view at every crop pixel's rotated position — a "
@@ -719,7 +789,13 @@ int runSynth(const SynthOptions& o) {
         "hides shows the nose) and the resampling. It does not test detection, landmark or pose error, perspective, "
         "hair/ears/background entering a real crop, or any warp the pipeline itself would have to do: in the "
         "shading and cast-shadow terms a rotation is exactly equivalent to rotating the light, so only the ambient, "
-        "the occlusion and the resampling differ from `sun-sky`.\n\n";
+        "the occlusion and the resampling differ from `sun-sky`.\n\n"
+        "**head-turn-view** closes part of that gap: the estimator reads the camera's view (background 0) through "
+        "FaceObservation's weak-perspective mapping, image = s·(R·(x, y, z))_xy + t with z the *model's* depth "
+        "(face.hpp), s and t fitted to where the true surface's points appear (perfect landmarks, every second model "
+        "pixel; the dlib path fits the same to its 68 points), and leaves out the model pixels the turned head hides "
+        "from the camera. The mean face's depth is not the subject's, so registration error is real here; landmark "
+        "noise and pose error are still not.\n\n";
     const bool ok = writeText(dir / "report.md", head + md) && writeText(dir / "synth.csv", csv) &&
                     writeText(dir / "per_frame.csv", perFrame) && writeErrorVsTime(runs, dir / "error_vs_time.png");
     if (!ok) {

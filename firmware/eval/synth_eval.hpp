@@ -13,6 +13,9 @@
 //   head-rotation sun-sky with the head rotated (yaw, pitch ±30°, roll ±20°), the known R_cam_head passed on
 #include <cstdint>
 #include <string>
+#include <vector>
+
+#include "facelight/light/shading_estimator.hpp"
 
 namespace CLI {
 class App;
@@ -26,7 +29,9 @@ struct SynthOptions {
   std::string json;    ///< summary JSON (yaleb's format plus per-scenario fields)
   int count = 90;      ///< frames per scenario
   std::uint64_t seed = 1;
-  int folds = 0;  ///< leave-subjects-out folds (0: one per subject)
+  int folds = 0;                   ///< leave-subjects-out folds (0: one per subject)
+  std::vector<std::string> knobs;  ///< --set key=value, applied by the caller to `shading`
+  light::ShadingSettings shading;  ///< the shading estimators' base settings (their variants change one field)
 };
 
 /// Adds the `synth` subcommand and its options to the tool's CLI.

@@ -225,6 +225,18 @@ double exposureFor(const TrueFace& f, const std::vector<double>& linear, double 
   return v[k] > 1e-12 ? level / v[k] : 1.0;
 }
 
+ViewTransform viewTransform(const TrueFace& f, const Quat& R_cam_head) {
+  // Rotation about the measured face's centroid, orthographic projection (x, y of the rotated point).
+  ViewTransform t;
+  t.R = R_cam_head.normalized().toRotationMatrix();
+  double cnt = 0;
+  for (int y = 0; y < f.height; ++y)
+    for (int x = 0; x < f.width; ++x)
+      if (f.valid[f.index(x, y)]) t.c += Vec3(x, y, f.depth[f.index(x, y)]), cnt += 1;
+  if (cnt > 0) t.c /= cnt;
+  return t;
+}
+
 std::vector<std::uint8_t> renderFromLinear(const TrueFace& f, const std::vector<double>& linear,
                                            const RenderSettings& s) {
   const int w = f.width, h = f.height;
@@ -242,15 +254,8 @@ std::vector<std::uint8_t> renderFromLinear(const TrueFace& f, const std::vector<
     for (std::size_t i = 0; i < n; ++i) out[i] = encode(sensor(linear[i]), s.gamma);
     return out;
   }
-  // Rotation about the measured face's centroid, orthographic projection (x, y of the rotated point).
-  const Mat3 R = s.R_cam_head.normalized().toRotationMatrix();
-  Vec3 c = Vec3::Zero();
-  double cnt = 0;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      if (f.valid[f.index(x, y)]) c += Vec3(x, y, f.depth[f.index(x, y)]), cnt += 1;
-  if (cnt > 0) c /= cnt;
-  auto toView = [&](int x, int y) { return Vec3(R * (Vec3(x, y, f.depth[f.index(x, y)]) - c) + c); };
+  const ViewTransform vt = viewTransform(f, s.R_cam_head);
+  auto toView = [&](int x, int y) { return vt.apply(Vec3(x, y, f.depth[f.index(x, y)])); };
   // z-buffered rasterisation of the height field (two triangles per pixel quad), keeping the source position.
   std::vector<double> zbuf(n, std::numeric_limits<double>::infinity());
   std::vector<Vec2> src(n, Vec2(-1, -1));
@@ -286,6 +291,11 @@ std::vector<std::uint8_t> renderFromLinear(const TrueFace& f, const std::vector<
     if (src[j].x() < 0) continue;  // nothing of the face there: black background
     const double v = sampleBilinear(linear, w, h, src[j].x(), src[j].y());
     view[j] = encode(sensor(std::isfinite(v) ? v : 0.0), s.gamma);
+  }
+  if (!s.frontalise) {
+    for (std::size_t j = 0; j < n; ++j)
+      out[j] = std::isfinite(view[j]) ? static_cast<std::uint8_t>(std::clamp(std::lround(view[j]), 0L, 255L)) : 0;
+    return out;
   }
   // The crop-frame image: each crop pixel's rotated position sampled in the view (background 0).
   for (int y = 0; y < h; ++y)

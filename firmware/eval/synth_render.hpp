@@ -70,7 +70,20 @@ struct RenderSettings {
   double gamma = 1;                    ///< output encoding exponent (1: linear like Yale B; 2.2: sRGB-like)
   bool castShadows = true;
   std::uint64_t seed = 0;  ///< noise
+  /// With a head rotation: true returns the view warped back into the crop frame with the subject's true depth (a
+  /// perfect 3-D registration); false returns the camera's view itself (background 0), which the estimator must
+  /// register (see viewTransform).
+  bool frontalise = true;
 };
+
+/// The camera view of a turned head: rotation about the measured face's centroid c, orthographic projection —
+/// a crop-frame point P = (x, y, depth) appears at (R·(P − c) + c)_xy.
+struct ViewTransform {
+  Mat3 R = Mat3::Identity();
+  Vec3 c = Vec3::Zero();
+  [[nodiscard]] Vec3 apply(const Vec3& p) const { return R * (p - c) + c; }
+};
+[[nodiscard]] ViewTransform viewTransform(const TrueFace& f, const Quat& R_cam_head);
 
 /// Irradiance Σ_j A_l L_j Y_j(n) of SH radiance L at the unit normal n (may be negative for a ringing SH).
 [[nodiscard]] double shIrradiance(const Sh9& radiance, const Vec3& n);

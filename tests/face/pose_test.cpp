@@ -142,5 +142,61 @@ TEST(Similarity, DegenerateInputsAreErrors) {
   EXPECT_FALSE(fitSimilarity({{0, 0}, {1, 0}}, {{5, 5}, {5, 5}}).ok());  // image points collapse: no positive scale
 }
 
+TEST(WeakPerspective, RecoversScaleAndOffsetOfATurnedHead) {
+  const LandmarkTemplate& model = genericLandmarkTemplate();
+  const std::vector<double> w(model.points.size(), 1.0);
+  for (double yaw : {-35.0, 0.0, 20.0})
+    for (double pitch : {-25.0, 10.0}) {
+      const Quat r = rotationFromYawPitchRoll(degToRad(yaw), degToRad(pitch), degToRad(12));
+      const double scale = 1.35;
+      const Vec2 offset(204.5, 97.25);
+      std::vector<Vec2> image;
+      for (const Vec3& p : model.points) image.push_back(scale * (r * p).head<2>() + offset);
+      auto fit = fitWeakPerspective(model, image, r, w);
+      ASSERT_TRUE(fit.ok()) << fit.error().message;
+      EXPECT_NEAR(fit->scale, scale, 1e-12);
+      EXPECT_NEAR((fit->offset - offset).norm(), 0, 1e-9);
+      EXPECT_EQ(fit->roll, 0.0);
+      EXPECT_LT(fit->rms_px, 1e-9);
+      // The in-plane similarity cannot explain the turned template: its residual shows the depth parallax.
+      auto flat = fitWeightedSimilarity(templateXY(model), image, w);
+      ASSERT_TRUE(flat.ok());
+      if (yaw != 0.0) {
+        EXPECT_GT(flat->rms_px, 1.0) << yaw << " " << pitch;
+      }
+    }
+}
+
+TEST(WeakPerspective, PureRollIsTheSimilarity) {
+  const LandmarkTemplate& model = genericLandmarkTemplate();
+  const std::vector<double> w(model.points.size(), 1.0);
+  const Similarity2 truth{0.8, 0.4, Vec2(31, -7)};
+  std::vector<Vec2> image;
+  for (const Vec2& p : templateXY(model)) image.push_back(truth.apply(p));
+  auto fit = fitWeakPerspective(model, image, Quat(Eigen::AngleAxisd(0.4, Vec3::UnitZ())), w);
+  ASSERT_TRUE(fit.ok()) << fit.error().message;
+  EXPECT_NEAR(fit->scale, truth.scale, 1e-12);
+  EXPECT_NEAR((fit->offset - truth.offset).norm(), 0, 1e-9);
+}
+
+TEST(WeakPerspective, BadInputsAreClearErrors) {
+  const LandmarkTemplate& model = genericLandmarkTemplate();
+  const std::vector<Vec2> image = templateXY(model);
+  const std::vector<double> w(model.points.size(), 1.0);
+  EXPECT_FALSE(fitWeakPerspective(model, {image.begin(), image.end() - 1}, Quat::Identity(), w).ok());
+  const Quat nanQ(std::nan(""), 0, 0, 0);
+  auto bad = fitWeakPerspective(model, image, nanQ, w);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("rotation"), std::string::npos);
+  std::vector<double> neg = w;
+  neg[3] = -1;
+  EXPECT_FALSE(fitWeakPerspective(model, image, Quat::Identity(), neg).ok());
+  LandmarkTemplate same;
+  same.points.assign(model.points.size(), Vec3(1, 2, 3));
+  EXPECT_FALSE(fitWeakPerspective(same, image, Quat::Identity(), w).ok());  // coincident points: no scale
+  const std::vector<Vec2> collapsed(image.size(), Vec2(5, 5));
+  EXPECT_FALSE(fitWeakPerspective(model, collapsed, Quat::Identity(), w).ok());
+}
+
 }  // namespace
 }  // namespace facelight::face

@@ -54,6 +54,47 @@ TEST(Prepare, GammaTableAndSampleStride) {
   }
 }
 
+TEST(Prepare, TurnedHeadIsReadWhereItsSurfaceIs) {
+  // A frame whose value is its column: each sample says which column it was read from.
+  const FaceModel m = sphereFace();
+  const int W = 256, H = 160;
+  std::vector<std::uint8_t> img(static_cast<std::size_t>(W) * H);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) img[static_cast<std::size_t>(y) * W + x] = static_cast<std::uint8_t>(x);
+  const ImageView frame{img.data(), W, H, static_cast<std::size_t>(W), PixelFormat::Gray8};
+  FaceObservation face = alignedCropObservation();
+  face.offset = Vec2(80, 30);
+  // A pure roll reads the same pixels either way (face.hpp: the two mappings coincide).
+  face.roll = 0.2;
+  face.R_cam_head = Quat(Eigen::AngleAxisd(0.2, Vec3::UnitZ()));
+  const auto flat = prepareFaceSamples(frame, face, m, {});
+  face.poseFromLandmarks = true;
+  const auto rolled = prepareFaceSamples(frame, face, m, {});
+  ASSERT_TRUE(flat && rolled);
+  for (std::size_t i = 0; i < flat->gray.size(); ++i)
+    if (std::isfinite(flat->gray[i])) {
+      EXPECT_FLOAT_EQ(flat->gray[i], rolled->gray[i]) << i;
+    }
+  // A yaw: each model point is read at x = (R·(x, y, depth))_x + offset — the nose (depth −10 more) moves further.
+  const Mat3 R = Eigen::AngleAxisd(degToRad(30), Vec3::UnitY()).toRotationMatrix();
+  face.R_cam_head = Quat(R);
+  face.roll = 0;
+  const auto turned = prepareFaceSamples(frame, face, m, {});
+  ASSERT_TRUE(turned) << turned.error().message;
+  int checked = 0;
+  for (int y = 0; y < m.height; ++y)
+    for (int x = 0; x < m.width; ++x) {
+      const auto i = m.index(x, y);
+      if (!m.valid[i]) continue;
+      const double expect = std::floor((R * Vec3(x, y, m.depth[i])).x() + face.offset.x() + 0.5);
+      EXPECT_FLOAT_EQ(turned->gray[i], static_cast<float>(expect)) << x << "," << y;
+      ++checked;
+    }
+  EXPECT_GT(checked, 1000);
+  face.R_cam_head = Quat(std::nan(""), 0, 0, 0);
+  EXPECT_FALSE(prepareFaceSamples(frame, face, m, {}));
+}
+
 // Frontal, oblique, grazing, from below, and behind the face plane (azimuth 110°).
 INSTANTIATE_TEST_SUITE_P(Directions, ShadingOnSyntheticFace,
                          ::testing::Values(std::pair{0.0, 0.0}, std::pair{25.0, 10.0}, std::pair{-50.0, 30.0},

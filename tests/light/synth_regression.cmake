@@ -32,7 +32,7 @@ function(require value op limit text)
   endif()
 endfunction()
 # The shading estimator beats the thesis's and the fixed frontal guess on the primary light in every scenario.
-foreach(s sun sun-sky overcast two-lights head-rotation)
+foreach(s sun sun-sky overcast two-lights head-rotation head-turn-view)
   set(sh "${shading/${s}.median_deg}")
   message("${s}: shading median ${sh}° (p90 ${shading/${s}.p90_deg}°), thesis ${thesis/${s}.median_deg}°, "
           "frontal ${frontal/${s}.median_deg}°")
@@ -44,6 +44,16 @@ require("${shading/sun.p90_deg}" LESS ${SUN_P90_MAX} "sun: shading p90")
 require("${shading/sun-sky.median_deg}" LESS ${SKY_MEDIAN_MAX} "sun-sky: shading median")
 require("${shading/head-rotation.median_deg}" LESS ${ROTATION_MEDIAN_MAX} "head-rotation: shading median")
 require("${shading/overcast.median_deg}" LESS ${OVERCAST_MEDIAN_MAX} "overcast: shading light-vector median")
+# A turned head in the camera's own view: registered as a turned head (weak perspective with the model's depth), the
+# estimate beats reading it through the in-plane similarity.
+message("head-turn-view: shading ${shading/head-turn-view.median_deg}° / ${shading/head-turn-view.p90_deg}°, "
+        "in-plane registration ${shading-flat/head-turn-view.median_deg}° / ${shading-flat/head-turn-view.p90_deg}°")
+require("${shading/head-turn-view.median_deg}" LESS ${ROTATION_MEDIAN_MAX} "head-turn-view: shading median")
+require("${shading/head-turn-view.p90_deg}" LESS ${TURN_VIEW_P90_MAX} "head-turn-view: shading p90")
+require("${shading/head-turn-view.median_deg}" LESS "${shading-flat/head-turn-view.median_deg}"
+        "head-turn-view: 3-D registration vs in-plane")
+require("${shading/head-turn-view.p90_deg}" LESS "${shading-flat/head-turn-view.p90_deg}"
+        "head-turn-view: 3-D registration p90 vs in-plane")
 # maxLights = 2: finds the second light in a stated fraction, without inventing one on a single sun too often.
 message("two-lights: shading-l2 found the second light in ${shading-l2/two-lights.second_found} of the frames, "
         "count = 2 in ${shading-l2/two-lights.count_accuracy}; false second light on sun: "

@@ -214,4 +214,51 @@ Result<Similarity2> fitRobustSimilarity(const std::vector<Vec2>& model, const st
   return fit;
 }
 
+Result<Similarity2> fitWeakPerspective(const LandmarkTemplate& model, const std::vector<Vec2>& image,
+                                       const Quat& R_cam_head, const std::vector<double>& weights) {
+  if (model.points.size() != image.size() || image.size() != weights.size())
+    return makeError("face: weak-perspective fit needs one template point, image point and weight each, got " +
+                     std::to_string(model.points.size()) + ", " + std::to_string(image.size()) + " and " +
+                     std::to_string(weights.size()));
+  const Mat3 R = R_cam_head.normalized().toRotationMatrix();
+  if (!R.allFinite()) return makeError("face: weak-perspective fit: the head rotation is not finite");
+  // The rotated template's projection; then a similarity with the roll held at 0 (the rotation is all in R).
+  std::vector<Vec2> q(image.size(), Vec2(std::nan(""), std::nan("")));
+  double wsum = 0;
+  Vec2 qs = Vec2::Zero(), ps = Vec2::Zero();
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const double w = weights[i];
+    if (!(w >= 0) || !std::isfinite(w))
+      return makeError("face: weak-perspective fit: weight " + std::to_string(i) + " is negative or not finite");
+    if (w == 0) continue;
+    if (!model.points[i].allFinite() || !finite(image[i]))
+      return makeError("face: weak-perspective fit: point " + std::to_string(i) + " is not finite");
+    q[i] = (R * model.points[i]).head<2>();
+    wsum += w;
+    qs += w * q[i];
+    ps += w * image[i];
+  }
+  if (!(wsum > 0)) return makeError("face: weak-perspective fit needs points with a positive weight");
+  qs /= wsum;
+  ps /= wsum;
+  double var = 0, dot = 0;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    if (weights[i] == 0) continue;
+    var += weights[i] * (q[i] - qs).squaredNorm();
+    dot += weights[i] * (q[i] - qs).dot(image[i] - ps);
+  }
+  if (!(var > 1e-12 * wsum * (1.0 + qs.squaredNorm())))
+    return makeError("face: weak-perspective fit: the weighted template points coincide in the view");
+  Similarity2 out;
+  out.scale = dot / var;
+  if (!(out.scale > 0) || !std::isfinite(out.scale))
+    return makeError("face: weak-perspective fit: the image points give no positive scale");
+  out.offset = ps - out.scale * qs;
+  double sum2 = 0;
+  for (std::size_t i = 0; i < q.size(); ++i)
+    if (weights[i] > 0) sum2 += weights[i] * (out.scale * q[i] + out.offset - image[i]).squaredNorm();
+  out.rms_px = std::sqrt(sum2 / wsum);
+  return out;
+}
+
 }  // namespace facelight::face

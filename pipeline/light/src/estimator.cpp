@@ -99,6 +99,11 @@ Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObserva
   const double step = face.scale / model.scale;
   const int k = std::max(1, static_cast<int>(std::ceil(step - 1e-9)));
   const double c = std::cos(face.roll), sn = std::sin(face.roll);
+  // Full pose: each model point is rotated with its depth before the projection (face.hpp), so a turned face's
+  // nose and cheeks are read where they are in the image, not where a flat face would put them.
+  const bool turned = face.poseFromLandmarks;
+  const Mat3 R = face.R_cam_head.normalized().toRotationMatrix();
+  if (turned && !R.allFinite()) return makeError("face observation: the head rotation is not finite");
   const Linearise linearise(s.inputGamma);
   const int every = std::max(1, s.sampleStride);
   for (int my = 0; my < model.height; my += every) {
@@ -107,13 +112,25 @@ Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObserva
       Vec3f rgbsum = Vec3f::Zero();
       int lsum = 0, cnt = 0;
       bool inside = true;
+      double depthCrop = 0;
+      if (turned && !model.depth.empty()) {
+        const float d = model.depth[model.index(mx, my)];
+        depthCrop = std::isfinite(d) ? d / model.scale : 0.0;
+      }
       for (int sy = 0; sy < k && inside; ++sy) {
         for (int sx = 0; sx < k && inside; ++sx) {
           // Sub-sample position in model pixels, then in crop pixels, then in the frame.
           const double px = mx - 0.5 + (sx + 0.5) / k, py = my - 0.5 + (sy + 0.5) / k;
           const double cx = (px + 0.5) / model.scale - 0.5, cy = (py + 0.5) / model.scale - 0.5;
-          const double fx = face.scale * (c * cx - sn * cy) + face.offset.x();
-          const double fy = face.scale * (sn * cx + c * cy) + face.offset.y();
+          double fx, fy;
+          if (turned) {
+            const Vec3 q = R * Vec3(cx, cy, depthCrop);
+            fx = face.scale * q.x() + face.offset.x();
+            fy = face.scale * q.y() + face.offset.y();
+          } else {
+            fx = face.scale * (c * cx - sn * cy) + face.offset.x();
+            fy = face.scale * (sn * cx + c * cy) + face.offset.y();
+          }
           if (!(std::abs(fx) < 1e9 && std::abs(fy) < 1e9)) {
             inside = false;
             break;

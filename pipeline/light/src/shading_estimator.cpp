@@ -382,6 +382,18 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
   // 8.2° for order 0). The ambient of the requested order is fitted at the end with the directions held.
   const int searchTerms = 1;
   const int shapeModes = std::min(settings_.shapeModes, model_.modeCount());
+  // A turned head hides part of its own surface from the camera (the cheek behind the nose): those model pixels
+  // show the occluder, not themselves. The camera's direction in the head frame is tested like a light's — facing
+  // (n·v > 0) and above the horizon map — and the hidden pixels are left out. Frontal: v = −z, nothing is hidden.
+  const Vec3 towardsCamera = R.transpose() * Vec3(0, 0, -1);
+  const bool turned = towardsCamera.z() > -1 + 1e-9;
+  std::optional<HorizonQuery> viewQuery;
+  if (turned && settings_.castShadows) viewQuery.emplace(horizon_, towardsCamera);
+  auto seen = [&](std::size_t i) {
+    if (!turned) return true;
+    if (model_.normal[i].cast<double>().dot(towardsCamera) <= 0) return false;
+    return !viewQuery || viewQuery->visible(horizon_, i);
+  };
   auto build = [&](int stride, Problem& p) {
     p.ambientTerms = searchTerms;
     for (int k = 0; k < shapeModes; ++k) p.modeSigma.push_back(model_.modeSigma[static_cast<std::size_t>(k)]);
@@ -390,7 +402,7 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
       for (int x = 0; x < model_.width; x += stride) {
         const auto i = model_.index(x, y);
         const float v = samples->gray[i];
-        if (!model_.valid[i] || !std::isfinite(v) || v >= settings_.saturatedAt) continue;
+        if (!model_.valid[i] || !std::isfinite(v) || v >= settings_.saturatedAt || !seen(i)) continue;
         p.modelIndex.push_back(i);
         p.normal.push_back(model_.normal[i].cast<double>());
         p.albedo.push_back(model_.albedo[i]);

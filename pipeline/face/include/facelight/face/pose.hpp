@@ -77,6 +77,13 @@ struct Similarity2 {
                                                       const std::vector<double>& weights, double huber_k,
                                                       int iterations = 10);
 
+/// The weak-perspective view of a turned head with its rotation known: minimises Σ w_i |s·(R·P_i)_xy + t − image_i|²
+/// over scale s and offset t (linear least squares) — FaceObservation's mapping with poseFromLandmarks (face.hpp).
+/// Returns s, t (roll 0: it is in R) and the weighted RMS residual. Same point and weight rules as
+/// fitWeightedSimilarity.
+[[nodiscard]] Result<Similarity2> fitWeakPerspective(const LandmarkTemplate& model, const std::vector<Vec2>& image,
+                                                     const Quat& R_cam_head, const std::vector<double>& weights);
+
 /// The (x, y) of a template's points (its orthographic projection onto the crop plane).
 [[nodiscard]] std::vector<Vec2> templateXY(const LandmarkTemplate& model);
 
