@@ -71,6 +71,8 @@ std::vector<eval::EstimatorConfig> sweep(const std::vector<std::string>& names) 
     };
     point("no_cast_shadows", [](auto& s) { s.castShadows = false; });
     point("irls=0", [](auto& s) { s.irlsRounds = 0; });
+    point("terminator=0", [](auto& s) { s.terminatorOffset = 0; });
+    point("terminator=0.2", [](auto& s) { s.terminatorOffset = 0.2; });
     point("search=pattern", [](auto& s) { s.levenbergMarquardt = false; });
     point("shape_modes=0", [](auto& s) { s.shapeModes = 0; });
   }
@@ -129,6 +131,7 @@ std::string applyKnob(light::ShadingSettings& s, datasets::FaceModelBuildSetting
       {"horizon_bins", [&] { s.horizonBins = i; }},
       {"irls", [&] { s.irlsRounds = i; }},
       {"tukey_c", [&] { s.tukeyC = v; }},
+      {"terminator", [&] { s.terminatorOffset = v; }},
       {"saturated_at", [&] { s.saturatedAt = v; }},
       {"min_step_deg", [&] { s.minStep_deg = v; }},
       {"max_lights", [&] { s.maxLights = i; }},

@@ -203,6 +203,8 @@ std::vector<SynthEstimator> estimators(const light::ShadingSettings& base) {
   two.maxLights = 2;
   light::ShadingSettings sh2 = base;
   sh2.ambientOrder = 2;
+  light::ShadingSettings lambert = base;  // the renderer's own profile: no terminator offset
+  lambert.terminatorOffset = 0;
   return {
       {"shading", all,
        [base](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, base, nowMs); }},
@@ -212,6 +214,9 @@ std::vector<SynthEstimator> estimators(const light::ShadingSettings& base) {
       {"shading-sh2",
        {Scenario::SunSky, Scenario::Overcast, Scenario::HeadRotation, Scenario::HeadTurnView},
        [sh2](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, sh2, nowMs); }},
+      {"shading-lambert",
+       {Scenario::Sun, Scenario::SunSky, Scenario::Overcast, Scenario::HeadRotation},
+       [lambert](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, lambert, nowMs); }},
       {"shading-flat",
        {Scenario::HeadTurnView},
        [base](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, base, nowMs); },
@@ -777,7 +782,9 @@ int runSynth(const SynthOptions& o) {
         "`head-rotation` `sun-sky` with yaw, pitch ±30°, roll ±20°; `head-turn-view` the same frames, but the "
         "estimators get the camera's view itself and register it from the pose (below).\n\n"
         "Estimators: `shading` (defaults), `shading-l2` (maxLights = 2), `shading-sh2` (ambientOrder = 2), "
-        "`shading-flat` (head-turn-view only: the view registered by the in-plane similarity, the pose rotating only "
+        "`shading-lambert` (terminatorOffset = 0: the renderer's own Lambertian profile; the default τ = 0.1 is "
+        "what real faces measure, see shading_estimator.hpp), `shading-flat` (head-turn-view only: the view registered "
+        "by the in-plane similarity, the pose rotating only "
         "the normals — the live path before the 3-D registration), `thesis` (defaults: up to 3 FCM lights), "
         "`frontal` (the fixed guess).\n\n"
         "**What the head-rotation test covers and what not.** The face is rotated about its centroid and projected "

@@ -17,18 +17,24 @@ TEST_P(ShadingOnSyntheticFace, RecoversTheLight) {
   const FaceModel m = sphereFace();
   const auto [az, el] = GetParam();
   const Vec3 l = cameraFromAzimuthElevation(degToRad(az), degToRad(el));
-  const auto img = render(m, l, 200, 20);
-  for (const bool lm : {true, false}) {  // both local searches: Levenberg–Marquardt and the pattern search
-    ShadingSettings settings;
-    settings.horizonBins = 32;  // the renderer's: the test checks the search, not the horizon map's binning
-    settings.levenbergMarquardt = lm;
-    ShadingEstimator est(m, settings);
-    const auto e = est.estimate(grayView(img, m.width, m.height), alignedCropObservation());
-    ASSERT_TRUE(e.valid) << e.failure;
-    ASSERT_FALSE(e.lights.empty());
-    EXPECT_LT(radToDeg(angleBetween(e.lights[0].direction, l)), 1.5) << "az " << az << " el " << el << " lm " << lm;
-    EXPECT_FALSE(e.overcast);
-    EXPECT_GT(e.lights[0].confidence, 0.1);
+  // Both local searches (Levenberg–Marquardt and the pattern search), each with the renderer's terminator offset:
+  // Lambert (τ = 0) and the default shading profile (τ = 0.1).
+  for (const double tau : {0.0, 0.1}) {
+    const auto img = render(m, l, 200, 20, Mat3::Identity(), tau);
+    for (const bool lm : {true, false}) {
+      ShadingSettings settings;
+      settings.horizonBins = 32;  // the renderer's: the test checks the search, not the horizon map's binning
+      settings.levenbergMarquardt = lm;
+      settings.terminatorOffset = tau;
+      ShadingEstimator est(m, settings);
+      const auto e = est.estimate(grayView(img, m.width, m.height), alignedCropObservation());
+      ASSERT_TRUE(e.valid) << e.failure;
+      ASSERT_FALSE(e.lights.empty());
+      EXPECT_LT(radToDeg(angleBetween(e.lights[0].direction, l)), 1.5)
+          << "az " << az << " el " << el << " lm " << lm << " tau " << tau;
+      EXPECT_FALSE(e.overcast);
+      EXPECT_GT(e.lights[0].confidence, 0.1);
+    }
   }
 }
 

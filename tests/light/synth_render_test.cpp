@@ -185,7 +185,9 @@ TEST(SynthRender, ShadingEstimatorRecoversTheLightOfARenderedMeanFace) {
   if (!model) GTEST_SKIP() << "assets/face_model.flfm absent or unreadable";
   // The mean face at the crop's resolution is the rendered face; the estimator sees it with the model itself.
   const TrueFace f = trueFaceFromModel(light::resampleFaceModel(*model, 1.0));
-  light::ShadingEstimator est(*model, light::ShadingSettings{});
+  light::ShadingSettings lambert;  // the renderer is Lambertian: no terminator offset
+  lambert.terminatorOffset = 0;
+  light::ShadingEstimator est(*model, lambert);
   for (const Vec3& l0 : {Vec3(0, 0, -1), Vec3(0.5, -0.4, -0.75), Vec3(-0.7, -0.2, -0.6), Vec3(0.2, 0.5, -0.8)}) {
     const Vec3 l = l0.normalized();
     RenderSettings rs;

@@ -52,15 +52,18 @@ inline FaceModel sphereFace(int w = 84, int h = 96, bool nose = true) {
 }
 
 /// Renders the model under a directional light (camera frame) plus constant ambient, 8-bit, cast shadows from
-/// the horizon map. `R_cam_head` rotates the model's normals into the camera frame.
+/// the horizon map. `R_cam_head` rotates the model's normals into the camera frame; `terminatorOffset` is the shading
+/// estimator's τ (the direct term max(0, n·l − τ)/(1 − τ); 0: Lambert).
 inline std::vector<std::uint8_t> render(const FaceModel& m, const Vec3& l, double sun, double ambient,
-                                        const Mat3& R_cam_head = Mat3::Identity()) {
+                                        const Mat3& R_cam_head = Mat3::Identity(), double terminatorOffset = 0) {
   const HorizonMap hz = computeHorizonMap(m, 32, std::max(m.width, m.height));
   const Vec3 lh = R_cam_head.transpose() * l;
   std::vector<std::uint8_t> img(m.normal.size(), 0);
   for (std::size_t i = 0; i < img.size(); ++i) {
     if (!m.valid[i]) continue;
-    const double d = std::max(0.0, m.normal[i].cast<double>().dot(lh)) * (hz.visible(i, lh) ? 1.0 : 0.0);
+    const double tau = terminatorOffset;
+    const double d =
+        std::max(0.0, (m.normal[i].cast<double>().dot(lh) - tau) / (1 - tau)) * (hz.visible(i, lh) ? 1.0 : 0.0);
     img[i] = static_cast<std::uint8_t>(std::clamp(std::lround(m.albedo[i] * (sun * d + ambient)), 0L, 255L));
   }
   return img;

@@ -53,6 +53,10 @@ struct Problem {
   int ambientTerms = 1;
   double ambientRidge = 0;
   std::vector<Vec3> fixedLights;
+  double terminator = 0;  // ShadingSettings::terminatorOffset τ: the direct term is max(0, n·l − τ)/(1 − τ)
+  [[nodiscard]] double cosine(std::size_t i, const Vec3& l) const {
+    return (normal[i].dot(l) - terminator) / (1 - terminator);
+  }
 };
 
 struct Fit {
@@ -113,7 +117,7 @@ class Fitter {
       wrv_.push_back(w * rho * p_.value[i]);
       // Columns 1.. of the row (the new light's column 0 is filled per direction).
       for (int k = 0; k < nf_; ++k) {
-        double d = p_.normal[i].dot(p_.fixedLights[static_cast<std::size_t>(k)]);
+        double d = p_.cosine(i, p_.fixedLights[static_cast<std::size_t>(k)]);
         if (d <= 0 || (horizon_ && !fq[static_cast<std::size_t>(k)].visible(*horizon_, p_.modelIndex[i]))) d = 0;
         row[1 + k] = rho * d;
       }
@@ -129,7 +133,7 @@ class Fitter {
   }
 
   double shade(std::size_t i, const Vec3& l) const {
-    const double d = p_.normal[i].dot(l);
+    const double d = p_.cosine(i, l);
     if (d <= 0) return 0;
     if (horizon_ && !HorizonQuery(*horizon_, l).visible(*horizon_, p_.modelIndex[i])) return 0;
     return d;
@@ -148,7 +152,7 @@ class Fitter {
     const std::size_t stride = static_cast<std::size_t>(m - 1);
     for (std::size_t s = 0; s < active_.size(); ++s) {
       const std::size_t i = active_[s];
-      const double d = p_.normal[i].dot(l);
+      const double d = p_.cosine(i, l);
       if (d <= 0) continue;
       if (q && !q->visible(*horizon_, p_.modelIndex[i])) continue;
       col0[0] += wrr_[s] * d * d;
@@ -190,15 +194,15 @@ class Fitter {
     for (std::size_t s = 0; s < active_.size(); ++s) {
       const std::size_t i = active_[s];
       const double w = p_.weight[i], rho = p_.albedo[i];
-      double d = p_.normal[i].dot(l);
+      double d = p_.cosine(i, l);
       const bool lit = d > 0 && (!q || q->visible(*horizon_, p_.modelIndex[i]));
       if (!lit) d = 0;
       const double* row = rows_.data() + s * stride;
       double pred = sl * rho * d;
       for (std::size_t a = 0; a < stride; ++a) pred += fit.coef[static_cast<Eigen::Index>(a + 1)] * row[a];
       const double r = p_.value[i] - pred;
-      j[0] = lit ? sl * rho * p_.normal[i].dot(t1) : 0.0;
-      j[1] = lit ? sl * rho * p_.normal[i].dot(t2) : 0.0;
+      j[0] = lit ? sl * rho * p_.normal[i].dot(t1) / (1 - p_.terminator) : 0.0;
+      j[1] = lit ? sl * rho * p_.normal[i].dot(t2) / (1 - p_.terminator) : 0.0;
       j[2] = rho * d;
       for (std::size_t a = 0; a < stride; ++a) j[3 + a] = row[a];
       for (int a = 0; a < n; ++a) {
@@ -302,8 +306,11 @@ bool fitShape(Problem& p, const Fitter& ff, const Vec3& l, const Fit& current, i
     const double w = p.weight[i];
     if (w <= 0) continue;
     const bool lit = ff.shade(i, l) > 0;
-    row[0] = lit ? p.meanB[i].dot(l) : 0.0;
-    for (int k = 0; k < K; ++k) row[1 + k] = lit ? p.modes[i * K + static_cast<std::size_t>(k)].dot(l) : 0.0;
+    // With a terminator offset the row is (b·l − τ|b|)/(1 − τ); the modes' share of |b| is left out (first order).
+    const double tau = p.terminator;
+    row[0] = lit ? (p.meanB[i].dot(l) - tau * p.meanB[i].norm()) / (1 - tau) : 0.0;
+    for (int k = 0; k < K; ++k)
+      row[1 + k] = lit ? p.modes[i * K + static_cast<std::size_t>(k)].dot(l) / (1 - tau) : 0.0;
     for (int j = 0; j < ambientTerms; ++j) row[1 + K + j] = p.meanB[i].norm() * p.basis[i][j];
     ata.noalias() += w * row * row.transpose();
     atb += w * p.value[i] * row;
@@ -339,6 +346,7 @@ ShadingEstimator::ShadingEstimator(const FaceModel& model, ShadingSettings setti
   settings_.ambientOrder = std::clamp(settings_.ambientOrder, 0, 2);
   settings_.maxLights = std::clamp(settings_.maxLights, 1, 4);
   settings_.stride = std::max(1, settings_.stride);
+  settings_.terminatorOffset = std::clamp(settings_.terminatorOffset, -0.5, 0.5);
   settings_.coarseStride = std::max(settings_.stride, settings_.coarseStride);
   // Only the pixels both sample grids use are resampled from the frame.
   settings_.prepare.sampleStride = std::gcd(settings_.stride, settings_.coarseStride);
@@ -398,6 +406,7 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
     p.ambientTerms = searchTerms;
     for (int k = 0; k < shapeModes; ++k) p.modeSigma.push_back(model_.modeSigma[static_cast<std::size_t>(k)]);
     p.ambientRidge = settings_.ambientRidge;
+    p.terminator = settings_.terminatorOffset;
     for (int y = 0; y < model_.height; y += stride) {
       for (int x = 0; x < model_.width; x += stride) {
         const auto i = model_.index(x, y);

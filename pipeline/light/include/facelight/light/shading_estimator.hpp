@@ -2,8 +2,9 @@
 // The physically grounded estimator: a robust fit of directional light(s) plus ambient SH irradiance to the face's
 // shading, using the face model's normals, albedo and depth (attached and cast shadows, saturation, head pose):
 //
-//   I(p) = ρ(p) · ( Σ_k s_k · max(n(p)·l_k, 0) · V(p, l_k)  +  Σ_j c_j · B_j(n(p)) )          (Lambert + ambient)
+//   I(p) = ρ(p) · ( Σ_k s_k · max(n(p)·l_k − τ, 0)/(1 − τ) · V(p, l_k)  +  Σ_j c_j · B_j(n(p)) )
 //
+// (Lambert, τ = 0, with the terminator offset τ that real faces show — see ShadingSettings — plus ambient)
 // ρ, n: model albedo and normal (rotated by the head pose); V: cast-shadow visibility from the model's horizon map;
 // B_j: the ambient basis, real SH of band ≤ ambientOrder in n (Ramamoorthi & Hanrahan 2001: irradiance is
 // well captured by bands 0..2). For a fixed direction the model is linear in (s, c), so the fit is a variable
@@ -34,8 +35,14 @@ struct ShadingSettings {
   int shapeModes = 8;       ///< fit the individual face along this many of the model's principal modes (0: mean)
   int shapeIterations = 2;  ///< alternations of shape fit and direction refinement
   int horizonBins = 16;
-  int irlsRounds = 2;              ///< Tukey re-weighting rounds after the first fit
-  double tukeyC = 4.685;           ///< in units of the MAD scale
+  int irlsRounds = 2;     ///< Tukey re-weighting rounds after the first fit
+  double tukeyC = 4.685;  ///< in units of the MAD scale
+  /// Terminator offset τ: the direct term is ρ·s·max(0, n·l − τ)/(1 − τ) — real faces go dark before the model's
+  /// geometric terminator (n·l = 0). Measured on yaleb-dev (18 leave-one-out folds): τ = 0.1 gives 7.25° median /
+  /// 15.8° p90 against 7.80° / 17.2° at τ = 0, and the subject's own photometric-stereo face as the model (an
+  /// oracle) 4.13° / 8.6° against 4.49° / 10.8° — a property of the real images and the model's normals, not of the
+  /// mean face. Pure Lambertian renders (tests, facelight-eval synth) match τ = 0. Negative: wrap lighting. |τ| ≤ 0.5.
+  double terminatorOffset = 0.1;
   double saturatedAt = 250;        ///< 8-bit levels: samples at or above are ignored
   double minStep_deg = 0.25;       ///< the local search stops below this step
   bool levenbergMarquardt = true;  ///< local search: Levenberg–Marquardt (true) or the derivative-free pattern search
