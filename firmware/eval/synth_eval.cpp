@@ -446,8 +446,8 @@ Result<ViewRegistration> registerView(const light::FaceModel& model, const synth
   out.turned = light::alignedCropObservation();
   out.turned.R_cam_head = R;
   out.turned.poseFromLandmarks = true;
-  out.turned.scale = turned->scale;
-  out.turned.offset = turned->offset;
+  out.turned.viewScale = turned->scale;
+  out.turned.viewOffset = turned->offset;
   out.flat = light::alignedCropObservation();
   out.flat.R_cam_head = R;
   out.flat.scale = flat->scale;

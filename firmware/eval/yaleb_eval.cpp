@@ -253,8 +253,9 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
               obs.roll = 0;
               obs.offset = r.cropOrigin;
               obs.R_cam_head = Quat::Identity();
+              obs.poseFromLandmarks = false;
             }
-            if (!detect->headPose) obs.R_cam_head = Quat(Eigen::AngleAxisd(obs.roll, Vec3::UnitZ()));
+            if (!detect->headPose) obs = rollOnly(obs);
             r.detected = true;
             r.detector = d->name();
             break;

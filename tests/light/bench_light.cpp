@@ -99,9 +99,7 @@ void BM_FrontPath(benchmark::State& state) {
     const ImageView frame{f.data, f.cols, f.rows, f.step[0], PixelFormat::Gray8};
     auto obs = tracker->update(frame);
     if (obs && obs->has_value()) {
-      FaceObservation o = **obs;
-      o.R_cam_head = Quat(Eigen::AngleAxisd(o.roll, Vec3::UnitZ()));
-      benchmark::DoNotOptimize(est.estimate(frame, o));
+      benchmark::DoNotOptimize(est.estimate(frame, rollOnly(**obs)));
       ++estimates;
     }
   }

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "facelight/light/shading_estimator.hpp"
 #include "facelight/light/thesis_estimator.hpp"
 #include "synthetic_face.hpp"
@@ -75,6 +77,7 @@ TEST(Prepare, TurnedHeadIsReadWhereItsSurfaceIs) {
   face.R_cam_head = Quat(Eigen::AngleAxisd(0.2, Vec3::UnitZ()));
   const auto flat = prepareFaceSamples(frame, face, m, {});
   face.poseFromLandmarks = true;
+  face.viewOffset = face.offset;
   const auto rolled = prepareFaceSamples(frame, face, m, {});
   ASSERT_TRUE(flat && rolled);
   for (std::size_t i = 0; i < flat->gray.size(); ++i)
@@ -92,11 +95,17 @@ TEST(Prepare, TurnedHeadIsReadWhereItsSurfaceIs) {
     for (int x = 0; x < m.width; ++x) {
       const auto i = m.index(x, y);
       if (!m.valid[i]) continue;
-      const double expect = std::floor((R * Vec3(x, y, m.depth[i])).x() + face.offset.x() + 0.5);
+      const double expect = std::floor((R * Vec3(x, y, m.depth[i])).x() + face.viewOffset.x() + 0.5);
       EXPECT_FLOAT_EQ(turned->gray[i], static_cast<float>(expect)) << x << "," << y;
       ++checked;
     }
   EXPECT_GT(checked, 1000);
+  // Read roll-only, the turned face is the plain similarity again.
+  FaceObservation plain = alignedCropObservation();
+  plain.offset = face.offset;
+  const auto a = prepareFaceSamples(frame, rollOnly(face), m, {}), b = prepareFaceSamples(frame, plain, m, {});
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(std::memcmp(a->gray.data(), b->gray.data(), a->gray.size() * sizeof(float)), 0);
   face.R_cam_head = Quat(std::nan(""), 0, 0, 0);
   EXPECT_FALSE(prepareFaceSamples(frame, face, m, {}));
 }

@@ -152,8 +152,7 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
           for (std::size_t i = 17; i < 68; ++i) sum2 += ((*r)->landmarks[i] - apply(mk, truth0[i])).squaredNorm();
           acc.err.push_back(std::sqrt(sum2 / 51));
           // The light from the tracked face (roll-only pose, facelight-eval's default), timed with the tracking.
-          FaceObservation obs = **r;
-          obs.R_cam_head = Quat(Eigen::AngleAxisd(obs.roll, Vec3::UnitZ()));
+          const FaceObservation obs = rollOnly(**r);
           const double t1 = threadCpu_ms();
           const LightEstimate e = estimator.estimate(viewOf(frames[static_cast<std::size_t>(k)]), obs);
           acc.msWithLight.push_back(acc.ms.back() + threadCpu_ms() - t1);

@@ -106,12 +106,12 @@ Status completeFromLandmarks(FaceObservation& face, const LandmarkTemplate& mode
     auto pose = solveHeadPose(face.landmarks, model, *camera);
     if (!pose) return pose.error();
     face.R_cam_head = pose->R_cam_head;
-    // The frame-to-model mapping becomes the turned head's weak-perspective view (face.hpp), fitted with the
-    // same landmark weights as the similarity; roll keeps the in-plane similarity's angle for display.
+    // The turned head's weak-perspective view (face.hpp), fitted with the same landmark weights as the similarity
+    // (which stays in scale, roll, offset for roll-only use).
     auto view = fitWeakPerspective(model, face.landmarks, face.R_cam_head, fit.weights68());
     if (!view) return view.error();
-    face.scale = view->scale;
-    face.offset = view->offset;
+    face.viewScale = view->scale;
+    face.viewOffset = view->offset;
     face.poseFromLandmarks = true;
   }
   return {};

@@ -96,14 +96,16 @@ Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObserva
   const bool colour = frame.format == PixelFormat::Rgb8 || frame.format == PixelFormat::Bgr8;
   if (colour) out.rgb.assign(n, Vec3f::Zero());
   // Frame pixels per model pixel, and the sub-grid that box-filters them.
-  const double step = face.scale / model.scale;
+  const double step = (face.poseFromLandmarks ? face.viewScale : face.scale) / model.scale;
   const int k = std::max(1, static_cast<int>(std::ceil(step - 1e-9)));
   const double c = std::cos(face.roll), sn = std::sin(face.roll);
   // Full pose: each model point is rotated with its depth before the projection (face.hpp), so a turned face's
   // nose and cheeks are read where they are in the image, not where a flat face would put them.
   const bool turned = face.poseFromLandmarks;
   const Mat3 R = face.R_cam_head.normalized().toRotationMatrix();
-  if (turned && !R.allFinite()) return makeError("face observation: the head rotation is not finite");
+  if (turned &&
+      (!R.allFinite() || !(face.viewScale > 0) || !std::isfinite(face.viewScale) || !face.viewOffset.allFinite()))
+    return makeError("face observation: with a full pose, the rotation, view scale and view offset must be finite");
   const Linearise linearise(s.inputGamma);
   const int every = std::max(1, s.sampleStride);
   for (int my = 0; my < model.height; my += every) {
@@ -125,8 +127,8 @@ Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObserva
           double fx, fy;
           if (turned) {
             const Vec3 q = R * Vec3(cx, cy, depthCrop);
-            fx = face.scale * q.x() + face.offset.x();
-            fy = face.scale * q.y() + face.offset.y();
+            fx = face.viewScale * q.x() + face.viewOffset.x();
+            fy = face.viewScale * q.y() + face.viewOffset.y();
           } else {
             fx = face.scale * (c * cx - sn * cy) + face.offset.x();
             fy = face.scale * (sn * cx + c * cy) + face.offset.y();

@@ -366,6 +366,7 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
     for (int dx = -r; dx <= r; ++dx) {
       FaceObservation f = face;
       f.offset += face.scale * Vec2(c * dx - sn * dy, sn * dx + c * dy);
+      f.viewOffset += face.viewScale * Vec2(c * dx - sn * dy, sn * dx + c * dy);
       LightEstimate e = estimateAligned(frame, f);
       if (e.valid && (!best.valid || e.residualRms < best.residualRms)) best = e;
       if (dx == 0 && dy == 0) centre = std::move(e);
