@@ -47,6 +47,11 @@ void shading(benchmark::State& state, light::ShadingSettings s) {
   for (auto _ : state) benchmark::DoNotOptimize(est.estimate(face()->view(), light::alignedCropObservation()));
 }
 void BM_ShadingDefault(benchmark::State& state) { shading(state, {}); }
+void BM_ShadingLambert(benchmark::State& state) {  // terminatorOffset 0: the plain Lambertian profile
+  light::ShadingSettings s;
+  s.terminatorOffset = 0;
+  shading(state, s);
+}
 void BM_ShadingMeanFaceOnly(benchmark::State& state) {
   light::ShadingSettings s;
   s.shapeModes = 0;
@@ -111,6 +116,7 @@ void BM_FrontPath(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_ShadingDefault)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ShadingLambert)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingMeanFaceOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingNoCastShadows)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingStride)->Arg(2)->Arg(4)->Arg(6)->Unit(benchmark::kMillisecond);
