@@ -91,6 +91,18 @@ struct HorizonQuery {
   }
 };
 
+// The direct term's shading max(0, n·l − τ)/(1 − τ)·V of every sample for light l (the horizon query built once).
+std::vector<double> shadeAll(const Problem& p, const HorizonMap* horizon, const Vec3& l) {
+  std::vector<double> out(p.value.size(), 0.0);
+  std::optional<HorizonQuery> q;
+  if (horizon) q.emplace(*horizon, l);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const double d = p.cosine(i, l);
+    if (d > 0 && (!q || q->visible(*horizon, p.modelIndex[i]))) out[i] = d;
+  }
+  return out;
+}
+
 // The weighted least squares at one candidate direction. Only the new light's column depends on the direction, so
 // everything else — the ambient and fixed-light blocks of the normal equations, bᵀb, and the per-sample products
 // w·ρ, w·ρ², w·ρ·v and rows (ρ·B_j, the fixed lights' ρ·shading) — is computed once here: a solve then costs one
@@ -130,13 +142,6 @@ class Fitter {
       }
       btb_ += w * p_.value[i] * p_.value[i];
     }
-  }
-
-  double shade(std::size_t i, const Vec3& l) const {
-    const double d = p_.cosine(i, l);
-    if (d <= 0) return 0;
-    if (horizon_ && !HorizonQuery(*horizon_, l).visible(*horizon_, p_.modelIndex[i])) return 0;
-    return d;
   }
 
   // Weighted least squares for the coefficients at direction l; the direct coefficients are kept ≥ 0 by dropping
@@ -296,26 +301,35 @@ Vec3 refineLm(const Fitter& fit, Vec3 l, double maxStep, double minStep, int max
 // The individual face: with the light l fixed, the image model is linear in (s, β = s·α, c) over the lit, visible
 // samples: I ≈ s·b̄·l + Σ_k β_k (m_k·l) + ρ c, with a Gaussian prior α_k ~ N(0, σ_k²) (ridge σ_n²/(s²σ_k²) on β_k).
 // The samples' normals and albedo become those of b = b̄ + Σ α_k m_k. Returns false when the fit is unusable.
-bool fitShape(Problem& p, const Fitter& ff, const Vec3& l, const Fit& current, int K, int ambientTerms) {
+bool fitShape(Problem& p, const HorizonMap* horizon, const Vec3& l, const Fit& current, int K, int ambientTerms) {
+  constexpr int kMaxShapeTerms = 1 + 32 + 9;
   const int m = 1 + K + ambientTerms;
-  Eigen::MatrixXd ata = Eigen::MatrixXd::Zero(m, m);
-  Eigen::VectorXd atb = Eigen::VectorXd::Zero(m);
-  Eigen::VectorXd row(m);
+  if (m > kMaxShapeTerms) return false;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxShapeTerms, kMaxShapeTerms> ata =
+      Eigen::MatrixXd::Zero(m, m);
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxShapeTerms, 1> atb = Eigen::VectorXd::Zero(m);
+  std::array<double, kMaxShapeTerms> row{};
   double wsum = 0;
+  const std::vector<double> shading = shadeAll(p, horizon, l);
   for (std::size_t i = 0; i < p.value.size(); ++i) {
     const double w = p.weight[i];
     if (w <= 0) continue;
-    const bool lit = ff.shade(i, l) > 0;
+    const bool lit = shading[i] > 0;
     // With a terminator offset the row is (b·l − τ|b|)/(1 − τ); the modes' share of |b| is left out (first order).
     const double tau = p.terminator;
     row[0] = lit ? (p.meanB[i].dot(l) - tau * p.meanB[i].norm()) / (1 - tau) : 0.0;
     for (int k = 0; k < K; ++k)
       row[1 + k] = lit ? p.modes[i * K + static_cast<std::size_t>(k)].dot(l) / (1 - tau) : 0.0;
     for (int j = 0; j < ambientTerms; ++j) row[1 + K + j] = p.meanB[i].norm() * p.basis[i][j];
-    ata.noalias() += w * row * row.transpose();
-    atb += w * p.value[i] * row;
+    for (int a = 0; a < m; ++a) {  // upper triangle; mirrored below
+      const double wa = w * row[a];
+      atb[a] += wa * p.value[i];
+      for (int b = a; b < m; ++b) ata(a, b) += wa * row[b];
+    }
     wsum += w;
   }
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < a; ++b) ata(a, b) = ata(b, a);
   const double s0 = current.coef[0];
   const double noise = std::max(1e-6, current.cost / std::max(1.0, wsum));
   for (int k = 0; k < K; ++k) ata(1 + k, 1 + k) += noise / (s0 * s0 * std::pow(p.modeSigmaOf(k), 2));
@@ -408,6 +422,13 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
     for (int k = 0; k < shapeModes; ++k) p.modeSigma.push_back(model_.modeSigma[static_cast<std::size_t>(k)]);
     p.ambientRidge = settings_.ambientRidge;
     p.terminator = settings_.terminatorOffset;
+    const std::size_t grid = static_cast<std::size_t>((model_.width + stride - 1) / stride) *
+                             static_cast<std::size_t>((model_.height + stride - 1) / stride);
+    for (auto* v : {&p.albedo, &p.value, &p.weight, &p.prior}) v->reserve(grid);
+    for (auto* v : {&p.normal, &p.meanB}) v->reserve(grid);
+    p.modelIndex.reserve(grid);
+    p.basis.reserve(grid);
+    p.modes.reserve(grid * static_cast<std::size_t>(shapeModes));
     for (int y = 0; y < model_.height; y += stride) {
       for (int x = 0; x < model_.width; x += stride) {
         const auto i = model_.index(x, y);
@@ -500,11 +521,13 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
     l = search(*ff, l, coarseStep, fit);
     for (int round = 0; round < settings_.irlsRounds && std::isfinite(fit.cost); ++round) {
       std::vector<double> res(fine.value.size());
+      const int nl = 1 + static_cast<int>(fine.fixedLights.size());
+      std::vector<std::vector<double>> shading{shadeAll(fine, hz, l)};
+      for (const Vec3& f : fine.fixedLights) shading.push_back(shadeAll(fine, hz, f));
       for (std::size_t i = 0; i < res.size(); ++i) {
         const double rho = fine.albedo[i];
-        double pred = fit.coef[0] * rho * ff->shade(i, l);
-        const int nl = 1 + static_cast<int>(fine.fixedLights.size());
-        for (int j = 1; j < nl; ++j) pred += fit.coef[j] * rho * ff->shade(i, fine.fixedLights[j - 1]);
+        double pred = 0;
+        for (int j = 0; j < nl; ++j) pred += fit.coef[j] * rho * shading[static_cast<std::size_t>(j)][i];
         for (int j = 0; j < searchTerms; ++j) pred += fit.coef[nl + j] * rho * fine.basis[i][j];
         res[i] = fine.value[i] - pred;
       }
@@ -520,7 +543,7 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
     }
     if (k == 0 && shapeModes > 0 && std::isfinite(fit.cost)) {
       for (int it = 0; it < settings_.shapeIterations; ++it) {
-        if (!fitShape(fine, *ff, l, fit, shapeModes, searchTerms)) break;
+        if (!fitShape(fine, hz, l, fit, shapeModes, searchTerms)) break;
         ff.emplace(fine, hz);  // the normals and albedo changed
         l = search(*ff, l, coarseStep / 8, fit);
       }
@@ -616,9 +639,9 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
   }
   // Overcast: the direct light's mean irradiance over the face is small against the ambient's.
   double direct = 0, ambient = 0;
-  const Fitter allFit(all, hz);
+  const std::vector<double> primary = shadeAll(all, hz, lights[0]);
   for (std::size_t i = 0; i < fine.value.size(); ++i) {
-    direct += final.coef.size() ? final.coef[0] * allFit.shade(i, lights[0]) : 0;
+    direct += final.coef.size() ? final.coef[0] * primary[i] : 0;
     double a = 0;
     for (int j = 0; j < ambientTerms; ++j) a += final.coef[nl + j] * fine.basis[i][j];
     ambient += std::max(0.0, a);
