@@ -140,7 +140,7 @@ Result<Similarity2> fitSimilarity(const std::vector<Vec2>& model, const std::vec
 }
 
 Result<Similarity2> fitWeightedSimilarity(const std::vector<Vec2>& model, const std::vector<Vec2>& image,
-                                          const std::vector<double>& weights) {
+                                          const std::vector<double>& weights, std::optional<double> fixedRoll) {
   if (model.size() != image.size() || model.size() != weights.size())
     return makeError("face: weighted similarity fit needs one model point, image point and weight each, got " +
                      std::to_string(model.size()) + ", " + std::to_string(image.size()) + " and " +
@@ -175,8 +175,13 @@ Result<Similarity2> fitWeightedSimilarity(const std::vector<Vec2>& model, const 
   if (!(var > 1e-12 * wsum * (1.0 + ms.squaredNorm())))
     return makeError("face: weighted similarity fit: the weighted model points coincide");
   Similarity2 out;
-  out.roll = std::atan2(cross, dot);
-  out.scale = std::hypot(dot, cross) / var;
+  if (fixedRoll) {  // Σ w (R a)·b = cos θ·Σ w a·b + sin θ·Σ w a×b: linear in the scale
+    out.roll = *fixedRoll;
+    out.scale = (std::cos(out.roll) * dot + std::sin(out.roll) * cross) / var;
+  } else {
+    out.roll = std::atan2(cross, dot);
+    out.scale = std::hypot(dot, cross) / var;
+  }
   if (!(out.scale > 0) || !std::isfinite(out.scale))
     return makeError("face: weighted similarity fit: the image points give no positive scale");
   out.offset = md - out.scale * (Eigen::Rotation2Dd(out.roll) * ms);
@@ -216,49 +221,16 @@ Result<Similarity2> fitRobustSimilarity(const std::vector<Vec2>& model, const st
 
 Result<Similarity2> fitWeakPerspective(const LandmarkTemplate& model, const std::vector<Vec2>& image,
                                        const Quat& R_cam_head, const std::vector<double>& weights) {
-  if (model.points.size() != image.size() || image.size() != weights.size())
-    return makeError("face: weak-perspective fit needs one template point, image point and weight each, got " +
-                     std::to_string(model.points.size()) + ", " + std::to_string(image.size()) + " and " +
-                     std::to_string(weights.size()));
+  if (model.points.size() != image.size())
+    return makeError("face: weak-perspective fit needs one template point per image point, got " +
+                     std::to_string(model.points.size()) + " and " + std::to_string(image.size()));
   const Mat3 R = R_cam_head.normalized().toRotationMatrix();
   if (!R.allFinite()) return makeError("face: weak-perspective fit: the head rotation is not finite");
-  // The rotated template's projection; then a similarity with the roll held at 0 (the rotation is all in R).
-  std::vector<Vec2> q(image.size(), Vec2(std::nan(""), std::nan("")));
-  double wsum = 0;
-  Vec2 qs = Vec2::Zero(), ps = Vec2::Zero();
-  for (std::size_t i = 0; i < q.size(); ++i) {
-    const double w = weights[i];
-    if (!(w >= 0) || !std::isfinite(w))
-      return makeError("face: weak-perspective fit: weight " + std::to_string(i) + " is negative or not finite");
-    if (w == 0) continue;
-    if (!model.points[i].allFinite() || !finite(image[i]))
-      return makeError("face: weak-perspective fit: point " + std::to_string(i) + " is not finite");
-    q[i] = (R * model.points[i]).head<2>();
-    wsum += w;
-    qs += w * q[i];
-    ps += w * image[i];
-  }
-  if (!(wsum > 0)) return makeError("face: weak-perspective fit needs points with a positive weight");
-  qs /= wsum;
-  ps /= wsum;
-  double var = 0, dot = 0;
-  for (std::size_t i = 0; i < q.size(); ++i) {
-    if (weights[i] == 0) continue;
-    var += weights[i] * (q[i] - qs).squaredNorm();
-    dot += weights[i] * (q[i] - qs).dot(image[i] - ps);
-  }
-  if (!(var > 1e-12 * wsum * (1.0 + qs.squaredNorm())))
-    return makeError("face: weak-perspective fit: the weighted template points coincide in the view");
-  Similarity2 out;
-  out.scale = dot / var;
-  if (!(out.scale > 0) || !std::isfinite(out.scale))
-    return makeError("face: weak-perspective fit: the image points give no positive scale");
-  out.offset = ps - out.scale * qs;
-  double sum2 = 0;
-  for (std::size_t i = 0; i < q.size(); ++i)
-    if (weights[i] > 0) sum2 += weights[i] * (out.scale * q[i] + out.offset - image[i]).squaredNorm();
-  out.rms_px = std::sqrt(sum2 / wsum);
-  return out;
+  // The rotated template's projection, then a similarity with the roll held at 0 (the rotation is all in R).
+  std::vector<Vec2> view;
+  view.reserve(model.points.size());
+  for (const Vec3& p : model.points) view.push_back((R * p).head<2>());
+  return fitWeightedSimilarity(view, image, weights, 0.0);
 }
 
 }  // namespace facelight::face

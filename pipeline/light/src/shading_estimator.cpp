@@ -115,9 +115,8 @@ class Fitter {
     m_ = 1 + nf_ + na_;
     base_ata_ = Eigen::MatrixXd::Zero(m_, m_);
     base_atb_ = Eigen::VectorXd::Zero(m_);
-    std::vector<HorizonQuery> fq;
-    if (horizon_)
-      for (const Vec3& f : p_.fixedLights) fq.emplace_back(*horizon_, f);
+    std::vector<std::vector<double>> fixedShading;
+    for (const Vec3& f : p_.fixedLights) fixedShading.push_back(shadeAll(p_, horizon_, f));
     std::array<double, kMaxTerms> row{};
     for (std::size_t i = 0; i < p_.value.size(); ++i) {
       const double w = p_.weight[i];
@@ -128,11 +127,7 @@ class Fitter {
       wrr_.push_back(w * rho * rho);
       wrv_.push_back(w * rho * p_.value[i]);
       // Columns 1.. of the row (the new light's column 0 is filled per direction).
-      for (int k = 0; k < nf_; ++k) {
-        double d = p_.cosine(i, p_.fixedLights[static_cast<std::size_t>(k)]);
-        if (d <= 0 || (horizon_ && !fq[static_cast<std::size_t>(k)].visible(*horizon_, p_.modelIndex[i]))) d = 0;
-        row[1 + k] = rho * d;
-      }
+      for (int k = 0; k < nf_; ++k) row[1 + k] = rho * fixedShading[static_cast<std::size_t>(k)][i];
       for (int j = 0; j < na_; ++j) row[1 + nf_ + j] = rho * p_.basis[i][static_cast<std::size_t>(j)];
       for (int a = 1; a < m_; ++a) {
         const double wa = w * row[a];
@@ -379,8 +374,9 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
   for (int dy = -r; dy <= r; ++dy) {
     for (int dx = -r; dx <= r; ++dx) {
       FaceObservation f = face;
-      f.offset += face.scale * Vec2(c * dx - sn * dy, sn * dx + c * dy);
-      f.viewOffset += face.viewScale * Vec2(c * dx - sn * dy, sn * dx + c * dy);
+      const Vec2 shift(c * dx - sn * dy, sn * dx + c * dy);
+      f.offset += face.scale * shift;
+      f.viewOffset += face.viewScale * shift;
       LightEstimate e = estimateAligned(frame, f);
       if (e.valid && (!best.valid || e.residualRms < best.residualRms)) best = e;
       if (dx == 0 && dy == 0) centre = std::move(e);

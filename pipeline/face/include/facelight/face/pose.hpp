@@ -66,9 +66,11 @@ struct Similarity2 {
 
 /// Weighted least-squares similarity: minimises Σ w_i |s R model_i + t − image_i|² (Umeyama 1991 with the centroids
 /// and cross-covariance weighted). Weights must be finite and ≥ 0, at least 2 distinct points with w > 0; points with
-/// w = 0 are ignored (and may be non-finite). rms_px is the weighted RMS residual.
+/// w = 0 are ignored (and may be non-finite). rms_px is the weighted RMS residual. With `fixedRoll`, only scale and
+/// offset are fitted.
 [[nodiscard]] Result<Similarity2> fitWeightedSimilarity(const std::vector<Vec2>& model, const std::vector<Vec2>& image,
-                                                        const std::vector<double>& weights);
+                                                        const std::vector<double>& weights,
+                                                        std::optional<double> fixedRoll = std::nullopt);
 
 /// Robust similarity: iteratively re-weighted least squares from the weighted fit, each point's weight times the
 /// Huber weight min(1, k / r) of its residual r measured in model units (|image − fit| / scale), so that one badly
@@ -79,8 +81,8 @@ struct Similarity2 {
 
 /// The weak-perspective view of a turned head with its rotation known: minimises Σ w_i |s·(R·P_i)_xy + t − image_i|²
 /// over scale s and offset t (linear least squares) — FaceObservation's mapping with poseFromLandmarks (face.hpp).
-/// Returns s, t (roll 0: it is in R) and the weighted RMS residual. Same point and weight rules as
-/// fitWeightedSimilarity.
+/// Returns s, t (roll 0: it is in R) and the weighted RMS residual: fitWeightedSimilarity of the rotated template's
+/// projection with the roll held at 0, so the same point and weight rules.
 [[nodiscard]] Result<Similarity2> fitWeakPerspective(const LandmarkTemplate& model, const std::vector<Vec2>& image,
                                                      const Quat& R_cam_head, const std::vector<double>& weights);
 
