@@ -55,6 +55,25 @@ TEST(HeadPose, RecoversKnownRotationsExactly) {
       }
 }
 
+TEST(HeadPose, YawPitchRollInvertsTheComposition) {
+  for (double yaw : {-170.0, -40.0, 0.0, 25.0, 179.0})
+    for (double pitch : {-89.0, -30.0, 0.0, 12.5, 89.0})
+      for (double roll : {-179.0, -40.0, 0.0, 15.0}) {
+        const YawPitchRoll a = yawPitchRoll(rotationFromYawPitchRoll(degToRad(yaw), degToRad(pitch), degToRad(roll)));
+        EXPECT_NEAR(radToDeg(a.yaw), yaw, 1e-6) << yaw << " " << pitch << " " << roll;
+        EXPECT_NEAR(radToDeg(a.pitch), pitch, 1e-6);
+        EXPECT_NEAR(radToDeg(a.roll), roll, 1e-6);
+      }
+  // Gimbal lock: yaw and roll are one turn; the decomposition still reproduces the rotation, never NaN.
+  for (double pitch : {-90.0, 90.0}) {
+    const Quat r = rotationFromYawPitchRoll(degToRad(30), degToRad(pitch), degToRad(10));
+    const YawPitchRoll a = yawPitchRoll(r);
+    EXPECT_EQ(a.yaw, 0.0);
+    EXPECT_NEAR(radToDeg(a.pitch), pitch, 1e-6);
+    EXPECT_LT(radToDeg(rotationFromYawPitchRoll(a.yaw, a.pitch, a.roll).angularDistance(r)), 1e-6);
+  }
+}
+
 TEST(HeadPose, NoisyLandmarksGiveSmallErrors) {
   // 1 px noise on a ~150 px wide face: the rotation error stays within a few degrees; the residual ≈ the noise.
   const LandmarkTemplate& model = genericLandmarkTemplate();
@@ -196,6 +215,97 @@ TEST(WeakPerspective, BadInputsAreClearErrors) {
   EXPECT_FALSE(fitWeakPerspective(same, image, Quat::Identity(), w).ok());  // coincident points: no scale
   const std::vector<Vec2> collapsed(image.size(), Vec2(5, 5));
   EXPECT_FALSE(fitWeakPerspective(model, collapsed, Quat::Identity(), w).ok());
+}
+
+TEST(WeakPerspectivePose, RecoversKnownRotationsExactly) {
+  const LandmarkTemplate& model = genericLandmarkTemplate();
+  const std::vector<double> w(model.points.size(), 1.0);
+  for (double yaw : {-40.0, 0.0, 25.0})
+    for (double pitch : {-30.0, -4.0, 0.0, 12.0, 30.0})
+      for (double roll : {-20.0, 0.0, 35.0}) {
+        const Quat r = rotationFromYawPitchRoll(degToRad(yaw), degToRad(pitch), degToRad(roll));
+        std::vector<Vec2> image;
+        for (const Vec3& p : model.points) image.push_back(0.9 * (r * p).head<2>() + Vec2(300, 180));
+        auto pose = solveWeakPerspectivePose(image, model, w);
+        ASSERT_TRUE(pose.ok()) << pose.error().message;
+        EXPECT_LT(radToDeg(pose->R_cam_head.angularDistance(r)), 1e-6) << yaw << " " << pitch << " " << roll;
+        EXPECT_NEAR(pose->scale, 0.9, 1e-9);
+        EXPECT_NEAR((pose->offset - Vec2(300, 180)).norm(), 0, 1e-6);
+        EXPECT_LT(pose->rms_px, 1e-6);
+      }
+}
+
+TEST(WeakPerspectivePose, NoiseAndZeroWeightsBehave) {
+  // 1 px noise on a ~150 px face: a few degrees at most. Zero-weight points are ignored even when they are NaN.
+  const LandmarkTemplate& model = genericLandmarkTemplate();
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::vector<double> w(model.points.size(), 1.0);
+  for (std::size_t i = 0; i <= 16; ++i) w[i] = 0;  // the jaw left out, as the detector's similarity weights do
+  const Quat r = rotationFromYawPitchRoll(degToRad(15), degToRad(-10), degToRad(5));
+  std::vector<Vec2> image;
+  for (const Vec3& p : model.points) image.push_back((r * p).head<2>() + Vec2(noise(rng), noise(rng)));
+  image[3] = Vec2(std::nan(""), 0);
+  auto pose = solveWeakPerspectivePose(image, model, w);
+  ASSERT_TRUE(pose.ok()) << pose.error().message;
+  EXPECT_LT(radToDeg(pose->R_cam_head.angularDistance(r)), 4.0);
+  EXPECT_GT(pose->rms_px, 0.7);
+  EXPECT_LT(pose->rms_px, 1.4);
+  // The refinement is the least-squares optimum: no small turn of the answer lowers the residual.
+  auto cost = [&](const Quat& q) {
+    double c = 0;
+    for (std::size_t i = 0; i < image.size(); ++i)
+      if (w[i] > 0) c += (pose->scale * (q * model.points[i]).head<2>() + pose->offset - image[i]).squaredNorm();
+    return c;
+  };
+  const double c0 = cost(pose->R_cam_head);
+  for (int k = 0; k < 3; ++k)
+    for (double d : {-1e-3, 1e-3})
+      EXPECT_GE(cost(Quat(Eigen::AngleAxisd(d, Vec3::Unit(k))) * pose->R_cam_head), c0 - 1e-9);
+}
+
+TEST(WeakPerspectivePose, BadInputsAreClearErrors) {
+  const LandmarkTemplate& model = genericLandmarkTemplate();
+  const std::vector<Vec2> image = templateXY(model);
+  const std::vector<double> w(model.points.size(), 1.0);
+  EXPECT_FALSE(solveWeakPerspectivePose({image.begin(), image.end() - 1}, model, w).ok());
+  EXPECT_FALSE(solveWeakPerspectivePose(image, model, {w.begin(), w.end() - 1}).ok());
+  std::vector<double> neg = w;
+  neg[5] = -1;
+  EXPECT_FALSE(solveWeakPerspectivePose(image, model, neg).ok());
+  std::vector<Vec2> nan = image;
+  nan[7] = Vec2(std::nan(""), 1);
+  EXPECT_FALSE(solveWeakPerspectivePose(nan, model, w).ok());
+  std::vector<double> three(w.size(), 0.0);
+  three[0] = three[8] = three[16] = 1;
+  EXPECT_FALSE(solveWeakPerspectivePose(image, model, three).ok());  // fewer than 4 weighted points
+  LandmarkTemplate flat = model;
+  for (Vec3& p : flat.points) p.z() = 0;
+  auto coplanar = solveWeakPerspectivePose(image, flat, w);
+  ASSERT_FALSE(coplanar.ok());
+  EXPECT_NE(coplanar.error().message.find("coplanar"), std::string::npos);
+  const std::vector<Vec2> collapsed(image.size(), Vec2(5, 5));
+  EXPECT_FALSE(solveWeakPerspectivePose(collapsed, model, w).ok());
+}
+
+TEST(ShrinkHeadPose, ScalesYawAndPitchKeepsRoll) {
+  const Quat r = rotationFromYawPitchRoll(degToRad(30), degToRad(-20), degToRad(10));
+  auto half = shrinkHeadPose(r, 0.5, 0.25);
+  ASSERT_TRUE(half.ok());
+  const YawPitchRoll a = yawPitchRoll(*half);
+  EXPECT_NEAR(radToDeg(a.yaw), 15, 1e-9);
+  EXPECT_NEAR(radToDeg(a.pitch), -5, 1e-9);
+  EXPECT_NEAR(radToDeg(a.roll), 10, 1e-9);
+  auto same = shrinkHeadPose(r, 1, 1);
+  ASSERT_TRUE(same.ok());
+  EXPECT_LT(same->angularDistance(r), 1e-9);
+  auto none = shrinkHeadPose(r, 0, 0);
+  ASSERT_TRUE(none.ok());
+  EXPECT_LT(none->angularDistance(Quat(Eigen::AngleAxisd(degToRad(10), Vec3::UnitZ()))), 1e-9);
+  EXPECT_FALSE(shrinkHeadPose(r, -0.1, 1).ok());
+  EXPECT_FALSE(shrinkHeadPose(r, 1, 1.5).ok());
+  EXPECT_FALSE(shrinkHeadPose(r, std::nan(""), 1).ok());
+  EXPECT_FALSE(shrinkHeadPose(Quat(std::nan(""), 0, 0, 0), 1, 1).ok());
 }
 
 }  // namespace

@@ -156,5 +156,35 @@ TEST(MedianLandmarks, CoordinateWiseMedian) {
   EXPECT_FALSE(medianLandmarks({{{1, 1}}, {{1, 1}, {2, 2}}}).ok());
 }
 
+TEST(CompleteFromLandmarks, WeakPerspectivePoseIsShrunkAndItsViewFitted) {
+  // A turned template seen through the scaled-orthographic camera: the pose comes back with yaw and pitch times their
+  // gains (roll kept), and the view (viewScale, viewOffset) is the least-squares one for that shrunk rotation.
+  const LandmarkTemplate& model = genericLandmarkTemplate();
+  const Quat truth = rotationFromYawPitchRoll(degToRad(10), degToRad(-12), degToRad(4));
+  FaceObservation face;
+  for (const Vec3& p : model.points) face.landmarks.push_back(1.2 * (truth * p).head<2>() + Vec2(250, 140));
+  HeadPoseOptions pose;
+  pose.weakPerspective = true;
+  pose.yawGain = 0;
+  pose.pitchGain = 0.75;
+  ASSERT_TRUE(completeFromLandmarks(face, model, std::nullopt, {}, pose).ok());  // weak perspective needs no camera
+  ASSERT_TRUE(face.poseFromLandmarks);
+  const YawPitchRoll a = yawPitchRoll(face.R_cam_head);
+  EXPECT_NEAR(radToDeg(a.yaw), 0, 1e-6);
+  EXPECT_NEAR(radToDeg(a.pitch), -9, 1e-6);
+  EXPECT_NEAR(radToDeg(a.roll), 4, 1e-6);
+  auto view = fitWeakPerspective(model, face.landmarks, face.R_cam_head, SimilarityFit{}.weights68());
+  ASSERT_TRUE(view.ok());
+  EXPECT_NEAR(face.viewScale, view->scale, 1e-12);
+  EXPECT_NEAR((face.viewOffset - view->offset).norm(), 0, 1e-9);
+  // Unshrunk, the rotation is the truth exactly.
+  ASSERT_TRUE(completeFromLandmarks(face, model, std::nullopt, {}, HeadPoseOptions{true, 1, 1}).ok());
+  EXPECT_LT(radToDeg(face.R_cam_head.angularDistance(truth)), 1e-6);
+  EXPECT_FALSE(completeFromLandmarks(face, model, std::nullopt, {}, HeadPoseOptions{true, 1.5, 1}).ok());
+  // Perspective-n-point still needs a camera: without one the face is roll-only.
+  ASSERT_TRUE(completeFromLandmarks(face, model, std::nullopt, {}, HeadPoseOptions{}).ok());
+  EXPECT_FALSE(face.poseFromLandmarks);
+}
+
 }  // namespace
 }  // namespace facelight::face

@@ -52,6 +52,12 @@ Status SimilarityFit::validate() const {
   return {};
 }
 
+Status HeadPoseOptions::validate() const {
+  if (!(yawGain >= 0 && yawGain <= 1) || !(pitchGain >= 0 && pitchGain <= 1))
+    return makeError("face: head pose gains must be in [0, 1]");
+  return {};
+}
+
 Result<Similarity2> fitLandmarkSimilarity(const std::vector<Vec2>& landmarks68, const LandmarkTemplate& model,
                                           const SimilarityFit& fit) {
   if (landmarks68.size() != 68 || model.points.size() != 68)
@@ -93,7 +99,9 @@ Result<std::vector<Vec2>> medianLandmarks(const std::vector<std::vector<Vec2>>& 
 }
 
 Status completeFromLandmarks(FaceObservation& face, const LandmarkTemplate& model,
-                             const std::optional<PinholeIntrinsics>& camera, const SimilarityFit& fit) {
+                             const std::optional<PinholeIntrinsics>& camera, const SimilarityFit& fit,
+                             const HeadPoseOptions& poseOptions) {
+  if (Status s = poseOptions.validate(); !s) return s.error();
   const LandmarkTemplate& t = model.points.empty() ? genericLandmarkTemplate() : model;
   auto sim = fitLandmarkSimilarity(face.landmarks, t, fit);
   if (!sim) return sim.error();
@@ -102,10 +110,20 @@ Status completeFromLandmarks(FaceObservation& face, const LandmarkTemplate& mode
   face.offset = sim->offset;
   face.poseFromLandmarks = false;
   face.R_cam_head = Quat(Eigen::AngleAxisd(sim->roll, Vec3::UnitZ()));
-  if (!model.points.empty() && camera) {
-    auto pose = solveHeadPose(face.landmarks, model, *camera);
-    if (!pose) return pose.error();
-    face.R_cam_head = pose->R_cam_head;
+  if (!model.points.empty() && (camera || poseOptions.weakPerspective)) {
+    Quat measured;
+    if (poseOptions.weakPerspective) {
+      auto pose = solveWeakPerspectivePose(face.landmarks, model, fit.weights68());
+      if (!pose) return pose.error();
+      measured = pose->R_cam_head;
+    } else {
+      auto pose = solveHeadPose(face.landmarks, model, *camera);
+      if (!pose) return pose.error();
+      measured = pose->R_cam_head;
+    }
+    auto shrunk = shrinkHeadPose(measured, poseOptions.yawGain, poseOptions.pitchGain);
+    if (!shrunk) return shrunk.error();
+    face.R_cam_head = *shrunk;
     // The turned head's weak-perspective view (face.hpp), fitted with the same landmark weights as the similarity
     // (which stays in scale, roll, offset for roll-only use).
     auto view = fitWeakPerspective(model, face.landmarks, face.R_cam_head, fit.weights68());
@@ -139,6 +157,7 @@ Result<std::unique_ptr<DlibFaceDetector>> DlibFaceDetector::create(std::shared_p
   if (options.camera)
     if (Status s = options.camera->validate(); !s) return s.error();
   if (!std::isfinite(options.adjustThreshold)) return makeError("face: dlib adjustThreshold is not finite");
+  if (Status s = options.pose.validate(); !s) return s.error();
   if (Status s = options.similarity.validate(); !s) return s.error();
   if (options.jitterBoxes < 0 || options.jitterBoxes > 6 ||
       !(options.jitterFraction >= 0 && options.jitterFraction < 0.5))
@@ -221,7 +240,8 @@ Result<FaceObservation> DlibFaceDetector::fitLandmarks(const ImageView& frame, c
   obs.landmarks = shapeFromBox(impl_->model->impl().predictor, img, f, box, options_, t);
   const std::optional<PinholeIntrinsics> cam =
       options_.camera.value_or(PinholeIntrinsics::assumed(frame.width, frame.height));
-  if (Status s = completeFromLandmarks(obs, options_.model, cam, options_.similarity); !s) return s.error();
+  if (Status s = completeFromLandmarks(obs, options_.model, cam, options_.similarity, options_.pose); !s)
+    return s.error();
   return obs;
 }
 
@@ -259,7 +279,8 @@ Result<std::vector<FaceObservation>> DlibFaceDetector::detect(const ImageView& f
                    (d.rect.bottom() - d.rect.top() + 1) / f};
     obs.confidence = d.detection_confidence;
     obs.landmarks = shapeFromBox(impl_->model->impl().predictor, lmImage, lmScale, obs.box, options_, t);
-    if (Status s = completeFromLandmarks(obs, options_.model, cam, options_.similarity); !s) return s.error();
+    if (Status s = completeFromLandmarks(obs, options_.model, cam, options_.similarity, options_.pose); !s)
+      return s.error();
     out.push_back(std::move(obs));
   }
   return out;

@@ -1,5 +1,7 @@
 #include "facelight/face/pose.hpp"
 
+#include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -27,6 +29,119 @@ Status PinholeIntrinsics::validate() const {
 Quat rotationFromYawPitchRoll(double yaw, double pitch, double roll) {
   return Quat(Eigen::AngleAxisd(roll, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitX()) *
               Eigen::AngleAxisd(yaw, Vec3::UnitY()));
+}
+
+YawPitchRoll yawPitchRoll(const Quat& q) {
+  const Mat3 R = q.normalized().toRotationMatrix();
+  YawPitchRoll a;
+  a.pitch = std::asin(std::clamp(R(2, 1), -1.0, 1.0));
+  if (std::hypot(R(2, 0), R(2, 2)) < 1e-12) {  // gimbal lock: cos(pitch) = 0
+    a.yaw = 0;
+    a.roll = std::atan2(R(1, 0), R(0, 0));
+    return a;
+  }
+  a.yaw = std::atan2(-R(2, 0), R(2, 2));
+  a.roll = std::atan2(-R(0, 1), R(1, 1));
+  return a;
+}
+
+Result<Quat> shrinkHeadPose(const Quat& R_cam_head, double yawGain, double pitchGain) {
+  if (!(yawGain >= 0 && yawGain <= 1) || !(pitchGain >= 0 && pitchGain <= 1))
+    return makeError("face: head pose gains must be in [0, 1]");
+  if (!R_cam_head.coeffs().allFinite() || !(R_cam_head.norm() > 0)) return makeError("face: head pose is not finite");
+  const YawPitchRoll a = yawPitchRoll(R_cam_head);
+  return rotationFromYawPitchRoll(yawGain * a.yaw, pitchGain * a.pitch, a.roll);
+}
+
+Result<WeakPerspectivePose> solveWeakPerspectivePose(const std::vector<Vec2>& landmarks, const LandmarkTemplate& model,
+                                                     const std::vector<double>& weights) {
+  const std::size_t n = landmarks.size();
+  if (model.points.size() != n || weights.size() != n)
+    return makeError("face: weak-perspective pose needs one template point and one weight per landmark, got " +
+                     std::to_string(n) + " landmarks, " + std::to_string(model.points.size()) + " points, " +
+                     std::to_string(weights.size()) + " weights");
+  double wsum = 0;
+  Vec3 pc = Vec3::Zero();
+  Vec2 qc = Vec2::Zero();
+  std::size_t used = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(weights[i] >= 0) || !std::isfinite(weights[i]))
+      return makeError("face: weak-perspective pose: weight " + std::to_string(i) + " is negative or not finite");
+    if (weights[i] == 0) continue;
+    if (!finite(landmarks[i]) || !model.points[i].allFinite())
+      return makeError("face: weak-perspective pose: landmark or template point " + std::to_string(i) +
+                       " is not finite");
+    wsum += weights[i];
+    pc += weights[i] * model.points[i];
+    qc += weights[i] * landmarks[i];
+    ++used;
+  }
+  if (used < 4) return makeError("face: weak-perspective pose needs at least 4 weighted landmarks");
+  pc /= wsum;
+  qc /= wsum;
+  // Affine camera: q − q̄ = M (P − P̄), M = (Σ w q̃ P̃ᵀ)(Σ w P̃ P̃ᵀ)⁻¹.
+  Mat3 A = Mat3::Zero();
+  Eigen::Matrix<double, 2, 3> B = Eigen::Matrix<double, 2, 3>::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (weights[i] == 0) continue;
+    const Vec3 p = model.points[i] - pc;
+    A += weights[i] * p * p.transpose();
+    B += weights[i] * (landmarks[i] - qc) * p.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Mat3> spread(A);
+  if (!(spread.eigenvalues()(0) > 1e-9 * std::max(1e-300, spread.eigenvalues()(2))))
+    return makeError("face: weak-perspective pose: the template's weighted points are coplanar (no depth)");
+  const Eigen::Matrix<double, 2, 3> M = B * A.inverse();
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 2, 3>> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  if (!(svd.singularValues()(1) > 0)) return makeError("face: weak-perspective pose: the landmarks are degenerate");
+  Mat3 R;
+  R.topRows<2>() = svd.matrixU() * Eigen::Matrix<double, 2, 3>::Identity() * svd.matrixV().transpose();
+  R.row(2) = R.row(0).cross(R.row(1));
+  double s = 0.5 * (svd.singularValues()(0) + svd.singularValues()(1));
+  Vec2 t = qc - s * (R * pc).head<2>();
+  // Gauss–Newton on x = (ω, s, t) with R ← exp([ω]×)·R: ∂(s·(RP)_xy)/∂ω = −s·([RP]×)_xy, ∂/∂s = (RP)_xy.
+  auto cost = [&](const Mat3& r, double sc, const Vec2& tt) {
+    double c = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (weights[i] > 0) c += weights[i] * (sc * (r * model.points[i]).head<2>() + tt - landmarks[i]).squaredNorm();
+    return c;
+  };
+  double c0 = cost(R, s, t);
+  for (int it = 0; it < 20; ++it) {
+    Eigen::Matrix<double, 6, 6> JtJ = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> Jtr = Eigen::Matrix<double, 6, 1>::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (weights[i] == 0) continue;
+      const Vec3 rp = R * model.points[i];
+      const Vec2 r = s * rp.head<2>() + t - landmarks[i];
+      Mat3 cross;
+      cross << 0, -rp.z(), rp.y(), rp.z(), 0, -rp.x(), -rp.y(), rp.x(), 0;
+      Eigen::Matrix<double, 2, 6> J;
+      J.block<2, 3>(0, 0) = -s * cross.topRows<2>();
+      J.col(3) = rp.head<2>();
+      J.block<2, 2>(0, 4) = Eigen::Matrix2d::Identity();
+      JtJ += weights[i] * J.transpose() * J;
+      Jtr += weights[i] * J.transpose() * r;
+    }
+    const Eigen::Matrix<double, 6, 1> dx = -JtJ.ldlt().solve(Jtr);
+    if (!dx.allFinite()) break;
+    const Vec3 w = dx.head<3>();
+    const Mat3 Rn = (w.norm() > 0 ? Mat3(Eigen::AngleAxisd(w.norm(), w.normalized())) : Mat3::Identity()) * R;
+    const double sn = s + dx(3);
+    const Vec2 tn = t + dx.tail<2>();
+    const double c1 = cost(Rn, sn, tn);
+    if (!(c1 <= c0)) break;  // Gauss–Newton from the closed-form start: stop at the first step that does not help
+    const bool done = c0 - c1 <= 1e-12 * std::max(1.0, c0);
+    R = Rn, s = sn, t = tn, c0 = c1;
+    if (done) break;
+  }
+  if (!(s > 0) || !R.allFinite()) return makeError("face: weak-perspective pose: no valid solution");
+  WeakPerspectivePose out;
+  out.R_cam_head = Quat(R).normalized();
+  out.scale = s;
+  out.offset = t;
+  out.rms_px = std::sqrt(c0 / wsum);
+  return out;
 }
 
 std::vector<Vec2> templateXY(const LandmarkTemplate& model) {

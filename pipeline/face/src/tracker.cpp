@@ -49,7 +49,7 @@ Result<std::optional<FaceObservation>> FaceTracker::track(const ImageView& frame
   const LandmarkTemplate& model = dopt.model.points.empty() ? genericLandmarkTemplate() : dopt.model;
   FaceObservation obs;
   if (options_.method == TrackMethod::LandmarkRefit) {
-    auto box = boxFromLandmarks(prev.landmarks, model);
+    auto box = boxFromLandmarks(prev.landmarks, model, dopt.similarity);
     if (!box) return box.error();
     auto fit = detector_->fitLandmarks(frame, *box);
     if (!fit) return fit.error();
@@ -75,11 +75,12 @@ Result<std::optional<FaceObservation>> FaceTracker::track(const ImageView& frame
     if (4 * lostPoints > static_cast<int>(p0.size())) return std::optional<FaceObservation>{};
     const std::optional<PinholeIntrinsics> cam =
         dopt.camera.value_or(PinholeIntrinsics::assumed(frame.width, frame.height));
-    if (Status s = completeFromLandmarks(obs, dopt.model, cam); !s) return s.error();
-    auto box = boxFromLandmarks(obs.landmarks, model);
+    if (Status s = completeFromLandmarks(obs, dopt.model, cam, dopt.similarity, dopt.pose); !s) return s.error();
+    auto box = boxFromLandmarks(obs.landmarks, model, dopt.similarity);
     if (!box) return box.error();
     obs.box = *box;
   }
+  // The loss test weighs all 68 points equally (the threshold's unit), whatever the alignment's weights.
   auto sim = fitLandmarkSimilarity(obs.landmarks, model);
   if (!sim) return sim.error();
   if (sim->rms_px / sim->scale > options_.maxResidual_px) return std::optional<FaceObservation>{};  // lost

@@ -112,6 +112,16 @@ struct SimilarityFit {
   [[nodiscard]] Status validate() const;
 };
 
+/// How completeFromLandmarks turns 68 landmarks and a 3-D template into a head rotation.
+struct HeadPoseOptions {
+  /// Scaled orthographic (solveWeakPerspectivePose) instead of perspective-n-point: for a camera whose intrinsics are
+  /// unknown (PnP with an assumed field of view tilts the pitch: −4.4° on yaleb-dev's padded crops against −0.1°).
+  bool weakPerspective = false;
+  /// Yaw and pitch shrunk towards frontal by these gains (shrinkHeadPose; 1 = as measured), roll kept.
+  double yawGain = 1.0, pitchGain = 1.0;
+  [[nodiscard]] Status validate() const;
+};
+
 struct DlibOptions {
   PreprocessOptions preprocess;
   /// Added to the HOG detector's SVM threshold; negative values find more faces (and more false ones). dlib's own
@@ -131,6 +141,7 @@ struct DlibOptions {
   /// 3-D template for the head pose; empty → no PnP (R_cam_head stays identity, poseFromLandmarks false).
   LandmarkTemplate model;
   std::optional<PinholeIntrinsics> camera;  ///< needed with `model`; absent → PinholeIntrinsics::assumed(frame size)
+  HeadPoseOptions pose;                     ///< with `model`: how the 3-D pose is solved and shrunk
 };
 
 class DlibFaceDetector final : public FaceDetector {
@@ -167,10 +178,11 @@ class DlibFaceDetector final : public FaceDetector {
 /// mean of the two middle values). Errors: no fit, or fits of different lengths.
 [[nodiscard]] Result<std::vector<Vec2>> medianLandmarks(const std::vector<std::vector<Vec2>>& fits);
 
-/// Completes `face` from its 68 landmarks: scale, roll, offset from fitLandmarkSimilarity and, with a template and a
-/// camera, R_cam_head from solveHeadPose (poseFromLandmarks = true).
+/// Completes `face` from its 68 landmarks: scale, roll, offset from fitLandmarkSimilarity and, with a template,
+/// R_cam_head from solveHeadPose (needs a camera) or solveWeakPerspectivePose (`pose.weakPerspective`, needs none),
+/// shrunk by its gains (shrinkHeadPose), and the view it implies (poseFromLandmarks = true).
 [[nodiscard]] Status completeFromLandmarks(FaceObservation& face, const LandmarkTemplate& model,
                                            const std::optional<PinholeIntrinsics>& camera,
-                                           const SimilarityFit& fit = {});
+                                           const SimilarityFit& fit = {}, const HeadPoseOptions& pose = {});
 
 }  // namespace facelight::face

@@ -44,10 +44,43 @@ struct HeadPose {
 [[nodiscard]] Result<HeadPose> solveHeadPose(const std::vector<Vec2>& landmarks, const LandmarkTemplate& model,
                                              const PinholeIntrinsics& camera);
 
+/// Head pose under the scaled-orthographic (weak-perspective) camera: minimises Σ w_i |s·(R·P_i)_xy + t − q_i|² over
+/// R, s, t — the right model when the camera's intrinsics are unknown (a face crop of unknown provenance) or the face
+/// is far compared with its depth, and the same mapping FaceObservation uses with poseFromLandmarks. Started from the
+/// least-squares affine camera q ≈ M·P + t made a scaled rotation (the nearest 2x3 with orthonormal rows, by SVD;
+/// Tomasi & Kanade 1992), then refined by Gauss–Newton on (rotation, s, t). The depth sign is fixed by the
+/// template's z, so there is no mirror (Necker) ambiguity unless the template is flat. Needs ≥ 4 points with w > 0
+/// (finite; points with w = 0 are ignored and may be non-finite), a template that is not coplanar and weights finite
+/// and ≥ 0. Returns R, s, t and the weighted RMS residual in image pixels.
+struct WeakPerspectivePose {
+  Quat R_cam_head = Quat::Identity();
+  double scale = 1;
+  Vec2 offset{0, 0};
+  double rms_px = 0;
+};
+[[nodiscard]] Result<WeakPerspectivePose> solveWeakPerspectivePose(const std::vector<Vec2>& landmarks,
+                                                                   const LandmarkTemplate& model,
+                                                                   const std::vector<double>& weights);
+
 /// Rotation from yaw (about the head's y, down), pitch (about x, right) and roll (about z, forward), radians:
 /// R = Rz(roll) · Rx(pitch) · Ry(yaw), each right-handed about its axis of the camera frame (x right, y down,
 /// z forward). Used to build test poses and to report them.
 [[nodiscard]] Quat rotationFromYawPitchRoll(double yaw, double pitch, double roll);
+
+/// The inverse of rotationFromYawPitchRoll: (yaw, pitch, roll) in radians with pitch in [−π/2, π/2]. From the
+/// matrix's third row (−cos p sin y, sin p, cos p cos y) and R01 = −sin r cos p, R11 = cos r cos p; at pitch ±π/2
+/// (gimbal lock) yaw is reported 0 and the whole turn about the remaining axis goes to roll.
+struct YawPitchRoll {
+  double yaw = 0, pitch = 0, roll = 0;
+};
+[[nodiscard]] YawPitchRoll yawPitchRoll(const Quat& R);
+
+/// A landmark pose shrunk towards frontal: yaw times `yawGain`, pitch times `pitchGain` (each in [0, 1]; roll kept; 0:
+/// roll only, 1: as measured). Per axis, the posterior mean of a Gaussian prior about frontal (σ_p) under Gaussian
+/// landmark pose noise (σ_n) is this shrinkage with gain σ_p² / (σ_p² + σ_n²): a small gain where the heads in front
+/// of the camera hardly turn about that axis compared with how noisy the landmarks measure it (measured on yaleb-dev:
+/// facelight-eval yaleb --pose-gain). Errors: a gain outside [0, 1] or a rotation that is not finite.
+[[nodiscard]] Result<Quat> shrinkHeadPose(const Quat& R_cam_head, double yawGain, double pitchGain);
 
 /// image = scale · Rot(roll) · model + offset, the convention of FaceObservation (face.hpp).
 struct Similarity2 {
