@@ -25,6 +25,12 @@ using namespace facelight;
 
 namespace {
 
+std::string fmtGain(double g) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f", g);
+  return b;
+}
+
 double nowMs() {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
@@ -187,14 +193,28 @@ int main(int argc, char** argv) {
   y->add_option("--set", knobs, "shading/model knob key=value for the default run (e.g. sh_order=2); repeatable");
   eval::DetectSettings detect;
   std::vector<int> pad{640, 480};
-  // Roll-only is the default: measured on yaleb-dev (3 folds) it adds +0.60° median error over crop alignment, PnP
-  // against the fold's template +1.77° (landmark noise on harshly lit faces becomes pitch/yaw error).
-  std::string padMode = "gray", pose = "roll";
+  // The head pose. Measured on yaleb-dev (`--align detect --folds 3`, extra median error over crop alignment on the
+  // same found faces): roll only +0.71°, PnP with an assumed 60° camera (gains 1) +1.28°, weak perspective (gains 1)
+  // +0.64°, weak perspective with yaw gain 0.5 and pitch gain 0.75 +0.10° (7.84° against 7.75°). PnP's assumed
+  // camera tilts the pitch (−4.4° mean on these padded crops against −0.1° by weak perspective); the landmarks' pitch
+  // is noisy (4–6° within a subject, whose head does not move, against ≈ 6° between subjects), hence the gains.
+  // Default: detect → wp; crop → frontal (the estimator alone); `--align crop --pose wp` reads the crop's alignment
+  // with the landmarks' rotation (6.52° / 15.44° against 7.25° / 15.79° read frontal).
+  std::string padMode = "gray", pose = "default";
   y->add_option("--pad", pad, "--align detect: frame W H each crop is centred in")->expected(2);
   y->add_option("--pad-mode", padMode, "--align detect: gray (128) or replicate (edges) around the crop")
       ->check(CLI::IsMember({"gray", "replicate"}));
-  y->add_option("--pose", pose, "--align detect: pnp (3-D head pose from landmarks) or roll (in-plane only)")
-      ->check(CLI::IsMember({"pnp", "roll"}));
+  y->add_option("--pose", pose,
+                "wp (3-D head pose from the landmarks by weak perspective; the default with --align detect), pnp "
+                "(perspective-n-point with an assumed 60° camera) or roll (in-plane only; the default with --align "
+                "crop, where it means frontal). With --align crop, wp and pnp give the rotation only (the crop's "
+                "alignment kept).")
+      ->check(CLI::IsMember({"pnp", "wp", "roll", "default"}));
+  std::vector<double> poseGain{0.5, 0.75};
+  y->add_option("--pose-gain", poseGain,
+                "--pose pnp|wp: yaw and pitch gains towards frontal (face::shrinkHeadPose; default 0.5 0.75)")
+      ->expected(2)
+      ->check(CLI::Range(0.0, 1.0));
   // facelight-eval synth (synth_eval.hpp): rendered faces with continuous, multiple and ambient light, rotated heads.
   eval::SynthOptions synthOptions;
   auto* synthCommand = eval::addSynthCommand(app, synthOptions);
@@ -238,12 +258,18 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "facelight-eval: %s\n", ev.error().message.c_str());
     return 1;
   }
-  const bool detecting = align == "detect";
+  if (pose == "default") pose = align == "detect" ? "wp" : "roll";
+  const bool posing = pose == "pnp" || pose == "wp";
+  const bool detecting = align == "detect" || posing;
+  detect.pose.weakPerspective = pose == "wp";
+  detect.pose.yawGain = poseGain[0];
+  detect.pose.pitchGain = poseGain[1];
+  detect.poseOnly = align == "crop";
   if (detecting) {
     detect.frameWidth = pad[0];
     detect.frameHeight = pad[1];
     detect.replicateBorder = padMode == "replicate";
-    detect.headPose = pose == "pnp";
+    detect.headPose = posing;
     // facelight-faceeval's best combination on these crops (99.3 % found): gamma 0.5 + CLAHE 2, threshold −1;
     // plain dlib behind it.
     eval::DetectSettings::Stage lifted, plain;
@@ -256,14 +282,15 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  std::printf("%zu leave-subjects-out folds; align=%s\n", ev->foldDescriptions().size(),
-              detecting ? ("detect: each crop centred in a " + std::to_string(pad[0]) + "x" + std::to_string(pad[1]) +
-                           " frame (" + padMode +
-                           " around it); dlib HOG + 68 landmarks, stages gamma0.5+clahe2+thr-1 "
-                           "→ none; pose " +
-                           pose)
-                              .c_str()
-                        : "crop (each image is the dataset's aligned crop)");
+  const std::string detectText =
+      "each crop centred in a " + std::to_string(pad[0]) + "x" + std::to_string(pad[1]) + " frame (" + padMode +
+      " around it); dlib HOG + 68 landmarks, stages gamma0.5+clahe2+thr-1 → none; pose " + pose +
+      (posing ? " (yaw gain " + fmtGain(poseGain[0]) + ", pitch gain " + fmtGain(poseGain[1]) + ")" : "");
+  const std::string alignText = !detecting        ? "crop (each image is the dataset's aligned crop)"
+                                : detect.poseOnly ? "crop + head rotation from landmarks (the crop's alignment; " +
+                                                        detectText + "; a missed face is read frontal)"
+                                                  : "detect: " + detectText;
+  std::printf("%zu leave-subjects-out folds; align=%s\n", ev->foldDescriptions().size(), alignText.c_str());
   if (names.empty()) names = {"shading", "thesis", "frontal"};
   std::vector<eval::EstimatorConfig> defaults;
   for (const auto& n : names)
@@ -280,7 +307,7 @@ int main(int argc, char** argv) {
   std::string tables = eval::markdownTables(main);
   if (detecting) {
     for (const auto& c : defaults) cropRuns.push_back(ev->run(c, {}));
-    tables = eval::detectionTables(main, cropRuns) + "\n" + tables;
+    tables = eval::detectionTables(main, cropRuns, detect.poseOnly) + "\n" + tables;
   }
   if (!calibrateK.empty()) {
     for (const auto& r : main) {
@@ -298,7 +325,7 @@ int main(int argc, char** argv) {
       bar.update(i + 1);
     }
   }
-  if (!json.empty() && !writeFile(json, eval::summaryJson(main))) {
+  if (!json.empty() && !writeFile(json, eval::summaryJson(main, cropRuns))) {
     std::fprintf(stderr, "facelight-eval: cannot write %s\n", json.c_str());
     return 1;
   }

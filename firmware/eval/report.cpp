@@ -10,8 +10,19 @@
 #include <opencv2/imgproc.hpp>
 #include <set>
 
+#include "facelight/face/pose.hpp"
+
 namespace facelight::eval {
 namespace {
+
+/// The detected images of `detect` and the same images of `crop` (--align detect against crop alignment).
+std::pair<std::vector<ImageResult>, std::vector<ImageResult>> detectedPairs(const ConfigResult& detect,
+                                                                            const ConfigResult& crop) {
+  std::vector<ImageResult> a, b;
+  for (std::size_t i = 0; i < detect.images.size() && i < crop.images.size(); ++i)
+    if (detect.images[i].detected) a.push_back(detect.images[i]), b.push_back(crop.images[i]);
+  return {a, b};
+}
 
 std::string fmt(const char* f, double v) {
   char b[64];
@@ -127,7 +138,8 @@ std::string alignmentTable(const std::vector<ImageResult>& imgs) {
   return md;
 }
 
-std::string detectionTables(const std::vector<ConfigResult>& detect, const std::vector<ConfigResult>& crop) {
+std::string detectionTables(const std::vector<ConfigResult>& detect, const std::vector<ConfigResult>& crop,
+                            bool missesReadFrontal) {
   std::string md;
   if (detect.empty()) return md;
   const auto& imgs = detect.front().images;
@@ -139,7 +151,8 @@ std::string detectionTables(const std::vector<ConfigResult>& detect, const std::
     ms += i.detectMs;
     if (i.detected) ++byStage[i.detector];
   }
-  md += "### Detection (a missed face is a failure of every estimator)\n\n";
+  md += missesReadFrontal ? "### Landmark pose (a face the detector misses is read frontal, never dropped)\n\n"
+                          : "### Detection (a missed face is a failure of every estimator)\n\n";
   md += "- found " + std::to_string(found) + " of " + std::to_string(imgs.size()) + " faces (" +
         fmt("%.1f", 100.0 * found / std::max<std::size_t>(1, imgs.size())) + " %), detection " +
         fmt("%.1f", ms / std::max<std::size_t>(1, imgs.size())) + " ms per frame (mean, all stages tried)\n";
@@ -158,9 +171,7 @@ std::string detectionTables(const std::vector<ConfigResult>& detect, const std::
       "| estimator | n | median detect | median crop | p90 detect | p90 crop | extra median "
       "|\n|---|---|---|---|---|---|---|\n";
   for (std::size_t k = 0; k < detect.size() && k < crop.size(); ++k) {
-    std::vector<ImageResult> a, b;
-    for (std::size_t i = 0; i < detect[k].images.size() && i < crop[k].images.size(); ++i)
-      if (detect[k].images[i].detected) a.push_back(detect[k].images[i]), b.push_back(crop[k].images[i]);
+    const auto [a, b] = detectedPairs(detect[k], crop[k]);
     const Summary sa = summarise(a), sb = summarise(b);
     md += "| " + detect[k].config.name + " | " + std::to_string(sa.n) + " | " + fmt("%.2f", sa.median) + " | " +
           fmt("%.2f", sb.median) + " | " + fmt("%.2f", sa.p90) + " | " + fmt("%.2f", sb.p90) + " | " +
@@ -185,18 +196,25 @@ std::string sweepCsv(const std::vector<ConfigResult>& results) {
   return csv;
 }
 
-std::string summaryJson(const std::vector<ConfigResult>& defaults) {
+std::string summaryJson(const std::vector<ConfigResult>& defaults, const std::vector<ConfigResult>& crop) {
   nlohmann::json j;
   j["estimators"] = nlohmann::json::array();
-  for (const auto& r : defaults) {
+  for (std::size_t k = 0; k < defaults.size(); ++k) {
+    const ConfigResult& r = defaults[k];
     const Summary s = summarise(r.images);
-    j["estimators"].push_back({{"name", r.config.name},
-                               {"n", s.n},
-                               {"failures", s.failures},
-                               {"median_deg", s.median},
-                               {"mean_deg", s.mean},
-                               {"p90_deg", s.p90},
-                               {"ms_per_frame", s.msPerFrame}});
+    nlohmann::json e = {{"name", r.config.name},       {"n", s.n},           {"failures", s.failures},
+                        {"median_deg", s.median},      {"mean_deg", s.mean}, {"p90_deg", s.p90},
+                        {"ms_per_frame", s.msPerFrame}};
+    if (k < crop.size()) {
+      const auto [a, b] = detectedPairs(r, crop[k]);
+      const Summary sa = summarise(a), sb = summarise(b);
+      e["found"] = sa.n;
+      e["found_median_deg"] = sa.median;
+      e["found_crop_median_deg"] = sb.median;
+      e["found_p90_deg"] = sa.p90;
+      e["found_crop_p90_deg"] = sb.p90;
+    }
+    j["estimators"].push_back(e);
   }
   return j.dump(2) + "\n";
 }
@@ -204,16 +222,17 @@ std::string summaryJson(const std::vector<ConfigResult>& defaults) {
 std::string perImageCsv(const ConfigResult& r) {
   std::string csv =
       "subject,file,true_az_deg,true_el_deg,est_az_deg,est_el_deg,error_deg,failed,ms,detected,found_scale,"
-      "found_roll_deg,found_offset_x,found_offset_y,crop_origin_x,crop_origin_y\n";
+      "found_roll_deg,found_offset_x,found_offset_y,crop_origin_x,crop_origin_y,head_yaw_deg,head_pitch_deg\n";
   for (const auto& i : r.images) {
     const auto t = azimuthElevationFromCamera(i.truth), e = azimuthElevationFromCamera(i.estimate);
+    const face::YawPitchRoll ypr = face::yawPitchRoll(i.foundPose);
     csv += i.subject + "," + i.file + "," + fmt("%.2f", radToDeg(t.azimuth)) + "," +
            fmt("%.2f", radToDeg(t.elevation)) + "," + fmt("%.2f", radToDeg(e.azimuth)) + "," +
            fmt("%.2f", radToDeg(e.elevation)) + "," + fmt("%.3f", i.error_deg) + "," + (i.failed ? "1" : "0") + "," +
            fmt("%.4f", i.ms) + "," + (i.detected ? "1" : "0") + "," + fmt("%.5f", i.foundScale) + "," +
            fmt("%.4f", radToDeg(i.foundRoll)) + "," + fmt("%.3f", i.foundOffset.x()) + "," +
            fmt("%.3f", i.foundOffset.y()) + "," + fmt("%.1f", i.cropOrigin.x()) + "," + fmt("%.1f", i.cropOrigin.y()) +
-           "\n";
+           "," + fmt("%.2f", radToDeg(ypr.yaw)) + "," + fmt("%.2f", radToDeg(ypr.pitch)) + "\n";
   }
   return csv;
 }

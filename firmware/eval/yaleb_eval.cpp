@@ -9,6 +9,7 @@
 #include "facelight/datasets/pgm.hpp"
 #include "facelight/datasets/progress.hpp"
 #include "facelight/face/image_convert.hpp"
+#include "facelight/face/pose.hpp"
 
 namespace facelight::eval {
 
@@ -109,6 +110,7 @@ face::DlibOptions detectOptions(const DetectSettings& detect, const DetectSettin
   opt.refineLandmarks = detect.refineLandmarks;
   opt.jitterBoxes = detect.jitterBoxes;
   opt.jitterFraction = detect.jitterFraction;
+  opt.pose = detect.pose;
   return opt;
 }
 
@@ -248,7 +250,14 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
             r.foundScale = obs.scale;
             r.foundRoll = obs.roll;
             r.foundOffset = obs.offset;
-            if (detect->cropAlignment) {
+            r.foundPose = obs.R_cam_head;
+            if (detect->poseOnly) {
+              // The crop is upright (roll 0): only the landmarks' yaw and pitch turn the model's normals.
+              const face::YawPitchRoll a = face::yawPitchRoll(obs.R_cam_head);
+              obs = light::alignedCropObservation();
+              obs.offset = r.cropOrigin;
+              if (detect->headPose) obs.R_cam_head = face::rotationFromYawPitchRoll(a.yaw, a.pitch, 0);
+            } else if (detect->cropAlignment) {
               obs.scale = 1;
               obs.roll = 0;
               obs.offset = r.cropOrigin;
@@ -262,7 +271,10 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
           }
         }
         r.detectMs = std::chrono::duration<double, std::milli>(Clock::now() - td).count();
-        if (!r.detected) {
+        if (!r.detected && detect->poseOnly) {
+          obs = light::alignedCropObservation();  // the crop is known: read frontal, counted as not detected
+          obs.offset = r.cropOrigin;
+        } else if (!r.detected) {
           r.failed = true;
           r.failure = "no face found";
           out.images.push_back(std::move(r));

@@ -28,7 +28,7 @@ struct EstimatorConfig {
 struct DetectSettings {
   int frameWidth = 640, frameHeight = 480;
   bool replicateBorder = false;  ///< false: mid-gray (128) around the crop
-  bool headPose = true;          ///< full 3-D pose by PnP against the fold's landmark template; false: roll only
+  bool headPose = true;  ///< 3-D pose (`pose`: PnP or weak perspective) against the fold's template; false: roll only
   // The landmark → crop-frame similarity. Measured on yaleb-dev (`--align detect --estimator shading --folds 3`,
   // roll-only pose): the extra median / p90 error over --align crop on the same detected faces, each change in turn.
   /// The template the landmark similarity (and PnP) maps onto.
@@ -51,6 +51,12 @@ struct DetectSettings {
   /// Diagnostic: detect (misses still fail) but estimate with the crop's own alignment (scale 1, roll 0, the pasted
   /// origin). Must reproduce --align crop exactly; it does (8.29° = 8.29°), so the frame conventions agree.
   bool cropAlignment = false;
+  /// --align crop --pose pnp: the crop's own alignment, the head rotation from the landmarks (R_cam_head only; the
+  /// face is sampled through the crop). A face the detector misses is read frontal, as --align crop reads every face,
+  /// and counted (ImageResult::detected false, not a failure).
+  bool poseOnly = false;
+  /// face::DlibOptions::pose: PnP or weak perspective, yaw and pitch gains (face::shrinkHeadPose).
+  face::HeadPoseOptions pose;
   /// dlib stages (pre-processing, detector threshold) tried in order until one finds a face; facelight-faceeval
   /// measures each alone.
   struct Stage {
@@ -75,6 +81,8 @@ struct ImageResult {
   /// --align detect: the similarity found (frame = foundScale · Rot(foundRoll) · crop + foundOffset) and where the
   /// crop was pasted. The crop's own alignment, which --align crop uses, is scale 1, roll 0, offset = cropOrigin.
   double foundScale = 1, foundRoll = 0;
+  /// --align detect: the head rotation the detector reported (identity for a roll-only detector).
+  Quat foundPose = Quat::Identity();
   Vec2 foundOffset{0, 0}, cropOrigin{0, 0};
   int cropWidth = 0, cropHeight = 0;
 };
