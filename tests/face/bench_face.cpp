@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
+#include <random>
 
 #include "facelight/datasets/pgm.hpp"
 #include "facelight/face/detector.hpp"
@@ -74,6 +75,19 @@ void BM_HeadPose(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(solveHeadPose(pts, t, cam));
 }
 BENCHMARK(BM_HeadPose)->Unit(benchmark::kMicrosecond);
+
+/// The weak-perspective pose the eval's default uses, with 0.5 px noise (so Gauss–Newton has work to do).
+void BM_WeakPerspectivePose(benchmark::State& state) {
+  const LandmarkTemplate& t = genericLandmarkTemplate();
+  const Quat r = rotationFromYawPitchRoll(0.3, -0.2, 0.1);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  std::vector<Vec2> pts;
+  for (const Vec3& p : t.points) pts.push_back(1.1 * (r * p).head<2>() + Vec2(300 + noise(rng), 200 + noise(rng)));
+  const std::vector<double> w = SimilarityFit{0.0, 0.5, 1.0, 2.0, 0.0, 0.0}.weights68();
+  for (auto _ : state) benchmark::DoNotOptimize(solveWeakPerspectivePose(pts, t, w));
+}
+BENCHMARK(BM_WeakPerspectivePose)->Unit(benchmark::kMicrosecond);
 
 void BM_SimilarityFit(benchmark::State& state) {
   const std::vector<Vec2> m = templateXY(genericLandmarkTemplate());
