@@ -9,6 +9,7 @@
 
 #include "common.hpp"
 #include "facelight/datasets/face_model_builder.hpp"
+#include "facelight/datasets/landmark_template.hpp"
 #include "facelight/face/tracker.hpp"
 #include "facelight/light/shading_estimator.hpp"
 #include "report.hpp"
@@ -63,6 +64,12 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
     std::cerr << det.error().message << "\n";
     return 1;
   }
+  // Each subject's landmarks on its frontal-lit crop: the leave-one-out 3-D template the pose is solved against.
+  std::vector<std::vector<Vec2>> frontalLandmarks;
+  for (const auto& subject : loaded->dataset.subjects) {
+    auto pts = datasets::subjectLandmarks(subject, **det);
+    frontalLandmarks.push_back(pts ? *pts : std::vector<Vec2>{});
+  }
   // Light estimation on the tracked faces: each subject's face model leaves that subject out (its photometric
   // stereo and the other subjects' mean face, as facelight-eval yaleb does).
   std::vector<std::optional<light::SubjectSurface>> surfaces(loaded->dataset.subjects.size());
@@ -85,7 +92,7 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
     return models.emplace(subject, std::move(m)).first->second.get();
   };
   struct Acc {
-    std::vector<double> err, lightErr;
+    std::vector<double> err, lightErr, poseLightErr;
     std::vector<double> ms, msWithLight;
     std::size_t lost = 0, frames = 0;
   };
@@ -127,13 +134,26 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
       std::cerr << faceModel.error().message << "\n";
       return 1;
     }
+    // The tracked detector: the leave-one-out template, head pose by weak perspective with facelight-eval's default
+    // gains (yaw 0.5, pitch 0.75). Its similarity (scale, roll, offset) is what the roll-only reading uses.
+    std::vector<std::vector<Vec2>> others;
+    for (std::size_t o = 0; o < frontalLandmarks.size(); ++o)
+      if (o != s.subject && frontalLandmarks[o].size() == 68) others.push_back(frontalLandmarks[o]);
+    face::DlibOptions poseOptions;
+    poseOptions.model = datasets::landmarkTemplate(others, **faceModel);
+    poseOptions.pose = face::HeadPoseOptions{true, 0.5, 0.75};
+    auto poseDet = face::DlibFaceDetector::create(*model, poseOptions);
+    if (!poseDet) {
+      std::cerr << poseDet.error().message << "\n";
+      return 1;
+    }
     light::ShadingEstimator estimator(**faceModel, {});
     std::size_t a = 0;
     for (int n : detectEvery)
       for (auto m : {face::TrackMethod::LandmarkRefit, face::TrackMethod::OpticalFlow}) {
         if (n == 1 && m == face::TrackMethod::OpticalFlow) continue;
         Acc& acc = accs[a++].second;
-        auto tracker = face::FaceTracker::create(**det, face::TrackerOptions{n, m, 8.0});
+        auto tracker = face::FaceTracker::create(**poseDet, face::TrackerOptions{n, m, 8.0});
         if (!tracker) {
           std::cerr << tracker.error().message << "\n";
           return 1;
@@ -156,10 +176,14 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
           const double t1 = threadCpu_ms();
           const LightEstimate e = estimator.estimate(viewOf(frames[static_cast<std::size_t>(k)]), obs);
           acc.msWithLight.push_back(acc.ms.back() + threadCpu_ms() - t1);
-          acc.lightErr.push_back(
-              e.valid && !e.lights.empty()
-                  ? radToDeg(angleBetween(e.lights.front().direction, lightInFrame(mk, s.image.lightDirection())))
-                  : 180.0);
+          const Vec3 truthLight = lightInFrame(mk, s.image.lightDirection());
+          auto errOf = [&](const LightEstimate& le) {
+            return le.valid && !le.lights.empty() ? radToDeg(angleBetween(le.lights.front().direction, truthLight))
+                                                  : 180.0;
+          };
+          acc.lightErr.push_back(errOf(e));
+          // The same frame read with the landmarks' (shrunk) head pose and its weak-perspective view (untimed).
+          acc.poseLightErr.push_back(errOf(estimator.estimate(viewOf(frames[static_cast<std::size_t>(k)]), **r)));
         }
       }
   }
@@ -167,7 +191,8 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
   Table t;
   t.header = {"front path",      "frames",
               "lost %",          "landmark err median px",
-              "p90 px",          "light err median °",
+              "p90 px",          "light err median ° (roll only)",
+              "p90 °",           "light err median ° (head pose)",
               "p90 °",           "CPU ms/frame: face",
               "+ light estimate"};
   auto p90of = [](std::vector<double> e) {
@@ -179,15 +204,18 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
         {name, std::to_string(acc.frames),
          fmt(100.0 * static_cast<double>(acc.lost) / static_cast<double>(std::max<std::size_t>(acc.frames, 1))),
          fmt(median(acc.err), 2), fmt(p90of(acc.err), 2), fmt(median(acc.lightErr), 2), fmt(p90of(acc.lightErr), 2),
-         fmt(mean(acc.ms), 2), fmt(mean(acc.msWithLight), 2)});
+         fmt(median(acc.poseLightErr), 2), fmt(p90of(acc.poseLightErr), 2), fmt(mean(acc.ms), 2),
+         fmt(mean(acc.msWithLight), 2)});
   }
   const std::string md =
       "# Detect every N frames, track between\n\n" + std::to_string(seqs.size() - noReference) + " sequences of " +
       std::to_string(kFrames) +
       " frames (frontal and ±50° side light of each subject; the padded crop turned ±8°, scaled ±6 %, moved ±24/±12 "
       "px). Truth: the landmarks dlib finds on the still frame, carried by the known motion; error over the inner "
-      "points 17-67, image pixels (interocular ≈ 97). Light: the shading estimator (defaults, roll-only pose) on each "
-      "tracked frame against the flash direction turned with the image, face model leaving the subject out. CPU "
+      "points 17-67, image pixels (interocular ≈ 97). Light: the shading estimator (defaults) on each tracked frame, "
+      "read roll-only and with the landmarks' head pose (weak perspective against the leave-one-out template, yaw "
+      "and pitch gains 0.5 / 0.75, the turned head's view), against the flash direction turned with the image, face "
+      "model leaving the subject out. CPU "
       "times are per frame with and without the estimate (lost frames: tracking time only). Lost frames count as "
       "lost, not as errors. " +
       std::to_string(noReference) + " sequences had no reference detection and were not run.\n\n" + t.markdown();
