@@ -239,6 +239,7 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         r.cropOrigin = Vec2((detect->frameWidth - img.width) / 2, (detect->frameHeight - img.height) / 2);
         r.cropWidth = img.width;
         r.cropHeight = img.height;
+        obs.offset = r.cropOrigin;  // the crop's own alignment in the padded frame (what poseOnly keeps)
         frame =
             ImageView{paddedFrame.data, paddedFrame.cols, paddedFrame.rows, paddedFrame.step[0], PixelFormat::Gray8};
         const auto td = Clock::now();
@@ -246,35 +247,35 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         for (auto& d : detectors) {
           auto faces = d->detect(frame);
           if (faces && !faces->empty()) {
-            obs = faces->front();
-            r.foundScale = obs.scale;
-            r.foundRoll = obs.roll;
-            r.foundOffset = obs.offset;
-            r.foundPose = obs.R_cam_head;
+            const FaceObservation& found = faces->front();
+            r.foundScale = found.scale;
+            r.foundRoll = found.roll;
+            r.foundOffset = found.offset;
+            r.foundPose = found.R_cam_head;
             if (detect->poseOnly) {
-              // The crop is upright (roll 0): only the landmarks' yaw and pitch turn the model's normals.
-              const face::YawPitchRoll a = face::yawPitchRoll(obs.R_cam_head);
-              obs = light::alignedCropObservation();
-              obs.offset = r.cropOrigin;
-              if (detect->headPose) obs.R_cam_head = face::rotationFromYawPitchRoll(a.yaw, a.pitch, 0);
-            } else if (detect->cropAlignment) {
-              obs.scale = 1;
-              obs.roll = 0;
-              obs.offset = r.cropOrigin;
-              obs.R_cam_head = Quat::Identity();
-              obs.poseFromLandmarks = false;
+              // obs stays the crop's own alignment; the crop is upright (roll 0), so only the landmarks' yaw and
+              // pitch turn the model's normals.
+              const face::YawPitchRoll a = face::yawPitchRoll(found.R_cam_head);
+              obs.R_cam_head = face::rotationFromYawPitchRoll(a.yaw, a.pitch, 0);
+            } else {
+              obs = found;
+              if (detect->cropAlignment) {
+                obs.scale = 1;
+                obs.roll = 0;
+                obs.offset = r.cropOrigin;
+                obs.R_cam_head = Quat::Identity();
+                obs.poseFromLandmarks = false;
+              }
+              if (!detect->headPose) obs = rollOnly(obs);
             }
-            if (!detect->headPose) obs = rollOnly(obs);
             r.detected = true;
             r.detector = d->name();
             break;
           }
         }
         r.detectMs = std::chrono::duration<double, std::milli>(Clock::now() - td).count();
-        if (!r.detected && detect->poseOnly) {
-          obs = light::alignedCropObservation();  // the crop is known: read frontal, counted as not detected
-          obs.offset = r.cropOrigin;
-        } else if (!r.detected) {
+        // A missed face fails, except with poseOnly: the crop is known and is read frontal (counted as not detected).
+        if (!r.detected && !detect->poseOnly) {
           r.failed = true;
           r.failure = "no face found";
           out.images.push_back(std::move(r));

@@ -51,9 +51,9 @@ struct DetectSettings {
   /// Diagnostic: detect (misses still fail) but estimate with the crop's own alignment (scale 1, roll 0, the pasted
   /// origin). Must reproduce --align crop exactly; it does (8.29° = 8.29°), so the frame conventions agree.
   bool cropAlignment = false;
-  /// --align crop --pose pnp: the crop's own alignment, the head rotation from the landmarks (R_cam_head only; the
-  /// face is sampled through the crop). A face the detector misses is read frontal, as --align crop reads every face,
-  /// and counted (ImageResult::detected false, not a failure).
+  /// --align crop --pose wp|pnp: the crop's own alignment, the head rotation from the landmarks (R_cam_head only;
+  /// the face is sampled through the crop; headPose is not consulted). A face the detector misses is read frontal, as
+  /// --align crop reads every face, and counted (ImageResult::detected false, not a failure).
   bool poseOnly = false;
   /// face::DlibOptions::pose: PnP or weak perspective, yaw and pitch gains (face::shrinkHeadPose).
   face::HeadPoseOptions pose;

@@ -101,7 +101,6 @@ Result<std::vector<Vec2>> medianLandmarks(const std::vector<std::vector<Vec2>>& 
 Status completeFromLandmarks(FaceObservation& face, const LandmarkTemplate& model,
                              const std::optional<PinholeIntrinsics>& camera, const SimilarityFit& fit,
                              const HeadPoseOptions& poseOptions) {
-  if (Status s = poseOptions.validate(); !s) return s.error();
   const LandmarkTemplate& t = model.points.empty() ? genericLandmarkTemplate() : model;
   auto sim = fitLandmarkSimilarity(face.landmarks, t, fit);
   if (!sim) return sim.error();
