@@ -147,6 +147,8 @@ std::string applyKnob(light::ShadingSettings& s, datasets::FaceModelBuildSetting
       {"gamma", [&] { s.prepare.inputGamma = v; }},
       {"model_scale", [&] { scale = v; }},
       {"model_modes", [&] { b.mean.modes = i; }},
+      {"model_register", [&] { b.registerLandmarks = i != 0; }},
+      {"model_register_lambda", [&] { b.registerLambda = v; }},
       {"model_min_agreement", [&] { b.mean.minNormalAgreement = v; }},
       {"model_min_valid", [&] { b.mean.minValidFraction = v; }},
   };
@@ -185,6 +187,13 @@ int main(int argc, char** argv) {
   y->add_option("--report", report, "folder for report.md, sweep.csv, sweep.md, pareto.png");
   y->add_option("--folds", folds, "leave-subjects-out folds (0: one per subject)");
   y->add_flag("--no-sweep", noSweep, "skip the knob sweep");
+  eval::UserShapeSettings userShape;
+  y->add_option("--user-shape", userShape.frames,
+                "--align crop: read each face through this user's shape, the median landmarks of K other frames of "
+                "the same subject (no light known; 0: off)")
+      ->check(CLI::Range(0, 63));
+  y->add_option("--user-shape-lambda", userShape.lambda, "the user shape's thin-plate smoothing (default 1000)")
+      ->check(CLI::PositiveNumber);
   std::vector<int> calibrateK;
   y->add_option("--calibrate", calibrateK,
                 "per-user calibration study: K frames per subject with a known light calibrate the user (e.g. 1 3 10)")
@@ -259,6 +268,16 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (pose == "default") pose = align == "detect" ? "wp" : "roll";
+  if (userShape.frames > 0 && align != "crop") {
+    std::fprintf(stderr, "facelight-eval: --user-shape is measured in crop frames: use it with --align crop\n");
+    return 2;
+  }
+  if (userShape.frames > 0) {
+    if (auto st = ev->prepareLandmarks(); !st) {
+      std::fprintf(stderr, "facelight-eval: --user-shape: %s\n", st.error().message.c_str());
+      return 1;
+    }
+  }
   const bool posing = pose == "pnp" || pose == "wp";
   const bool detecting = align == "detect" || posing;
   detect.pose.weakPerspective = pose == "wp";
@@ -290,7 +309,11 @@ int main(int argc, char** argv) {
                                 : detect.poseOnly ? "crop + head rotation from landmarks (the crop's alignment; " +
                                                         detectText + "; a missed face is read frontal)"
                                                   : "detect: " + detectText;
-  std::printf("%zu leave-subjects-out folds; align=%s\n", ev->foldDescriptions().size(), alignText.c_str());
+  std::printf("%zu leave-subjects-out folds; align=%s; model %s\n", ev->foldDescriptions().size(), alignText.c_str(),
+              build.registerLandmarks ? "registered by the subjects' landmarks" : "unregistered");
+  if (userShape.frames > 0)
+    std::printf("user shape: median landmarks of %d other frames of the same subject (thin-plate lambda %g)\n",
+                userShape.frames, userShape.lambda);
   if (names.empty()) names = {"shading", "thesis", "frontal"};
   std::vector<eval::EstimatorConfig> defaults;
   for (const auto& n : names)
@@ -302,7 +325,7 @@ int main(int argc, char** argv) {
   for (const auto& c : defaults) {
     datasets::ProgressBar bar(c.name, ev->imageCount());
     main.push_back(ev->run(
-        c, [&](std::size_t d, std::size_t) { bar.update(d); }, detecting ? &detect : nullptr));
+        c, [&](std::size_t d, std::size_t) { bar.update(d); }, detecting ? &detect : nullptr, &userShape));
   }
   std::string tables = eval::markdownTables(main);
   if (detecting) {

@@ -219,10 +219,20 @@ std::string summaryJson(const std::vector<ConfigResult>& defaults, const std::ve
   return j.dump(2) + "\n";
 }
 
+namespace {
+// RFC 4180: a field with a comma, quote or newline is quoted, its quotes doubled.
+std::string csvQuoted(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+}  // namespace
+
 std::string perImageCsv(const ConfigResult& r) {
   std::string csv =
       "subject,file,true_az_deg,true_el_deg,est_az_deg,est_el_deg,error_deg,failed,ms,detected,found_scale,"
-      "found_roll_deg,found_offset_x,found_offset_y,crop_origin_x,crop_origin_y,head_yaw_deg,head_pitch_deg\n";
+      "found_roll_deg,found_offset_x,found_offset_y,crop_origin_x,crop_origin_y,head_yaw_deg,head_pitch_deg,failure\n";
   for (const auto& i : r.images) {
     const auto t = azimuthElevationFromCamera(i.truth), e = azimuthElevationFromCamera(i.estimate);
     const face::YawPitchRoll ypr = face::yawPitchRoll(i.foundPose);
@@ -232,7 +242,8 @@ std::string perImageCsv(const ConfigResult& r) {
            fmt("%.4f", i.ms) + "," + (i.detected ? "1" : "0") + "," + fmt("%.5f", i.foundScale) + "," +
            fmt("%.4f", radToDeg(i.foundRoll)) + "," + fmt("%.3f", i.foundOffset.x()) + "," +
            fmt("%.3f", i.foundOffset.y()) + "," + fmt("%.1f", i.cropOrigin.x()) + "," + fmt("%.1f", i.cropOrigin.y()) +
-           "," + fmt("%.2f", radToDeg(ypr.yaw)) + "," + fmt("%.2f", radToDeg(ypr.pitch)) + "\n";
+           "," + fmt("%.2f", radToDeg(ypr.yaw)) + "," + fmt("%.2f", radToDeg(ypr.pitch)) + "," + csvQuoted(i.failure) +
+           "\n";
   }
   return csv;
 }

@@ -494,8 +494,9 @@ int runSynth(const SynthOptions& o) {
       std::vector<std::string> names;
       for (std::size_t s = 0; s < ns; ++s)
         if (foldOf(s) != fold) train.push_back(surfaces[s]), names.push_back(ds->subjects[s].name);
-      slot = std::make_unique<light::FaceModel>(
-          datasets::meanFaceModel(train, names, ds->root.filename().string(), build));
+      // No landmarks here: the model is averaged unregistered (the renders are of the same unregistered surfaces).
+      auto built = datasets::meanFaceModel(train, names, ds->root.filename().string(), build);
+      slot = std::make_unique<light::FaceModel>(std::move(*built));
     }
     return *slot;
   };

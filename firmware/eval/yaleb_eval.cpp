@@ -3,13 +3,18 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
+#include <random>
 
 #include "facelight/datasets/landmark_template.hpp"
 #include "facelight/datasets/pgm.hpp"
 #include "facelight/datasets/progress.hpp"
 #include "facelight/face/image_convert.hpp"
 #include "facelight/face/pose.hpp"
+#include "facelight/face/user_shape.hpp"
+#include "facelight/light/shading_estimator.hpp"
+#include "facelight/light/shape_warp.hpp"
 
 namespace facelight::eval {
 
@@ -60,6 +65,11 @@ Result<YaleEvaluation> YaleEvaluation::prepare(const datasets::YaleDataset& ds, 
     bar.update(s + 1);
   }
   bar.finish();
+  if (build.registerLandmarks) {
+    if (auto st = ev.prepareLandmarks(); !st)
+      return makeError("the model's landmark registration: " + st.error().message +
+                       " (--set model_register=0 builds it unregistered)");
+  }
   for (std::size_t f = 0; f < k; ++f) {
     std::string held;
     for (std::size_t s = 0; s < ns; ++s)
@@ -69,7 +79,8 @@ Result<YaleEvaluation> YaleEvaluation::prepare(const datasets::YaleDataset& ds, 
   return ev;
 }
 
-Status YaleEvaluation::prepareDetection() {
+Status YaleEvaluation::prepareLandmarks() {
+  if (landmarkModel_) return {};
   auto lm = face::DlibLandmarkModel::load();
   if (!lm) return lm.error();
   landmarkModel_ = *lm;
@@ -80,7 +91,37 @@ Status YaleEvaluation::prepareDetection() {
     auto pts = datasets::subjectLandmarks(s, **dlib);
     landmarks_.push_back(pts ? *pts : std::vector<Vec2>{});
   }
+  cropLandmarker_ = std::move(*dlib);
   return {};
+}
+
+const std::vector<Vec2>& YaleEvaluation::cropLandmarks(const datasets::YaleImage& yi) const {
+  const std::string key = yi.file.string();
+  if (auto it = cropLandmarks_.find(key); it != cropLandmarks_.end()) return it->second;
+  std::vector<Vec2> pts;
+  if (const datasets::GrayImage* img = image(yi.file, nullptr); img && cropLandmarker_) {
+    auto obs = cropLandmarker_->fitLandmarks(img->view(), face::kDlibBoxInModel);
+    if (obs && obs->landmarks.size() == 68) pts = obs->landmarks;
+  }
+  return cropLandmarks_.emplace(key, std::move(pts)).first->second;
+}
+
+std::vector<Vec2> YaleEvaluation::userLandmarks(std::size_t s, std::size_t skip, int frames) const {
+  const auto& imgs = ds_.subjects[s].images;
+  std::vector<std::size_t> order(imgs.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::mt19937 rng(static_cast<std::uint32_t>(1000 + s));  // a fixed shuffle: the same frames on every run
+  std::shuffle(order.begin(), order.end(), rng);
+  // The unit's accumulator, fed the crops' landmarks (the crop frame: scale 1, roll 0, upright).
+  face::UserShape user({frames, frames, 90.0});
+  for (std::size_t i : order) {
+    if (user.frames() == frames) break;
+    if (i == skip) continue;
+    FaceObservation f;
+    f.landmarks = cropLandmarks(imgs[i]);
+    user.add(f);  // a crop whose fit failed is not kept
+  }
+  return user.shape().value_or(std::vector<Vec2>{});
 }
 
 std::size_t YaleEvaluation::imageCount() const { return ds_.imageCount(); }
@@ -90,11 +131,29 @@ const light::FaceModel& YaleEvaluation::modelFor(std::size_t fold, double scale)
   if (!slot) {
     std::vector<light::SubjectSurface> train;
     std::vector<std::string> names;
-    for (std::size_t s = 0; s < surfaces_.size(); ++s)
-      if (foldOf_[s] != fold) train.push_back(surfaces_[s]), names.push_back(ds_.subjects[s].name);
+    datasets::SubjectLandmarks trainLandmarks;
+    for (std::size_t s = 0; s < surfaces_.size(); ++s) {
+      if (foldOf_[s] == fold) continue;
+      train.push_back(surfaces_[s]);
+      names.push_back(ds_.subjects[s].name);
+      if (s < landmarks_.size() && landmarks_[s].size() == 68) trainLandmarks[names.back()] = landmarks_[s];
+    }
     auto b = build_;
     b.scale = scale;
-    slot = std::make_unique<light::FaceModel>(datasets::meanFaceModel(train, names, ds_.root.filename().string(), b));
+    auto built = datasets::meanFaceModel(train, names, ds_.root.filename().string(), b, trainLandmarks);
+    // prepare() measured the landmarks (68 points each) before any model is built: registration cannot fail here
+    // but for a singular spline, which dlib's 68 points never give; fall back to the unregistered mean then.
+    if (!built) {
+      std::fprintf(stderr, "facelight-eval: fold %zu: %s; its model is averaged unregistered\n", fold,
+                   built.error().message.c_str());
+      b.registerLandmarks = false;
+      built = datasets::meanFaceModel(train, names, ds_.root.filename().string(), b);
+    }
+    slot = std::make_unique<light::FaceModel>(std::move(*built));
+    // The landmark template in the model's frame (the user shape warps from it), as facelight-facemodel stores it.
+    std::vector<std::vector<Vec2>> per;
+    for (const auto& [name, pts] : trainLandmarks) per.push_back(pts);
+    if (!per.empty()) slot->landmarks = datasets::templateInModelFrame(datasets::landmarkTemplate(per, *slot), *slot);
   }
   return *slot;
 }
@@ -176,7 +235,7 @@ const std::vector<std::vector<Vec2>>& YaleEvaluation::detectedFrontalLandmarks(c
 
 ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
                                  const std::function<void(std::size_t, std::size_t)>& progress,
-                                 const DetectSettings* detect) const {
+                                 const DetectSettings* detect, const UserShapeSettings* userShape) const {
   ConfigResult out;
   out.config = config;
   const std::size_t total = imageCount();
@@ -186,6 +245,8 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
     const auto& subj = ds_.subjects[s];
     const auto& model = modelFor(foldOf_[s], config.modelScale);
     auto estimator = config.make(model);
+    auto* shading = dynamic_cast<light::ShadingEstimator*>(estimator.get());  // the user shape is the shading fit's
+    std::map<std::vector<double>, light::ShapeWarp> warps;  // per user-landmark set (a few per subject)
     // --align detect: this fold's detectors, with the landmark template of its training subjects only.
     std::vector<std::unique_ptr<face::DlibFaceDetector>> detectors;
     if (detect && landmarkModel_) {
@@ -282,6 +343,22 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
           if (progress) progress(++done, total);
           continue;
         }
+      }
+      if (userShape && userShape->frames > 0 && shading) {
+        const auto k = static_cast<std::size_t>(&yi - subj.images.data());
+        const std::vector<Vec2> user = userLandmarks(s, k, userShape->frames);
+        light::ShapeWarp w;  // too few frames fitted: the model's own grid
+        if (!user.empty()) {
+          std::vector<double> key;
+          for (const Vec2& p : user) key.push_back(p.x()), key.push_back(p.y());
+          auto it = warps.find(key);
+          if (it == warps.end()) {
+            auto made = light::makeShapeWarp(model, user, userShape->lambda);
+            it = warps.emplace(key, made ? std::move(*made) : light::ShapeWarp{}).first;
+          }
+          w = it->second;
+        }
+        shading->setUserShape(std::move(w));
       }
       const auto t0 = Clock::now();
       const LightEstimate e = estimator->estimate(frame, obs);

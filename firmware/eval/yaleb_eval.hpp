@@ -101,17 +101,31 @@ struct Summary {
 /// Angle bins between the light and the camera axis, degrees: [0,20), [20,45), [45,70), [70,90), [90,180].
 inline const std::vector<std::pair<double, double>> kOffAxisBins = {{0, 20}, {20, 45}, {45, 70}, {70, 90}, {90, 181}};
 
+/// --user-shape: the user's face shape (light::ShapeWarp) from the median landmarks of `frames` other frames of the
+/// same subject — the unit's "first frames of this user"; no light is known. dlib's 68 points on each bare crop
+/// (face::kDlibBoxInModel), as the model's template is measured. The frames are a fixed shuffle of the subject's
+/// images (the image being read is never one of them).
+struct UserShapeSettings {
+  int frames = 0;  ///< 0: off (the model's own grid)
+  double lambda = 1000;
+};
+
 class YaleEvaluation {
  public:
-  /// Solves every subject's photometric stereo once (the slow part), with progress.
+  /// Solves every subject's photometric stereo once (the slow part), with progress; with build.registerLandmarks,
+  /// also every subject's frontal landmarks (prepareLandmarks).
   static Result<YaleEvaluation> prepare(const datasets::YaleDataset& ds, int folds,
                                         const datasets::FaceModelBuildSettings& build);
   /// Runs one estimator configuration over every image, each with its fold's model. Progress: (done, total).
   [[nodiscard]] ConfigResult run(const EstimatorConfig& config,
                                  const std::function<void(std::size_t, std::size_t)>& progress,
-                                 const DetectSettings* detect = nullptr) const;
-  /// Loads dlib's landmark model and measures every subject's landmarks (for the folds' templates).
-  [[nodiscard]] Status prepareDetection();
+                                 const DetectSettings* detect = nullptr,
+                                 const UserShapeSettings* userShape = nullptr) const;
+  /// Loads dlib's landmark model and measures every subject's landmarks on its frontal-lit crop (the folds'
+  /// templates and the models' registration). Idempotent.
+  [[nodiscard]] Status prepareLandmarks();
+  /// prepareLandmarks, for --align detect and the head pose.
+  [[nodiscard]] Status prepareDetection() { return prepareLandmarks(); }
   [[nodiscard]] std::size_t imageCount() const;
   [[nodiscard]] const std::vector<std::string>& foldDescriptions() const { return foldText_; }
 
@@ -121,7 +135,12 @@ class YaleEvaluation {
   datasets::FaceModelBuildSettings build_;
   std::vector<light::SubjectSurface> surfaces_;
   std::shared_ptr<const face::DlibLandmarkModel> landmarkModel_;
-  std::vector<std::vector<Vec2>> landmarks_;  ///< per subject (empty where the predictor failed)
+  std::vector<std::vector<Vec2>> landmarks_;                        ///< per subject (empty where the predictor failed)
+  std::unique_ptr<face::DlibFaceDetector> cropLandmarker_;          ///< fits the 68 points in a bare crop
+  mutable std::map<std::string, std::vector<Vec2>> cropLandmarks_;  ///< per image file (empty: the fit failed)
+  [[nodiscard]] const std::vector<Vec2>& cropLandmarks(const datasets::YaleImage& yi) const;
+  /// The median landmarks of `frames` frames of subject s other than image `skip` (empty if too few fitted).
+  [[nodiscard]] std::vector<Vec2> userLandmarks(std::size_t s, std::size_t skip, int frames) const;
   /// Per subject: the landmarks of its frontal-lit crop found through a detect path (crop pixels; empty if missed),
   /// keyed by the settings that produce them.
   mutable std::map<std::string, std::vector<std::vector<Vec2>>> detectedFrontal_;

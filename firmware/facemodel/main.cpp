@@ -2,7 +2,7 @@
 // dataset laid out like ../shared/data/yaleb-dev, and writes it in the FLFM format (docs/face-model.md).
 //
 //   facelight-facemodel --data ../shared/data/yaleb-dev -o assets/face_model.flfm [--scale 0.5]
-//                       [--subjects yaleB01,yaleB02] [--exclude yaleB03] [--preview DIR]
+//                       [--subjects yaleB01,yaleB02] [--exclude yaleB03] [--preview DIR] [--no-register]
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fstream>
@@ -68,7 +68,10 @@ int main(int argc, char** argv) {
   app.add_option("--subjects", subjects, "comma-separated subjects to use (default: all)");
   app.add_option("--exclude", exclude, "comma-separated subjects to leave out");
   app.add_option("--preview", preview, "folder for PNG previews of the model");
+  bool noRegister = false;
+  app.add_flag("--no-register", noRegister, "average the subjects unregistered (no landmark warp)");
   CLI11_PARSE(app, argc, argv);
+  settings.registerLandmarks = !noRegister;
 
   auto ds = datasets::scanYaleDataset(data);
   if (!ds) {
@@ -81,29 +84,46 @@ int main(int argc, char** argv) {
     for (const auto& s : ds->subjects) use.push_back(s.name);
   std::erase_if(use,
                 [&](const std::string& s) { return std::find(excluded.begin(), excluded.end(), s) != excluded.end(); });
+  // dlib's 68 points on each subject's frontal-lit crop: they register the subjects onto their mean before
+  // averaging (a sharper mean face) and become the model's landmark template.
+  datasets::SubjectLandmarks landmarks;
+  std::vector<std::vector<Vec2>> per;
+  auto lm = face::DlibLandmarkModel::load();
+  if (lm) {
+    auto dlib = face::DlibFaceDetector::create(*lm);
+    if (!dlib) {
+      std::fprintf(stderr, "facelight-facemodel: %s\n", dlib.error().message.c_str());
+      return 1;
+    }
+    for (const auto& s : ds->subjects) {
+      if (std::find(use.begin(), use.end(), s.name) == use.end()) continue;
+      if (auto pts = datasets::subjectLandmarks(s, **dlib); pts) {
+        per.push_back(*pts);
+        landmarks[s.name] = *pts;
+      } else {
+        std::fprintf(stderr, "facelight-facemodel: landmarks: %s (skipped)\n", pts.error().message.c_str());
+      }
+    }
+  } else {
+    std::fprintf(stderr, "facelight-facemodel: no landmark template and no registration: %s\n",
+                 lm.error().message.c_str());
+  }
+  if (settings.registerLandmarks && landmarks.empty() && lm) {
+    std::fprintf(stderr, "facelight-facemodel: no subject's landmarks were found: cannot register (--no-register)\n");
+    return 1;
+  }
   datasets::ProgressBar bar("photometric stereo", use.size());
-  auto model = datasets::buildFaceModel(*ds, use, settings, [&](std::size_t d, std::size_t) { bar.update(d); });
+  auto model = datasets::buildFaceModel(
+      *ds, use, settings, [&](std::size_t d, std::size_t) { bar.update(d); }, landmarks);
   bar.finish();
   if (!model) {
     std::fprintf(stderr, "facelight-facemodel: %s\n", model.error().message.c_str());
     return 1;
   }
-  // The landmark template in the model's frame: dlib's 68 points on each subject's frontal-lit crop, averaged.
-  if (auto lm = face::DlibLandmarkModel::load(); lm) {
-    auto dlib = face::DlibFaceDetector::create(*lm);
-    std::vector<std::vector<Vec2>> per;
-    for (const auto& s : ds->subjects) {
-      if (std::find(use.begin(), use.end(), s.name) == use.end()) continue;
-      if (auto pts = datasets::subjectLandmarks(s, **dlib); pts)
-        per.push_back(*pts);
-      else
-        std::fprintf(stderr, "facelight-facemodel: landmarks: %s (skipped)\n", pts.error().message.c_str());
-    }
+  if (!per.empty()) {
     model->landmarks = datasets::templateInModelFrame(datasets::landmarkTemplate(per, *model), *model);
     model->provenance +=
         "; landmark template from dlib's 68-point predictor on " + std::to_string(per.size()) + " frontal-lit crops";
-  } else {
-    std::fprintf(stderr, "facelight-facemodel: no landmark template: %s\n", lm.error().message.c_str());
   }
   const auto bytes = light::serializeFaceModel(*model);
   std::ofstream f(out, std::ios::binary);

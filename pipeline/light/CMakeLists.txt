@@ -7,6 +7,7 @@ add_library(facelight_light STATIC
   src/fcm.cpp
   src/photometric_stereo.cpp
   src/shading_estimator.cpp
+  src/shape_warp.cpp
   src/thesis_estimator.cpp
   src/user_calibration.cpp
 )

@@ -13,6 +13,7 @@
 #include "facelight/face/image_convert.hpp"
 #include "facelight/face/tracker.hpp"
 #include "facelight/light/shading_estimator.hpp"
+#include "facelight/light/shape_warp.hpp"
 #include "facelight/light/thesis_estimator.hpp"
 
 using namespace facelight;
@@ -68,6 +69,34 @@ void BM_ShadingStride(benchmark::State& state) {
   s.coarseStride = std::max(s.stride, 6);
   shading(state, s);
 }
+// The user's shape: the spline from the model's template onto the user's landmarks (here the template shifted and
+// stretched a little), evaluated at every model pixel — once per user-shape update, not per frame.
+std::vector<Vec2> userLandmarks() {
+  std::vector<Vec2> u;
+  const light::FaceModel& m = model();
+  for (const Vec3& p : m.landmarks)
+    u.emplace_back((p.x() + 0.5) / m.scale - 0.5 + 1.5, 1.03 * ((p.y() + 0.5) / m.scale - 0.5) - 2.0);
+  return u;
+}
+void BM_MakeShapeWarp(benchmark::State& state) {
+  const auto u = userLandmarks();
+  for (auto _ : state) benchmark::DoNotOptimize(light::makeShapeWarp(model(), u, 1000));
+}
+// An estimate read through a user shape (the per-frame cost the warp adds: one shift per model pixel).
+void BM_ShadingWithUserShape(benchmark::State& state) {
+  if (!face()) return state.SkipWithError("../shared absent");
+  light::ShadingEstimator est(model(), {});
+  auto w = light::makeShapeWarp(model(), userLandmarks(), 1000);
+  if (!w) return state.SkipWithError(w.error().message.c_str());
+  est.setUserShape(std::move(*w));
+  for (auto _ : state) benchmark::DoNotOptimize(est.estimate(face()->view(), light::alignedCropObservation()));
+}
+// The horizon map (cast shadows) is built once per estimator: its cost by azimuth bins.
+void BM_HorizonMap(benchmark::State& state) {
+  for (auto _ : state)
+    benchmark::DoNotOptimize(light::computeHorizonMap(model(), static_cast<int>(state.range(0)), 96));
+}
+
 void BM_Thesis(benchmark::State& state) {
   if (!face()) return state.SkipWithError("../shared absent");
   light::ThesisEstimator est(model(), {});
@@ -120,6 +149,9 @@ BENCHMARK(BM_ShadingLambert)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingMeanFaceOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingNoCastShadows)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingStride)->Arg(2)->Arg(4)->Arg(6)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MakeShapeWarp)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ShadingWithUserShape)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HorizonMap)->Arg(16)->Arg(64)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Thesis)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontPath)
     ->ArgsProduct({{1, 10, 30}, {0, 1}})

@@ -1,8 +1,10 @@
 #include "facelight/datasets/face_model_builder.hpp"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "facelight/datasets/pgm.hpp"
+#include "facelight/light/shape_warp.hpp"
 
 namespace facelight::datasets {
 
@@ -32,20 +34,37 @@ Result<light::SubjectSurface> subjectSurface(const YaleSubject& subj,
   return light::photometricStereo(ps, width, height, ambient ? ambient->pixels.data() : nullptr, settings);
 }
 
-light::FaceModel meanFaceModel(const std::vector<light::SubjectSurface>& surfaces,
-                               const std::vector<std::string>& names, const std::string& dataset,
-                               const FaceModelBuildSettings& settings) {
-  light::FaceModel full = light::buildMeanFace(surfaces, settings.mean);
+Result<light::FaceModel> meanFaceModel(const std::vector<light::SubjectSurface>& surfaces,
+                                       const std::vector<std::string>& names, const std::string& dataset,
+                                       const FaceModelBuildSettings& settings, const SubjectLandmarks& landmarks) {
+  std::string registration;
+  light::FaceModel full;
+  if (settings.registerLandmarks && !landmarks.empty()) {
+    std::vector<light::SubjectSurface> reg = surfaces;
+    std::vector<std::vector<Vec2>> per(surfaces.size());
+    int count = 0;
+    for (std::size_t s = 0; s < names.size() && s < per.size(); ++s)
+      if (const auto it = landmarks.find(names[s]); it != landmarks.end()) per[s] = it->second, ++count;
+    if (auto mean = light::registerSubjects(reg, per, settings.registerLambda); !mean) return mean.error();
+    full = light::buildMeanFace(reg, settings.mean);
+    char lam[32];
+    std::snprintf(lam, sizeof lam, "%g", settings.registerLambda);
+    registration = "; " + std::to_string(count) + " of them registered onto their mean 68 landmarks (thin-plate " +
+                   "spline, lambda " + lam + ")";
+  } else {
+    full = light::buildMeanFace(surfaces, settings.mean);
+  }
   std::string list;
   for (const auto& n : names) list += (list.empty() ? "" : ",") + n;
   full.provenance = "facelight-facemodel: robust photometric stereo + mean face over " + std::to_string(names.size()) +
-                    " subjects (" + list + ") of " + dataset;
+                    " subjects (" + list + ") of " + dataset + registration;
   if (settings.scale == 1.0) return full;
   return light::resampleFaceModel(full, settings.scale);
 }
 
 Result<light::FaceModel> buildFaceModel(const YaleDataset& ds, const std::vector<std::string>& subjects,
-                                        const FaceModelBuildSettings& settings, const BuildProgress& progress) {
+                                        const FaceModelBuildSettings& settings, const BuildProgress& progress,
+                                        const SubjectLandmarks& landmarks) {
   std::vector<const YaleSubject*> chosen;
   for (const auto& s : ds.subjects)
     if (subjects.empty() || std::find(subjects.begin(), subjects.end(), s.name) != subjects.end()) chosen.push_back(&s);
@@ -59,7 +78,7 @@ Result<light::FaceModel> buildFaceModel(const YaleDataset& ds, const std::vector
     names.push_back(chosen[si]->name);
     if (progress) progress(si + 1, chosen.size());
   }
-  return meanFaceModel(surfaces, names, ds.root.filename().string(), settings);
+  return meanFaceModel(surfaces, names, ds.root.filename().string(), settings, landmarks);
 }
 
 }  // namespace facelight::datasets

@@ -78,8 +78,10 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
     if (auto it = models.find(subject); it != models.end()) return it->second.get();
     std::vector<light::SubjectSurface> train;
     std::vector<std::string> names;
+    datasets::SubjectLandmarks trainLandmarks;  // registers the mean face, as facelight-eval yaleb's does
     for (std::size_t o = 0; o < surfaces.size(); ++o) {
       if (o == subject) continue;
+      if (frontalLandmarks[o].size() == 68) trainLandmarks[loaded->dataset.subjects[o].name] = frontalLandmarks[o];
       if (!surfaces[o]) {
         auto surf = datasets::subjectSurface(loaded->dataset.subjects[o], {});
         if (!surf) return surf.error();
@@ -88,7 +90,9 @@ int runTrackStudy(const StudyOptions& options, const std::vector<int>& detectEve
       train.push_back(*surfaces[o]);
       names.push_back(loaded->dataset.subjects[o].name);
     }
-    auto m = std::make_unique<light::FaceModel>(datasets::meanFaceModel(train, names, "leave-one-out", {}));
+    auto built = datasets::meanFaceModel(train, names, "leave-one-out", {}, trainLandmarks);
+    if (!built) return built.error();
+    auto m = std::make_unique<light::FaceModel>(std::move(*built));
     return models.emplace(subject, std::move(m)).first->second.get();
   };
   struct Acc {

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "facelight/light/shape_warp.hpp"
+
 namespace facelight::light {
 namespace {
 
@@ -83,8 +85,14 @@ FaceObservation alignedCropObservation() {
 }
 
 Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObservation& face, const FaceModel& model,
-                                       const PrepareSettings& s) {
+                                       const PrepareSettings& s, const ShapeWarp* warp) {
   if (auto st = frame.validate(); !st) return st.error();
+  if (warp && !warp->empty() &&
+      (warp->width != model.width || warp->height != model.height ||
+       warp->shift.size() != static_cast<std::size_t>(model.width) * model.height))
+    return makeError("shape warp: made for a " + std::to_string(warp->width) + "x" + std::to_string(warp->height) +
+                     " model, this one is " + std::to_string(model.width) + "x" + std::to_string(model.height));
+  const bool warped = warp && !warp->empty();
   if (!(face.scale > 0) || !std::isfinite(face.scale) || !face.offset.allFinite() || !std::isfinite(face.roll))
     return makeError("face observation: scale, roll and offset must be finite and the scale positive");
   FaceSamples out;
@@ -115,6 +123,7 @@ Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObserva
       int lsum = 0, cnt = 0;
       bool inside = true;
       double depthCrop = 0;
+      const Eigen::Vector2f shift = warped ? warp->shift[model.index(mx, my)] : Eigen::Vector2f::Zero();
       if (turned && !model.depth.empty()) {
         const float d = model.depth[model.index(mx, my)];
         depthCrop = std::isfinite(d) ? d / model.scale : 0.0;
@@ -123,7 +132,7 @@ Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObserva
         for (int sx = 0; sx < k && inside; ++sx) {
           // Sub-sample position in model pixels, then in crop pixels, then in the frame.
           const double px = mx - 0.5 + (sx + 0.5) / k, py = my - 0.5 + (sy + 0.5) / k;
-          const double cx = (px + 0.5) / model.scale - 0.5, cy = (py + 0.5) / model.scale - 0.5;
+          const double cx = (px + 0.5) / model.scale - 0.5 + shift.x(), cy = (py + 0.5) / model.scale - 0.5 + shift.y();
           double fx, fy;
           if (turned) {
             const Vec3 q = R * Vec3(cx, cy, depthCrop);
@@ -160,8 +169,9 @@ Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObserva
 }
 
 std::optional<FaceSamples> prepareStage(const ImageView& frame, const FaceObservation& face, const FaceModel& model,
-                                        const PrepareSettings& s, LightEstimate& estimate, StageTimer& timer) {
-  auto samples = prepareFaceSamples(frame, face, model, s);
+                                        const PrepareSettings& s, LightEstimate& estimate, StageTimer& timer,
+                                        const ShapeWarp* warp) {
+  auto samples = prepareFaceSamples(frame, face, model, s, warp);
   if (!samples) {
     estimate.failure = samples.error().message;
     return std::nullopt;

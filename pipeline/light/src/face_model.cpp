@@ -243,15 +243,26 @@ HorizonMap computeHorizonMap(const FaceModel& m, int bins, int maxSteps) {
   h.height = m.height;
   h.bins = bins;
   h.slope.assign(static_cast<std::size_t>(m.width) * m.height * bins, -std::numeric_limits<float>::infinity());
+  // The nearest occluder can be at most (z_p − min z)/t steep at step t: once that falls below the steepest slope
+  // found, no later step can beat it and the march stops (exact; it cuts the work several-fold on a face).
+  float zmin = std::numeric_limits<float>::infinity();
+  for (std::size_t i = 0; i < m.valid.size(); ++i)
+    if (m.valid[i]) zmin = std::min(zmin, m.depth[i]);
+  std::vector<double> cs(static_cast<std::size_t>(bins)), sn(static_cast<std::size_t>(bins));
+  for (int k = 0; k < bins; ++k) {
+    cs[static_cast<std::size_t>(k)] = std::cos(2.0 * kPi * k / bins);
+    sn[static_cast<std::size_t>(k)] = std::sin(2.0 * kPi * k / bins);
+  }
   for (int y = 0; y < m.height; ++y) {
     for (int x = 0; x < m.width; ++x) {
       const auto i = m.index(x, y);
       if (!m.valid[i]) continue;
+      const float rise = m.depth[i] - zmin;  // ≥ 0
       for (int k = 0; k < bins; ++k) {
-        const double phi = 2.0 * kPi * k / bins;
-        const double cx = std::cos(phi), cy = std::sin(phi);
+        const double cx = cs[static_cast<std::size_t>(k)], cy = sn[static_cast<std::size_t>(k)];
         float best = -std::numeric_limits<float>::infinity();
         for (int t = 1; t <= maxSteps; ++t) {
+          if (rise / static_cast<float>(t) < best) break;
           const double qx = x + cx * t, qy = y + cy * t;
           const int ix = static_cast<int>(std::lround(qx)), iy = static_cast<int>(std::lround(qy));
           if (ix < 0 || iy < 0 || ix >= m.width || iy >= m.height) break;

@@ -389,7 +389,7 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
   LightEstimate est;
   StageTimer timer(clock_, est);
   auto lap = [&](const char* stage) { timer.lap(stage); };
-  auto samples = prepareStage(frame, face, model_, settings_.prepare, est, timer);
+  auto samples = prepareStage(frame, face, model_, settings_.prepare, est, timer, &userShape_);
   if (!samples) return est;
 
   // Samples: valid model pixels on the stride grid, inside the frame, finite and not saturated. Normals stay in the

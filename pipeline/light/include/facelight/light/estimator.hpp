@@ -28,11 +28,15 @@ struct PrepareSettings {
   int sampleStride = 1;     ///< fill only model pixels whose x and y are multiples of this (others stay NaN / 0)
 };
 
+struct ShapeWarp;  // shape_warp.hpp
+
 /// Samples `frame` at the model's pixel centres through the face's similarity transform
 /// (image = scale · Rot(roll) · crop + offset, crop = (model + ½)/model.scale − ½), box-filtering when the frame is
 /// finer than the model. Accepts GRAY8, RGB8, BGR8, YUYV, NV12 (colour for RGB/BGR only).
+/// With a `warp` (this user's shape), each model pixel's crop position is first moved by its shift.
 [[nodiscard]] Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObservation& face,
-                                                     const FaceModel& model, const PrepareSettings& s);
+                                                     const FaceModel& model, const PrepareSettings& s,
+                                                     const ShapeWarp* warp = nullptr);
 
 /// A face observation that says "the frame is the model's aligned crop" (the --align crop evaluation).
 [[nodiscard]] FaceObservation alignedCropObservation();
@@ -61,7 +65,8 @@ class StageTimer {
 /// `estimate.failure` and nothing is returned.
 [[nodiscard]] std::optional<FaceSamples> prepareStage(const ImageView& frame, const FaceObservation& face,
                                                       const FaceModel& model, const PrepareSettings& s,
-                                                      LightEstimate& estimate, StageTimer& timer);
+                                                      LightEstimate& estimate, StageTimer& timer,
+                                                      const ShapeWarp* warp = nullptr);
 
 class LightEstimator {
  public:

@@ -18,6 +18,7 @@
 #include <functional>
 
 #include "facelight/light/estimator.hpp"
+#include "facelight/light/shape_warp.hpp"
 
 namespace facelight::light {
 
@@ -34,7 +35,10 @@ struct ShadingSettings {
   bool useReliability = false;
   int shapeModes = 8;       ///< fit the individual face along this many of the model's principal modes (0: mean)
   int shapeIterations = 2;  ///< alternations of shape fit and direction refinement
-  int horizonBins = 16;
+  /// Azimuth bins of the cast-shadow horizon map. 64 (registered model, yaleb-dev, 18 leave-one-out folds): 7.13° /
+  /// 15.00° against 7.21° / 15.29° with 16 (32: 7.15 / 15.08); the sharper registered nose casts a sharper shadow. The
+  /// map is built once per estimator (bench_light BM_HorizonMap; 2 MB at 84x96); a lookup costs the same at any bins.
+  int horizonBins = 64;
   int irlsRounds = 2;     ///< Tukey re-weighting rounds after the first fit
   double tukeyC = 4.685;  ///< in units of the MAD scale
   /// Terminator offset τ: the direct term is ρ·s·max(0, n·l − τ)/(1 − τ) — real faces go dark before the model's
@@ -60,6 +64,9 @@ class ShadingEstimator final : public LightEstimator {
   [[nodiscard]] std::string name() const override { return "shading"; }
   [[nodiscard]] LightEstimate estimate(const ImageView& frame, const FaceObservation& face) override;
   [[nodiscard]] const ShadingSettings& settings() const { return settings_; }
+  /// This user's face shape against the model (makeShapeWarp), read with every later frame; an empty warp (the
+  /// default) reads the model's own grid. Must be made for this estimator's model.
+  void setUserShape(ShapeWarp warp) { userShape_ = std::move(warp); }
 
  private:
   [[nodiscard]] LightEstimate estimateAligned(const ImageView& frame, const FaceObservation& face);
@@ -68,6 +75,7 @@ class ShadingEstimator final : public LightEstimator {
   Clock clock_;
   HorizonMap horizon_;
   std::vector<Vec3> sphere_;  ///< coarse candidate directions (head frame)
+  ShapeWarp userShape_;
 };
 
 /// N points spread evenly on the unit sphere (the golden-angle spiral; Swinbank & Purser 2006).
