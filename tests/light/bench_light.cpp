@@ -63,6 +63,11 @@ void BM_ShadingNoCastShadows(benchmark::State& state) {
   s.castShadows = false;
   shading(state, s);
 }
+void BM_ShadingHorizonBins(benchmark::State& state) {  // the cast-shadow map's azimuth bins (default 64)
+  light::ShadingSettings s;
+  s.horizonBins = static_cast<int>(state.range(0));
+  shading(state, s);
+}
 void BM_ShadingStride(benchmark::State& state) {
   light::ShadingSettings s;
   s.stride = static_cast<int>(state.range(0));
@@ -148,6 +153,7 @@ BENCHMARK(BM_ShadingDefault)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingLambert)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingMeanFaceOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingNoCastShadows)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ShadingHorizonBins)->Arg(16)->Arg(32)->Arg(64)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingStride)->Arg(2)->Arg(4)->Arg(6)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MakeShapeWarp)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingWithUserShape)->Unit(benchmark::kMillisecond);
