@@ -7,7 +7,10 @@
 // One frame's landmarks are not a shape: dlib's jaw and nose points follow the shadow edges of harsh light, and a
 // turned head's 2-D landmarks are mostly its pose. Hence the median over many frames (on yaleb-dev, 10 frames of
 // varied light: 7.13° → 6.69° median, 15.00° → 14.04° p90; one frame: worse than none) and frames with a turned head
-// (|yaw| or |pitch| above maxTurn) are not kept. Pure: no I/O, no clocks.
+// (|yaw| or |pitch| above maxTurn) are not kept. The landmarks must come from the fit the model's template was
+// measured with (dlib's predictor on the face's box, face::kDlibBoxInModel in the crop): measured only so, in crop
+// frames (facelight-eval --user-shape); the detector's own boxes put the points ~1.7 px lower (eval::DetectSettings'
+// template note), which a user shape learnt through them would carry as a misregistration. Pure: no I/O, no clocks.
 #include <deque>
 #include <optional>
 #include <vector>
