@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "facelight/face/detector.hpp"
 #include "facelight/face/pose.hpp"
 
 namespace facelight::face {
@@ -29,21 +30,9 @@ bool UserShape::add(const FaceObservation& face) {
 
 std::optional<std::vector<Vec2>> UserShape::shape() const {
   if (kept_.empty() || static_cast<int>(kept_.size()) < std::max(1, s_.minFrames)) return std::nullopt;
-  std::vector<Vec2> out(68);
-  std::vector<double> xs(kept_.size()), ys(kept_.size());
-  for (std::size_t k = 0; k < 68; ++k) {
-    for (std::size_t j = 0; j < kept_.size(); ++j) xs[j] = kept_[j][k].x(), ys[j] = kept_[j][k].y();
-    // The median (the mean of the two middle values for an even count).
-    auto med = [](std::vector<double>& v) {
-      const std::size_t h = v.size() / 2;
-      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(h), v.end());
-      const double hi = v[h];
-      if (v.size() % 2) return hi;
-      return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(h)));
-    };
-    out[k] = Vec2(med(xs), med(ys));
-  }
-  return out;
+  auto med = medianLandmarks({kept_.begin(), kept_.end()});  // every kept frame has 68 points: cannot fail
+  if (!med) return std::nullopt;
+  return std::move(*med);
 }
 
 }  // namespace facelight::face

@@ -60,16 +60,12 @@ Result<ThinPlateSpline> ThinPlateSpline::fit(const std::vector<Vec2>& from, cons
   // Pᵀw = 0 holds by construction; the kernel rows are checked (an ill-conditioned M shows there).
   if (!aff.allFinite() || !w.allFinite() || (M * w + P * aff - y).norm() > 1e-6 * (y.norm() + 1))
     return makeError("thin-plate spline: the system could not be solved");
-  Eigen::MatrixXd x(n + 3, 2);
-  x << w, aff;
   ThinPlateSpline t;
   t.src_ = from;
-  for (Eigen::Index i = 0; i < n; ++i) t.w_.emplace_back(x(i, 0), x(i, 1));
-  // f = a' + B·q with q = (p − c)/spread  →  f = (a' − B·c/spread) + (B/spread)·p.
-  Eigen::Matrix2d B;
-  B << x(n + 1, 0), x(n + 2, 0), x(n + 1, 1), x(n + 2, 1);
-  t.A_ = B / spread;
-  t.a_ = Vec2(x(n, 0), x(n, 1)) - t.A_ * c;
+  for (Eigen::Index i = 0; i < n; ++i) t.w_.emplace_back(w(i, 0), w(i, 1));
+  // f = a' + B·q with q = (p − c)/spread  →  f = (a' − B·c/spread) + (B/spread)·p; aff's rows are (a', Bᵀ).
+  t.A_ = aff.bottomRows<2>().transpose() / spread;
+  t.a_ = aff.row(0).transpose() - t.A_ * c;
   return t;
 }
 
