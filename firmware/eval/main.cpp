@@ -194,6 +194,28 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 63));
   y->add_option("--user-shape-lambda", userShape.lambda, "the user shape's thin-plate smoothing (default 1000)")
       ->check(CLI::PositiveNumber);
+  std::vector<double> userPoseGain{0, 0};
+  y->add_option("--user-pose-gain", userPoseGain,
+                "with --user-shape: turn the model by the user landmarks' head pose, yaw and pitch shrunk by these "
+                "gains (default 0 0: off)")
+      ->expected(2)
+      ->check(CLI::Range(0.0, 1.0));
+  std::vector<double> userPoseWeights{2.0, 0.5, 1.0, 2.0, 0.0};
+  y->add_option("--user-pose-weights", userPoseWeights,
+                "the user pose's landmark group weights: jaw brows nose eyes mouth (default 2 0.5 1 2 0)")
+      ->expected(5)
+      ->check(CLI::NonNegativeNumber);
+  eval::UserFaceSettings userFace;
+  y->add_option("--user-face", userFace.frames,
+                "--align crop: read each face through this user's own normals and albedo, learnt from K other frames "
+                "of the same subject by uncalibrated photometric stereo (no light known; 0: off)")
+      ->check(CLI::Range(0, 31));
+  y->add_option("--user-face-iterations", userFace.iterations, "alternations of lights and face (default 2)")
+      ->check(CLI::Range(1, 10));
+  y->add_option("--user-face-prior", userFace.solve.prior, "the mean face's weight, in frames (default 0.5)")
+      ->check(CLI::PositiveNumber);
+  bool userFaceNoDepth = false;
+  y->add_flag("--user-face-no-depth", userFaceNoDepth, "keep the model's depth (cast shadows) with --user-face");
   std::vector<int> calibrateK;
   y->add_option("--calibrate", calibrateK,
                 "per-user calibration study: K frames per subject with a known light calibrate the user (e.g. 1 3 10)")
@@ -268,10 +290,17 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (pose == "default") pose = align == "detect" ? "wp" : "roll";
-  if (userShape.frames > 0 && align != "crop") {
-    std::fprintf(stderr, "facelight-eval: --user-shape is measured in crop frames: use it with --align crop\n");
+  if ((userShape.frames > 0 || userFace.frames > 0) && align != "crop") {
+    std::fprintf(stderr,
+                 "facelight-eval: --user-shape and --user-face are measured in crop frames: use them with --align "
+                 "crop\n");
     return 2;
   }
+  userFace.solve.integrateDepth = !userFaceNoDepth;
+  userShape.yawGain = userPoseGain[0];
+  userShape.pitchGain = userPoseGain[1];
+  userShape.poseWeights = {userPoseWeights[0], userPoseWeights[1], userPoseWeights[2],
+                           userPoseWeights[3], userPoseWeights[4], 0.0};
   if (userShape.frames > 0) {
     if (auto st = ev->prepareLandmarks(); !st) {
       std::fprintf(stderr, "facelight-eval: --user-shape: %s\n", st.error().message.c_str());
@@ -314,6 +343,9 @@ int main(int argc, char** argv) {
   if (userShape.frames > 0)
     std::printf("user shape: median landmarks of %d other frames of the same subject (thin-plate lambda %g)\n",
                 userShape.frames, userShape.lambda);
+  if (userFace.frames > 0)
+    std::printf("user face: normals and albedo from %d other frames of the same subject (%d alternations, prior %g)\n",
+                userFace.frames, userFace.iterations, userFace.solve.prior);
   if (names.empty()) names = {"shading", "thesis", "frontal"};
   std::vector<eval::EstimatorConfig> defaults;
   for (const auto& n : names)
@@ -325,7 +357,7 @@ int main(int argc, char** argv) {
   for (const auto& c : defaults) {
     datasets::ProgressBar bar(c.name, ev->imageCount());
     main.push_back(ev->run(
-        c, [&](std::size_t d, std::size_t) { bar.update(d); }, detecting ? &detect : nullptr, &userShape));
+        c, [&](std::size_t d, std::size_t) { bar.update(d); }, detecting ? &detect : nullptr, &userShape, &userFace));
   }
   std::string tables = eval::markdownTables(main);
   if (detecting) {

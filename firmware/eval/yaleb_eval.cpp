@@ -106,12 +106,64 @@ const std::vector<Vec2>& YaleEvaluation::cropLandmarks(const datasets::YaleImage
   return cropLandmarks_.emplace(key, std::move(pts)).first->second;
 }
 
-std::vector<Vec2> YaleEvaluation::userLandmarks(std::size_t s, std::size_t skip, int frames) const {
-  const auto& imgs = ds_.subjects[s].images;
-  std::vector<std::size_t> order(imgs.size());
+std::vector<std::size_t> YaleEvaluation::userOrder(std::size_t s) const {
+  std::vector<std::size_t> order(ds_.subjects[s].images.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::mt19937 rng(static_cast<std::uint32_t>(1000 + s));  // a fixed shuffle: the same frames on every run
   std::shuffle(order.begin(), order.end(), rng);
+  return order;
+}
+
+std::vector<std::size_t> YaleEvaluation::userFaceFrames(std::size_t s, std::size_t skip, int frames) const {
+  const std::vector<std::size_t> order = userOrder(s);
+  const std::size_t half = order.size() / 2;
+  const bool firstHalf = std::find(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(half), skip) !=
+                         order.begin() + static_cast<std::ptrdiff_t>(half);
+  // The other half of the fixed order: two user faces per subject, never one learnt from the image it reads.
+  const std::size_t from = firstHalf ? half : 0, to = firstHalf ? order.size() : half;
+  std::vector<std::size_t> out;
+  for (std::size_t j = from; j < to && static_cast<int>(out.size()) < frames; ++j) out.push_back(order[j]);
+  return out;
+}
+
+Result<light::UserFace> YaleEvaluation::learnUserFace(std::size_t s, std::size_t skip, const UserFaceSettings& u,
+                                                      light::ShadingEstimator& shading,
+                                                      const FaceObservation& obs) const {
+  const auto& imgs = ds_.subjects[s].images;
+  std::vector<const datasets::GrayImage*> frames;
+  for (std::size_t i : userFaceFrames(s, skip, u.frames))
+    if (const datasets::GrayImage* img = image(imgs[i].file, nullptr)) frames.push_back(img);
+  light::PrepareSettings prep = shading.settings().prepare;
+  prep.sampleStride = 1;
+  light::UserFaceSettings solve = u.solve;  // the shading fit's own terminator and saturation
+  solve.terminatorOffset = shading.settings().terminatorOffset;
+  solve.saturatedAt = shading.settings().saturatedAt;
+  light::UserFace face;
+  if (Status ok = shading.setUserFace(face); !ok) return ok.error();
+  for (int it = 0; it < u.iterations; ++it) {
+    std::vector<light::UserFaceFrame> calib;
+    for (const datasets::GrayImage* img : frames) {
+      const LightEstimate e = shading.estimate(img->view(), obs);
+      if (!e.valid || e.lights.empty()) continue;  // a black or unlit frame teaches nothing
+      auto samples = light::prepareFaceSamples(img->view(), obs, shading.model(), prep,
+                                               shading.userShape().empty() ? nullptr : &shading.userShape());
+      if (!samples) return samples.error();
+      auto f = light::userFaceFrame(e, obs, std::move(*samples));
+      if (f) calib.push_back(std::move(*f));
+    }
+    if (calib.empty()) return Error{"no frame of the user had a light"};
+    auto solved = light::solveUserFace(shading.model(), face, calib,
+                                       shading.settings().castShadows ? &shading.horizon() : nullptr, solve);
+    if (!solved) return solved.error();
+    face = std::move(*solved);
+    if (Status ok = shading.setUserFace(face); !ok) return ok.error();
+  }
+  return face;
+}
+
+std::vector<Vec2> YaleEvaluation::userLandmarks(std::size_t s, std::size_t skip, int frames) const {
+  const auto& imgs = ds_.subjects[s].images;
+  const std::vector<std::size_t> order = userOrder(s);
   // The unit's accumulator, fed the crops' landmarks (the crop frame: scale 1, roll 0, upright).
   face::UserShape user({frames, frames, 90.0});
   for (std::size_t i : order) {
@@ -235,7 +287,8 @@ const std::vector<std::vector<Vec2>>& YaleEvaluation::detectedFrontalLandmarks(c
 
 ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
                                  const std::function<void(std::size_t, std::size_t)>& progress,
-                                 const DetectSettings* detect, const UserShapeSettings* userShape) const {
+                                 const DetectSettings* detect, const UserShapeSettings* userShape,
+                                 const UserFaceSettings* userFace) const {
   ConfigResult out;
   out.config = config;
   const std::size_t total = imageCount();
@@ -246,7 +299,8 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
     const auto& model = modelFor(foldOf_[s], config.modelScale);
     auto estimator = config.make(model);
     auto* shading = dynamic_cast<light::ShadingEstimator*>(estimator.get());  // the user shape is the shading fit's
-    std::map<std::vector<double>, light::ShapeWarp> warps;  // per user-landmark set (a few per subject)
+    std::map<std::vector<double>, light::ShapeWarp> warps;     // per user-landmark set (a few per subject)
+    std::map<std::vector<double>, light::UserFace> userFaces;  // per (frame set, user shape)
     // --align detect: this fold's detectors, with the landmark template of its training subjects only.
     std::vector<std::unique_ptr<face::DlibFaceDetector>> detectors;
     if (detect && landmarkModel_) {
@@ -344,12 +398,13 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
           continue;
         }
       }
+      std::vector<double> shapeKey;  // the user shape's landmarks (empty: none)
       if (userShape && userShape->frames > 0 && shading) {
         const auto k = static_cast<std::size_t>(&yi - subj.images.data());
         const std::vector<Vec2> user = userLandmarks(s, k, userShape->frames);
         light::ShapeWarp w;  // too few frames fitted: the model's own grid
         if (!user.empty()) {
-          std::vector<double> key;
+          std::vector<double>& key = shapeKey;
           for (const Vec2& p : user) key.push_back(p.x()), key.push_back(p.y());
           auto it = warps.find(key);
           if (it == warps.end()) {
@@ -357,8 +412,41 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
             it = warps.emplace(key, made ? std::move(*made) : light::ShapeWarp{}).first;
           }
           w = it->second;
+          if (userShape->yawGain > 0 || userShape->pitchGain > 0) {
+            std::vector<std::vector<Vec2>> train;
+            for (std::size_t o = 0; o < ds_.subjects.size(); ++o)
+              if (foldOf_[o] != foldOf_[s] && o < landmarks_.size() && landmarks_[o].size() == 68)
+                train.push_back(landmarks_[o]);
+            const face::LandmarkTemplate tpl = datasets::landmarkTemplate(train, model);
+            auto pose = face::solveWeakPerspectivePose(user, tpl, userShape->poseWeights.weights68());
+            if (pose) {
+              auto shrunk = face::shrinkHeadPose(pose->R_cam_head, userShape->yawGain, userShape->pitchGain);
+              if (shrunk) {
+                const face::YawPitchRoll a = face::yawPitchRoll(*shrunk);
+                obs.R_cam_head = face::rotationFromYawPitchRoll(a.yaw, a.pitch, 0);
+              }
+            }
+          }
         }
         shading->setUserShape(std::move(w));
+      }
+      if (userFace && userFace->frames > 0 && shading) {
+        // The frames this image's user face is learnt from (the other half of the subject's fixed order), with the
+        // user shape and pose this image reads through.
+        const auto k = static_cast<std::size_t>(&yi - subj.images.data());
+        std::vector<double> key;
+        for (std::size_t i : userFaceFrames(s, k, userFace->frames)) key.push_back(static_cast<double>(i));
+        key.insert(key.end(), shapeKey.begin(), shapeKey.end());
+        for (double q : obs.R_cam_head.coeffs()) key.push_back(q);
+        auto it = userFaces.find(key);
+        if (it == userFaces.end()) {
+          auto learnt = learnUserFace(s, k, *userFace, *shading, obs);
+          if (!learnt)
+            std::fprintf(stderr, "facelight-eval: %s: user face: %s\n", subj.name.c_str(),
+                         learnt.error().message.c_str());
+          it = userFaces.emplace(key, learnt ? std::move(*learnt) : light::UserFace{}).first;
+        }
+        if (Status ok = shading->setUserFace(it->second); !ok) std::fprintf(stderr, "%s\n", ok.error().message.c_str());
       }
       const auto t0 = Clock::now();
       const LightEstimate e = estimator->estimate(frame, obs);

@@ -11,6 +11,8 @@
 #include "facelight/datasets/pgm.hpp"
 #include "facelight/face/detector.hpp"
 #include "facelight/light/estimator.hpp"
+#include "facelight/light/shading_estimator.hpp"
+#include "facelight/light/user_face.hpp"
 
 namespace facelight::eval {
 
@@ -108,6 +110,24 @@ inline const std::vector<std::pair<double, double>> kOffAxisBins = {{0, 20}, {20
 struct UserShapeSettings {
   int frames = 0;  ///< 0: off (the model's own grid)
   double lambda = 1000;
+  /// > 0: also turn the model by the head pose of the user's median landmarks (weak perspective against the fold's
+  /// template, shrunk by these gains): the user's typical pitch, measured with less noise than one frame gives.
+  double yawGain = 0, pitchGain = 0;
+  /// The landmark groups the user pose is fitted on: the jaw's depth carries the pitch, and in the median of
+  /// several frames it no longer follows one frame's shadow. Measured (--user-shape 10, yaw gain 0), median / p90:
+  /// pitch gain 0.75 with jaw weight 0 / 1 / 2: 6.13 / 12.83, 5.94 / 12.76, 5.85 / 12.68; gain 1 with jaw 1 / 2:
+  /// 5.85 / 12.64, 5.82 / 12.41.
+  face::SimilarityFit poseWeights{2.0, 0.5, 1.0, 2.0, 0.0, 0.0};
+};
+
+/// --user-face: the user's own normals, albedo and depth (light::solveUserFace) from `frames` other frames of the same
+/// subject, each read by the shading fit (no light known), alternated `iterations` times. The subject's images are
+/// split in two halves of the fixed shuffle (--user-shape's): an image's user face is learnt from the other half's
+/// first `frames` (at most 31), so never from the image itself.
+struct UserFaceSettings {
+  int frames = 0;  ///< 0: off (the model's mean face)
+  int iterations = 2;
+  light::UserFaceSettings solve;
 };
 
 class YaleEvaluation {
@@ -119,8 +139,8 @@ class YaleEvaluation {
   /// Runs one estimator configuration over every image, each with its fold's model. Progress: (done, total).
   [[nodiscard]] ConfigResult run(const EstimatorConfig& config,
                                  const std::function<void(std::size_t, std::size_t)>& progress,
-                                 const DetectSettings* detect = nullptr,
-                                 const UserShapeSettings* userShape = nullptr) const;
+                                 const DetectSettings* detect = nullptr, const UserShapeSettings* userShape = nullptr,
+                                 const UserFaceSettings* userFace = nullptr) const;
   /// Loads dlib's landmark model and measures every subject's landmarks on its frontal-lit crop (the folds'
   /// templates and the models' registration). Idempotent.
   [[nodiscard]] Status prepareLandmarks();
@@ -141,6 +161,15 @@ class YaleEvaluation {
   [[nodiscard]] const std::vector<Vec2>& cropLandmarks(const datasets::YaleImage& yi) const;
   /// The median landmarks of `frames` frames of subject s other than image `skip` (empty if too few fitted).
   [[nodiscard]] std::vector<Vec2> userLandmarks(std::size_t s, std::size_t skip, int frames) const;
+  /// Subject s's images in the fixed order the user's frames are taken from (--user-shape, --user-face).
+  [[nodiscard]] std::vector<std::size_t> userOrder(std::size_t s) const;
+  /// The first `frames` of the half of subject s's fixed order that does not hold image `skip`.
+  [[nodiscard]] std::vector<std::size_t> userFaceFrames(std::size_t s, std::size_t skip, int frames) const;
+  /// The user's face learnt from `frames` frames of subject s other than image `skip` by `shading` (its user shape
+  /// as set), each read with `obs` (the crop's alignment and the user's pose), or the reason it could not be.
+  [[nodiscard]] Result<light::UserFace> learnUserFace(std::size_t s, std::size_t skip, const UserFaceSettings& u,
+                                                      light::ShadingEstimator& shading,
+                                                      const FaceObservation& obs) const;
   /// Per subject: the landmarks of its frontal-lit crop found through a detect path (crop pixels; empty if missed),
   /// keyed by the settings that produce them.
   mutable std::map<std::string, std::vector<std::vector<Vec2>>> detectedFrontal_;

@@ -10,6 +10,7 @@ add_library(facelight_light STATIC
   src/shape_warp.cpp
   src/thesis_estimator.cpp
   src/user_calibration.cpp
+  src/user_face.cpp
 )
 target_include_directories(facelight_light PUBLIC include)
 target_link_libraries(facelight_light PUBLIC facelight_core ${OpenCV_LIBS})

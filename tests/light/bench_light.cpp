@@ -15,6 +15,7 @@
 #include "facelight/light/shading_estimator.hpp"
 #include "facelight/light/shape_warp.hpp"
 #include "facelight/light/thesis_estimator.hpp"
+#include "facelight/light/user_face.hpp"
 
 using namespace facelight;
 
@@ -96,6 +97,23 @@ void BM_ShadingWithUserShape(benchmark::State& state) {
   est.setUserShape(std::move(*w));
   for (auto _ : state) benchmark::DoNotOptimize(est.estimate(face()->view(), light::alignedCropObservation()));
 }
+// One face step of the user face (light/user_face.hpp, solveUserFace with the depth integration) from N frames: the
+// samples of yaleB01's frontal image paired with N lights in front of the face (the cost hardly depends on the
+// values). A round of the alternation adds N estimates and, with the new depth, one horizon map (BM_HorizonMap).
+void BM_SolveUserFace(benchmark::State& state) {
+  if (!face()) return state.SkipWithError("../shared absent");
+  auto samples = light::prepareFaceSamples(face()->view(), light::alignedCropObservation(), model(), {});
+  if (!samples) return state.SkipWithError(samples.error().message.c_str());
+  const auto n = static_cast<int>(state.range(0));
+  const std::vector<Vec3> dirs = light::fibonacciSphere(4 * n);
+  std::vector<light::UserFaceFrame> frames;
+  for (const Vec3& d : dirs) {
+    if (d.z() > -0.2 || static_cast<int>(frames.size()) == n) continue;  // lights in front of the face
+    frames.push_back({*samples, d, 150.0, 20.0});
+  }
+  const light::HorizonMap hz = light::computeHorizonMap(model(), 64, 96);
+  for (auto _ : state) benchmark::DoNotOptimize(light::solveUserFace(model(), {}, frames, &hz, {}));
+}
 // The horizon map (cast shadows) is built once per estimator: its cost by azimuth bins.
 void BM_HorizonMap(benchmark::State& state) {
   for (auto _ : state)
@@ -157,6 +175,7 @@ BENCHMARK(BM_ShadingHorizonBins)->Arg(16)->Arg(32)->Arg(64)->Unit(benchmark::kMi
 BENCHMARK(BM_ShadingStride)->Arg(2)->Arg(4)->Arg(6)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MakeShapeWarp)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingWithUserShape)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SolveUserFace)->Arg(10)->Arg(30)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HorizonMap)->Arg(16)->Arg(64)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Thesis)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FrontPath)

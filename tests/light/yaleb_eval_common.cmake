@@ -40,12 +40,17 @@ function(to_centi text var)
     message(FATAL_ERROR "not a number: '${text}'")
   endif()
 endfunction()
-# check_better(what new base [p90_slack]): the run `new` meets MEDIAN_MAX / P90_MAX, lowers `base`'s median, keeps
-# its p90 below base's (or, with a slack, within base's + slack degrees), and fails no more images.
+# check_better(what new base [p90_slack [failure_slack]]): the run `new` meets MEDIAN_MAX / P90_MAX, lowers `base`'s
+# median, keeps its p90 below base's (or, with a slack, within base's + slack degrees), and fails no more images (or
+# no more than failure_slack more).
 function(check_better what new base)
   set(slack 0)
   if(ARGC GREATER 3)
     set(slack "${ARGV3}")
+  endif()
+  set(failure_slack 0)
+  if(ARGC GREATER 4)
+    set(failure_slack "${ARGV4}")
   endif()
   message("${what}: median ${${new}_median}°, p90 ${${new}_p90}° (${${new}_failures} failures) against "
           "${${base}_median}° / ${${base}_p90}° (${${base}_failures} failures)")
@@ -65,7 +70,8 @@ function(check_better what new base)
   elseif(new_c GREATER limit_c)
     message(FATAL_ERROR "${what}: p90 ${${new}_p90} above ${${base}_p90} + ${slack}")
   endif()
-  if(${new}_failures GREATER ${base}_failures)
-    message(FATAL_ERROR "${what} fails more images than without it")
+  math(EXPR failures_limit "${${base}_failures} + ${failure_slack}")
+  if(${new}_failures GREATER failures_limit)
+    message(FATAL_ERROR "${what} fails more images than without it (+ ${failure_slack})")
   endif()
 endfunction()

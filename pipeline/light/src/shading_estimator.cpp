@@ -364,6 +364,28 @@ ShadingEstimator::ShadingEstimator(const FaceModel& model, ShadingSettings setti
   sphere_ = fibonacciSphere(std::max(8, settings_.coarseDirections));
 }
 
+Status ShadingEstimator::setUserFace(UserFace face) {
+  const std::size_t n = model_.normal.size();
+  if (!face.empty() && (face.width != model_.width || face.height != model_.height || face.normal.size() != n ||
+                        face.albedo.size() != n))
+    return Error{"user face: " + std::to_string(face.width) + "x" + std::to_string(face.height) +
+                 " is not on the model's " + std::to_string(model_.width) + "x" + std::to_string(model_.height) +
+                 " grid"};
+  if (!face.depth.empty() && face.depth.size() != n) return Error{"user face: its depth is not on the model's grid"};
+  const bool depthChanged = face.depth != userFace_.depth;
+  userFace_ = std::move(face);
+  if (depthChanged && settings_.castShadows) {
+    if (userFace_.depth.empty()) {
+      horizon_ = computeHorizonMap(model_, settings_.horizonBins, std::max(model_.width, model_.height));
+    } else {
+      FaceModel shaped = model_;  // the horizon map reads only the grid, the mask and the depth
+      shaped.depth = userFace_.depth;
+      horizon_ = computeHorizonMap(shaped, settings_.horizonBins, std::max(model_.width, model_.height));
+    }
+  }
+  return {};
+}
+
 LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObservation& face) {
   if (settings_.registrationRadius_px <= 0) return estimateAligned(frame, face);
   // Photometric registration: the face's position refined by the fit itself — each shift of the frame-to-model
@@ -431,8 +453,9 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
         const float v = samples->gray[i];
         if (!model_.valid[i] || !std::isfinite(v) || v >= settings_.saturatedAt || !seen(i)) continue;
         p.modelIndex.push_back(i);
-        p.normal.push_back(model_.normal[i].cast<double>());
-        p.albedo.push_back(model_.albedo[i]);
+        const bool user = !userFace_.empty();
+        p.normal.push_back((user ? userFace_.normal[i] : model_.normal[i]).cast<double>());
+        p.albedo.push_back(user ? userFace_.albedo[i] : model_.albedo[i]);
         p.value.push_back(v);
         p.weight.push_back(settings_.useReliability ? model_.reliability[i] : 1.0);
         p.prior.push_back(p.weight.back());

@@ -19,6 +19,7 @@
 
 #include "facelight/light/estimator.hpp"
 #include "facelight/light/shape_warp.hpp"
+#include "facelight/light/user_face.hpp"
 
 namespace facelight::light {
 
@@ -64,9 +65,18 @@ class ShadingEstimator final : public LightEstimator {
   [[nodiscard]] std::string name() const override { return "shading"; }
   [[nodiscard]] LightEstimate estimate(const ImageView& frame, const FaceObservation& face) override;
   [[nodiscard]] const ShadingSettings& settings() const { return settings_; }
+  [[nodiscard]] const FaceModel& model() const { return model_; }
   /// This user's face shape against the model (makeShapeWarp), read with every later frame; an empty warp (the
   /// default) reads the model's own grid. Must be made for this estimator's model.
   void setUserShape(ShapeWarp warp) { userShape_ = std::move(warp); }
+  /// This user's normals and albedo on the model's grid (solveUserFace), read instead of the mean face's; empty
+  /// (the default): the model's. With a depth, the cast-shadow map is rebuilt from it (bench_light BM_HorizonMap).
+  /// Error (and the face kept as it was) if it is not on this estimator's model's grid.
+  [[nodiscard]] Status setUserFace(UserFace face);
+  [[nodiscard]] const UserFace& userFace() const { return userFace_; }
+  [[nodiscard]] const ShapeWarp& userShape() const { return userShape_; }
+  /// The cast-shadow map (empty with castShadows off).
+  [[nodiscard]] const HorizonMap& horizon() const { return horizon_; }
 
  private:
   [[nodiscard]] LightEstimate estimateAligned(const ImageView& frame, const FaceObservation& face);
@@ -76,6 +86,7 @@ class ShadingEstimator final : public LightEstimator {
   HorizonMap horizon_;
   std::vector<Vec3> sphere_;  ///< coarse candidate directions (head frame)
   ShapeWarp userShape_;
+  UserFace userFace_;
 };
 
 /// N points spread evenly on the unit sphere (the golden-angle spiral; Swinbank & Purser 2006).
