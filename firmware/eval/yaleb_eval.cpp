@@ -299,8 +299,10 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
     const auto& model = modelFor(foldOf_[s], config.modelScale);
     auto estimator = config.make(model);
     auto* shading = dynamic_cast<light::ShadingEstimator*>(estimator.get());  // the user shape is the shading fit's
-    std::map<std::vector<double>, light::ShapeWarp> warps;     // per user-landmark set (a few per subject)
-    std::map<std::vector<double>, light::UserFace> userFaces;  // per (frame set, user shape)
+    std::map<std::vector<double>, light::ShapeWarp> warps;  // per user-landmark set (a few per subject)
+    // --user-face: one estimator per (frame set, user shape, pose), holding its user face and the horizon map of its
+    // depth (images of the two halves interleave: switching one estimator's face would rebuild the map each time).
+    std::map<std::vector<double>, std::unique_ptr<light::LightEstimator>> userEstimators;
     // --align detect: this fold's detectors, with the landmark template of its training subjects only.
     std::vector<std::unique_ptr<face::DlibFaceDetector>> detectors;
     if (detect && landmarkModel_) {
@@ -398,7 +400,8 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
           continue;
         }
       }
-      std::vector<double> shapeKey;  // the user shape's landmarks (empty: none)
+      light::LightEstimator* active = estimator.get();  // the one that reads this image
+      std::vector<double> shapeKey;                     // the user shape's landmarks (empty: none)
       if (userShape && userShape->frames > 0 && shading) {
         const auto k = static_cast<std::size_t>(&yi - subj.images.data());
         const std::vector<Vec2> user = userLandmarks(s, k, userShape->frames);
@@ -438,18 +441,23 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         for (std::size_t i : userFaceFrames(s, k, userFace->frames)) key.push_back(static_cast<double>(i));
         key.insert(key.end(), shapeKey.begin(), shapeKey.end());
         for (double q : obs.R_cam_head.coeffs()) key.push_back(q);
-        auto it = userFaces.find(key);
-        if (it == userFaces.end()) {
-          auto learnt = learnUserFace(s, k, *userFace, *shading, obs);
-          if (!learnt)
-            std::fprintf(stderr, "facelight-eval: %s: user face: %s\n", subj.name.c_str(),
+        auto it = userEstimators.find(key);
+        if (it == userEstimators.end()) {
+          auto own = config.make(model);
+          auto* learner = dynamic_cast<light::ShadingEstimator*>(own.get());
+          learner->setUserShape(shading->userShape());
+          auto learnt = learnUserFace(s, k, *userFace, *learner, obs);
+          if (!learnt) {
+            std::fprintf(stderr, "facelight-eval: %s: user face: %s; read with the mean face\n", subj.name.c_str(),
                          learnt.error().message.c_str());
-          it = userFaces.emplace(key, learnt ? std::move(*learnt) : light::UserFace{}).first;
+            (void)learner->setUserFace({});
+          }
+          it = userEstimators.emplace(key, std::move(own)).first;
         }
-        if (Status ok = shading->setUserFace(it->second); !ok) std::fprintf(stderr, "%s\n", ok.error().message.c_str());
+        active = it->second.get();
       }
       const auto t0 = Clock::now();
-      const LightEstimate e = estimator->estimate(frame, obs);
+      const LightEstimate e = active->estimate(frame, obs);
       r.ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       for (const auto& t : e.timings) r.stageMs[t.stage] += t.ms;
       if (!e.valid || e.lights.empty()) {

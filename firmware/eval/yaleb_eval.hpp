@@ -166,7 +166,8 @@ class YaleEvaluation {
   /// The first `frames` of the half of subject s's fixed order that does not hold image `skip`.
   [[nodiscard]] std::vector<std::size_t> userFaceFrames(std::size_t s, std::size_t skip, int frames) const;
   /// The user's face learnt from `frames` frames of subject s other than image `skip` by `shading` (its user shape
-  /// as set), each read with `obs` (the crop's alignment and the user's pose), or the reason it could not be.
+  /// as set), each read with `obs` (the crop's alignment and the user's pose), left set in `shading`; or the reason it
+  /// could not be.
   [[nodiscard]] Result<light::UserFace> learnUserFace(std::size_t s, std::size_t skip, const UserFaceSettings& u,
                                                       light::ShadingEstimator& shading,
                                                       const FaceObservation& obs) const;
