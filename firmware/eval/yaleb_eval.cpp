@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numeric>
+#include <optional>
 #include <random>
 
 #include "facelight/datasets/landmark_template.hpp"
@@ -104,6 +105,14 @@ const std::vector<Vec2>& YaleEvaluation::cropLandmarks(const datasets::YaleImage
     if (obs && obs->landmarks.size() == 68) pts = obs->landmarks;
   }
   return cropLandmarks_.emplace(key, std::move(pts)).first->second;
+}
+
+std::vector<std::vector<Vec2>> YaleEvaluation::trainingLandmarks(
+    std::size_t s, const std::vector<std::vector<Vec2>>& perSubject) const {
+  std::vector<std::vector<Vec2>> out;
+  for (std::size_t o = 0; o < ds_.subjects.size() && o < perSubject.size(); ++o)
+    if (foldOf_[o] != foldOf_[s] && perSubject[o].size() == 68) out.push_back(perSubject[o]);
+  return out;
 }
 
 std::vector<std::size_t> YaleEvaluation::userOrder(std::size_t s) const {
@@ -299,7 +308,15 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
     const auto& model = modelFor(foldOf_[s], config.modelScale);
     auto estimator = config.make(model);
     auto* shading = dynamic_cast<light::ShadingEstimator*>(estimator.get());  // the user shape is the shading fit's
-    std::map<std::vector<double>, light::ShapeWarp> warps;  // per user-landmark set (a few per subject)
+    // --user-shape: per user-landmark set (a few per subject), its warp and (--user-pose-gain) its head rotation.
+    struct UserShapeOf {
+      light::ShapeWarp warp;
+      std::optional<Quat> pose;
+    };
+    std::map<std::vector<double>, UserShapeOf> userShapes;
+    face::LandmarkTemplate cropTemplate;  // --user-pose-gain: the fold's training subjects' frontal-crop landmarks
+    if (userShape && (userShape->yawGain > 0 || userShape->pitchGain > 0))
+      cropTemplate = datasets::landmarkTemplate(trainingLandmarks(s, landmarks_), model);
     // --user-face: one estimator per (frame set, user shape, pose), holding its user face and the horizon map of its
     // depth (images of the two halves interleave: switching one estimator's face would rebuild the map each time).
     std::map<std::vector<double>, std::unique_ptr<light::LightEstimator>> userEstimators;
@@ -307,13 +324,8 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
     std::vector<std::unique_ptr<face::DlibFaceDetector>> detectors;
     if (detect && landmarkModel_) {
       const auto& detected = detectedFrontalLandmarks(*detect);
-      std::vector<std::vector<Vec2>> train;
-      for (std::size_t o = 0; o < ds_.subjects.size(); ++o) {
-        if (foldOf_[o] == foldOf_[s]) continue;
-        const auto& pts =
-            detect->templateSource == DetectSettings::Template::DetectedFrontal ? detected[o] : landmarks_[o];
-        if (pts.size() == 68) train.push_back(pts);
-      }
+      const std::vector<std::vector<Vec2>> train = trainingLandmarks(
+          s, detect->templateSource == DetectSettings::Template::DetectedFrontal ? detected : landmarks_);
       const DetectSettings::Template src = detect->templateSource;
       face::LandmarkTemplate tpl;
       if (src == DetectSettings::Template::Generic) {
@@ -401,42 +413,36 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         }
       }
       light::LightEstimator* active = estimator.get();  // the one that reads this image
-      std::vector<double> shapeKey;                     // the user shape's landmarks (empty: none)
+      const auto k = static_cast<std::size_t>(&yi - subj.images.data());
+      std::vector<double> shapeKey;  // the user shape's landmarks (empty: none)
       if (userShape && userShape->frames > 0 && shading) {
-        const auto k = static_cast<std::size_t>(&yi - subj.images.data());
         const std::vector<Vec2> user = userLandmarks(s, k, userShape->frames);
         light::ShapeWarp w;  // too few frames fitted: the model's own grid
         if (!user.empty()) {
-          std::vector<double>& key = shapeKey;
-          for (const Vec2& p : user) key.push_back(p.x()), key.push_back(p.y());
-          auto it = warps.find(key);
-          if (it == warps.end()) {
-            auto made = light::makeShapeWarp(model, user, userShape->lambda);
-            it = warps.emplace(key, made ? std::move(*made) : light::ShapeWarp{}).first;
-          }
-          w = it->second;
-          if (userShape->yawGain > 0 || userShape->pitchGain > 0) {
-            std::vector<std::vector<Vec2>> train;
-            for (std::size_t o = 0; o < ds_.subjects.size(); ++o)
-              if (foldOf_[o] != foldOf_[s] && o < landmarks_.size() && landmarks_[o].size() == 68)
-                train.push_back(landmarks_[o]);
-            const face::LandmarkTemplate tpl = datasets::landmarkTemplate(train, model);
-            auto pose = face::solveWeakPerspectivePose(user, tpl, userShape->poseWeights.weights68());
-            if (pose) {
-              auto shrunk = face::shrinkHeadPose(pose->R_cam_head, userShape->yawGain, userShape->pitchGain);
-              if (shrunk) {
+          for (const Vec2& p : user) shapeKey.push_back(p.x()), shapeKey.push_back(p.y());
+          auto it = userShapes.find(shapeKey);
+          if (it == userShapes.end()) {
+            UserShapeOf made;
+            if (auto warp = light::makeShapeWarp(model, user, userShape->lambda)) made.warp = std::move(*warp);
+            if (!cropTemplate.points.empty()) {
+              auto pose = face::solveWeakPerspectivePose(user, cropTemplate, userShape->poseWeights.weights68());
+              auto shrunk = pose ? face::shrinkHeadPose(pose->R_cam_head, userShape->yawGain, userShape->pitchGain)
+                                 : Result<Quat>(pose.error());
+              if (shrunk) {  // the crop is upright: its roll stays 0
                 const face::YawPitchRoll a = face::yawPitchRoll(*shrunk);
-                obs.R_cam_head = face::rotationFromYawPitchRoll(a.yaw, a.pitch, 0);
+                made.pose = face::rotationFromYawPitchRoll(a.yaw, a.pitch, 0);
               }
             }
+            it = userShapes.emplace(shapeKey, std::move(made)).first;
           }
+          w = it->second.warp;
+          if (it->second.pose) obs.R_cam_head = *it->second.pose;
         }
         shading->setUserShape(std::move(w));
       }
       if (userFace && userFace->frames > 0 && shading) {
         // The frames this image's user face is learnt from (the other half of the subject's fixed order), with the
         // user shape and pose this image reads through.
-        const auto k = static_cast<std::size_t>(&yi - subj.images.data());
         std::vector<double> key;
         for (std::size_t i : userFaceFrames(s, k, userFace->frames)) key.push_back(static_cast<double>(i));
         key.insert(key.end(), shapeKey.begin(), shapeKey.end());

@@ -161,6 +161,9 @@ class YaleEvaluation {
   [[nodiscard]] const std::vector<Vec2>& cropLandmarks(const datasets::YaleImage& yi) const;
   /// The median landmarks of `frames` frames of subject s other than image `skip` (empty if too few fitted).
   [[nodiscard]] std::vector<Vec2> userLandmarks(std::size_t s, std::size_t skip, int frames) const;
+  /// The 68-point sets of `perSubject` (indexed by subject) of the subjects outside subject s's fold.
+  [[nodiscard]] std::vector<std::vector<Vec2>> trainingLandmarks(
+      std::size_t s, const std::vector<std::vector<Vec2>>& perSubject) const;
   /// Subject s's images in the fixed order the user's frames are taken from (--user-shape, --user-face).
   [[nodiscard]] std::vector<std::size_t> userOrder(std::size_t s) const;
   /// The first `frames` of the half of subject s's fixed order that does not hold image `skip`.

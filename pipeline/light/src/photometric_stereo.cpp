@@ -6,17 +6,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "facelight/light/median.hpp"
+
 namespace facelight::light {
-namespace {
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
-}  // namespace
 
 SubjectSurface photometricStereo(const std::vector<PhotometricImage>& images, int width, int height,
                                  const std::uint8_t* ambient, const PhotometricStereoSettings& s) {
@@ -61,7 +53,7 @@ SubjectSurface photometricStereo(const std::vector<PhotometricImage>& images, in
       absres.clear();
       for (std::size_t j = 0; j < k; ++j)
         if (use[j]) absres.push_back(std::abs(value[j] - b.dot(images[j].light)));
-      const double sigma = std::max(1.0, 1.4826 * median(absres));
+      const double sigma = std::max(1.0, 1.4826 * medianOf(absres));
       count = 0;
       for (std::size_t j = 0; j < k; ++j) {
         const double raw = images[j].pixels[p];
@@ -160,7 +152,7 @@ FaceModel buildMeanFace(const std::vector<SubjectSurface>& subjects, const MeanF
     std::vector<double> a;
     for (std::size_t i = 0; i < n; ++i)
       if (sub.valid[i]) a.push_back(sub.albedo[i]);
-    subjectMedian.push_back(std::max(1e-9, median(a)));
+    subjectMedian.push_back(std::max(1e-9, medianOf(a)));
   }
   std::vector<double> albedos;
   for (std::size_t i = 0; i < n; ++i) {
@@ -177,7 +169,7 @@ FaceModel buildMeanFace(const std::vector<SubjectSurface>& subjects, const MeanF
     if (agreement < s.minNormalAgreement) continue;
     m.valid[i] = 1;
     m.normal[i] = sum.normalized().cast<float>();
-    m.albedo[i] = static_cast<float>(median(albedos));  // robust to one subject's beard or glasses
+    m.albedo[i] = static_cast<float>(medianOf(albedos));  // robust to one subject's beard or glasses
     double var = 0;
     for (double a : albedos) var += (a - m.albedo[i]) * (a - m.albedo[i]);
     const double cv2 = var / static_cast<double>(albedos.size()) / std::max(1e-6, double(m.albedo[i]) * m.albedo[i]);

@@ -6,6 +6,8 @@
 #include <numeric>
 #include <optional>
 
+#include "facelight/light/median.hpp"
+
 namespace facelight::light {
 
 std::vector<Vec3> fibonacciSphere(int n) {
@@ -341,13 +343,6 @@ bool fitShape(Problem& p, const HorizonMap* horizon, const Vec3& l, const Fit& c
   return true;
 }
 
-double medianOf(std::vector<double> v) {
-  if (v.empty()) return 0;
-  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
 }  // namespace
 
 ShadingEstimator::ShadingEstimator(const FaceModel& model, ShadingSettings settings, Clock clock)
@@ -359,8 +354,7 @@ ShadingEstimator::ShadingEstimator(const FaceModel& model, ShadingSettings setti
   settings_.coarseStride = std::max(settings_.stride, settings_.coarseStride);
   // Only the pixels both sample grids use are resampled from the frame.
   settings_.prepare.sampleStride = std::gcd(settings_.stride, settings_.coarseStride);
-  if (settings_.castShadows)
-    horizon_ = computeHorizonMap(model_, settings_.horizonBins, std::max(model_.width, model_.height));
+  buildHorizon();
   sphere_ = fibonacciSphere(std::max(8, settings_.coarseDirections));
 }
 
@@ -374,16 +368,20 @@ Status ShadingEstimator::setUserFace(UserFace face) {
   if (!face.depth.empty() && face.depth.size() != n) return Error{"user face: its depth is not on the model's grid"};
   const bool depthChanged = face.depth != userFace_.depth;
   userFace_ = std::move(face);
-  if (depthChanged && settings_.castShadows) {
-    if (userFace_.depth.empty()) {
-      horizon_ = computeHorizonMap(model_, settings_.horizonBins, std::max(model_.width, model_.height));
-    } else {
-      FaceModel shaped = model_;  // the horizon map reads only the grid, the mask and the depth
-      shaped.depth = userFace_.depth;
-      horizon_ = computeHorizonMap(shaped, settings_.horizonBins, std::max(model_.width, model_.height));
-    }
-  }
+  if (depthChanged) buildHorizon();
   return {};
+}
+
+void ShadingEstimator::buildHorizon() {
+  if (!settings_.castShadows) return;
+  const int steps = std::max(model_.width, model_.height);
+  if (userFace_.depth.empty()) {
+    horizon_ = computeHorizonMap(model_, settings_.horizonBins, steps);
+  } else {
+    FaceModel shaped = model_;  // the horizon map reads only the grid, the mask and the depth
+    shaped.depth = userFace_.depth;
+    horizon_ = computeHorizonMap(shaped, settings_.horizonBins, steps);
+  }
 }
 
 LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObservation& face) {

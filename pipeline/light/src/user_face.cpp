@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "facelight/light/median.hpp"
 #include "facelight/light/photometric_stereo.hpp"
 
 namespace facelight::light {
@@ -94,8 +95,10 @@ Result<UserFace> solveUserFace(const FaceModel& model, const UserFace& current,
       lit[i].push_back({static_cast<std::uint16_t>(k), static_cast<float>(y)});
     }
   }
-  // Per pixel: (Σ w L Lᵀ + μ S I) b = Σ w y L + μ S b̄, re-weighted by Tukey's biweight on a global MAD scale.
+  // Per pixel: (Σ w L Lᵀ + μ S I) b = Σ w y L + μ S b̄, re-weighted by Tukey's biweight on the larger of a global
+  // and the pixel's own MAD scale.
   std::vector<std::vector<float>> weight(n);
+  std::vector<std::vector<double>> residual(n);
   for (std::size_t i = 0; i < n; ++i) weight[i].assign(lit[i].size(), 1.0f);
   std::vector<Vec3> b(n, Vec3::Zero());
   for (int round = 0; round <= s.robustRounds; ++round) {
@@ -112,27 +115,27 @@ Result<UserFace> solveUserFace(const FaceModel& model, const UserFace& current,
       b[i] = A.ldlt().solve(rhs);
     }
     if (round == s.robustRounds) break;
-    std::vector<double> absr;
-    for (std::size_t i = 0; i < n; ++i)
-      for (const Sample& sm : lit[i]) absr.push_back(std::abs(sm.y - b[i].dot(L[sm.k])));
-    if (absr.empty()) break;
-    const auto mid = absr.begin() + static_cast<std::ptrdiff_t>(absr.size() / 2);
-    std::nth_element(absr.begin(), mid, absr.end());
-    const double global = std::max(0.5, 1.4826 * *mid);
-    std::vector<double> own;
+    std::vector<double> all;
+    for (std::size_t i = 0; i < n; ++i) {
+      residual[i].clear();
+      for (const Sample& sm : lit[i]) {
+        residual[i].push_back(sm.y - b[i].dot(L[sm.k]));
+        all.push_back(std::abs(residual[i].back()));
+      }
+    }
+    if (all.empty()) break;
+    const double global = std::max(0.5, 1.4826 * medianOf(std::move(all)));
     for (std::size_t i = 0; i < n; ++i) {
       // The scale is the larger of the global one and the pixel's own: where the face differs much from the mean,
       // the prior leaves every sample of the pixel with a residual of the same size — that is bias, not an outlier
-      // (down-weighting it would hand the pixel to the prior); a specular highlight is one sample far from the pixel's
-      // others.
-      own.clear();
-      for (const Sample& sm : lit[i]) own.push_back(std::abs(sm.y - b[i].dot(L[sm.k])));
-      if (own.empty()) continue;
-      const auto m = own.begin() + static_cast<std::ptrdiff_t>(own.size() / 2);
-      std::nth_element(own.begin(), m, own.end());
-      const double scale = std::max(global, 1.4826 * *m);
-      for (std::size_t j = 0; j < lit[i].size(); ++j) {
-        const double u = (lit[i][j].y - b[i].dot(L[lit[i][j].k])) / (s.tukeyC * scale);
+      // (down-weighting it would hand the pixel to the prior); a specular highlight is one sample far from the
+      // pixel's others.
+      if (residual[i].empty()) continue;
+      std::vector<double> own;
+      for (double r : residual[i]) own.push_back(std::abs(r));
+      const double scale = std::max(global, 1.4826 * medianOf(std::move(own)));
+      for (std::size_t j = 0; j < residual[i].size(); ++j) {
+        const double u = residual[i][j] / (s.tukeyC * scale);
         weight[i][j] = static_cast<float>(std::abs(u) < 1 ? (1 - u * u) * (1 - u * u) : 0.0);
       }
     }

@@ -80,6 +80,7 @@ class ShadingEstimator final : public LightEstimator {
 
  private:
   [[nodiscard]] LightEstimate estimateAligned(const ImageView& frame, const FaceObservation& face);
+  void buildHorizon();  ///< the cast-shadow map of the user face's depth, else the model's (castShadows off: none)
   const FaceModel& model_;
   ShadingSettings settings_;
   Clock clock_;
