@@ -430,7 +430,7 @@ Result<ViewRegistration> registerView(const light::FaceModel& model, const synth
     for (int x = 0; x < model.width; x += 2) {
       const std::size_t i = model.index(x, y);
       if (!model.valid[i] || !std::isfinite(model.depth[i])) continue;
-      const double cx = (x + 0.5) / model.scale - 0.5, cy = (y + 0.5) / model.scale - 0.5;
+      const double cx = light::fromScaledPixel(x, model.scale), cy = light::fromScaledPixel(y, model.scale);
       const int tx = std::clamp(static_cast<int>(std::lround(cx)), 0, face.width - 1);
       const int ty = std::clamp(static_cast<int>(std::lround(cy)), 0, face.height - 1);
       if (!face.valid[face.index(tx, ty)]) continue;
@@ -540,8 +540,8 @@ int runSynth(const SynthOptions& o) {
     for (int y = 0; y < model.height; ++y)
       for (int x = 0; x < model.width; ++x) {
         if (!model.valid[model.index(x, y)]) continue;
-        const int cx = std::clamp(static_cast<int>((x + 0.5) / model.scale - 0.5), 0, face.width - 1);
-        const int cy = std::clamp(static_cast<int>((y + 0.5) / model.scale - 0.5), 0, face.height - 1);
+        const int cx = std::clamp(static_cast<int>(light::fromScaledPixel(x, model.scale)), 0, face.width - 1);
+        const int cy = std::clamp(static_cast<int>(light::fromScaledPixel(y, model.scale)), 0, face.height - 1);
         ++modelPixels;
         filledPixels += face.valid[face.index(cx, cy)] == 0;
       }

@@ -81,7 +81,7 @@ std::vector<Vec2> userLandmarks() {
   std::vector<Vec2> u;
   const light::FaceModel& m = model();
   for (const Vec3& p : m.landmarks)
-    u.emplace_back((p.x() + 0.5) / m.scale - 0.5 + 1.5, 1.03 * ((p.y() + 0.5) / m.scale - 0.5) - 2.0);
+    u.emplace_back(light::fromScaledPixel(p.x(), m.scale) + 1.5, 1.03 * light::fromScaledPixel(p.y(), m.scale) - 2.0);
   return u;
 }
 void BM_MakeShapeWarp(benchmark::State& state) {

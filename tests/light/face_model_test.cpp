@@ -98,5 +98,24 @@ TEST(FaceModel, ResampleHalvesAndKeepsUnitNormals) {
   EXPECT_TRUE(h.validate().ok()) << h.validate().error().message;
 }
 
+TEST(FaceModel, ScaledPixelsKeepTheirEdgesNotTheirCentres) {
+  // Half resolution: model pixel 0 covers crop pixels 0 and 1, so its centre is crop 0.5; the crop's edge (-0.5) is
+  // the model's edge.
+  EXPECT_DOUBLE_EQ(fromScaledPixel(0, 0.5), 0.5);
+  EXPECT_DOUBLE_EQ(toScaledPixel(0.5, 0.5), 0.0);
+  EXPECT_DOUBLE_EQ(toScaledPixel(-0.5, 0.5), -0.5);
+  EXPECT_DOUBLE_EQ(toScaledPixel(-0.5, 3.0), -0.5);
+  for (double v : {-3.25, 0.0, 17.5, 166.0})
+    for (double f : {0.25, 0.5, 1.0, 2.0}) EXPECT_NEAR(fromScaledPixel(toScaledPixel(v, f), f), v, 1e-12);
+  // The resampled model's landmarks follow the same rule.
+  FaceModel m = testing::sphereFace();
+  m.landmarks = {Vec3(10, 20, 4)};
+  const FaceModel h = resampleFaceModel(m, 0.5);
+  ASSERT_EQ(h.landmarks.size(), 1u);
+  EXPECT_DOUBLE_EQ(h.landmarks[0].x(), 4.75);
+  EXPECT_DOUBLE_EQ(h.landmarks[0].y(), 9.75);
+  EXPECT_DOUBLE_EQ(h.landmarks[0].z(), 2.0);
+}
+
 }  // namespace
 }  // namespace facelight::light

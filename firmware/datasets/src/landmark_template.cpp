@@ -28,8 +28,8 @@ face::LandmarkTemplate landmarkTemplate(const std::vector<std::vector<Vec2>>& pe
     for (const auto& s : perSubject) sum += s[k];
     const Vec2 c = sum / static_cast<double>(perSubject.size());
     // Depth at the nearest valid model pixel (eyes and nostrils are masked out of the model: search outwards).
-    const int mx = static_cast<int>(std::lround((c.x() + 0.5) * model.scale - 0.5));
-    const int my = static_cast<int>(std::lround((c.y() + 0.5) * model.scale - 0.5));
+    const int mx = static_cast<int>(std::lround(light::toScaledPixel(c.x(), model.scale)));
+    const int my = static_cast<int>(std::lround(light::toScaledPixel(c.y(), model.scale)));
     double z = 0;
     bool found = false;
     for (int r = 0; r < 12 && !found; ++r)
@@ -46,14 +46,15 @@ face::LandmarkTemplate landmarkTemplate(const std::vector<std::vector<Vec2>>& pe
 std::vector<Vec3> templateInModelFrame(const face::LandmarkTemplate& t, const light::FaceModel& m) {
   std::vector<Vec3> out;
   for (const auto& p : t.points)
-    out.emplace_back((p.x() + 0.5) * m.scale - 0.5, (p.y() + 0.5) * m.scale - 0.5, p.z() * m.scale);
+    out.emplace_back(light::toScaledPixel(p.x(), m.scale), light::toScaledPixel(p.y(), m.scale), p.z() * m.scale);
   return out;
 }
 
 face::LandmarkTemplate templateInCropFrame(const std::vector<Vec3>& pts, const light::FaceModel& m) {
   face::LandmarkTemplate t;
   for (const auto& p : pts)
-    t.points.emplace_back((p.x() + 0.5) / m.scale - 0.5, (p.y() + 0.5) / m.scale - 0.5, p.z() / m.scale);
+    t.points.emplace_back(light::fromScaledPixel(p.x(), m.scale), light::fromScaledPixel(p.y(), m.scale),
+                          p.z() / m.scale);
   return t;
 }
 

@@ -132,7 +132,8 @@ Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObserva
         for (int sx = 0; sx < k && inside; ++sx) {
           // Sub-sample position in model pixels, then in crop pixels, then in the frame.
           const double px = mx - 0.5 + (sx + 0.5) / k, py = my - 0.5 + (sy + 0.5) / k;
-          const double cx = (px + 0.5) / model.scale - 0.5 + shift.x(), cy = (py + 0.5) / model.scale - 0.5 + shift.y();
+          const double cx = fromScaledPixel(px, model.scale) + shift.x(),
+                       cy = fromScaledPixel(py, model.scale) + shift.y();
           double fx, fy;
           if (turned) {
             const Vec3 q = R * Vec3(cx, cy, depthCrop);

@@ -188,7 +188,7 @@ FaceModel resampleFaceModel(const FaceModel& m, double newScale) {
   const int r = std::max(0, static_cast<int>(std::floor(0.5 / f - 0.5 + 1e-9)));
   for (int y = 0; y < out.height; ++y) {
     for (int x = 0; x < out.width; ++x) {
-      const double sx = (x + 0.5) / f - 0.5, sy = (y + 0.5) / f - 0.5;
+      const double sx = fromScaledPixel(x, f), sy = fromScaledPixel(y, f);
       const int x0 = static_cast<int>(std::floor(sx)), y0 = static_cast<int>(std::floor(sy));
       const double fx = sx - x0, fy = sy - y0;
       Vec3f nsum = Vec3f::Zero();
@@ -233,7 +233,7 @@ FaceModel resampleFaceModel(const FaceModel& m, double newScale) {
     }
   }
   for (const auto& p : m.landmarks)
-    out.landmarks.push_back(Vec3((p.x() + 0.5) * f - 0.5, (p.y() + 0.5) * f - 0.5, p.z() * f));
+    out.landmarks.push_back(Vec3(toScaledPixel(p.x(), f), toScaledPixel(p.y(), f), p.z() * f));
   return out;
 }
 

@@ -150,7 +150,7 @@ Result<ShapeWarp> makeShapeWarp(const FaceModel& model, const std::vector<Vec2>&
   // The template's (x, y) in crop pixels: crop = (model + ½)/scale − ½.
   std::vector<Vec2> tpl;
   for (const Vec3& p : model.landmarks)
-    tpl.emplace_back((p.x() + 0.5) / model.scale - 0.5, (p.y() + 0.5) / model.scale - 0.5);
+    tpl.emplace_back(fromScaledPixel(p.x(), model.scale), fromScaledPixel(p.y(), model.scale));
   auto f = ThinPlateSpline::fit(tpl, userLandmarks, lambda);
   if (!f) return makeError("shape warp: " + f.error().message);
   ShapeWarp w;
@@ -159,7 +159,7 @@ Result<ShapeWarp> makeShapeWarp(const FaceModel& model, const std::vector<Vec2>&
   w.shift.assign(static_cast<std::size_t>(model.width) * model.height, Eigen::Vector2f::Zero());
   for (int y = 0; y < model.height; ++y)
     for (int x = 0; x < model.width; ++x) {
-      const Vec2 c((x + 0.5) / model.scale - 0.5, (y + 0.5) / model.scale - 0.5);
+      const Vec2 c(fromScaledPixel(x, model.scale), fromScaledPixel(y, model.scale));
       const Vec2 d = (*f)(c)-c;
       if (!d.allFinite()) return makeError("shape warp: the spline is not finite over the model");
       w.shift[model.index(x, y)] = d.cast<float>();

@@ -49,6 +49,12 @@ struct FaceModel {
   [[nodiscard]] Status validate() const;
 };
 
+/// A pixel coordinate between an image and the same image resampled by `scale` new pixels per old one (a face crop
+/// and its model grid: scale = FaceModel::scale). Pixel coordinates have their origin at the centre of the top-left
+/// pixel (conventions.hpp), so the pixels' edges scale, not their centres.
+[[nodiscard]] constexpr double toScaledPixel(double v, double scale) { return (v + 0.5) * scale - 0.5; }
+[[nodiscard]] constexpr double fromScaledPixel(double v, double scale) { return (v + 0.5) / scale - 0.5; }
+
 [[nodiscard]] std::vector<std::uint8_t> serializeFaceModel(const FaceModel& model);
 /// Parses the byte format; errors name the field and byte offset of what is wrong (bad magic, version, truncation,
 /// checksum mismatch, non-unit normals).
