@@ -232,18 +232,20 @@ std::string csvQuoted(const std::string& s) {
 std::string perImageCsv(const ConfigResult& r) {
   std::string csv =
       "subject,file,true_az_deg,true_el_deg,est_az_deg,est_el_deg,error_deg,failed,ms,detected,found_scale,"
-      "found_roll_deg,found_offset_x,found_offset_y,crop_origin_x,crop_origin_y,head_yaw_deg,head_pitch_deg,failure\n";
+      "found_roll_deg,found_offset_x,found_offset_y,crop_origin_x,crop_origin_y,head_yaw_deg,head_pitch_deg,read_yaw_"
+      "deg,read_pitch_deg,intensity,residual_rms,failure\n";
   for (const auto& i : r.images) {
     const auto t = azimuthElevationFromCamera(i.truth), e = azimuthElevationFromCamera(i.estimate);
-    const face::YawPitchRoll ypr = face::yawPitchRoll(i.foundPose);
+    const face::YawPitchRoll ypr = face::yawPitchRoll(i.foundPose), read = face::yawPitchRoll(i.readPose);
     csv += i.subject + "," + i.file + "," + fmt("%.2f", radToDeg(t.azimuth)) + "," +
            fmt("%.2f", radToDeg(t.elevation)) + "," + fmt("%.2f", radToDeg(e.azimuth)) + "," +
            fmt("%.2f", radToDeg(e.elevation)) + "," + fmt("%.3f", i.error_deg) + "," + (i.failed ? "1" : "0") + "," +
            fmt("%.4f", i.ms) + "," + (i.detected ? "1" : "0") + "," + fmt("%.5f", i.foundScale) + "," +
            fmt("%.4f", radToDeg(i.foundRoll)) + "," + fmt("%.3f", i.foundOffset.x()) + "," +
            fmt("%.3f", i.foundOffset.y()) + "," + fmt("%.1f", i.cropOrigin.x()) + "," + fmt("%.1f", i.cropOrigin.y()) +
-           "," + fmt("%.2f", radToDeg(ypr.yaw)) + "," + fmt("%.2f", radToDeg(ypr.pitch)) + "," + csvQuoted(i.failure) +
-           "\n";
+           "," + fmt("%.2f", radToDeg(ypr.yaw)) + "," + fmt("%.2f", radToDeg(ypr.pitch)) + "," +
+           fmt("%.2f", radToDeg(read.yaw)) + "," + fmt("%.2f", radToDeg(read.pitch)) + "," + fmt("%.4f", i.intensity) +
+           "," + fmt("%.3f", i.residualRms) + "," + csvQuoted(i.failure) + "\n";
   }
   return csv;
 }

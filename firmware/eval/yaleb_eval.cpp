@@ -466,6 +466,9 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
       const LightEstimate e = active->estimate(frame, obs);
       r.ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       for (const auto& t : e.timings) r.stageMs[t.stage] += t.ms;
+      r.readPose = obs.R_cam_head;
+      r.residualRms = e.residualRms;
+      if (!e.lights.empty()) r.intensity = e.lights.front().intensity;
       if (!e.valid || e.lights.empty()) {
         r.failed = true;
         r.failure = e.valid ? "no light (overcast)" : e.failure;

@@ -87,6 +87,10 @@ struct ImageResult {
   Quat foundPose = Quat::Identity();
   Vec2 foundOffset{0, 0}, cropOrigin{0, 0};
   int cropWidth = 0, cropHeight = 0;
+  /// The head rotation the model was turned by for this image (--pose, --user-pose-gain; identity: frontal).
+  Quat readPose = Quat::Identity();
+  double intensity = 0;    ///< the estimate's strongest light, relative intensity (0 when failed)
+  double residualRms = 0;  ///< the fit's RMS residual, 8-bit levels
 };
 
 struct ConfigResult {
