@@ -210,9 +210,9 @@ int main(int argc, char** argv) {
                 "--align crop: read each face through this user's own normals and albedo, learnt from K other frames "
                 "of the same subject by uncalibrated photometric stereo (no light known; 0: off)")
       ->check(CLI::Range(0, 31));
-  y->add_option("--user-face-iterations", userFace.iterations, "alternations of lights and face (default 2)")
+  y->add_option("--user-face-iterations", userFace.iterations, "alternations of lights and face (default 1)")
       ->check(CLI::Range(1, 10));
-  y->add_option("--user-face-prior", userFace.solve.prior, "the mean face's weight, in frames (default 0.5)")
+  y->add_option("--user-face-prior", userFace.solve.prior, "the mean face's weight, in frames (default 0.25)")
       ->check(CLI::PositiveNumber);
   bool userFaceNoDepth = false;
   y->add_flag("--user-face-no-depth", userFaceNoDepth, "keep the model's depth (cast shadows) with --user-face");

@@ -130,7 +130,11 @@ struct UserShapeSettings {
 /// first `frames` (at most 31), so never from the image itself.
 struct UserFaceSettings {
   int frames = 0;  ///< 0: off (the model's mean face)
-  int iterations = 2;
+  /// Face steps, each from the lights the current face gives. One: measured on yaleb-dev (--user-shape 10
+  /// --user-pose-gain 0 1 --user-face 30, prior 0.5) 5.65° / 11.35°, 0 failures, against 5.77° / 11.50°, 1 with two
+  /// and 5.83° / 11.82° with three: the later rounds drift along the ambiguity (the lights re-read through a face bent
+  /// to the first lights' errors), they do not mend.
+  int iterations = 1;
   light::UserFaceSettings solve;
 };
 

@@ -41,7 +41,10 @@ struct UserFaceFrame {
 };
 
 struct UserFaceSettings {
-  double prior = 0.5;             ///< μ: the mean face's weight, in frames' worth of lit samples
+  /// μ: the mean face's weight, in frames' worth of lit samples. Measured on yaleb-dev (one face step from 30 frames,
+  /// --user-shape 10 --user-pose-gain 0 1): μ = 0.02 / 0.05 / 0.1 / 0.25 / 0.5 give 5.72 / 5.70 / 5.53 / 5.62 / 5.65°
+  /// median, 11.02 / 11.10 / 11.04 / 11.03 / 11.35° p90 — flat within the noise below 0.5; 0.25 is the middle of it.
+  double prior = 0.25;
   double terminatorOffset = 0.1;  ///< τ, as the shading fit's
   double litMargin = 0.05;        ///< a sample is used where n·l − τ exceeds this (the terminator is uncertain)
   double darkBelow = 4;           ///< 8-bit levels: samples at or below are not used (sensor floor, deep shadow)
