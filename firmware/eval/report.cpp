@@ -232,8 +232,8 @@ std::string csvQuoted(const std::string& s) {
 std::string perImageCsv(const ConfigResult& r) {
   std::string csv =
       "subject,file,true_az_deg,true_el_deg,est_az_deg,est_el_deg,error_deg,failed,ms,detected,found_scale,"
-      "found_roll_deg,found_offset_x,found_offset_y,crop_origin_x,crop_origin_y,head_yaw_deg,head_pitch_deg,read_yaw_"
-      "deg,read_pitch_deg,intensity,residual_rms,failure\n";
+      "found_roll_deg,found_offset_x,found_offset_y,crop_origin_x,crop_origin_y,head_yaw_deg,head_pitch_deg,"
+      "read_yaw_deg,read_pitch_deg,intensity,residual_rms,failure\n";
   for (const auto& i : r.images) {
     const auto t = azimuthElevationFromCamera(i.truth), e = azimuthElevationFromCamera(i.estimate);
     const face::YawPitchRoll ypr = face::yawPitchRoll(i.foundPose), read = face::yawPitchRoll(i.readPose);
