@@ -463,6 +463,26 @@ TEST(Replay, RecordedPaceSpacesFramesByTheirStamps) {
   EXPECT_EQ((*src)->position(), 1u);
 }
 
+TEST(Replay, ASharedEpochKeepsTheStreamsRecordedOffset) {
+  // Two paced clocks of one recording: the first record asked for (frames at 100 s) anchors both; an IMU sample
+  // stamped 0.3 s later is due 0.3 s after it, one stamped before the anchor at once. Alone, the IMU clock would
+  // start at its own first sample and run 0.3 s early.
+  auto epoch = std::make_shared<ReplayEpoch>();
+  ReplayClock frames(ReplayPace::Recorded, 1.0, epoch), imu(ReplayPace::Recorded, 1.0, epoch);
+  EXPECT_EQ(frames.untilDue(ms(100'000)), Duration{0});
+  const Duration wait = imu.untilDue(ms(100'300));
+  EXPECT_LE(wait, std::chrono::milliseconds(300));
+  EXPECT_GT(wait, std::chrono::milliseconds(200));
+  EXPECT_EQ(imu.untilDue(ms(99'900)), Duration{0});
+  ReplayClock alone(ReplayPace::Recorded, 1.0);
+  EXPECT_EQ(alone.untilDue(ms(100'300)), Duration{0});
+  // A seek restarts the shared origin: the next record asked for anchors again.
+  imu.restart();
+  EXPECT_EQ(imu.untilDue(ms(500'000)), Duration{0});
+  const Duration later = frames.untilDue(ms(500'100));
+  EXPECT_GT(later, std::chrono::milliseconds(0));
+}
+
 TEST(Replay, ImuAndGpioSamplesReplayInOrderWithSeek) {
   const Session s = makeSession(5);
   const auto bytes = writeSession(s);

@@ -5,9 +5,24 @@
 
 namespace facelight::drivers::recording {
 
+std::pair<Timestamp, Timestamp> ReplayEpoch::anchor(Timestamp stamp, Timestamp wallNow) {
+  std::lock_guard lock(mutex_);
+  if (!origin_) origin_.emplace(stamp, wallNow);
+  return *origin_;
+}
+
+void ReplayEpoch::reset() {
+  std::lock_guard lock(mutex_);
+  origin_.reset();
+}
+
 Duration ReplayClock::untilDue(Timestamp stamp) {
   if (pace_ == ReplayPace::AsFastAsPossible) return Duration{0};
   const Timestamp now = monotonicNow();
+  if (epoch_ && !started_) {
+    started_ = true;
+    std::tie(firstStamp_, wallStart_) = epoch_->anchor(stamp, now);
+  }
   if (!started_) {
     started_ = true;
     firstStamp_ = stamp;
@@ -21,7 +36,7 @@ Duration ReplayClock::untilDue(Timestamp stamp) {
 }
 
 ReplayFrameSource::ReplayFrameSource(std::shared_ptr<const RecordingReader> reader, ReplayOptions options)
-    : reader_(std::move(reader)), options_(std::move(options)), clock_(options_.pace, options_.speed) {}
+    : reader_(std::move(reader)), options_(std::move(options)), clock_(options_.pace, options_.speed, options_.epoch) {}
 
 Result<std::unique_ptr<ReplayFrameSource>> ReplayFrameSource::create(std::shared_ptr<const RecordingReader> reader,
                                                                      ReplayOptions options) {
@@ -162,8 +177,9 @@ constexpr RecordType typeOf(GpioEvent*) { return RecordType::Gpio; }
 }  // namespace
 
 template <class T>
-SampleReplay<T>::SampleReplay(std::shared_ptr<const RecordingReader> reader, ReplayPace pace, double speed)
-    : clock_(pace, speed) {
+SampleReplay<T>::SampleReplay(std::shared_ptr<const RecordingReader> reader, ReplayPace pace, double speed,
+                              std::shared_ptr<ReplayEpoch> epoch)
+    : clock_(pace, speed, std::move(epoch)) {
   if (!reader) return;
   for (const RecordRef& ref : reader->records()) {
     if (ref.type != typeOf(static_cast<T*>(nullptr))) continue;

@@ -19,7 +19,7 @@ class LatestMailbox {
       if (slot_) ++dropped_;
       slot_ = std::move(value);
     }
-    cv_.notify_one();
+    cv_.notify_all();
   }
   /// Waits up to `timeout` for a value; takes it (the slot is empty afterwards).
   [[nodiscard]] std::optional<T> take(std::chrono::milliseconds timeout) {
@@ -27,7 +27,15 @@ class LatestMailbox {
     if (!cv_.wait_for(lock, timeout, [&] { return slot_.has_value() || closed_; })) return std::nullopt;
     std::optional<T> out = std::move(slot_);
     slot_.reset();
+    lock.unlock();
+    cv_.notify_all();  // a producer may wait for the slot to empty (waitUntilEmpty)
     return out;
+  }
+  /// Waits up to `timeout` until the slot is empty (or closed): a lossless producer (a recording replayed as fast
+  /// as possible) calls this before put(), so nothing is dropped. True when empty.
+  [[nodiscard]] bool waitUntilEmpty(std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    return cv_.wait_for(lock, timeout, [&] { return !slot_.has_value() || closed_; }) && !slot_.has_value();
   }
   /// Wakes every waiter (shutdown).
   void close() {
@@ -36,6 +44,11 @@ class LatestMailbox {
       closed_ = true;
     }
     cv_.notify_all();
+  }
+  /// True while a value waits in the slot.
+  [[nodiscard]] bool pending() const {
+    std::lock_guard lock(mutex_);
+    return slot_.has_value();
   }
   [[nodiscard]] std::uint64_t dropped() const {
     std::lock_guard lock(mutex_);

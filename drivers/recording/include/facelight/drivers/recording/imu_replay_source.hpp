@@ -13,8 +13,9 @@ namespace facelight::drivers::recording {
 class ImuReplaySource final : public ImuSource {
  public:
   ImuReplaySource(std::shared_ptr<const RecordingReader> reader, ReplayPace pace = ReplayPace::AsFastAsPossible,
-                  double speed = 1.0)
-      : name_(reader ? reader->name() : std::string("(none)")), replay_(std::move(reader), pace, speed) {}
+                  double speed = 1.0, std::shared_ptr<ReplayEpoch> epoch = nullptr)
+      : name_(reader ? reader->name() : std::string("(none)")),
+        replay_(std::move(reader), pace, speed, std::move(epoch)) {}
 
   ImuRead next(Duration timeout) override {
     bool timedOut = false;

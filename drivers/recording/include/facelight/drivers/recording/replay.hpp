@@ -23,17 +23,38 @@ enum class ReplayPace : std::uint8_t {
   Recorded,          ///< records come out spaced as their stamps were (divided by `speed`)
 };
 
-/// Maps sensor stamps to wall (CLOCK_MONOTONIC) deadlines for paced replay. Restarts at every seek.
+/// One wall-clock origin for the paced sources of one recording (its frame streams, its IMU samples), so they keep
+/// their recorded timing against each other: the first record any of them asks for anchors them all (a record
+/// stamped before the anchor is due at once). Without it each source starts its own clock at its own first record,
+/// and an IMU stream that began half a second before the frames would run half a second late. Thread-safe.
+class ReplayEpoch {
+ public:
+  /// The (record stamp, wall time) origin: set from these values by the first caller, returned to every caller.
+  [[nodiscard]] std::pair<Timestamp, Timestamp> anchor(Timestamp stamp, Timestamp wallNow);
+  void reset();
+
+ private:
+  std::mutex mutex_;
+  std::optional<std::pair<Timestamp, Timestamp>> origin_;
+};
+
+/// Maps sensor stamps to wall (CLOCK_MONOTONIC) deadlines for paced replay. Restarts at every seek (a shared epoch
+/// is then re-anchored by whichever source asks next).
 class ReplayClock {
  public:
-  ReplayClock(ReplayPace pace, double speed) : pace_(pace), speed_(speed > 0 ? speed : 1.0) {}
-  void restart() { started_ = false; }
+  ReplayClock(ReplayPace pace, double speed, std::shared_ptr<ReplayEpoch> epoch = nullptr)
+      : pace_(pace), speed_(speed > 0 ? speed : 1.0), epoch_(std::move(epoch)) {}
+  void restart() {
+    started_ = false;
+    if (epoch_) epoch_->reset();
+  }
   /// How long to wait before a record stamped `stamp` is due (zero if due now or unpaced).
   [[nodiscard]] Duration untilDue(Timestamp stamp);
 
  private:
   ReplayPace pace_;
   double speed_;
+  std::shared_ptr<ReplayEpoch> epoch_;
   bool started_ = false;
   Timestamp firstStamp_;
   Timestamp wallStart_;
@@ -45,6 +66,7 @@ struct ReplayOptions {
   double speed = 1.0;        ///< for Recorded pace
   bool loop = false;         ///< start again after the last frame (sequence/stamps then restart: a reorder event)
   std::size_t poolSize = 4;  ///< frames that may be held at once (like REQBUFS count)
+  std::shared_ptr<ReplayEpoch> epoch = nullptr;  ///< shared with the recording's other paced sources (see ReplayEpoch)
 };
 
 /// A FrameSource over one stream of a recording.
@@ -97,7 +119,7 @@ template <class T>
 class SampleReplay {
  public:
   SampleReplay(std::shared_ptr<const RecordingReader> reader, ReplayPace pace = ReplayPace::AsFastAsPossible,
-               double speed = 1.0);
+               double speed = 1.0, std::shared_ptr<ReplayEpoch> epoch = nullptr);
   [[nodiscard]] std::size_t size() const { return samples_.size(); }
   [[nodiscard]] std::size_t position() const { return pos_; }
   [[nodiscard]] const std::vector<std::string>& problems() const { return problems_; }

@@ -1,0 +1,38 @@
+# facelightd (the unit's daemon) and facelightctl (its diagnostics client); facelight_daemon holds their parts so
+# the tests drive the same threads from recordings (hardware-in-the-loop replay).
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+include(GNUInstallDirs)
+
+add_library(facelight_daemon STATIC
+  src/daemon.cpp
+  src/diagnostics.cpp
+  src/front_path.cpp
+  src/health.cpp
+  src/live_sources.cpp
+  src/notify.cpp
+  src/wall_clock.cpp
+)
+target_include_directories(facelight_daemon PUBLIC include)
+target_link_libraries(facelight_daemon PUBLIC facelight_core facelight_camera facelight_face facelight_light
+  facelight_geo facelight_motion facelight_board facelight_datasets facelight_v4l2 facelight_i2c facelight_imu
+  nlohmann_json::nlohmann_json opencv_imgcodecs Threads::Threads PRIVATE PkgConfig::SYSTEMD)
+
+if(FACELIGHT_UNIT_TESTS_ONLY)
+  return()
+endif()
+
+add_executable(facelightd src/facelightd.cpp)
+target_link_libraries(facelightd PRIVATE facelight_daemon facelight_recording CLI11::CLI11)
+target_compile_definitions(facelightd PRIVATE
+  FACELIGHT_INSTALLED_FACE_MODEL="${CMAKE_INSTALL_FULL_DATADIR}/facelight/face_model.flfm"
+  FACELIGHT_SOURCE_FACE_MODEL="${CMAKE_SOURCE_DIR}/assets/face_model.flfm")
+
+add_executable(facelightctl src/facelightctl.cpp)
+target_link_libraries(facelightctl PRIVATE facelight_daemon CLI11::CLI11)
+
+install(TARGETS facelightd DESTINATION ${CMAKE_INSTALL_SBINDIR})
+install(TARGETS facelightctl DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${CMAKE_SOURCE_DIR}/assets/face_model.flfm DESTINATION ${CMAKE_INSTALL_DATADIR}/facelight)
+install(FILES ${CMAKE_SOURCE_DIR}/systemd/facelightd.service DESTINATION lib/systemd/system)
+install(FILES ${CMAKE_SOURCE_DIR}/systemd/facelight.sysusers.conf DESTINATION lib/sysusers.d RENAME facelight.conf)
+install(FILES ${CMAKE_SOURCE_DIR}/systemd/facelight.tmpfiles.conf DESTINATION lib/tmpfiles.d RENAME facelight.conf)

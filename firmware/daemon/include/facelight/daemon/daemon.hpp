@@ -1,0 +1,138 @@
+#pragma once
+// facelightd's worker threads (DESIGN.md §4), built from interfaces so a recording drives them exactly as the
+// hardware does (hardware-in-the-loop replay):
+//
+//   capture thread    FrameSource::next → depth-1 mailbox (the newest frame; a replaced one is counted as dropped,
+//                     or, lossless for fast replays, the capture waits for the slot to empty)
+//   IMU thread        ImuSource::next → AHRS (motion::update) → orientation history (stamped samples)
+//   estimation thread mailbox → waits until the orientation history covers the frame's stamp (bounded) →
+//                     FrontPath::process (face, light, world, sun) → the latest result + the caller's sink
+//
+// Every worker beats its heartbeat once per loop turn (Heartbeats); the supervisor (facelightd's main thread) turns
+// them into watchdog pings and STATUS. Stop: requestStop() sets an atomic flag and closes the mailbox; every
+// blocking call in a worker has a timeout (pollTimeout), so each loop sees the flag within one turn.
+//
+// Threads: start/requestStop/join from the supervisor; statusJson/handleRequest/latest/health from any thread.
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "facelight/daemon/front_path.hpp"
+#include "facelight/daemon/health.hpp"
+#include "facelight/daemon/wall_clock.hpp"
+#include "facelight/drivers/frame_source.hpp"
+#include "facelight/drivers/imu_source.hpp"
+#include "facelight/drivers/mailbox.hpp"
+#include "facelight/motion/ahrs.hpp"
+#include "facelight/motion/orientation_history.hpp"
+
+namespace facelight::daemon {
+
+struct Site {
+  double latitude_deg = 0;   ///< geodetic, north positive
+  double longitude_deg = 0;  ///< east positive
+  double elevation_m = 0;
+};
+
+struct DaemonSettings {
+  motion::AhrsSettings ahrs;
+  std::size_t orientationCapacity = 4096;  ///< IMU samples kept for interpolation (~20 s at 200 Hz)
+  Duration maxExtrapolation = std::chrono::milliseconds(50);
+  /// How long a frame waits for the IMU to pass its stamp before it is read without the newest samples.
+  Duration orientationWait = std::chrono::milliseconds(100);
+  /// 1-σ orientation error the frame chain carries into the world directions (facelight-imueval's field walk:
+  /// tilt well under 1°, heading a few degrees until the compass is checked against the sun).
+  double tiltSigma_deg = 1.0;
+  double headingSigma_deg = 5.0;
+  std::optional<Site> site;              ///< with `clock`: the astronomical sun is fused with the face's
+  std::optional<WallClock> clock;        ///< UTC of a frame stamp
+  std::uint64_t stopAfterEstimates = 0;  ///< 0: until stopped (a replay: until its end)
+  Duration heartbeatMaxAge = std::chrono::seconds(3);
+  std::chrono::milliseconds pollTimeout{100};
+  /// Every frame reaches the estimator: the capture thread waits for the mailbox to empty instead of replacing
+  /// its frame. For recordings replayed as fast as possible (bit-reproducible runs); live, the newest frame wins.
+  bool losslessFrames = false;
+  std::string imuUnavailable;  ///< why there is no IMU source (reported in the status), if there is none
+};
+
+struct DaemonSources {
+  std::unique_ptr<drivers::FrameSource> front;
+  std::unique_ptr<drivers::ImuSource> imu;  ///< may be null: then lights stay in the front-camera frame
+};
+
+class Daemon {
+ public:
+  /// Called on the estimation thread with every result (the JSON log, tests). Must not block for long.
+  using Sink = std::function<void(const FrontResult&)>;
+
+  Daemon(DaemonSources sources, std::unique_ptr<FrontPath> front, DaemonSettings settings, Sink sink = {});
+  ~Daemon();  ///< requestStop + join
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  /// Starts the front source and the workers. An error (the camera cannot stream) starts nothing.
+  [[nodiscard]] Status start();
+  void requestStop();
+  void join();
+  /// True once the workers have nothing left to do (a replay ended, the estimate limit was reached) or a stop
+  /// was requested.
+  [[nodiscard]] bool finished() const { return finished_.load(); }
+  /// A worker failed for good (the camera reported Failed): the supervisor should let systemd restart us.
+  [[nodiscard]] std::optional<std::string> fatal() const;
+
+  [[nodiscard]] HealthVerdict health(Timestamp now) const;
+  [[nodiscard]] std::uint64_t estimates() const { return estimates_.load(); }
+  [[nodiscard]] std::optional<FrontResult> latest() const;
+  /// The diagnostics protocol: "status" (everything), "light" (the newest estimate), "ping".
+  [[nodiscard]] std::string handleRequest(std::string_view request) const;
+  [[nodiscard]] std::string statusJson() const;
+
+ private:
+  void captureLoop();
+  void imuLoop();
+  void estimateLoop();
+  std::optional<geo::DeviceOrientation> orientationAt(Timestamp t);
+  void noteEvent(std::string text);
+  void finishIfDone();
+
+  DaemonSources sources_;
+  std::unique_ptr<FrontPath> front_;
+  DaemonSettings settings_;
+  Sink sink_;
+  Timestamp startedAt_;
+
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> finished_{false};
+  std::atomic<bool> captureEnded_{false};
+  std::atomic<bool> imuEnded_{false};
+  std::atomic<std::uint64_t> estimates_{0};
+  std::atomic<std::uint64_t> faces_{0};
+  drivers::LatestMailbox<drivers::Frame> frames_;
+  Heartbeats beats_;
+  std::size_t captureId_ = 0, imuId_ = 0, estimateId_ = 0;
+  std::vector<std::thread> threads_;
+
+  // The IMU thread writes, the estimation thread reads (under orientationMutex_).
+  mutable std::mutex orientationMutex_;
+  std::condition_variable orientationCv_;
+  motion::AhrsState ahrs_;
+  motion::OrientationHistory history_;
+  std::optional<Timestamp> newestImu_;
+  std::uint64_t imuSamples_ = 0, imuFaults_ = 0, ahrsRefused_ = 0;
+  std::string lastImuFault_;
+
+  // Published state (under stateMutex_).
+  mutable std::mutex stateMutex_;
+  std::optional<FrontResult> latest_;
+  std::deque<std::string> events_;  ///< the last kEvents source events and faults, oldest first
+  std::optional<std::string> fatal_;
+  std::uint64_t unreadable_ = 0, noOrientation_ = 0;
+};
+
+}  // namespace facelight::daemon

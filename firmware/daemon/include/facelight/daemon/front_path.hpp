@@ -1,0 +1,79 @@
+#pragma once
+// The front path, one frame at a time (DESIGN.md §1): the face found (dlib HOG every N frames, its 68 landmarks
+// tracked between, head pose by weak perspective against the face model's landmark template), the light read from
+// its shading (light::ShadingEstimator), turned into the world with the device orientation interpolated to the
+// frame's own stamp (geo::FrameChain), and fused with the astronomical sun when the site and the clock are known
+// (geo::fuseEstimateWithSite). No threads, no clocks of its own: the daemon's estimation thread calls process().
+//
+// Threads: one FrontPath per front stream, called from one thread.
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "facelight/core/image.hpp"
+#include "facelight/core/light_estimate.hpp"
+#include "facelight/face/detector.hpp"
+#include "facelight/face/tracker.hpp"
+#include "facelight/geo/frames.hpp"
+#include "facelight/geo/spa.hpp"
+#include "facelight/geo/sun_fusion.hpp"
+#include "facelight/light/face_model.hpp"
+#include "facelight/light/shading_estimator.hpp"
+
+namespace facelight::daemon {
+
+struct FrontPathSettings {
+  face::TrackerOptions tracker;  ///< detect every 10th frame, landmark refit between (facelight-faceeval track)
+  /// Detector pre-processing: facelight-faceeval's best on harshly lit faces (99.3 % found on yaleb-dev's padded
+  /// crops against ~50 % plain): gamma 0.5, CLAHE 2, SVM threshold −1.
+  face::PreprocessOptions preprocess{0.5, false, 2.0, 1.0};
+  double adjustThreshold = -1.0;
+  /// Head pose: weak perspective (no intrinsics needed), yaw and pitch shrunk by facelight-eval's measured gains
+  /// (`--pose wp`: 6.39° median against 7.13° without the pose on yaleb-dev).
+  face::HeadPoseOptions pose{true, 0.5, 0.75};
+  light::ShadingSettings shading;
+  /// The camera's encoding: 2.2 for an sRGB-encoded stream (a webcam), 1 for linear sensor data (Yale B).
+  double inputGamma = 2.2;
+  Iso3 T_device_front = Iso3::Identity();  ///< board mounts (BoardConfig::front/back.T_device_camera)
+  Iso3 T_device_back = Iso3::Identity();
+  geo::SunFusionSettings fusion;
+};
+
+struct FrontResult {
+  Timestamp stamp;  ///< the frame's own stamp (CLOCK_MONOTONIC)
+  std::uint32_t sequence = 0;
+  bool faceFound = false;
+  bool detected = false;  ///< this frame ran the detector (else the landmarks were tracked)
+  std::optional<FaceObservation> face;
+  LightEstimate front;                               ///< front-camera frame; valid false without a face
+  std::optional<geo::ProjectedLightEstimate> world;  ///< ENU, when the orientation at `stamp` was known
+  std::optional<geo::SunFusionResult> sun;           ///< when the site and wall-clock time were known
+  std::string note;                                  ///< why `world` or `sun` is missing, if one is
+};
+
+class FrontPath {
+ public:
+  [[nodiscard]] static Result<std::unique_ptr<FrontPath>> create(
+      std::shared_ptr<const face::DlibLandmarkModel> landmarks, light::FaceModel model, FrontPathSettings settings);
+
+  /// One frame. `orientation`: the device's at the frame's stamp (nullopt: not known yet, e.g. the AHRS has not
+  /// aligned); `site`: the observer and the frame's UTC (nullopt: no clock or no site configured).
+  [[nodiscard]] FrontResult process(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
+                                    const std::optional<geo::DeviceOrientation>& orientation,
+                                    const std::optional<geo::SpaInput>& site);
+
+  [[nodiscard]] const FrontPathSettings& settings() const { return settings_; }
+
+ private:
+  FrontPath() = default;
+  FrontPathSettings settings_;
+  std::unique_ptr<light::FaceModel> model_;  // stable address: the estimator borrows it
+  std::unique_ptr<face::DlibFaceDetector> detector_;
+  std::optional<face::FaceTracker> tracker_;  // borrows detector_
+  std::unique_ptr<light::ShadingEstimator> estimator_;
+};
+
+/// The daemon's face model file (FLFM, docs/face-model.md), with the file named in every error.
+[[nodiscard]] Result<light::FaceModel> loadFaceModelFile(const std::string& path);
+
+}  // namespace facelight::daemon

@@ -1,0 +1,339 @@
+#include "facelight/daemon/daemon.hpp"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+namespace facelight::daemon {
+namespace {
+
+constexpr std::size_t kEvents = 32;
+
+using nlohmann::json;
+
+json vecJson(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+double ms(Duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+json estimateJson(const FrontResult& r) {
+  json j{{"stamp_ns", r.stamp.sinceEpoch.count()},
+         {"sequence", r.sequence},
+         {"face", r.faceFound},
+         {"detected", r.detected},
+         {"valid", r.front.valid},
+         {"overcast", r.front.overcast},
+         {"residual_rms", r.front.residualRms}};
+  if (!r.front.failure.empty()) j["failure"] = r.front.failure;
+  if (!r.note.empty()) j["note"] = r.note;
+  json lights = json::array();
+  for (std::size_t i = 0; i < r.front.lights.size(); ++i) {
+    const DirectionalLight& l = r.front.lights[i];
+    json lj{{"camera", vecJson(l.direction)},
+            {"intensity", l.intensity},
+            {"confidence", l.confidence},
+            {"spread_deg", radToDeg(l.spread)}};
+    if (r.world && i < r.world->estimate.lights.size()) {
+      const DirectionalLight& w = r.world->estimate.lights[i];
+      lj["world_enu"] = vecJson(w.direction);
+      lj["world_spread_deg"] = radToDeg(w.spread);
+      const double el = std::asin(std::clamp(w.direction.z(), -1.0, 1.0));
+      double az = std::atan2(w.direction.x(), w.direction.y());
+      if (az < 0) az += 2 * kPi;
+      lj["azimuth_deg"] = radToDeg(az);
+      lj["elevation_deg"] = radToDeg(el);
+    }
+    lights.push_back(std::move(lj));
+  }
+  j["lights"] = std::move(lights);
+  json t = json::object();
+  for (const StageTiming& s : r.front.timings) t[s.stage] = s.ms;
+  j["timings_ms"] = std::move(t);
+  if (r.face) j["head"] = {{"roll_deg", radToDeg(r.face->roll)}, {"pose_from_landmarks", r.face->poseFromLandmarks}};
+  if (r.sun)
+    j["sun"] = {{"verdict", geo::sunVerdictName(r.sun->verdict)},
+                {"disagreement_deg", radToDeg(r.sun->disagreement)},
+                {"health", r.sun->health},
+                {"heading_offset_deg", radToDeg(r.sun->headingOffset)},
+                {"heading_observable", r.sun->headingObservable},
+                {"reason", r.sun->reason}};
+  return j;
+}
+
+json statsJson(const drivers::FrameSourceStats& s) {
+  return {{"frames", s.frames},     {"dropped", s.dropped},         {"stalls", s.stalls},
+          {"restarts", s.restarts}, {"disconnects", s.disconnects}, {"reconnects", s.reconnects},
+          {"corrupt", s.corrupt},   {"reordered", s.reordered},     {"pool_exhausted", s.poolExhausted}};
+}
+
+}  // namespace
+
+Daemon::Daemon(DaemonSources sources, std::unique_ptr<FrontPath> front, DaemonSettings settings, Sink sink)
+    : sources_(std::move(sources)),
+      front_(std::move(front)),
+      settings_(std::move(settings)),
+      sink_(std::move(sink)),
+      history_(settings_.orientationCapacity) {
+  captureId_ = beats_.add("capture");
+  estimateId_ = beats_.add("estimate");
+  if (sources_.imu) imuId_ = beats_.add("imu");
+}
+
+Daemon::~Daemon() {
+  requestStop();
+  join();
+}
+
+Status Daemon::start() {
+  if (!sources_.front) return makeError("facelightd: no front camera source");
+  if (!front_) return makeError("facelightd: no front path");
+  if (settings_.pollTimeout <= std::chrono::milliseconds(0)) return makeError("facelightd: poll timeout must be > 0");
+  if (Status s = motion::validate(settings_.ahrs); !s) return makeError("facelightd: AHRS: " + s.error().message);
+  if (Status s = sources_.front->start(); !s)
+    return makeError("facelightd: front camera " + sources_.front->name() + ": " + s.error().message);
+  startedAt_ = drivers::monotonicNow();
+  threads_.emplace_back([this] { captureLoop(); });
+  threads_.emplace_back([this] { estimateLoop(); });
+  if (sources_.imu)
+    threads_.emplace_back([this] { imuLoop(); });
+  else
+    imuEnded_ = true;
+  return {};
+}
+
+void Daemon::requestStop() {
+  stop_ = true;
+  frames_.close();
+  orientationCv_.notify_all();
+}
+
+void Daemon::join() {
+  for (std::thread& t : threads_)
+    if (t.joinable()) t.join();
+  threads_.clear();
+  finished_ = true;
+}
+
+std::optional<std::string> Daemon::fatal() const {
+  std::lock_guard lock(stateMutex_);
+  return fatal_;
+}
+
+void Daemon::noteEvent(std::string text) {
+  std::lock_guard lock(stateMutex_);
+  events_.push_back(std::move(text));
+  while (events_.size() > kEvents) events_.pop_front();
+}
+
+void Daemon::finishIfDone() {
+  // Nothing left once the frames ended and were all read; the IMU alone keeps nothing alive.
+  if (captureEnded_ && !frames_.pending()) finished_ = true;
+}
+
+void Daemon::captureLoop() {
+  drivers::FrameSource& src = *sources_.front;
+  while (!stop_) {
+    drivers::NextFrame n = src.next(settings_.pollTimeout);
+    for (drivers::SourceEvent& e : src.takeEvents())
+      noteEvent(std::string(drivers::toString(e.kind)) + " (" + src.name() + "): " + e.detail);
+    std::uint64_t got = 0;
+    switch (n.status) {
+      case drivers::NextStatus::Frame:
+        if (settings_.losslessFrames)
+          while (!stop_ && !frames_.waitUntilEmpty(settings_.pollTimeout))
+            beats_.beat(captureId_, drivers::monotonicNow());
+        frames_.put(std::move(n.frame));
+        got = 1;
+        beats_.setState(captureId_, "streaming");
+        break;
+      case drivers::NextStatus::Timeout: beats_.setState(captureId_, "waiting"); break;
+      case drivers::NextStatus::Disconnected:
+        // The source reopens the device on later calls; the loop keeps turning (and beating) meanwhile.
+        beats_.setState(captureId_, "disconnected");
+        break;
+      case drivers::NextStatus::EndOfStream:
+        captureEnded_ = true;
+        beats_.finish(captureId_, drivers::monotonicNow());
+        return;
+      case drivers::NextStatus::Failed: {
+        std::lock_guard lock(stateMutex_);
+        fatal_ = "front camera " + src.name() + " failed: " + n.message;
+        events_.push_back(*fatal_);
+      }
+        captureEnded_ = true;
+        beats_.setState(captureId_, "failed");  // no beats from now on: the watchdog lets systemd restart us
+        return;
+    }
+    beats_.beat(captureId_, drivers::monotonicNow(), got);
+  }
+  src.stop();
+}
+
+void Daemon::imuLoop() {
+  drivers::ImuSource& src = *sources_.imu;
+  while (!stop_) {
+    drivers::ImuRead r = src.next(settings_.pollTimeout);
+    std::uint64_t got = 0;
+    if (r.status == drivers::ImuReadStatus::EndOfStream) {
+      imuEnded_ = true;
+      orientationCv_.notify_all();
+      beats_.finish(imuId_, drivers::monotonicNow());
+      return;
+    }
+    if (r.status == drivers::ImuReadStatus::Fault) {
+      {
+        std::lock_guard lock(orientationMutex_);
+        ++imuFaults_;
+        lastImuFault_ = r.error.message;
+      }
+      noteEvent("IMU fault (" + src.describe() + "): " + r.error.message);
+      beats_.setState(imuId_, "fault");
+    } else if (r.status == drivers::ImuReadStatus::Sample) {
+      got = 1;
+      std::lock_guard lock(orientationMutex_);
+      ++imuSamples_;
+      if (Status s = motion::update(ahrs_, settings_.ahrs, r.sample); !s) ++ahrsRefused_;
+      if (ahrs_.aligned && history_.push(r.sample.stamp, ahrs_.q_world_device, ahrs_.omega_radps).ok())
+        newestImu_ = r.sample.stamp;
+      beats_.setState(imuId_, ahrs_.diag.initialising ? "aligning" : "tracking");
+    }
+    if (got) orientationCv_.notify_all();
+    beats_.beat(imuId_, drivers::monotonicNow(), got);
+  }
+}
+
+std::optional<geo::DeviceOrientation> Daemon::orientationAt(Timestamp t) {
+  if (!sources_.imu) return std::nullopt;
+  std::unique_lock lock(orientationMutex_);
+  // Pair by stamp, never by "latest": wait (bounded) until the IMU has passed the frame's stamp.
+  orientationCv_.wait_for(lock, settings_.orientationWait,
+                          [&] { return stop_.load() || imuEnded_.load() || (newestImu_ && *newestImu_ >= t); });
+  auto q = history_.at(t, settings_.maxExtrapolation);
+  if (!q) return std::nullopt;
+  return geo::DeviceOrientation{
+      *q, geo::orientationCovariance(degToRad(settings_.tiltSigma_deg), degToRad(settings_.headingSigma_deg))};
+}
+
+void Daemon::estimateLoop() {
+  cv::Mat decoded;
+  while (!stop_) {
+    std::optional<drivers::Frame> frame = frames_.take(settings_.pollTimeout);
+    if (!frame || !frame->valid()) {
+      beats_.setState(estimateId_, captureEnded_ ? "idle" : "waiting");
+      beats_.beat(estimateId_, drivers::monotonicNow());
+      finishIfDone();
+      if (finished_) break;
+      continue;
+    }
+    ImageView view;
+    if (drivers::isCompressed(frame->format().fourcc)) {
+      const drivers::FramePlane& p = frame->planes().front();
+      decoded = cv::imdecode(cv::Mat(1, static_cast<int>(p.bytesUsed), CV_8UC1, const_cast<std::uint8_t*>(p.data)),
+                             cv::IMREAD_GRAYSCALE);
+      if (decoded.empty()) {
+        std::lock_guard lock(stateMutex_);
+        ++unreadable_;
+      } else {
+        view = ImageView{decoded.data, decoded.cols, decoded.rows, decoded.step[0], PixelFormat::Gray8};
+      }
+    } else if (auto v = frame->image(); v) {
+      view = *v;
+    } else {
+      std::lock_guard lock(stateMutex_);
+      ++unreadable_;
+    }
+    if (!view.data) {
+      beats_.beat(estimateId_, drivers::monotonicNow());
+      continue;
+    }
+    const Timestamp stamp = frame->stamp();
+    const auto orientation = orientationAt(stamp);
+    std::optional<geo::SpaInput> site;
+    if (settings_.site && settings_.clock) {
+      geo::SpaInput in;
+      in.utc = settings_.clock->utcAt(stamp);
+      in.latitude_deg = settings_.site->latitude_deg;
+      in.longitude_deg = settings_.site->longitude_deg;
+      in.elevation_m = settings_.site->elevation_m;
+      in.deltaT_s = geo::estimateDeltaT_s(in.utc.year, in.utc.month);
+      site = in;
+    }
+    FrontResult r = front_->process(view, stamp, frame->sequence(), orientation, site);
+    frame->reset();  // the buffer goes back to the pool before the sink runs
+    if (r.faceFound) ++faces_;
+    beats_.setState(estimateId_, r.faceFound ? (r.front.valid ? "light" : "no-light") : "no-face");
+    {
+      std::lock_guard lock(stateMutex_);
+      if (!orientation && sources_.imu) ++noOrientation_;
+      latest_ = r;
+    }
+    const std::uint64_t n = ++estimates_;
+    if (sink_) sink_(r);
+    beats_.beat(estimateId_, drivers::monotonicNow(), 1);
+    if (settings_.stopAfterEstimates > 0 && n >= settings_.stopAfterEstimates) {
+      finished_ = true;
+      break;
+    }
+  }
+}
+
+HealthVerdict Daemon::health(Timestamp now) const { return judge(beats_.snapshot(), now, settings_.heartbeatMaxAge); }
+
+std::optional<FrontResult> Daemon::latest() const {
+  std::lock_guard lock(stateMutex_);
+  return latest_;
+}
+
+std::string Daemon::statusJson() const {
+  const Timestamp now = drivers::monotonicNow();
+  const HealthVerdict h = health(now);
+  json j{{"healthy", h.healthy}, {"status", h.status}, {"uptime_s", ms(now - startedAt_) / 1000.0}};
+  j["finished"] = finished_.load();
+  json workers = json::array();
+  for (const WorkerBeat& w : beats_.snapshot())
+    workers.push_back({{"name", w.name},
+                       {"state", w.state},
+                       {"items", w.items},
+                       {"beats", w.beats},
+                       {"age_ms", w.started ? ms(now - w.last) : -1.0}});
+  j["workers"] = std::move(workers);
+  j["estimates"] = estimates_.load();
+  j["faces"] = faces_.load();
+  j["front"] = {{"source", sources_.front ? sources_.front->name() : std::string("(none)")},
+                {"format", sources_.front ? sources_.front->format().describe() : std::string()},
+                {"stats", sources_.front ? statsJson(sources_.front->stats()) : json()},
+                {"mailbox_dropped", frames_.dropped()}};
+  {
+    std::lock_guard lock(orientationMutex_);
+    j["imu"] = {{"source", sources_.imu ? sources_.imu->describe() : std::string("(none)")},
+                {"samples", imuSamples_},
+                {"faults", imuFaults_},
+                {"ahrs_refused", ahrsRefused_},
+                {"aligned", ahrs_.aligned},
+                {"initialising", ahrs_.diag.initialising},
+                {"accel_rejections", ahrs_.diag.accelRejections},
+                {"mag_rejections", ahrs_.diag.magRejections},
+                {"gyro_bias_dps", vecJson(ahrs_.gyroBias_radps * (180.0 / kPi))}};
+    if (!lastImuFault_.empty()) j["imu"]["last_fault"] = lastImuFault_;
+    if (!settings_.imuUnavailable.empty()) j["imu"]["unavailable"] = settings_.imuUnavailable;
+  }
+  std::lock_guard lock(stateMutex_);
+  j["unreadable_frames"] = unreadable_;
+  j["frames_without_orientation"] = noOrientation_;
+  if (fatal_) j["fatal"] = *fatal_;
+  j["events"] = json(std::vector<std::string>(events_.begin(), events_.end()));
+  if (latest_) j["estimate"] = estimateJson(*latest_);
+  return j.dump();
+}
+
+std::string Daemon::handleRequest(std::string_view request) const {
+  if (request == "status") return statusJson();
+  if (request == "ping") return json{{"pong", true}}.dump();
+  if (request == "light") {
+    auto l = latest();
+    return l ? estimateJson(*l).dump() : json{{"error", "no estimate yet"}}.dump();
+  }
+  return json{{"error", "unknown request '" + std::string(request.substr(0, 64)) + "'; requests: status, light, ping"}}
+      .dump();
+}
+
+}  // namespace facelight::daemon

@@ -1,0 +1,271 @@
+// facelightd: the unit's daemon. Live, from the board file (front camera over V4L2, IMU over I2C), or as a
+// hardware-in-the-loop replay of a recording (its front stream and IMU samples through the same threads):
+//   facelightd --board /etc/facelight/board.toml --site 37.97,23.72
+//   facelightd --replay run-0042.flrec --replay-utc 2026-06-21T09:30:00Z --site 37.97,23.72 --log-json out.jsonl
+// Threads: daemon.hpp. This (main) thread is the supervisor: signals through signalfd, the systemd notifications
+// (READY after the first estimate, WATCHDOG only while every worker beats, STATUS, STOPPING) and the shutdown.
+#include <poll.h>
+#include <sys/signalfd.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "facelight/board/board_config.hpp"
+#include "facelight/daemon/daemon.hpp"
+#include "facelight/daemon/diagnostics.hpp"
+#include "facelight/daemon/front_path.hpp"
+#include "facelight/daemon/live_sources.hpp"
+#include "facelight/daemon/notify.hpp"
+#include "facelight/drivers/recording/imu_replay_source.hpp"
+#include "facelight/drivers/recording/reader.hpp"
+#include "facelight/drivers/recording/replay.hpp"
+
+namespace {
+
+using namespace facelight;
+
+int fail(const std::string& message) {
+  std::fprintf(stderr, "facelightd: %s\n", message.c_str());
+  return 1;
+}
+
+std::string defaultFaceModel() {
+  for (const char* p : {FACELIGHT_INSTALLED_FACE_MODEL, FACELIGHT_SOURCE_FACE_MODEL})
+    if (std::filesystem::exists(p)) return p;
+  return FACELIGHT_INSTALLED_FACE_MODEL;
+}
+
+std::string defaultSocket() {
+  if (const char* d = std::getenv("RUNTIME_DIRECTORY"); d && *d) return std::string(d) + "/diag.sock";
+  return "/run/facelight/diag.sock";
+}
+
+// One JSON line per estimate: the HIL log a test or a person compares against the recording's truth.
+class JsonLog {
+ public:
+  explicit JsonLog(const std::string& path) : out_(path) {}
+  [[nodiscard]] bool ok() const { return static_cast<bool>(out_); }
+  void write(const daemon::FrontResult& r) {
+    nlohmann::json j{{"stamp_ns", r.stamp.sinceEpoch.count()},
+                     {"sequence", r.sequence},
+                     {"face", r.faceFound},
+                     {"valid", r.front.valid}};
+    if (!r.front.lights.empty()) {
+      const Vec3& d = r.front.lights.front().direction;
+      j["camera"] = {d.x(), d.y(), d.z()};
+      j["confidence"] = r.front.lights.front().confidence;
+    }
+    if (r.world && !r.world->estimate.lights.empty()) {
+      const Vec3& w = r.world->estimate.lights.front().direction;
+      j["world_enu"] = {w.x(), w.y(), w.z()};
+    }
+    if (r.sun) j["sun"] = geo::sunVerdictName(r.sun->verdict);
+    if (!r.front.failure.empty()) j["failure"] = r.front.failure;
+    std::lock_guard lock(mutex_);
+    out_ << j.dump() << '\n';
+    out_.flush();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::ofstream out_;
+};
+
+Result<daemon::Site> parseSite(const std::vector<double>& v) {
+  if (v.size() < 2 || v.size() > 3) return makeError("--site wants LAT,LON[,ELEVATION_M]");
+  daemon::Site s{v[0], v[1], v.size() == 3 ? v[2] : 0.0};
+  if (!(std::abs(s.latitude_deg) <= 90) || !(std::abs(s.longitude_deg) <= 180))
+    return makeError("--site: latitude must be in [-90, 90] and longitude in [-180, 180] degrees");
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string boardFile, replayFile, replayPace = "recorded", replayUtc, faceModelFile = defaultFaceModel();
+  std::string landmarkFile = face::kDefaultLandmarkModel, socketPath = defaultSocket(), logFile;
+  std::vector<double> siteArgs;
+  std::uint64_t stopAfter = 0;
+  double inputGamma = -1, replaySpeed = 1.0;
+  int detectEvery = 10;
+  CLI::App app{"facelightd: the light of the scene from the user's face, in world directions"};
+  app.add_option("--board", boardFile, "board file (board/README.md): live front camera and IMU");
+  app.add_option("--replay", replayFile, "a recording (facelight-record): its front stream and IMU, as hardware");
+  app.add_option("--replay-pace", replayPace, "recorded (real time, --replay-speed) | fast")->capture_default_str();
+  app.add_option("--replay-speed", replaySpeed, "with --replay-pace recorded")->capture_default_str();
+  app.add_option("--replay-utc", replayUtc, "UTC of the recording's first frame (ISO 8601), for the sun");
+  app.add_option("--face-model", faceModelFile, "FLFM face model")->capture_default_str();
+  app.add_option("--landmarks", landmarkFile, "dlib 68-point shape predictor")->capture_default_str();
+  app.add_option("--socket", socketPath, "diagnostics socket (facelightctl)")->capture_default_str();
+  app.add_option("--site", siteArgs, "LAT,LON[,ELEVATION_M]: fuse with the astronomical sun")->delimiter(',');
+  app.add_option("--estimates", stopAfter, "stop after this many estimates (0: run until stopped)");
+  app.add_option("--log-json", logFile, "append one JSON line per estimate");
+  app.add_option("--input-gamma", inputGamma, "camera encoding (default: 2.2 live, 1 for a replay)");
+  app.add_option("--detect-every", detectEvery, "full face detection every N frames, tracking between")
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  if (boardFile.empty() == replayFile.empty()) return fail("give exactly one of --board (live) or --replay FILE");
+  if (replayPace != "recorded" && replayPace != "fast") return fail("--replay-pace: recorded or fast");
+  if (!(replaySpeed > 0)) return fail("--replay-speed must be > 0");
+
+  // Signals arrive through a signalfd read by this thread only: block them before any worker thread exists.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
+  if (pthread_sigmask(SIG_BLOCK, &signals, nullptr) != 0) return fail("cannot block signals");
+  drivers::UniqueFd sigfd(::signalfd(-1, &signals, SFD_CLOEXEC | SFD_NONBLOCK));
+  if (!sigfd.valid()) return fail("signalfd failed");
+  std::signal(SIGPIPE, SIG_IGN);
+
+  daemon::DaemonSettings settings;
+  daemon::FrontPathSettings front;
+  front.tracker.detectEvery = detectEvery;
+  daemon::DaemonSources sources;
+  daemon::LiveHardware hardware;
+  std::string origin;
+  if (!boardFile.empty()) {
+    std::ifstream in(boardFile);
+    if (!in) return fail("board file '" + boardFile + "': cannot open");
+    std::stringstream text;
+    text << in.rdbuf();
+    auto board = board::parseBoardConfig(text.str(), boardFile);
+    if (!board) return fail(board.error().message);
+    front.T_device_front = board->front.T_device_camera;
+    front.T_device_back = board->back.T_device_camera;
+    front.inputGamma = inputGamma > 0 ? inputGamma : 2.2;
+    auto cam = daemon::openFrontCamera(*board);
+    if (!cam) return fail(cam.error().message);
+    sources.front = std::move(*cam);
+    // Without its IMU the unit still reads the light (in the front camera's frame): a NACKing or missing chip is
+    // reported in the status, not a reason to stop.
+    auto imu = daemon::openImu(*board, hardware);
+    if (imu)
+      sources.imu = std::move(*imu);
+    else {
+      settings.imuUnavailable = imu.error().message;
+      std::fprintf(stderr, "facelightd: running without the IMU: %s\n", imu.error().message.c_str());
+    }
+    settings.clock = daemon::WallClock::system();
+    origin = "board " + board->name;
+  } else {
+    auto reader = drivers::recording::RecordingReader::open(replayFile);
+    if (!reader) return fail(reader.error().message);
+    if ((*reader)->truncation()) std::fprintf(stderr, "facelightd: %s\n", (*reader)->truncation()->c_str());
+    for (const auto& p : (*reader)->problems()) std::fprintf(stderr, "facelightd: skipped: %s\n", p.message.c_str());
+    const auto pace = replayPace == "fast" ? drivers::recording::ReplayPace::AsFastAsPossible
+                                           : drivers::recording::ReplayPace::Recorded;
+    drivers::recording::ReplayOptions ro;
+    ro.stream = "front";
+    ro.pace = pace;
+    ro.speed = replaySpeed;
+    ro.epoch = std::make_shared<drivers::recording::ReplayEpoch>();  // frames and IMU keep their recorded timing
+    auto src = drivers::recording::ReplayFrameSource::create(*reader, ro);
+    if (!src) return fail(src.error().message);
+    if (!replayUtc.empty()) {
+      auto utc = geo::parseIso8601(replayUtc);
+      if (!utc) return fail("--replay-utc: " + utc.error().message);
+      auto unix = daemon::unixFromCivil(*utc);
+      if (!unix) return fail("--replay-utc: " + unix.error().message);
+      if ((*src)->frameCount() > 0) settings.clock = daemon::WallClock((*src)->frameStamp(0), *unix);
+    }
+    sources.front = std::move(*src);
+    auto imu = std::make_unique<drivers::recording::ImuReplaySource>(*reader, pace, replaySpeed, ro.epoch);
+    sources.imu = std::move(imu);
+    front.inputGamma = inputGamma > 0 ? inputGamma : 1.0;
+    settings.losslessFrames = pace == drivers::recording::ReplayPace::AsFastAsPossible;
+    origin = "replay " + replayFile;
+  }
+  if (!siteArgs.empty()) {
+    auto site = parseSite(siteArgs);
+    if (!site) return fail(site.error().message);
+    settings.site = *site;
+    if (!settings.clock) std::fprintf(stderr, "facelightd: --site without a clock (--replay-utc): sun not fused\n");
+  }
+  settings.stopAfterEstimates = stopAfter;
+
+  auto model = daemon::loadFaceModelFile(faceModelFile);
+  if (!model) return fail(model.error().message);
+  auto landmarks = face::DlibLandmarkModel::load(landmarkFile);
+  if (!landmarks) return fail("landmark model '" + landmarkFile + "': " + landmarks.error().message);
+  auto path = daemon::FrontPath::create(*landmarks, std::move(*model), front);
+  if (!path) return fail(path.error().message);
+
+  std::unique_ptr<JsonLog> log;
+  if (!logFile.empty()) {
+    log = std::make_unique<JsonLog>(logFile);
+    if (!log->ok()) return fail("--log-json '" + logFile + "': cannot write");
+  }
+  daemon::Daemon d(
+      std::move(sources), std::move(*path), settings,
+      log ? daemon::Daemon::Sink([&log](const daemon::FrontResult& r) { log->write(r); }) : daemon::Daemon::Sink{});
+  auto server =
+      daemon::DiagnosticsServer::open(socketPath, [&d](std::string_view req) { return d.handleRequest(req); });
+  if (!server) return fail(server.error().message);
+  if (Status s = d.start(); !s) return fail(s.error().message);
+  std::thread diagnostics([&server] { (*server)->serve(); });
+  std::fprintf(stderr, "facelightd: %s; diagnostics at %s\n", origin.c_str(), socketPath.c_str());
+
+  daemon::SystemdNotifier notify;
+  const Duration tick =
+      notify.watchdogPeriod() ? *notify.watchdogPeriod() / 4 : Duration(std::chrono::milliseconds(500));
+  bool ready = false, wasHealthy = false;
+  Timestamp lastStatus{};
+  int rc = 0;
+  std::string why = "finished";
+  while (!d.finished()) {
+    pollfd p{sigfd.get(), POLLIN, 0};
+    const int r = ::poll(&p, 1, static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(tick).count()));
+    if (r > 0) {
+      signalfd_siginfo si{};
+      if (::read(sigfd.get(), &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
+        if (si.ssi_signo == SIGHUP) {
+          std::fprintf(stderr, "facelightd: SIGHUP: %s\n", d.health(drivers::monotonicNow()).status.c_str());
+          continue;
+        }
+        why = si.ssi_signo == SIGTERM ? "SIGTERM" : "SIGINT";
+        break;
+      }
+    }
+    if (auto fatal = d.fatal()) {
+      why = *fatal;
+      (void)notify.trigger(*fatal);
+      rc = 1;
+      break;
+    }
+    const Timestamp now = drivers::monotonicNow();
+    const daemon::HealthVerdict h = d.health(now);
+    if (!ready && d.estimates() > 0) {
+      (void)notify.ready(h.status);
+      ready = true;
+      lastStatus = now;
+    } else if (h.healthy != wasHealthy || now - lastStatus >= std::chrono::seconds(5)) {
+      (void)notify.status(h.status);  // on a change of health, else every 5 s: STATUS is for people
+      lastStatus = now;
+    }
+    wasHealthy = h.healthy;
+    if (h.healthy) (void)notify.watchdog();
+  }
+  if (auto fatal = d.fatal(); fatal && rc == 0) {  // the camera failed as the frames ran out: still a failure
+    why = *fatal;
+    (void)notify.trigger(*fatal);
+    rc = 1;
+  }
+  (void)notify.stopping();
+  d.requestStop();
+  d.join();
+  (*server)->stop();
+  diagnostics.join();
+  std::fprintf(stderr, "facelightd: stopping (%s) after %llu estimates\n", why.c_str(),
+               static_cast<unsigned long long>(d.estimates()));
+  return rc;
+}

@@ -1,0 +1,91 @@
+#include "facelight/daemon/front_path.hpp"
+
+#include <fstream>
+#include <iterator>
+
+#include "facelight/datasets/landmark_template.hpp"
+
+namespace facelight::daemon {
+
+Result<light::FaceModel> loadFaceModelFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return makeError("face model '" + path + "': cannot open");
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto m = light::parseFaceModel(bytes);
+  if (!m) return makeError("face model '" + path + "': " + m.error().message);
+  return m;
+}
+
+Result<std::unique_ptr<FrontPath>> FrontPath::create(std::shared_ptr<const face::DlibLandmarkModel> landmarks,
+                                                     light::FaceModel model, FrontPathSettings settings) {
+  if (!landmarks) return makeError("front path: no landmark model");
+  if (model.landmarks.size() != 68)
+    return makeError(
+        "front path: the face model has no 68-point landmark template (rebuild it with facelight-facemodel)");
+  if (!(settings.inputGamma > 0 && settings.inputGamma <= 5))
+    return makeError("front path: input gamma " + std::to_string(settings.inputGamma) + " is outside (0, 5]");
+  if (Status s = settings.pose.validate(); !s) return makeError("front path: " + s.error().message);
+  std::unique_ptr<FrontPath> p(new FrontPath);
+  p->settings_ = std::move(settings);
+  p->model_ = std::make_unique<light::FaceModel>(std::move(model));
+  face::DlibOptions o;
+  o.preprocess = p->settings_.preprocess;
+  o.adjustThreshold = p->settings_.adjustThreshold;
+  o.model = datasets::templateInCropFrame(p->model_->landmarks, *p->model_);
+  o.pose = p->settings_.pose;
+  auto det = face::DlibFaceDetector::create(std::move(landmarks), o);
+  if (!det) return makeError("front path: " + det.error().message);
+  p->detector_ = std::move(*det);
+  auto tracker = face::FaceTracker::create(*p->detector_, p->settings_.tracker);
+  if (!tracker) return makeError("front path: " + tracker.error().message);
+  p->tracker_.emplace(std::move(*tracker));
+  light::ShadingSettings s = p->settings_.shading;
+  s.prepare.inputGamma = p->settings_.inputGamma;
+  p->estimator_ = std::make_unique<light::ShadingEstimator>(*p->model_, s);
+  return p;
+}
+
+FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
+                               const std::optional<geo::DeviceOrientation>& orientation,
+                               const std::optional<geo::SpaInput>& site) {
+  FrontResult r;
+  r.stamp = stamp;
+  r.sequence = sequence;
+  r.front.stamp = stamp;
+  auto face = tracker_->update(image);
+  r.detected = tracker_->lastWasDetection();
+  if (!face) {
+    r.front.failure = "face: " + face.error().message;
+    return r;
+  }
+  if (!face->has_value()) {
+    r.front.failure = "no face in the frame";
+    return r;
+  }
+  r.faceFound = true;
+  r.face = **face;
+  r.front = estimator_->estimate(image, **face);
+  r.front.stamp = stamp;
+  if (!orientation) {
+    r.note = "no device orientation at the frame's stamp yet: light in the front-camera frame only";
+    return r;
+  }
+  auto chain = geo::FrameChain::create(settings_.T_device_front, settings_.T_device_back, *orientation);
+  if (!chain) {
+    r.note = "frame chain: " + chain.error().message;
+    return r;
+  }
+  if (r.front.valid) r.world = chain->projectToWorld(r.front);
+  if (!site) {
+    r.note = "no site or clock configured: the astronomical sun is not compared";
+    return r;
+  }
+  auto sun = geo::fuseEstimateWithSite(r.front, *chain, *site, geo::SolarAlgorithm::Fast, settings_.fusion);
+  if (sun)
+    r.sun = std::move(*sun);
+  else
+    r.note = "sun: " + sun.error().message;
+  return r;
+}
+
+}  // namespace facelight::daemon

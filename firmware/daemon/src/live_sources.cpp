@@ -1,0 +1,78 @@
+#include "facelight/daemon/live_sources.hpp"
+
+#include <cmath>
+
+#include "facelight/drivers/icm20948.hpp"
+#include "facelight/drivers/linux_i2c_bus.hpp"
+#include "facelight/drivers/lsm6dsox_lis3mdl.hpp"
+#include "facelight/drivers/retrying_i2c_bus.hpp"
+#include "facelight/drivers/v4l2/capture.hpp"
+#include "facelight/drivers/v4l2/io.hpp"
+
+namespace facelight::daemon {
+
+Result<std::unique_ptr<drivers::FrameSource>> openFrontCamera(const board::BoardConfig& board) {
+  const board::CameraConfig& c = board.front;
+  const std::string where = board.sourceName + ": cameras.front";
+  if (c.driver != "v4l2")
+    return makeError(where + ": driver '" + c.driver + "': facelightd drives the front camera through V4L2 only");
+  if (c.fourcc.size() != 4) return makeError(where + ": format '" + c.fourcc + "' is not a fourcc");
+  drivers::v4l2::V4l2Config cfg;
+  cfg.device = c.node;
+  cfg.stream = "front";
+  cfg.fourcc = drivers::makeFourcc(c.fourcc[0], c.fourcc[1], c.fourcc[2], c.fourcc[3]);
+  cfg.width = c.width;
+  cfg.height = c.height;
+  cfg.fps = static_cast<std::uint32_t>(std::lround(c.fps));
+  if (Status s = drivers::v4l2::validate(cfg); !s) return makeError(where + ": " + s.error().message);
+  return std::unique_ptr<drivers::FrameSource>(
+      std::make_unique<drivers::v4l2::V4l2Capture>(drivers::v4l2::linuxV4l2Io(), cfg));
+}
+
+Result<std::unique_ptr<drivers::ImuSource>> openImu(const board::BoardConfig& board, LiveHardware& hw) {
+  const board::ImuConfig& c = board.imu;
+  const std::string where = board.sourceName + ": imu (" + c.chip + " on " + c.bus + ")";
+  LiveHardware h;
+  h.clock = std::make_unique<drivers::MonotonicClock>();
+  auto raw = drivers::LinuxI2cBus::open(drivers::LinuxI2cOptions{c.bus, 20});
+  if (!raw) return makeError(where + ": " + raw.error().message);
+  h.rawBus = std::move(*raw);
+  h.bus = std::make_unique<drivers::RetryingI2cBus>(*h.rawBus, *h.clock);
+  const Mat3 axes = c.R_device_chip();
+  if (c.chip == "icm20948") {
+    drivers::Icm20948Config cfg;
+    cfg.address = static_cast<std::uint16_t>(c.address);
+    cfg.accelRange_g = static_cast<int>(std::lround(c.accelRange_g));
+    cfg.gyroRange_dps = static_cast<int>(std::lround(c.gyroRange_dps));
+    cfg.sampleRate_Hz = c.rate_hz;
+    cfg.magEnabled = c.magnetometer.has_value();
+    cfg.axisMap = axes;
+    auto dev = drivers::Icm20948::open(*h.bus, *h.clock, cfg);
+    if (!dev) return makeError(where + ": " + dev.error().message);
+    h.imu = std::move(*dev);
+  } else if (c.chip == "lsm6dsox") {
+    drivers::Lsm6dsoxLis3mdlConfig cfg;
+    cfg.imuAddress = static_cast<std::uint16_t>(c.address);
+    cfg.accelRange_g = static_cast<int>(std::lround(c.accelRange_g));
+    cfg.gyroRange_dps = static_cast<int>(std::lround(c.gyroRange_dps));
+    cfg.sampleRate_Hz = c.rate_hz;
+    cfg.magEnabled = c.magnetometer.has_value();
+    if (c.magnetometer) {
+      cfg.magAddress = static_cast<std::uint16_t>(c.magnetometer->address);
+      cfg.magAxisMap = c.T_device_imu.linear() * c.magnetometer->axes.matrix();
+    }
+    cfg.imuAxisMap = axes;
+    auto dev = drivers::Lsm6dsoxLis3mdl::open(*h.bus, *h.clock, cfg);
+    if (!dev) return makeError(where + ": " + dev.error().message);
+    h.imu = std::move(*dev);
+  } else {
+    return makeError(where + ": chip '" + c.chip + "' has no driver (icm20948, lsm6dsox)");
+  }
+  // Poll at 4× the output rate: a sample waits at most a quarter period for its read.
+  const auto poll = std::chrono::microseconds(static_cast<std::int64_t>(1e6 / (4 * std::max(1.0, c.rate_hz))));
+  auto src = std::make_unique<drivers::LiveImuSource>(*h.imu, *h.clock, poll);
+  hw = std::move(h);
+  return std::unique_ptr<drivers::ImuSource>(std::move(src));
+}
+
+}  // namespace facelight::daemon

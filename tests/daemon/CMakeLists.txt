@@ -1,0 +1,19 @@
+facelight_add_test(daemon_unit_test SOURCES health_test.cpp wall_clock_test.cpp diagnostics_test.cpp
+  LIBS facelight_daemon)
+# Hardware-in-the-loop: recordings through the daemon's threads (needs dlib's landmark model; the face case also
+# ../shared). In the sanitizer job too: the threads, the mailbox and the shutdown are what it should see.
+facelight_add_test(daemon_replay_test SOURCES daemon_replay_test.cpp
+  LIBS facelight_daemon facelight_recording opencv_imgcodecs)
+# The programs themselves (not in the sanitizer job, which builds no firmware programs).
+if(NOT FACELIGHT_UNIT_TESTS_ONLY)
+  facelight_add_test(facelightd_tool_test SOURCES facelightd_tool_test.cpp LIBS facelight_recording opencv_core)
+  target_compile_definitions(facelightd_tool_test PRIVATE FACELIGHTD="$<TARGET_FILE:facelightd>"
+                                                          FACELIGHTCTL="$<TARGET_FILE:facelightctl>")
+  target_include_directories(facelightd_tool_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(facelightd_tool_test facelightd facelightctl)
+endif()
+
+facelight_add_benchmark(bench_daemon SOURCES bench_daemon.cpp LIBS facelight_daemon facelight_recording opencv_imgcodecs)
+if(TARGET bench_daemon)
+  target_include_directories(bench_daemon PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endif()

@@ -1,0 +1,102 @@
+// The daemon's own costs on one core, beside bench_face's (detection, landmarks) and bench_light's (the
+// estimator): one front-path step on a 640x480 frame (a detection frame, and the amortised step with detection
+// every N frames), and a whole hardware-in-the-loop replay through the threads (capture, IMU + AHRS at 200 Hz,
+// estimation, lossless) in frames per second of wall time. Frames: a yaleb-dev crop centred in 640x480.
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+
+#include "facelight/daemon/daemon.hpp"
+#include "facelight/drivers/recording/imu_replay_source.hpp"
+#include "facelight/drivers/recording/reader.hpp"
+#include "facelight/drivers/recording/replay.hpp"
+#include "facelight/face/image_convert.hpp"
+#include "replay_fixture.hpp"
+
+namespace facelight::daemon {
+namespace {
+
+namespace fs = std::filesystem;
+
+const cv::Mat* frame() {
+  static const cv::Mat f = [] {
+    const cv::Mat crop =
+        cv::imread((fs::path(FACELIGHT_SHARED_DIR) / "data/yaleb-dev/yaleB05/yaleB05_P00A+020E+10.pgm").string(),
+                   cv::IMREAD_GRAYSCALE);
+    if (crop.empty()) return cv::Mat();
+    auto p = face::padIntoFrame(crop, 640, 480, face::PadMode::MidGray);
+    return p ? *p : cv::Mat();
+  }();
+  return f.empty() ? nullptr : &f;
+}
+
+std::unique_ptr<FrontPath> makePath(int detectEvery) {
+  auto landmarks = face::DlibLandmarkModel::load();
+  auto model = loadFaceModelFile((fs::path(FACELIGHT_SOURCE_DIR) / "assets/face_model.flfm").string());
+  if (!landmarks || !model) return nullptr;
+  FrontPathSettings s;
+  s.inputGamma = 1.0;
+  s.tracker.detectEvery = detectEvery;
+  auto p = FrontPath::create(*landmarks, std::move(*model), s);
+  return p ? std::move(*p) : nullptr;
+}
+
+// arg: detect every N frames (1: every frame is a detection frame).
+void BM_FrontPathStep(benchmark::State& state) {
+  auto path = makePath(static_cast<int>(state.range(0)));
+  if (!frame() || !path) return state.SkipWithError("yaleb-dev, the face model or dlib's landmark model absent");
+  const ImageView v{frame()->data, frame()->cols, frame()->rows, frame()->step[0], PixelFormat::Gray8};
+  geo::DeviceOrientation o;
+  std::uint32_t seq = 0;
+  std::size_t lights = 0;
+  for (auto _ : state) {
+    const FrontResult r = path->process(v, Timestamp{std::chrono::milliseconds(33 * seq)}, seq, o, std::nullopt);
+    ++seq;
+    lights += r.front.valid ? 1 : 0;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["valid"] = benchmark::Counter(static_cast<double>(lights) / static_cast<double>(seq));
+}
+BENCHMARK(BM_FrontPathStep)->Arg(1)->Arg(10)->Unit(benchmark::kMillisecond);
+
+// The whole daemon over a 60-frame recording (2 s of 30 fps and 200 Hz IMU), as fast as the estimator goes.
+void BM_DaemonReplay(benchmark::State& state) {
+  if (!frame() || !makePath(10))
+    return state.SkipWithError("yaleb-dev, the face model or dlib's landmark model absent");
+  hil::ReplaySpec spec;
+  spec.gray = *frame();
+  spec.frames = 60;
+  const fs::path file = fs::temp_directory_path() / ("facelight-bench-" + std::to_string(::getpid()) + ".flrec");
+  if (!hil::writeReplay(file, spec).ok()) return state.SkipWithError("cannot write the recording");
+  std::uint64_t frames = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    auto reader = drivers::recording::RecordingReader::open(file.string());
+    drivers::recording::ReplayOptions ro;
+    ro.stream = "front";
+    DaemonSources src;
+    auto front = drivers::recording::ReplayFrameSource::create(*reader, ro);
+    if (!front) return state.SkipWithError(front.error().message.c_str());
+    src.front = std::move(*front);
+    src.imu = std::make_unique<drivers::recording::ImuReplaySource>(*reader);
+    DaemonSettings ds;
+    ds.losslessFrames = true;
+    ds.orientationWait = std::chrono::seconds(5);
+    Daemon d(std::move(src), makePath(10), ds);
+    state.ResumeTiming();
+    if (!d.start().ok()) return state.SkipWithError("daemon did not start");
+    while (!d.finished()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    d.requestStop();
+    d.join();
+    frames += d.estimates();
+  }
+  fs::remove(file);
+  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_DaemonReplay)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
+
+}  // namespace
+}  // namespace facelight::daemon
+BENCHMARK_MAIN();

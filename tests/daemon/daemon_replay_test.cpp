@@ -1,0 +1,175 @@
+// Hardware-in-the-loop: recordings drive the daemon's real threads (capture, IMU + AHRS, estimation) through the
+// same FrameSource / ImuSource interfaces as the unit's camera and chip.
+//  * frames without a face: every frame is read and answered "no face", the IMU aligns, the run ends cleanly;
+//  * a real face (Yale B, from ../shared): the light in the front camera and, through the AHRS orientation and
+//    devkit's mount, in the world (ENU) — against the flash's known direction carried through the same rotations;
+//  * the diagnostics protocol on the live daemon; start refused without sources.
+// The shipped face model contains yaleb-dev's subjects, so the face case checks the wiring, not the accuracy
+// (facelight-eval measures that, leave-subjects-out).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "facelight/daemon/daemon.hpp"
+#include "facelight/drivers/recording/imu_replay_source.hpp"
+#include "facelight/drivers/recording/reader.hpp"
+#include "facelight/drivers/recording/replay.hpp"
+#include "facelight/face/image_convert.hpp"
+#include "replay_fixture.hpp"
+
+using namespace facelight;
+using namespace facelight::daemon;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kShared = FACELIGHT_SHARED_DIR;
+const fs::path kFaceModel = fs::path(FACELIGHT_SOURCE_DIR) / "assets" / "face_model.flfm";
+
+std::shared_ptr<const face::DlibLandmarkModel> landmarks() {
+  static std::shared_ptr<const face::DlibLandmarkModel> m = [] {
+    auto r = face::DlibLandmarkModel::load();
+    return r ? *r : nullptr;
+  }();
+  return m;
+}
+
+struct ReplayRun {
+  std::vector<FrontResult> results;
+  std::string status;
+  std::string light;
+  std::string unknown;
+};
+
+// Replays `file` through a Daemon (as fast as possible) until it finishes; collects every result.
+ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}) {
+  ReplayRun run;
+  auto model = loadFaceModelFile(kFaceModel.string());
+  EXPECT_TRUE(model.ok()) << model.error().message;
+  fs_.inputGamma = 1.0;
+  fs_.T_device_front.linear() = hil::R_device_front_devkit();
+  auto path = FrontPath::create(landmarks(), std::move(*model), fs_);
+  EXPECT_TRUE(path.ok()) << path.error().message;
+  auto reader = drivers::recording::RecordingReader::open(file.string());
+  EXPECT_TRUE(reader.ok()) << reader.error().message;
+  drivers::recording::ReplayOptions ro;
+  ro.stream = "front";
+  DaemonSources src;
+  auto front = drivers::recording::ReplayFrameSource::create(*reader, ro);
+  EXPECT_TRUE(front.ok());
+  src.front = std::move(*front);
+  src.imu = std::make_unique<drivers::recording::ImuReplaySource>(*reader);
+  DaemonSettings ds;
+  // As fast as possible, the IMU thread may lag a frame by more than a live IMU would: wait for it longer.
+  ds.orientationWait = std::chrono::seconds(5);
+  ds.losslessFrames = true;
+  std::mutex m;
+  Daemon d(std::move(src), std::move(*path), ds, [&](const FrontResult& r) {
+    std::lock_guard lock(m);
+    run.results.push_back(r);
+  });
+  const Status st = d.start();
+  EXPECT_TRUE(st.ok()) << st.error().message;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(240);
+  while (!d.finished() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_TRUE(d.finished()) << "the replay did not finish within 240 s";
+  run.status = d.handleRequest("status");
+  run.light = d.handleRequest("light");
+  run.unknown = d.handleRequest("shutdown");
+  d.requestStop();
+  d.join();
+  return run;
+}
+
+fs::path tempFile(const std::string& tag) {
+  return fs::temp_directory_path() / ("facelight-hil-" + tag + "-" + std::to_string(::getpid()) + ".flrec");
+}
+
+}  // namespace
+
+TEST(DaemonReplay, FramesWithoutAFaceAreEachAnsweredNoFace) {
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  hil::ReplaySpec spec;
+  spec.gray = cv::Mat(480, 640, CV_8UC1, cv::Scalar(90));
+  spec.frames = 8;
+  const fs::path file = tempFile("noface");
+  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  const ReplayRun run = replay(file);
+  fs::remove(file);
+  // Lossless replay: every frame reaches the estimator (live, the newest frame wins and a replaced one is counted).
+  ASSERT_EQ(run.results.size(), 8u);
+  for (std::size_t i = 0; i < run.results.size(); ++i) {
+    const FrontResult& r = run.results[i];
+    EXPECT_FALSE(r.faceFound);
+    EXPECT_FALSE(r.front.valid);
+    EXPECT_EQ(r.front.failure, "no face in the frame");
+    EXPECT_EQ(r.stamp, spec.firstFrame + Duration(std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / 30)) *
+                                                  static_cast<std::int64_t>(i)));
+  }
+  const auto j = nlohmann::json::parse(run.status);
+  EXPECT_EQ(j["estimates"], 8);
+  EXPECT_EQ(j["faces"], 0);
+  EXPECT_TRUE(j["imu"]["aligned"]);
+  EXPECT_GT(j["imu"]["samples"].get<int>(), 100);
+  EXPECT_EQ(j["front"]["stats"]["frames"], 8);
+  EXPECT_EQ(j["estimate"]["failure"], "no face in the frame");
+  EXPECT_EQ(nlohmann::json::parse(run.light)["sequence"], 7);
+  EXPECT_NE(nlohmann::json::parse(run.unknown)["error"].get<std::string>().find("requests: status, light, ping"),
+            std::string::npos);
+}
+
+TEST(DaemonReplay, AFaceGivesTheLightInTheCameraAndInTheWorld) {
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  const fs::path pgm = kShared / "data/yaleb-dev/yaleB05/yaleB05_P00A+020E+10.pgm";
+  if (!fs::exists(pgm)) GTEST_SKIP() << "../shared absent: " << pgm;
+  const cv::Mat crop = cv::imread(pgm.string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(crop.empty());
+  auto frame = face::padIntoFrame(crop, 640, 480, face::PadMode::MidGray);
+  ASSERT_TRUE(frame.ok());
+  hil::ReplaySpec spec;
+  spec.gray = *frame;
+  spec.frames = 4;
+  const fs::path file = tempFile("face");
+  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  FrontPathSettings fs_;
+  fs_.tracker.detectEvery = 2;  // a detection and a tracked frame, twice
+  const ReplayRun run = replay(file, fs_);
+  fs::remove(file);
+  ASSERT_EQ(run.results.size(), 4u);
+  const Vec3 truthCamera = cameraFromAzimuthElevation(degToRad(20), degToRad(10));
+  const Vec3 truthWorld = spec.R_world_device * hil::R_device_front_devkit() * truthCamera;
+  for (const FrontResult& r : run.results) {
+    ASSERT_TRUE(r.faceFound) << r.front.failure;
+    ASSERT_TRUE(r.front.valid) << r.front.failure;
+    ASSERT_FALSE(r.front.lights.empty());
+    const double errCamera = radToDeg(angleBetween(r.front.lights.front().direction, truthCamera));
+    EXPECT_LT(errCamera, 12.0) << "sequence " << r.sequence;
+    std::printf("sequence %u (%s): %.2f deg from the flash\n", r.sequence, r.detected ? "detected" : "tracked",
+                errCamera);
+    ASSERT_TRUE(r.world.has_value()) << r.note;
+    const Vec3 world = r.world->estimate.lights.front().direction;
+    // The same error in the world: the AHRS orientation from a still device is exact to its filter's rounding.
+    EXPECT_NEAR(radToDeg(angleBetween(world, truthWorld)), errCamera, 0.5) << "sequence " << r.sequence;
+    // The flash is beside the camera, in front of the user, who faces north: it shines from the north, from above.
+    EXPECT_GT(world.y(), 0.8);
+    EXPECT_GT(world.z(), 0);
+  }
+  EXPECT_TRUE(run.results[0].detected);
+  EXPECT_FALSE(run.results[1].detected);
+  const auto j = nlohmann::json::parse(run.status);
+  EXPECT_EQ(j["faces"], 4);
+  ASSERT_TRUE(j["estimate"]["lights"].is_array());
+  EXPECT_TRUE(j["estimate"]["lights"][0].contains("azimuth_deg"));
+}
+
+TEST(DaemonReplay, StartNeedsItsSources) {
+  Daemon d({}, nullptr, {});
+  const Status s = d.start();
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("no front camera source"), std::string::npos);
+}

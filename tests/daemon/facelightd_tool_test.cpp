@@ -1,0 +1,245 @@
+// facelightd and facelightctl as programs, on recordings: a fast replay logging every estimate and exiting 0; a
+// paced replay asked over the diagnostics socket by facelightctl while it runs, then stopped by SIGTERM; the
+// systemd protocol seen on a real notify socket (READY after the first estimate, WATCHDOG while healthy, STOPPING);
+// clear errors for bad command lines and absent hardware; and the shipped unit, sysusers and tmpfiles files checked
+// by systemd's own tools where they are installed.
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include "replay_fixture.hpp"
+#include "unix_socket.hpp"
+
+using namespace facelight;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kSource = FACELIGHT_SOURCE_DIR;
+
+fs::path temp(const std::string& tag) {
+  return fs::temp_directory_path() / ("facelightd-tool-" + tag + "-" + std::to_string(::getpid()));
+}
+
+struct Output {
+  int rc = -1;
+  std::string text;  // stdout + stderr
+};
+
+Output runCommand(const std::string& cmd) {
+  Output o;
+  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return o;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) o.text += buf.data();
+  const int st = ::pclose(p);
+  o.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return o;
+}
+
+fs::path noFaceReplay(const std::string& tag, int frames) {
+  hil::ReplaySpec spec;
+  spec.gray = cv::Mat(240, 320, CV_8UC1, cv::Scalar(100));
+  spec.frames = frames;
+  const fs::path file = temp(tag).string() + ".flrec";
+  EXPECT_TRUE(hil::writeReplay(file, spec).ok());
+  return file;
+}
+
+bool landmarkModelPresent() { return fs::exists("/usr/share/dlib/shape_predictor_68_face_landmarks.dat"); }
+
+// A child process with its stderr in a file; killed on destruction if still running.
+struct Child {
+  pid_t pid = -1;
+  fs::path log;
+  ~Child() {
+    if (pid > 0) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+  }
+  int wait() {
+    int st = 0;
+    ::waitpid(pid, &st, 0);
+    pid = -1;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  }
+  std::string text() const {
+    std::ifstream in(log);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+};
+
+void spawn(Child& c, const std::vector<std::string>& args, const std::vector<std::string>& env = {}) {
+  c.log = temp("child-log");
+  c.pid = ::fork();
+  if (c.pid == 0) {
+    for (const std::string& e : env) ::putenv(const_cast<char*>(e.c_str()));
+    std::FILE* f = std::fopen(c.log.c_str(), "w");
+    if (f) {
+      ::dup2(::fileno(f), 2);
+      ::dup2(::fileno(f), 1);
+    }
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+}
+
+}  // namespace
+
+TEST(FacelightdTool, AFastReplayLogsEveryEstimateAndExitsCleanly) {
+  if (!landmarkModelPresent()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  const fs::path rec = noFaceReplay("fast", 20), log = temp("fast.jsonl"), sock = temp("fast.sock");
+  const Output o = runCommand(std::string(FACELIGHTD) + " --replay " + rec.string() + " --replay-pace fast --socket " +
+                              sock.string() + " --log-json " + log.string());
+  EXPECT_EQ(o.rc, 0) << o.text;
+  EXPECT_NE(o.text.find("stopping (finished) after 20 estimates"), std::string::npos) << o.text;
+  std::ifstream in(log);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_EQ(j["sequence"], n);
+    EXPECT_EQ(j["failure"], "no face in the frame");
+    ++n;
+  }
+  EXPECT_EQ(n, 20);
+  EXPECT_FALSE(fs::exists(sock)) << "the socket is removed on the way out";
+  fs::remove(rec);
+  fs::remove(log);
+}
+
+TEST(FacelightdTool, FacelightctlAsksARunningDaemonAndSigtermStopsIt) {
+  if (!landmarkModelPresent()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  const fs::path rec = noFaceReplay("paced", 600), sock = temp("paced.sock");  // 20 s at 30 fps, paced
+  Child d;
+  spawn(d, {FACELIGHTD, "--replay", rec.string(), "--replay-pace", "recorded", "--socket", sock.string()});
+  Output status;
+  for (int i = 0; i < 300; ++i) {  // the landmark model takes a second or two to load
+    status = runCommand(std::string(FACELIGHTCTL) + " status --socket " + sock.string());
+    if (status.rc == 0 && status.text.find("\"estimates\":0") == std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(status.rc, 0) << status.text << d.text();
+  const auto j = nlohmann::json::parse(status.text);
+  EXPECT_TRUE(j["healthy"]) << status.text;
+  EXPECT_GT(j["estimates"].get<int>(), 0);
+  EXPECT_EQ(j["workers"].size(), 3u);
+  // Paced, the frames and the IMU keep their recorded offset (one replay epoch): every frame finds its orientation.
+  EXPECT_EQ(j["frames_without_orientation"], 0) << status.text;
+  EXPECT_TRUE(j["imu"]["aligned"]);
+  const Output light = runCommand(std::string(FACELIGHTCTL) + " light --socket " + sock.string());
+  EXPECT_EQ(light.rc, 0) << light.text;
+  EXPECT_NE(light.text.find("no face in the frame"), std::string::npos);
+  const Output bad = runCommand(std::string(FACELIGHTCTL) + " reboot --socket " + sock.string());
+  EXPECT_EQ(bad.rc, 1);
+  EXPECT_NE(bad.text.find("unknown request"), std::string::npos);
+  ASSERT_EQ(::kill(d.pid, SIGTERM), 0);
+  EXPECT_EQ(d.wait(), 0);
+  EXPECT_NE(d.text().find("stopping (SIGTERM)"), std::string::npos) << d.text();
+  fs::remove(rec);
+}
+
+TEST(FacelightdTool, TellsSystemdReadyWatchdogAndStopping) {
+  if (!landmarkModelPresent()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  const fs::path rec = noFaceReplay("notify", 60), sock = temp("notify.sock"), ns = temp("notify-dgram");
+  const int fd = hil::bindUnixSocket(ns.string(), SOCK_DGRAM);
+  ASSERT_GE(fd, 0);
+  // Read as systemd does, while the daemon runs: an unread datagram queue (10 deep) would block its sender.
+  std::vector<std::string> messages;
+  std::atomic<bool> done{false};
+  std::thread reader([&] {
+    char buf[1024];
+    while (!done) {
+      pollfd p{fd, POLLIN, 0};
+      if (::poll(&p, 1, 50) > 0)
+        if (const ssize_t k = ::recv(fd, buf, sizeof buf, 0); k > 0)
+          messages.emplace_back(buf, static_cast<std::size_t>(k));
+    }
+    for (ssize_t k; (k = ::recv(fd, buf, sizeof buf, MSG_DONTWAIT)) > 0;)
+      messages.emplace_back(buf, static_cast<std::size_t>(k));
+  });
+  Child d;
+  spawn(d, {FACELIGHTD, "--replay", rec.string(), "--replay-pace", "recorded", "--socket", sock.string()},
+        {"NOTIFY_SOCKET=" + ns.string(), "WATCHDOG_USEC=400000"});
+  EXPECT_EQ(d.wait(), 0) << d.text();
+  done = true;
+  reader.join();
+  ::close(fd);
+  ::unlink(ns.c_str());
+  fs::remove(rec);
+  ASSERT_FALSE(messages.empty());
+  std::size_t ready = messages.size(), firstWatchdog = messages.size();
+  for (std::size_t i = 0; i < messages.size(); ++i) {
+    if (messages[i].rfind("READY=1\nSTATUS=", 0) == 0 && ready == messages.size()) ready = i;
+    if (messages[i] == "WATCHDOG=1" && firstWatchdog == messages.size()) firstWatchdog = i;
+  }
+  ASSERT_LT(ready, messages.size()) << "no READY=1";
+  ASSERT_LT(firstWatchdog, messages.size()) << "no WATCHDOG=1";
+  EXPECT_EQ(messages.back(), "STOPPING=1");
+  EXPECT_NE(messages[ready].find("estimate"), std::string::npos) << messages[ready];
+}
+
+TEST(FacelightdTool, BadCommandLinesAndAbsentHardwareGetClearErrors) {
+  Output o = runCommand(std::string(FACELIGHTD));
+  EXPECT_EQ(o.rc, 1);
+  EXPECT_NE(o.text.find("exactly one of --board (live) or --replay"), std::string::npos) << o.text;
+  o = runCommand(std::string(FACELIGHTD) + " --replay /nonexistent/run.flrec");
+  EXPECT_EQ(o.rc, 1);
+  EXPECT_NE(o.text.find("/nonexistent/run.flrec"), std::string::npos) << o.text;
+  o = runCommand(std::string(FACELIGHTD) + " --replay x --replay-pace sometimes");
+  EXPECT_EQ(o.rc, 1);
+  if (!landmarkModelPresent()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  if (fs::exists("/dev/i2c-1") || fs::exists("/dev/video0")) GTEST_SKIP() << "this machine has camera/IMU devices";
+  // The devkit's board file on a machine without its camera: the IMU is reported missing and left out; the camera
+  // it cannot run without is named in the error.
+  o = runCommand(std::string(FACELIGHTD) + " --board " + (kSource / "board/devkit.toml").string() + " --socket " +
+                 temp("board.sock").string());
+  EXPECT_EQ(o.rc, 1);
+  EXPECT_NE(o.text.find("running without the IMU"), std::string::npos) << o.text;
+  EXPECT_NE(o.text.find("platform-fe801000.csi-video-index0"), std::string::npos) << o.text;
+}
+
+TEST(FacelightdTool, SystemdAcceptsTheUnitAndItsUsers) {
+  if (runCommand("command -v systemd-analyze").rc != 0) GTEST_SKIP() << "systemd-analyze is not installed";
+  // The unit as installed, its ExecStart pointed at the binary just built (verify checks it is executable).
+  std::ifstream in(kSource / "systemd/facelightd.service");
+  std::stringstream s;
+  s << in.rdbuf();
+  const std::string unit = std::regex_replace(s.str(), std::regex("/usr/sbin/facelightd"), FACELIGHTD);
+  const fs::path dir = temp("unit");
+  fs::create_directories(dir);
+  std::ofstream(dir / "facelightd.service") << unit;
+  Output o = runCommand("systemd-analyze verify " + (dir / "facelightd.service").string());
+  EXPECT_EQ(o.rc, 0) << o.text;
+  EXPECT_EQ(o.text, "") << "systemd-analyze verify warned";
+  o = runCommand("systemd-analyze security --offline=yes " + (dir / "facelightd.service").string());
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(o.text, m, std::regex("Overall exposure level for facelightd.service: ([0-9.]+)")))
+      << o.text;
+  EXPECT_LE(std::stod(m[1]), 2.0) << "the unit's hardening regressed:\n" << o.text;
+  fs::remove_all(dir);
+  if (runCommand("command -v systemd-sysusers").rc == 0) {
+    o = runCommand("systemd-sysusers --dry-run " + (kSource / "systemd/facelight.sysusers.conf").string());
+    EXPECT_EQ(o.rc, 0) << o.text;
+  }
+}

@@ -1,0 +1,79 @@
+#pragma once
+// A recording made for the daemon's hardware-in-the-loop tests: gray frames of a given picture at 30 fps and IMU
+// samples at 200 Hz of a device held still at a known orientation (gravity and a mid-latitude field, both through
+// that orientation), starting 0.5 s before the first frame. Written with the project's own RecordingWriter.
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "facelight/core/conventions.hpp"
+#include "facelight/core/motion_truth.hpp"
+#include "facelight/core/result.hpp"
+#include "facelight/drivers/recording/synthetic.hpp"
+#include "facelight/drivers/recording/writer.hpp"
+
+namespace facelight::hil {
+
+/// The device upright, screen towards the user, the user facing north: back camera (−z_device) north, y_device up,
+/// x_device east.
+inline Mat3 R_world_device_facingNorth() {
+  Mat3 r;
+  r.col(0) = Vec3(1, 0, 0);   // x_device → east
+  r.col(1) = Vec3(0, 0, 1);   // y_device → up
+  r.col(2) = Vec3(0, -1, 0);  // z_device → south (towards the user, who faces north)
+  return r;
+}
+
+/// devkit.toml's front mount: camera x = −x_device, y = −y_device, z = +z_device (it looks at the user).
+inline Mat3 R_device_front_devkit() { return Vec3(-1, -1, 1).asDiagonal(); }
+
+struct ReplaySpec {
+  cv::Mat gray;  ///< CV_8UC1, the picture every frame shows
+  int frames = 12;
+  double fps = 30;
+  double imuRate_Hz = 200;
+  Mat3 R_world_device = R_world_device_facingNorth();
+  Timestamp firstFrame{std::chrono::seconds(100)};
+};
+
+inline Status writeReplay(const std::filesystem::path& file, const ReplaySpec& spec) {
+  auto sink = drivers::recording::openFileSink(file.string(), true);
+  if (!sink) return sink.error();
+  auto w = drivers::recording::RecordingWriter::create(std::move(*sink));
+  if (!w) return w.error();
+  const Duration imuStep{static_cast<std::int64_t>(1e9 / spec.imuRate_Hz)};
+  const Duration frameStep{static_cast<std::int64_t>(1e9 / spec.fps)};
+  const Timestamp imuStart = spec.firstFrame + Duration(-std::chrono::milliseconds(500));
+  const Timestamp end = spec.firstFrame + frameStep * spec.frames + Duration(std::chrono::milliseconds(200));
+  const Mat3 R_device_world = spec.R_world_device.transpose();
+  const Vec3 fieldWorld(0.0, 22.0, -40.0);  // µT: north and down (a mid-northern-latitude field)
+  Timestamp nextFrame = spec.firstFrame;
+  int frame = 0;
+  for (Timestamp t = imuStart; t < end; t = t + imuStep) {
+    while (frame < spec.frames && nextFrame <= t) {
+      drivers::FrameInfo info;
+      info.stream = "front";
+      info.format = drivers::recording::rawFormat(drivers::fourcc::kGrey, spec.gray.cols, spec.gray.rows);
+      info.stamp = nextFrame;
+      info.sequence = static_cast<std::uint32_t>(frame);
+      drivers::FramePlane p;
+      p.data = spec.gray.data;
+      p.stride = static_cast<std::uint32_t>(spec.gray.step[0]);
+      p.bytesUsed = spec.gray.step[0] * static_cast<std::size_t>(spec.gray.rows);
+      const std::array<drivers::FramePlane, 1> planes{p};
+      if (Status s = (*w)->writeFrame(info, planes); !s) return s;
+      ++frame;
+      nextFrame = spec.firstFrame + frameStep * frame;
+    }
+    ImuSample s;
+    s.stamp = t;
+    s.accel_mps2 = R_device_world * Vec3(0, 0, kStandardGravity_mps2);
+    s.gyro_radps = Vec3::Zero();
+    s.mag_uT = R_device_world * fieldWorld;
+    s.hasAccel = s.hasGyro = s.hasMag = true;
+    if (Status st = (*w)->writeImu(s); !st) return st;
+  }
+  return (*w)->sync();
+}
+
+}  // namespace facelight::hil
