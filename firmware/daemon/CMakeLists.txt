@@ -10,6 +10,7 @@ add_library(facelight_daemon STATIC
   src/health.cpp
   src/live_sources.cpp
   src/notify.cpp
+  src/user_learner.cpp
   src/wall_clock.cpp
 )
 target_include_directories(facelight_daemon PUBLIC include)

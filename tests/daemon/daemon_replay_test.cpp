@@ -13,6 +13,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <regex>
 
 #include "facelight/daemon/daemon.hpp"
 #include "facelight/drivers/recording/imu_replay_source.hpp"
@@ -165,6 +166,54 @@ TEST(DaemonReplay, AFaceGivesTheLightInTheCameraAndInTheWorld) {
   EXPECT_EQ(j["faces"], 4);
   ASSERT_TRUE(j["estimate"]["lights"].is_array());
   EXPECT_TRUE(j["estimate"]["lights"][0].contains("azimuth_deg"));
+}
+
+TEST(DaemonReplay, TheUserIsLearntFromFramesWhoseLightNobodyKnows) {
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  const fs::path dir = kShared / "data/yaleb-dev/yaleB05";
+  if (!fs::exists(dir)) GTEST_SKIP() << "../shared absent: " << dir;
+  // One user under 48 lights (the subject's flashes within 75° of the camera, in file order), one per frame.
+  hil::ReplaySpec spec;
+  std::vector<Vec3> truth;
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  const std::regex name(R"(A([+-]\d{3})E([+-]\d{2})\.pgm$)");
+  for (const fs::path& f : files) {
+    std::smatch m;
+    const std::string s = f.filename().string();
+    if (!std::regex_search(s, m, name)) continue;
+    const Vec3 l = cameraFromAzimuthElevation(degToRad(std::stod(m[1])), degToRad(std::stod(m[2])));
+    if (radToDeg(angleBetween(l, Vec3(0, 0, -1))) > 75) continue;
+    const cv::Mat crop = cv::imread(f.string(), cv::IMREAD_GRAYSCALE);
+    auto frame = face::padIntoFrame(crop, 640, 480, face::PadMode::MidGray);
+    if (crop.empty() || !frame) continue;
+    spec.sequence.push_back(*frame);
+    truth.push_back(l);
+  }
+  ASSERT_GE(spec.sequence.size(), 40u);
+  spec.frames = static_cast<int>(spec.sequence.size());
+  const fs::path file = tempFile("user");
+  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  FrontPathSettings fs_;
+  fs_.user.shapeFrames = 10;
+  fs_.user.faceFrames = 20;
+  const ReplayRun run = replay(file, fs_);
+  fs::remove(file);
+  ASSERT_EQ(run.results.size(), spec.sequence.size());
+  const auto j = nlohmann::json::parse(run.status);
+  EXPECT_EQ(j["user"]["stage"], "learnt") << run.status;
+  // The frames are read before and after (a face the tracker loses under harsh side light is missed, and counted).
+  std::vector<double> err;
+  for (std::size_t i = 0; i < run.results.size(); ++i) {
+    const FrontResult& r = run.results[i];
+    if (r.front.valid) err.push_back(radToDeg(angleBetween(r.front.lights.front().direction, truth[i])));
+  }
+  ASSERT_GE(err.size(), run.results.size() * 8 / 10);
+  std::sort(err.begin(), err.end());
+  std::printf("%zu of %zu frames read: median %.2f deg, max %.2f deg\n", err.size(), run.results.size(),
+              err[err.size() / 2], err.back());
+  EXPECT_LT(err[err.size() / 2], 10.0);
 }
 
 TEST(DaemonReplay, StartNeedsItsSources) {

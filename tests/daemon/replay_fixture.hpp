@@ -28,7 +28,8 @@ inline Mat3 R_world_device_facingNorth() {
 inline Mat3 R_device_front_devkit() { return Vec3(-1, -1, 1).asDiagonal(); }
 
 struct ReplaySpec {
-  cv::Mat gray;  ///< CV_8UC1, the picture every frame shows
+  cv::Mat gray;                   ///< CV_8UC1, the picture every frame shows
+  std::vector<cv::Mat> sequence;  ///< if not empty: frame i shows sequence[i % size] instead
   int frames = 12;
   double fps = 30;
   double imuRate_Hz = 200;
@@ -53,13 +54,15 @@ inline Status writeReplay(const std::filesystem::path& file, const ReplaySpec& s
     while (frame < spec.frames && nextFrame <= t) {
       drivers::FrameInfo info;
       info.stream = "front";
-      info.format = drivers::recording::rawFormat(drivers::fourcc::kGrey, spec.gray.cols, spec.gray.rows);
+      const cv::Mat& gray =
+          spec.sequence.empty() ? spec.gray : spec.sequence[static_cast<std::size_t>(frame) % spec.sequence.size()];
+      info.format = drivers::recording::rawFormat(drivers::fourcc::kGrey, gray.cols, gray.rows);
       info.stamp = nextFrame;
       info.sequence = static_cast<std::uint32_t>(frame);
       drivers::FramePlane p;
-      p.data = spec.gray.data;
-      p.stride = static_cast<std::uint32_t>(spec.gray.step[0]);
-      p.bytesUsed = spec.gray.step[0] * static_cast<std::size_t>(spec.gray.rows);
+      p.data = gray.data;
+      p.stride = static_cast<std::uint32_t>(gray.step[0]);
+      p.bytesUsed = gray.step[0] * static_cast<std::size_t>(gray.rows);
       const std::array<drivers::FramePlane, 1> planes{p};
       if (Status s = (*w)->writeFrame(info, planes); !s) return s;
       ++frame;

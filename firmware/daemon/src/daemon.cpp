@@ -265,6 +265,8 @@ void Daemon::estimateLoop() {
       std::lock_guard lock(stateMutex_);
       if (!orientation && sources_.imu) ++noOrientation_;
       latest_ = r;
+      const UserLearner& u = front_->user();
+      user_ = {u.stage(), u.shapeFrames(), u.faceFrames(), u.lastError()};
     }
     const std::uint64_t n = ++estimates_;
     if (sink_) sink_(r);
@@ -297,6 +299,13 @@ std::string Daemon::statusJson() const {
                        {"age_ms", w.started ? ms(now - w.last) : -1.0}});
   j["workers"] = std::move(workers);
   j["estimates"] = estimates_.load();
+  {
+    std::lock_guard lock(stateMutex_);
+    j["user"] = {{"stage", UserLearner::stageName(user_.stage)},
+                 {"shape_frames", user_.shapeFrames},
+                 {"face_frames", user_.faceFrames}};
+    if (!user_.lastError.empty()) j["user"]["last_error"] = user_.lastError;
+  }
   j["faces"] = faces_.load();
   j["front"] = {{"source", sources_.front ? sources_.front->name() : std::string("(none)")},
                 {"format", sources_.front ? sources_.front->format().describe() : std::string()},

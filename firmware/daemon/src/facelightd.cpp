@@ -95,7 +95,8 @@ int main(int argc, char** argv) {
   std::vector<double> siteArgs;
   std::uint64_t stopAfter = 0;
   double inputGamma = -1, replaySpeed = 1.0;
-  int detectEvery = 10;
+  int detectEvery = 10, userShapeFrames = 10, userFaceFrames = 30;
+  bool noUserLearning = false;
   CLI::App app{"facelightd: the light of the scene from the user's face, in world directions"};
   app.add_option("--board", boardFile, "board file (board/README.md): live front camera and IMU");
   app.add_option("--replay", replayFile, "a recording (facelight-record): its front stream and IMU, as hardware");
@@ -111,7 +112,13 @@ int main(int argc, char** argv) {
   app.add_option("--input-gamma", inputGamma, "camera encoding (default: 2.2 live, 1 for a replay)");
   app.add_option("--detect-every", detectEvery, "full face detection every N frames, tracking between")
       ->capture_default_str();
+  app.add_flag("--no-user-learning", noUserLearning, "read every frame with the mean face (no user shape or face)");
+  app.add_option("--user-shape-frames", userShapeFrames, "frames whose median landmarks are the user's shape")
+      ->capture_default_str();
+  app.add_option("--user-face-frames", userFaceFrames, "frames of distinct light the user's face is solved from")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  if (userShapeFrames < 1 || userFaceFrames < 3) return fail("--user-shape-frames ≥ 1 and --user-face-frames ≥ 3");
   if (boardFile.empty() == replayFile.empty()) return fail("give exactly one of --board (live) or --replay FILE");
   if (replayPace != "recorded" && replayPace != "fast") return fail("--replay-pace: recorded or fast");
   if (!(replaySpeed > 0)) return fail("--replay-speed must be > 0");
@@ -130,6 +137,9 @@ int main(int argc, char** argv) {
   daemon::DaemonSettings settings;
   daemon::FrontPathSettings front;
   front.tracker.detectEvery = detectEvery;
+  front.user.enabled = !noUserLearning;
+  front.user.shapeFrames = userShapeFrames;
+  front.user.faceFrames = userFaceFrames;
   daemon::DaemonSources sources;
   daemon::LiveHardware hardware;
   std::string origin;

@@ -42,8 +42,11 @@ Result<std::unique_ptr<FrontPath>> FrontPath::create(std::shared_ptr<const face:
   light::ShadingSettings s = p->settings_.shading;
   s.prepare.inputGamma = p->settings_.inputGamma;
   p->estimator_ = std::make_unique<light::ShadingEstimator>(*p->model_, s);
+  p->user_.emplace(p->settings_.user);
   return p;
 }
+
+void FrontPath::resetUser() { user_->reset(*estimator_); }
 
 FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
                                const std::optional<geo::DeviceOrientation>& orientation,
@@ -66,6 +69,7 @@ FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uin
   r.face = **face;
   r.front = estimator_->estimate(image, **face);
   r.front.stamp = stamp;
+  user_->observe(image, **face, r.front, *estimator_);
   if (!orientation) {
     r.note = "no device orientation at the frame's stamp yet: light in the front-camera frame only";
     return r;

@@ -130,6 +130,11 @@ class Daemon {
   // Published state (under stateMutex_).
   mutable std::mutex stateMutex_;
   std::optional<FrontResult> latest_;
+  struct UserProgress {
+    UserLearner::Stage stage = UserLearner::Stage::Shape;
+    int shapeFrames = 0, faceFrames = 0;
+    std::string lastError;
+  } user_;                          ///< a copy of the front path's learner, for the diagnostics thread
   std::deque<std::string> events_;  ///< the last kEvents source events and faults, oldest first
   std::optional<std::string> fatal_;
   std::uint64_t unreadable_ = 0, noOrientation_ = 0;

@@ -12,6 +12,7 @@
 
 #include "facelight/core/image.hpp"
 #include "facelight/core/light_estimate.hpp"
+#include "facelight/daemon/user_learner.hpp"
 #include "facelight/face/detector.hpp"
 #include "facelight/face/tracker.hpp"
 #include "facelight/geo/frames.hpp"
@@ -37,6 +38,7 @@ struct FrontPathSettings {
   Iso3 T_device_front = Iso3::Identity();  ///< board mounts (BoardConfig::front/back.T_device_camera)
   Iso3 T_device_back = Iso3::Identity();
   geo::SunFusionSettings fusion;
+  UserLearningSettings user;  ///< the user's shape and face, learnt from the frames (user_learner.hpp)
 };
 
 struct FrontResult {
@@ -63,6 +65,9 @@ class FrontPath {
                                     const std::optional<geo::SpaInput>& site);
 
   [[nodiscard]] const FrontPathSettings& settings() const { return settings_; }
+  [[nodiscard]] const UserLearner& user() const { return *user_; }
+  /// Forget the user (a new person holds the unit): the mean face again, learning from scratch.
+  void resetUser();
 
  private:
   FrontPath() = default;
@@ -71,6 +76,7 @@ class FrontPath {
   std::unique_ptr<face::DlibFaceDetector> detector_;
   std::optional<face::FaceTracker> tracker_;  // borrows detector_
   std::unique_ptr<light::ShadingEstimator> estimator_;
+  std::optional<UserLearner> user_;
 };
 
 /// The daemon's face model file (FLFM, docs/face-model.md), with the file named in every error.

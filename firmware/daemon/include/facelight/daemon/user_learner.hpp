@@ -1,0 +1,65 @@
+#pragma once
+// Learning the user the unit is looking at, from frames whose light nobody knows (docs/face-model.md, "The user's
+// shape" and "The user's face"): first the user's shape — the median of the landmarks of `shapeFrames` frames with
+// the head facing the camera (face::UserShape), turned into the warp the estimator reads the face through
+// (light::makeShapeWarp) — then the user's own normals, albedo and depth from `faceFrames` frames read through that
+// warp (uncalibrated photometric stereo anchored by the mean face, light::solveUserFace), kept only when their
+// light (head frame) is at least `minSeparation_deg` from every frame already kept: the same sun seen from the same
+// head pose teaches nothing new, a turn of the head does. On yaleb-dev the two together (with the landmarks' user
+// pose) take the median error from 7.13° to 5.62° (facelight-eval --user-shape 10 --user-pose-gain 0 1
+// --user-face 30). The solve costs ~0.2 s once (73 ms from 30 frames + the new face's cast-shadow map), on the
+// estimation thread: live, the frames that arrive meanwhile are dropped and counted by the mailbox.
+//
+// What is not carried over from the evaluation: its user pose (the median landmarks' pitch at gain 1 — Yale B's
+// subjects hold still; the unit's head moves, so each frame keeps its own landmark pose), and its landmarks from the
+// model's box convention (the tracker's boxes put them ~1.7 px lower, which the shape carries as a misregistration).
+//
+// Pure: no threads, no clocks. Called from the estimation thread only.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "facelight/face/user_shape.hpp"
+#include "facelight/light/shading_estimator.hpp"
+#include "facelight/light/shape_warp.hpp"
+#include "facelight/light/user_face.hpp"
+
+namespace facelight::daemon {
+
+struct UserLearningSettings {
+  bool enabled = true;
+  int shapeFrames = 10;       ///< facelight-eval --user-shape 10
+  double shapeLambda = 1000;  ///< thin-plate regularisation (facelight-eval's)
+  int faceFrames = 30;        ///< facelight-eval --user-face 30
+  double minSeparation_deg = 5;
+  light::UserFaceSettings solve;  ///< terminator and saturation are taken from the estimator's settings
+};
+
+class UserLearner {
+ public:
+  enum class Stage { Shape, Face, Learnt, Off };
+  explicit UserLearner(UserLearningSettings s) : s_(std::move(s)), shape_({s_.shapeFrames, s_.shapeFrames, 15.0}) {
+    if (!s_.enabled) stage_ = Stage::Off;
+  }
+  /// One frame with its estimate (read by `estimator`). Moves the stages on; when the shape or the face is ready it
+  /// is set on the estimator. Errors (a solve that failed) are kept in lastError() and the learner starts the face
+  /// again; nothing here fails the frame.
+  void observe(const ImageView& image, const FaceObservation& face, const LightEstimate& estimate,
+               light::ShadingEstimator& estimator);
+  [[nodiscard]] Stage stage() const { return stage_; }
+  [[nodiscard]] static const char* stageName(Stage s);
+  [[nodiscard]] int shapeFrames() const { return shape_.frames(); }
+  [[nodiscard]] int faceFrames() const { return static_cast<int>(frames_.size()); }
+  [[nodiscard]] const std::string& lastError() const { return lastError_; }
+  /// Forget the user (a new user, a re-mounted camera): the estimator reads the mean face again.
+  void reset(light::ShadingEstimator& estimator);
+
+ private:
+  UserLearningSettings s_;
+  Stage stage_ = Stage::Shape;
+  face::UserShape shape_;
+  std::vector<light::UserFaceFrame> frames_;
+  std::string lastError_;
+};
+
+}  // namespace facelight::daemon
