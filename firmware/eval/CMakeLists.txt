@@ -1,3 +1,4 @@
-add_executable(facelight-eval main.cpp yaleb_eval.cpp report.cpp calibration_eval.cpp synth_eval.cpp synth_render.cpp)
-target_link_libraries(facelight-eval PRIVATE facelight_datasets facelight_light facelight_face CLI11::CLI11 nlohmann_json::nlohmann_json
+add_executable(facelight-eval main.cpp yaleb_eval.cpp report.cpp calibration_eval.cpp synth_eval.cpp synth_render.cpp
+  daemon_study.cpp)
+target_link_libraries(facelight-eval PRIVATE facelight_daemon facelight_datasets facelight_light facelight_face CLI11::CLI11 nlohmann_json::nlohmann_json
                                              ${OpenCV_LIBS})

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "calibration_eval.hpp"
+#include "daemon_study.hpp"
 #include "facelight/datasets/progress.hpp"
 #include "facelight/face/preprocess.hpp"
 #include "facelight/light/shading_estimator.hpp"
@@ -220,6 +221,10 @@ int main(int argc, char** argv) {
   y->add_option("--calibrate", calibrateK,
                 "per-user calibration study: K frames per subject with a known light calibrate the user (e.g. 1 3 10)")
       ->check(CLI::PositiveNumber);
+  bool daemonStudy = false;
+  y->add_flag("--daemon", daemonStudy,
+              "instead: the unit's own front path (facelightd: detect + track, landmark pose, the user learnt from the "
+              "frames) over each subject's images as one stream, against the same stream without learning");
   std::vector<std::string> knobs;
   y->add_option("--set", knobs, "shading/model knob key=value for the default run (e.g. sh_order=2); repeatable");
   eval::DetectSettings detect;
@@ -288,6 +293,13 @@ int main(int argc, char** argv) {
   if (!ev) {
     std::fprintf(stderr, "facelight-eval: %s\n", ev.error().message.c_str());
     return 1;
+  }
+  if (daemonStudy) {
+    eval::DaemonStudySettings study;
+    study.modelScale = shadingScale;
+    if (y->count("--user-shape")) study.userShapeFrames = userShape.frames;
+    if (y->count("--user-face")) study.userFaceFrames = userFace.frames;
+    return eval::runDaemonStudy(*ev, study, report);
   }
   if (pose == "default") pose = align == "detect" ? "wp" : "roll";
   if ((userShape.frames > 0 || userFace.frames > 0) && align != "crop") {

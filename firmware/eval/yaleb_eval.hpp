@@ -156,6 +156,15 @@ class YaleEvaluation {
   [[nodiscard]] Status prepareDetection() { return prepareLandmarks(); }
   [[nodiscard]] std::size_t imageCount() const;
   [[nodiscard]] const std::vector<std::string>& foldDescriptions() const { return foldText_; }
+  [[nodiscard]] const datasets::YaleDataset& dataset() const { return ds_; }
+  /// The face model subject s is read with (its fold's, built without it), at `scale` model pixels per crop pixel.
+  [[nodiscard]] const light::FaceModel& modelForSubject(std::size_t s, double scale) const {
+    return modelFor(foldOf_[s], scale);
+  }
+  /// Subject s's images in the fixed order the user's frames are taken from (--user-shape, --user-face, --daemon).
+  [[nodiscard]] std::vector<std::size_t> userOrder(std::size_t s) const;
+  /// An image of the dataset, read once (null with the reason in `error`).
+  [[nodiscard]] const datasets::GrayImage* image(const std::filesystem::path& file, std::string* error) const;
 
  private:
   const light::FaceModel& modelFor(std::size_t fold, double scale) const;
@@ -172,8 +181,6 @@ class YaleEvaluation {
   /// The 68-point sets of `perSubject` (indexed by subject) of the subjects outside subject s's fold.
   [[nodiscard]] std::vector<std::vector<Vec2>> trainingLandmarks(
       std::size_t s, const std::vector<std::vector<Vec2>>& perSubject) const;
-  /// Subject s's images in the fixed order the user's frames are taken from (--user-shape, --user-face).
-  [[nodiscard]] std::vector<std::size_t> userOrder(std::size_t s) const;
   /// The first `frames` of the half of subject s's fixed order that does not hold image `skip`.
   [[nodiscard]] std::vector<std::size_t> userFaceFrames(std::size_t s, std::size_t skip, int frames) const;
   /// The user's face learnt from `frames` frames of subject s other than image `skip` by `shading` (its user shape
@@ -186,7 +193,6 @@ class YaleEvaluation {
   /// keyed by the settings that produce them.
   mutable std::map<std::string, std::vector<std::vector<Vec2>>> detectedFrontal_;
   [[nodiscard]] const std::vector<std::vector<Vec2>>& detectedFrontalLandmarks(const DetectSettings& detect) const;
-  [[nodiscard]] const datasets::GrayImage* image(const std::filesystem::path& file, std::string* error) const;
   std::vector<std::size_t> foldOf_;  ///< subject → fold
   std::vector<std::string> foldText_;
   mutable std::map<std::pair<std::size_t, double>, std::unique_ptr<light::FaceModel>> models_;

@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
   std::vector<double> siteArgs;
   std::uint64_t stopAfter = 0;
   double inputGamma = -1, replaySpeed = 1.0;
-  int detectEvery = 10, userShapeFrames = 10, userFaceFrames = 30;
+  int detectEvery = 10, userShapeFrames = 0, userFaceFrames = 30;
   bool noUserLearning = false;
   CLI::App app{"facelightd: the light of the scene from the user's face, in world directions"};
   app.add_option("--board", boardFile, "board file (board/README.md): live front camera and IMU");
@@ -113,12 +113,13 @@ int main(int argc, char** argv) {
   app.add_option("--detect-every", detectEvery, "full face detection every N frames, tracking between")
       ->capture_default_str();
   app.add_flag("--no-user-learning", noUserLearning, "read every frame with the mean face (no user shape or face)");
-  app.add_option("--user-shape-frames", userShapeFrames, "frames whose median landmarks are the user's shape")
+  app.add_option("--user-shape-frames", userShapeFrames,
+                 "learn the user's shape first, from this many frames' median landmarks (0: no shape; measured worse)")
       ->capture_default_str();
   app.add_option("--user-face-frames", userFaceFrames, "frames of distinct light the user's face is solved from")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
-  if (userShapeFrames < 1 || userFaceFrames < 3) return fail("--user-shape-frames ≥ 1 and --user-face-frames ≥ 3");
+  if (userShapeFrames < 0 || userFaceFrames < 3) return fail("--user-shape-frames ≥ 0 and --user-face-frames ≥ 3");
   if (boardFile.empty() == replayFile.empty()) return fail("give exactly one of --board (live) or --replay FILE");
   if (replayPace != "recorded" && replayPace != "fast") return fail("--replay-pace: recorded or fast");
   if (!(replaySpeed > 0)) return fail("--replay-speed must be > 0");
@@ -138,7 +139,8 @@ int main(int argc, char** argv) {
   daemon::FrontPathSettings front;
   front.tracker.detectEvery = detectEvery;
   front.user.enabled = !noUserLearning;
-  front.user.shapeFrames = userShapeFrames;
+  front.user.learnShape = userShapeFrames > 0;
+  front.user.shapeFrames = std::max(1, userShapeFrames);
   front.user.faceFrames = userFaceFrames;
   daemon::DaemonSources sources;
   daemon::LiveHardware hardware;

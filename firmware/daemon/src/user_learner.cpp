@@ -17,7 +17,7 @@ void UserLearner::reset(light::ShadingEstimator& estimator) {
   frames_.clear();
   estimator.setUserShape({});
   (void)estimator.setUserFace({});  // the empty face always fits
-  stage_ = s_.enabled ? Stage::Shape : Stage::Off;
+  stage_ = !s_.enabled ? Stage::Off : s_.learnShape ? Stage::Shape : Stage::Face;
 }
 
 void UserLearner::observe(const ImageView& image, const FaceObservation& face, const LightEstimate& estimate,
@@ -39,7 +39,8 @@ void UserLearner::observe(const ImageView& image, const FaceObservation& face, c
   if (stage_ != Stage::Face || !estimate.valid || estimate.lights.empty()) return;
   light::PrepareSettings prep = estimator.settings().prepare;
   prep.sampleStride = 1;
-  auto samples = light::prepareFaceSamples(image, face, estimator.model(), prep, &estimator.userShape());
+  auto samples = light::prepareFaceSamples(image, face, estimator.model(), prep,
+                                           estimator.userShape().empty() ? nullptr : &estimator.userShape());
   if (!samples) return;
   auto frame = light::userFaceFrame(estimate, face, std::move(*samples));
   if (!frame) return;

@@ -28,7 +28,12 @@ namespace facelight::daemon {
 
 struct UserLearningSettings {
   bool enabled = true;
-  int shapeFrames = 10;       ///< facelight-eval --user-shape 10
+  /// The user shape first (the face then learnt through its warp). Off by default: measured on the daemon's own
+  /// front path (facelight-eval yaleb --daemon), the shape from tracked landmarks costs what it gains in crop
+  /// frames — the learnt face read with it 7.41° / 18.10° against 7.04° / 18.04° for the mean face on the same
+  /// frames, without it 6.76° / 15.16° against 7.09° / 18.01°.
+  bool learnShape = false;
+  int shapeFrames = 10;       ///< with learnShape: facelight-eval --user-shape 10
   double shapeLambda = 1000;  ///< thin-plate regularisation (facelight-eval's)
   int faceFrames = 30;        ///< facelight-eval --user-face 30
   double minSeparation_deg = 5;
@@ -39,7 +44,7 @@ class UserLearner {
  public:
   enum class Stage { Shape, Face, Learnt, Off };
   explicit UserLearner(UserLearningSettings s) : s_(std::move(s)), shape_({s_.shapeFrames, s_.shapeFrames, 15.0}) {
-    if (!s_.enabled) stage_ = Stage::Off;
+    stage_ = !s_.enabled ? Stage::Off : s_.learnShape ? Stage::Shape : Stage::Face;
   }
   /// One frame with its estimate (read by `estimator`). Moves the stages on; when the shape or the face is ready it
   /// is set on the estimator. Errors (a solve that failed) are kept in lastError() and the learner starts the face

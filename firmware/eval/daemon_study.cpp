@@ -1,0 +1,133 @@
+#include "daemon_study.hpp"
+
+#include <time.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+
+#include "facelight/daemon/front_path.hpp"
+#include "facelight/datasets/progress.hpp"
+#include "facelight/face/image_convert.hpp"
+
+namespace facelight::eval {
+namespace {
+
+double threadCpuMs() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+std::string row(const std::string& name, const std::vector<ImageResult>& r) {
+  const Summary s = summarise(r);
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "| %s | %zu | %zu | %.2f | %.2f | %.2f | %.1f |\n", name.c_str(), s.n, s.failures,
+                s.median, s.mean, s.p90, s.msPerFrame);
+  return buf;
+}
+
+}  // namespace
+
+int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, const std::string& reportDir) {
+  auto landmarks = face::DlibLandmarkModel::load();
+  if (!landmarks) {
+    std::fprintf(stderr, "facelight-eval --daemon: %s\n", landmarks.error().message.c_str());
+    return 1;
+  }
+  const datasets::YaleDataset& ds = ev.dataset();
+  // Per phase of the learning path, and the same frames read by the path that does not learn.
+  enum Phase { MeanFace, UserShape, UserFace, kPhases };
+  std::vector<ImageResult> plain, learning, byPhase[kPhases], plainByPhase[kPhases];
+  datasets::ProgressBar bar("daemon front path", ds.imageCount());
+  std::size_t done = 0;
+  for (std::size_t s = 0; s < ds.subjects.size(); ++s) {
+    const auto& subj = ds.subjects[s];
+    const light::FaceModel& model = ev.modelForSubject(s, st.modelScale);
+    daemon::FrontPathSettings fs;
+    fs.inputGamma = 1.0;
+    fs.tracker.detectEvery = st.detectEvery;
+    fs.user.learnShape = st.userShapeFrames > 0;
+    fs.user.shapeFrames = std::max(1, st.userShapeFrames);
+    fs.user.faceFrames = st.userFaceFrames;
+    daemon::FrontPathSettings off = fs;
+    off.user.enabled = false;
+    auto learner = daemon::FrontPath::create(*landmarks, model, fs);
+    auto reader = daemon::FrontPath::create(*landmarks, model, off);
+    if (!learner || !reader) {
+      std::fprintf(stderr, "facelight-eval --daemon: %s\n",
+                   (!learner ? learner.error() : reader.error()).message.c_str());
+      return 1;
+    }
+    std::uint32_t seq = 0;
+    for (std::size_t i : ev.userOrder(s)) {
+      bar.update(++done);
+      const datasets::YaleImage& yi = subj.images[i];
+      std::string err;
+      const datasets::GrayImage* img = ev.image(yi.file, &err);
+      if (!img) continue;  // unreadable images are reported by the main evaluation
+      const cv::Mat crop(img->height, img->width, CV_8U, const_cast<std::uint8_t*>(img->pixels.data()));
+      auto frame = face::padIntoFrame(crop, 640, 480, face::PadMode::MidGray);
+      if (!frame) continue;
+      const ImageView view{frame->data, frame->cols, frame->rows, frame->step[0], PixelFormat::Gray8};
+      const Timestamp stamp{std::chrono::milliseconds(33 * static_cast<std::int64_t>(seq))};
+      const Phase phase = (*learner)->user().stage() == daemon::UserLearner::Stage::Learnt ? UserFace
+                          : (*learner)->user().stage() == daemon::UserLearner::Stage::Face ? UserShape
+                                                                                           : MeanFace;
+      auto read = [&](daemon::FrontPath& p) {
+        ImageResult r;
+        r.subject = subj.name;
+        r.file = yi.file.filename().string();
+        r.truth = yi.lightDirection();
+        r.trueOffAxis_deg = radToDeg(angleBetween(r.truth, Vec3(0, 0, -1)));
+        const double t0 = threadCpuMs();
+        const daemon::FrontResult fr = p.process(view, stamp, seq, std::nullopt, std::nullopt);
+        r.ms = threadCpuMs() - t0;
+        if (!fr.front.valid || fr.front.lights.empty()) {
+          r.failed = true;
+          r.failure = fr.front.failure;
+          r.error_deg = 180;
+        } else {
+          r.estimate = fr.front.lights.front().direction;
+          r.error_deg = radToDeg(angleBetween(r.estimate, r.truth));
+        }
+        return r;
+      };
+      const ImageResult a = read(**learner), b = read(**reader);
+      learning.push_back(a);
+      plain.push_back(b);
+      byPhase[phase].push_back(a);
+      plainByPhase[phase].push_back(b);
+      ++seq;
+    }
+  }
+  bar.finish();
+  std::string md =
+      "Each subject's images as one stream in the fixed user order, crops centred in 640x480 (mid gray), its fold's "
+      "model; dlib detection every " +
+      std::to_string(st.detectEvery) +
+      " frames, landmark refit between, weak-perspective pose (gains 0.5 / 0.75); "
+      "learning: " +
+      (st.userShapeFrames > 0 ? "user shape from " + std::to_string(st.userShapeFrames) + " frames, then "
+                              : std::string()) +
+      "user face from " + std::to_string(st.userFaceFrames) +
+      " frames of distinct light. A lost face counts as a failure (180°).\n\n"
+      "| front path | n | failures | median ° | mean ° | p90 ° | CPU ms/frame |\n|---|---|---|---|---|---|---|\n";
+  md += row("mean face, every frame", plain);
+  md += row("learning, every frame", learning);
+  const char* names[kPhases] = {"before the user shape", "while the user face is learnt", "with the learnt user face"};
+  for (int p = 0; p < kPhases; ++p) {
+    if (byPhase[p].empty()) continue;
+    md += row(std::string("learning: frames read ") + names[p], byPhase[p]);
+    md += row(std::string("  the same frames, mean face"), plainByPhase[p]);
+  }
+  std::printf("\n## The daemon's front path (facelightd)\n\n%s", md.c_str());
+  if (!reportDir.empty()) {
+    std::filesystem::create_directories(reportDir);
+    std::ofstream(std::filesystem::path(reportDir) / "daemon.md") << "# The daemon's front path\n\n" << md;
+  }
+  return 0;
+}
+
+}  // namespace facelight::eval

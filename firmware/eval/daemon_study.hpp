@@ -1,0 +1,23 @@
+#pragma once
+// facelight-eval yaleb --daemon: the unit's own front path (firmware/daemon FrontPath: dlib detection every N
+// frames and landmark tracking between, the landmarks' head pose, the shading fit, and the user learnt from the
+// frames) over each subject's images as one stream — the fixed user order, each crop centred in a 640x480 mid-gray
+// frame — with the subject's fold model (never its own face). Compared with the same stream read without learning,
+// frame by frame, so the learnt user's gain is measured on frames it was not learnt from.
+#include <string>
+
+#include "yaleb_eval.hpp"
+
+namespace facelight::eval {
+
+struct DaemonStudySettings {
+  int detectEvery = 10;
+  int userShapeFrames = 0;  ///< > 0: a user shape from this many frames first (the daemon's default: none)
+  int userFaceFrames = 30;
+  double modelScale = 0.5;
+};
+
+/// Prints the tables (and writes daemon.md into `reportDir` when not empty). Returns a process exit code.
+int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& s, const std::string& reportDir);
+
+}  // namespace facelight::eval
