@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include "facelight/daemon/front_path.hpp"
@@ -30,7 +31,8 @@ std::string row(const std::string& name, const std::vector<ImageResult>& r) {
 
 }  // namespace
 
-int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, const std::string& reportDir) {
+int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, const std::string& reportDir,
+                   const std::string& jsonFile) {
   auto landmarks = face::DlibLandmarkModel::load();
   if (!landmarks) {
     std::fprintf(stderr, "facelight-eval --daemon: %s\n", landmarks.error().message.c_str());
@@ -123,6 +125,29 @@ int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, cons
     md += row(std::string("  the same frames, mean face"), plainByPhase[p]);
   }
   std::printf("\n## The daemon's front path (facelightd)\n\n%s", md.c_str());
+  if (!jsonFile.empty()) {
+    nlohmann::json list = nlohmann::json::array();
+    auto add = [&](const std::string& name, const std::vector<ImageResult>& r) {
+      const Summary s = summarise(r);
+      list.push_back({{"name", name},
+                      {"n", s.n},
+                      {"failures", s.failures},
+                      {"median_deg", s.median},
+                      {"mean_deg", s.mean},
+                      {"p90_deg", s.p90},
+                      {"ms_per_frame", s.msPerFrame}});
+    };
+    add("daemon: frames read with the learnt user face", byPhase[UserFace]);
+    add("daemon: the same frames, mean face", plainByPhase[UserFace]);
+    add("daemon: learning, every frame", learning);
+    add("daemon: mean face, every frame", plain);
+    std::ofstream out(jsonFile);
+    out << nlohmann::json{{"estimators", list}}.dump(2) << "\n";
+    if (!out) {
+      std::fprintf(stderr, "facelight-eval --daemon: cannot write %s\n", jsonFile.c_str());
+      return 1;
+    }
+  }
   if (!reportDir.empty()) {
     std::filesystem::create_directories(reportDir);
     std::ofstream(std::filesystem::path(reportDir) / "daemon.md") << "# The daemon's front path\n\n" << md;

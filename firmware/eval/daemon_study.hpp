@@ -17,7 +17,10 @@ struct DaemonStudySettings {
   double modelScale = 0.5;
 };
 
-/// Prints the tables (and writes daemon.md into `reportDir` when not empty). Returns a process exit code.
-int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& s, const std::string& reportDir);
+/// Prints the tables (and writes daemon.md into `reportDir` when not empty; with `jsonFile`, the summaries in
+/// --json's layout: the frames read with the learnt user face, the same frames with the mean face, then every frame
+/// with and without learning). Returns a process exit code.
+int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& s, const std::string& reportDir,
+                   const std::string& jsonFile);
 
 }  // namespace facelight::eval

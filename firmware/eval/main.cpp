@@ -299,7 +299,7 @@ int main(int argc, char** argv) {
     study.modelScale = shadingScale;
     if (y->count("--user-shape")) study.userShapeFrames = userShape.frames;
     if (y->count("--user-face")) study.userFaceFrames = userFace.frames;
-    return eval::runDaemonStudy(*ev, study, report);
+    return eval::runDaemonStudy(*ev, study, report, json);
   }
   if (pose == "default") pose = align == "detect" ? "wp" : "roll";
   if ((userShape.frames > 0 || userFace.frames > 0) && align != "crop") {

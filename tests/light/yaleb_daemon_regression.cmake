@@ -1,0 +1,15 @@
+# facelight-eval yaleb --daemon: facelightd's own front path (detect + track, landmark pose, the user face learnt
+# from the frames) per subject stream. Asserts the thresholds on the frames read with the learnt user face and that
+# they beat the same frames read with the mean face on median and p90, failing at most one more (measured at commit
+# time: 6.76 / 15.16, 16 lost, against 7.09 / 18.01, 15 lost). Skips where ../shared is absent.
+include(${CMAKE_CURRENT_LIST_DIR}/yaleb_eval_common.cmake)
+if(NOT EXISTS "${DATA}")
+  return()
+endif()
+execute_process(COMMAND "${EVAL}" yaleb --data "${DATA}" --daemon --json "${OUT}" RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "facelight-eval yaleb --daemon failed (${rc})")
+endif()
+read_summary("${OUT}" learnt 0)
+read_summary("${OUT}" mean 1)
+check_better("daemon front path, learnt user face against the mean face on the same frames" learnt mean 0 1)
