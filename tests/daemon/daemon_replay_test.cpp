@@ -216,6 +216,74 @@ TEST(DaemonReplay, TheUserIsLearntFromFramesWhoseLightNobodyKnows) {
   EXPECT_LT(err[err.size() / 2], 10.0);
 }
 
+namespace {
+
+// A camera that streams nothing and then fails for good (the device's driver gave up).
+class FailingCamera final : public drivers::FrameSource {
+ public:
+  Status start() override { return {}; }
+  void stop() override { stopped = true; }
+  drivers::NextFrame next(std::chrono::milliseconds timeout) override {
+    std::this_thread::sleep_for(std::min(timeout, std::chrono::milliseconds(10)));
+    if (++calls < 5) return {drivers::NextStatus::Timeout, {}, {}};
+    return {drivers::NextStatus::Failed, {}, "VIDIOC_DQBUF: Input/output error"};
+  }
+  Status setControls(const drivers::ControlSettings&) override { return {}; }
+  const drivers::FrameFormat& format() const override { return format_; }
+  std::string name() const override { return "fake camera"; }
+  drivers::FrameSourceStats stats() const override { return {}; }
+  std::vector<drivers::SourceEvent> takeEvents() override { return {}; }
+  int calls = 0;
+  std::atomic<bool> stopped{false};
+
+ private:
+  drivers::FrameFormat format_;
+};
+
+// An IMU that NACKs on every read.
+class NackingImu final : public drivers::ImuSource {
+ public:
+  drivers::ImuRead next(Duration) override {
+    ++calls;
+    return {drivers::ImuReadStatus::Fault, {}, makeError("i2c 0x68: NACK")};
+  }
+  std::string describe() const override { return "fake ICM-20948"; }
+  std::atomic<int> calls{0};
+};
+
+}  // namespace
+
+TEST(DaemonReplay, AFailedCameraIsFatalAndANackingImuIsReported) {
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  auto model = loadFaceModelFile(kFaceModel.string());
+  ASSERT_TRUE(model.ok());
+  auto path = FrontPath::create(landmarks(), std::move(*model), {});
+  ASSERT_TRUE(path.ok());
+  DaemonSources src;
+  auto cam = std::make_unique<FailingCamera>();
+  auto imu = std::make_unique<NackingImu>();
+  FailingCamera* camera = cam.get();
+  NackingImu* chip = imu.get();
+  src.front = std::move(cam);
+  src.imu = std::move(imu);
+  Daemon d(std::move(src), std::move(*path), {});
+  ASSERT_TRUE(d.start().ok());
+  EXPECT_FALSE(d.start().ok());  // once
+  for (int i = 0; i < 200 && !d.fatal(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(d.fatal().has_value());
+  EXPECT_NE(d.fatal()->find("VIDIOC_DQBUF: Input/output error"), std::string::npos);
+  std::this_thread::sleep_for(std::chrono::milliseconds(350));
+  const auto j = nlohmann::json::parse(d.statusJson());
+  EXPECT_EQ(j["imu"]["last_fault"], "i2c 0x68: NACK");
+  EXPECT_GE(j["imu"]["faults"].get<int>(), 2);
+  // Backed off one poll period per fault (100 ms), not spinning on the bus.
+  EXPECT_LE(chip->calls.load(), 10);
+  EXPECT_FALSE(j["healthy"]);  // the capture worker failed: no more watchdog pings
+  d.requestStop();
+  d.join();
+  EXPECT_TRUE(camera->stopped);
+}
+
 TEST(DaemonReplay, StartNeedsItsSources) {
   Daemon d({}, nullptr, {});
   const Status s = d.start();

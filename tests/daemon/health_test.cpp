@@ -55,6 +55,17 @@ TEST(Health, AFinishedWorkerIsNeverStale) {
   EXPECT_EQ(h.snapshot()[0].state, "finished");
 }
 
+TEST(Health, AFailedWorkerIsUnhealthyAtOnce) {
+  Heartbeats h;
+  const auto a = h.add("capture");
+  h.beat(a, at(1000));
+  h.fail(a, "failed");
+  const HealthVerdict v = judge(h.snapshot(), at(1000), std::chrono::seconds(3));
+  EXPECT_FALSE(v.healthy);
+  ASSERT_EQ(v.stale.size(), 1u);
+  EXPECT_EQ(v.status, "capture 0 failed; stale: capture");
+}
+
 TEST(Health, ANonPositiveAgeIsNeverHealthy) {
   Heartbeats h;
   h.beat(h.add("x"), at(5));

@@ -84,6 +84,7 @@ Daemon::~Daemon() {
 }
 
 Status Daemon::start() {
+  if (!threads_.empty()) return makeError("facelightd: already started");
   if (!sources_.front) return makeError("facelightd: no front camera source");
   if (!front_) return makeError("facelightd: no front path");
   if (settings_.pollTimeout <= std::chrono::milliseconds(0)) return makeError("facelightd: poll timeout must be > 0");
@@ -131,6 +132,10 @@ void Daemon::finishIfDone() {
 
 void Daemon::captureLoop() {
   drivers::FrameSource& src = *sources_.front;
+  struct StopOnExit {  // every way out of the loop stops the stream (frames still held stay readable)
+    drivers::FrameSource& s;
+    ~StopOnExit() { s.stop(); }
+  } stopOnExit{src};
   while (!stop_) {
     drivers::NextFrame n = src.next(settings_.pollTimeout);
     for (drivers::SourceEvent& e : src.takeEvents())
@@ -160,12 +165,11 @@ void Daemon::captureLoop() {
         events_.push_back(*fatal_);
       }
         captureEnded_ = true;
-        beats_.setState(captureId_, "failed");  // no beats from now on: the watchdog lets systemd restart us
+        beats_.fail(captureId_, "failed");  // unhealthy from now on: no more watchdog pings
         return;
     }
     beats_.beat(captureId_, drivers::monotonicNow(), got);
   }
-  src.stop();
 }
 
 void Daemon::imuLoop() {
@@ -187,6 +191,8 @@ void Daemon::imuLoop() {
       }
       noteEvent("IMU fault (" + src.describe() + "): " + r.error.message);
       beats_.setState(imuId_, "fault");
+      // A chip that NACKs fails at once on every call: back off one poll period instead of spinning on the bus.
+      std::this_thread::sleep_for(settings_.pollTimeout);
     } else if (r.status == drivers::ImuReadStatus::Sample) {
       got = 1;
       std::lock_guard lock(orientationMutex_);

@@ -6,7 +6,7 @@ namespace facelight::daemon {
 
 std::size_t Heartbeats::add(std::string name) {
   std::lock_guard lock(mutex_);
-  workers_.push_back(WorkerBeat{std::move(name), false, false, {}, 0, 0, "starting"});
+  workers_.push_back(WorkerBeat{std::move(name), false, false, false, {}, 0, 0, "starting"});
   return workers_.size() - 1;
 }
 
@@ -32,6 +32,13 @@ void Heartbeats::finish(std::size_t id, Timestamp now) {
   w.state = "finished";
 }
 
+void Heartbeats::fail(std::size_t id, std::string state) {
+  std::lock_guard lock(mutex_);
+  WorkerBeat& w = workers_.at(id);
+  w.failed = true;
+  w.state = std::move(state);
+}
+
 std::vector<WorkerBeat> Heartbeats::snapshot() const {
   std::lock_guard lock(mutex_);
   return workers_;
@@ -41,7 +48,7 @@ HealthVerdict judge(const std::vector<WorkerBeat>& workers, Timestamp now, Durat
   HealthVerdict v;
   std::string parts;
   for (const WorkerBeat& w : workers) {
-    const bool stale = !w.finished && (!w.started || now - w.last > maxAge);
+    const bool stale = w.failed || (!w.finished && (!w.started || now - w.last > maxAge));
     if (stale) v.stale.push_back(w.name);
     if (!parts.empty()) parts += ", ";
     parts += w.name + " " + std::to_string(w.items) + " " + w.state;

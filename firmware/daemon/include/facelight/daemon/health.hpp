@@ -20,6 +20,7 @@ struct WorkerBeat {
   std::string name;
   bool started = false;     ///< beaten at least once
   bool finished = false;    ///< the worker left its loop on purpose (a replay ended): not stale, not running
+  bool failed = false;      ///< the worker left its loop because its source failed for good: unhealthy at once
   Timestamp last;           ///< CLOCK_MONOTONIC of the newest beat
   std::uint64_t beats = 0;  ///< loop turns
   std::uint64_t items = 0;  ///< frames / samples / estimates the worker handled
@@ -33,6 +34,7 @@ class Heartbeats {
   void beat(std::size_t id, Timestamp now, std::uint64_t newItems = 0);
   void setState(std::size_t id, std::string state);
   void finish(std::size_t id, Timestamp now);
+  void fail(std::size_t id, std::string state);
   [[nodiscard]] std::vector<WorkerBeat> snapshot() const;
 
  private:
@@ -42,7 +44,7 @@ class Heartbeats {
 
 struct HealthVerdict {
   bool healthy = false;            ///< every worker started (or finished) and none is stale
-  std::vector<std::string> stale;  ///< workers whose newest beat is older than maxAge, or that never beat
+  std::vector<std::string> stale;  ///< workers that failed, whose newest beat is older than maxAge, or never beat
   std::string status;              ///< one line for systemd's STATUS= ("front 30 items, estimate 12 …; stale: imu")
 };
 
