@@ -92,6 +92,15 @@ class LinuxGpioOutput final : public GpioOutput {
 
 }  // namespace
 
+Result<unsigned> findLinuxGpioLine(const std::string& chip, const std::string& lineName) {
+  auto c = openChip(chip);
+  if (!c) return c.error();
+  gpiod_line* l = gpiod_chip_find_line(c->get(), lineName.c_str());
+  if (l == nullptr)
+    return makeError("gpio: " + chip + ": no line named '" + lineName + "' (gpioinfo " + chip + " lists them)");
+  return gpiod_line_offset(l);
+}
+
 Result<std::unique_ptr<GpioInputs>> openLinuxGpioInputs(const GpioLineRequest& req) {
   if (req.offsets.empty()) return makeError("gpio: " + req.chip + ": no input lines requested");
   auto chip = openChip(req.chip);

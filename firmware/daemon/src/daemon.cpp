@@ -187,6 +187,7 @@ void Daemon::imuLoop() {
       {
         std::lock_guard lock(orientationMutex_);
         ++imuFaults_;
+        imuFaultLatest_ = true;
         lastImuFault_ = r.error.message;
       }
       noteEvent("IMU fault (" + src.describe() + "): " + r.error.message);
@@ -197,6 +198,7 @@ void Daemon::imuLoop() {
       got = 1;
       std::lock_guard lock(orientationMutex_);
       ++imuSamples_;
+      imuFaultLatest_ = false;
       if (Status s = motion::update(ahrs_, settings_.ahrs, r.sample); !s) ++ahrsRefused_;
       if (ahrs_.aligned && history_.push(r.sample.stamp, ahrs_.q_world_device, ahrs_.omega_radps).ok())
         newestImu_ = r.sample.stamp;
@@ -251,6 +253,7 @@ void Daemon::estimateLoop() {
       beats_.beat(estimateId_, drivers::monotonicNow());
       continue;
     }
+    if (forgetUser_.exchange(false)) front_->resetUser();
     const Timestamp stamp = frame->stamp();
     const auto orientation = orientationAt(stamp);
     std::optional<geo::SpaInput> site;
@@ -285,6 +288,21 @@ void Daemon::estimateLoop() {
 }
 
 HealthVerdict Daemon::health(Timestamp now) const { return judge(beats_.snapshot(), now, settings_.heartbeatMaxAge); }
+
+PanelState Daemon::panelState(Timestamp now) const {
+  PanelState p;
+  const HealthVerdict h = health(now);
+  p.ready = estimates_.load() > 0;
+  p.healthy = h.healthy;
+  {
+    std::lock_guard lock(orientationMutex_);
+    p.imuFaulty = !sources_.imu || imuFaultLatest_;
+  }
+  std::lock_guard lock(stateMutex_);
+  p.fatal = fatal_.has_value();
+  p.user = user_.stage;
+  return p;
+}
 
 std::optional<FrontResult> Daemon::latest() const {
   std::lock_guard lock(stateMutex_);

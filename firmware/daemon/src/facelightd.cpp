@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -24,6 +25,10 @@
 #include "facelight/daemon/front_path.hpp"
 #include "facelight/daemon/live_sources.hpp"
 #include "facelight/daemon/notify.hpp"
+#include "facelight/daemon/panel.hpp"
+#include "facelight/drivers/buttons.hpp"
+#include "facelight/drivers/clock.hpp"
+#include "facelight/drivers/gpio.hpp"
 #include "facelight/drivers/recording/imu_replay_source.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 #include "facelight/drivers/recording/replay.hpp"
@@ -78,6 +83,62 @@ class JsonLog {
   std::mutex mutex_;
   std::ofstream out_;
 };
+
+// The board's buttons and status LED, opened by line name. Whatever cannot be opened is left out with a message.
+struct PanelHardware {
+  drivers::MonotonicClock clock;
+  std::unique_ptr<drivers::GpioInputs> inputs;
+  std::unique_ptr<drivers::Buttons> buttons;
+  std::unique_ptr<drivers::GpioOutput> ledLine;
+  std::unique_ptr<drivers::StatusLed> led;
+};
+
+void openPanel(const board::BoardConfig& b, PanelHardware& p) {
+  const board::GpioConfig& g = b.gpio;
+  if (g.chip.empty()) return;
+  drivers::GpioLineRequest req;
+  req.chip = g.chip;
+  std::vector<drivers::ButtonSpec> specs;
+  double debounce_ms = 20;
+  for (const auto& [name, line] : g.buttons) {
+    auto offset = drivers::findLinuxGpioLine(g.chip, line.line);
+    if (!offset) {
+      std::fprintf(stderr, "facelightd: %s: button %s: %s; buttons left out\n", b.sourceName.c_str(), name.c_str(),
+                   offset.error().message.c_str());
+      specs.clear();
+      break;
+    }
+    req.offsets.push_back(*offset);
+    specs.push_back({name, line.activeLow});
+    debounce_ms = std::max(debounce_ms, line.debounce_ms);
+  }
+  if (!specs.empty()) {
+    auto in = drivers::openLinuxGpioInputs(req);
+    if (in) {
+      auto buttons = drivers::Buttons::open(**in, p.clock, specs,
+                                            std::chrono::microseconds(static_cast<std::int64_t>(debounce_ms * 1000)));
+      if (buttons) {
+        p.inputs = std::move(*in);
+        p.buttons = std::move(*buttons);
+      } else {
+        std::fprintf(stderr, "facelightd: buttons left out: %s\n", buttons.error().message.c_str());
+      }
+    } else {
+      std::fprintf(stderr, "facelightd: buttons left out: %s\n", in.error().message.c_str());
+    }
+  }
+  if (auto it = g.leds.find("status"); it != g.leds.end()) {
+    auto offset = drivers::findLinuxGpioLine(g.chip, it->second.line);
+    auto out = offset ? drivers::openLinuxGpioOutput(g.chip, *offset, it->second.activeLow)
+                      : Result<std::unique_ptr<drivers::GpioOutput>>(offset.error());
+    if (out) {
+      p.ledLine = it->second.activeLow ? std::make_unique<daemon::ActiveLowOutput>(std::move(*out)) : std::move(*out);
+      p.led = std::make_unique<drivers::StatusLed>(*p.ledLine);
+    } else {
+      std::fprintf(stderr, "facelightd: status LED left out: %s\n", out.error().message.c_str());
+    }
+  }
+}
 
 Result<daemon::Site> parseSite(const std::vector<double>& v) {
   if (v.size() < 2 || v.size() > 3) return makeError("--site wants LAT,LON[,ELEVATION_M]");
@@ -144,6 +205,7 @@ int main(int argc, char** argv) {
   front.user.faceFrames = userFaceFrames;
   daemon::DaemonSources sources;
   daemon::LiveHardware hardware;
+  PanelHardware panelHardware;
   std::string origin;
   if (!boardFile.empty()) {
     std::ifstream in(boardFile);
@@ -168,6 +230,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "facelightd: running without the IMU: %s\n", imu.error().message.c_str());
     }
     settings.clock = daemon::WallClock::system();
+    openPanel(*board, panelHardware);
     origin = "board " + board->name;
   } else {
     auto reader = drivers::recording::RecordingReader::open(replayFile);
@@ -225,6 +288,19 @@ int main(int argc, char** argv) {
   if (!server) return fail(server.error().message);
   if (Status s = d.start(); !s) return fail(s.error().message);
   std::thread diagnostics([&server] { (*server)->serve(); });
+  // The buttons and the LED, on their own thread (the LED's patterns need ~50 ms steps).
+  std::atomic<bool> panelStop{false};
+  std::thread panelThread;
+  if (panelHardware.buttons || panelHardware.led) {
+    panelThread = std::thread([&] {
+      daemon::Panel panel(panelHardware.buttons.get(), panelHardware.led.get(), panelHardware.clock);
+      const daemon::PanelActions actions{
+          [&d] { d.forgetUser(); },
+          [&d] { std::fprintf(stderr, "facelightd: snapshot: %s\n", d.statusJson().c_str()); },
+          [](const std::string& line) { std::fprintf(stderr, "facelightd: %s\n", line.c_str()); }};
+      while (!panelStop) panel.step(std::chrono::milliseconds(50), d.panelState(drivers::monotonicNow()), actions);
+    });
+  }
   std::fprintf(stderr, "facelightd: %s; diagnostics at %s\n", origin.c_str(), socketPath.c_str());
 
   daemon::SystemdNotifier notify;
@@ -275,6 +351,8 @@ int main(int argc, char** argv) {
   (void)notify.stopping();
   d.requestStop();
   d.join();
+  panelStop = true;
+  if (panelThread.joinable()) panelThread.join();
   (*server)->stop();
   diagnostics.join();
   std::fprintf(stderr, "facelightd: stopping (%s) after %llu estimates\n", why.c_str(),

@@ -50,6 +50,8 @@ struct GpioLineRequest {
 
 /// Opens the chip and requests both-edge events on the lines. A missing /dev/gpiochip* is a clear error.
 [[nodiscard]] Result<std::unique_ptr<GpioInputs>> openLinuxGpioInputs(const GpioLineRequest& request);
+/// The offset of the line the kernel calls `lineName` (gpioinfo's names, as board files give them) on `chip`.
+[[nodiscard]] Result<unsigned> findLinuxGpioLine(const std::string& chip, const std::string& lineName);
 /// Requests one output line, initially `initial`.
 [[nodiscard]] Result<std::unique_ptr<GpioOutput>> openLinuxGpioOutput(const std::string& chip, unsigned offset,
                                                                       bool initial,

@@ -25,6 +25,7 @@
 
 #include "facelight/daemon/front_path.hpp"
 #include "facelight/daemon/health.hpp"
+#include "facelight/daemon/panel.hpp"
 #include "facelight/daemon/wall_clock.hpp"
 #include "facelight/drivers/frame_source.hpp"
 #include "facelight/drivers/imu_source.hpp"
@@ -87,6 +88,10 @@ class Daemon {
   [[nodiscard]] std::optional<std::string> fatal() const;
 
   [[nodiscard]] HealthVerdict health(Timestamp now) const;
+  /// Any thread: the estimation thread forgets the learnt user before its next frame (the calibrate button).
+  void forgetUser() { forgetUser_ = true; }
+  /// The panel's view of the daemon (panel.hpp).
+  [[nodiscard]] PanelState panelState(Timestamp now) const;
   [[nodiscard]] std::uint64_t estimates() const { return estimates_.load(); }
   [[nodiscard]] std::optional<FrontResult> latest() const;
   /// The diagnostics protocol: "status" (everything), "light" (the newest estimate), "ping".
@@ -111,6 +116,7 @@ class Daemon {
   std::atomic<bool> finished_{false};
   std::atomic<bool> captureEnded_{false};
   std::atomic<bool> imuEnded_{false};
+  std::atomic<bool> forgetUser_{false};
   std::atomic<std::uint64_t> estimates_{0};
   std::atomic<std::uint64_t> faces_{0};
   drivers::LatestMailbox<drivers::Frame> frames_;
@@ -125,6 +131,7 @@ class Daemon {
   motion::OrientationHistory history_;
   std::optional<Timestamp> newestImu_;
   std::uint64_t imuSamples_ = 0, imuFaults_ = 0, ahrsRefused_ = 0;
+  bool imuFaultLatest_ = false;  ///< the IMU's newest read was a fault (not a sample)
   std::string lastImuFault_;
 
   // Published state (under stateMutex_).
