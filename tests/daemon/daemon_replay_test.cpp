@@ -47,7 +47,7 @@ struct ReplayRun {
 };
 
 // Replays `file` through a Daemon (as fast as possible) until it finishes; collects every result.
-ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}) {
+ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}, std::size_t orientationCapacity = 4096) {
   ReplayRun run;
   auto model = loadFaceModelFile(kFaceModel.string());
   EXPECT_TRUE(model.ok()) << model.error().message;
@@ -68,6 +68,7 @@ ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}) {
   // As fast as possible, the IMU thread may lag a frame by more than a live IMU would: wait for it longer.
   ds.orientationWait = std::chrono::seconds(5);
   ds.losslessFrames = true;
+  ds.orientationCapacity = orientationCapacity;
   std::mutex m;
   Daemon d(std::move(src), std::move(*path), ds, [&](const FrontResult& r) {
     std::lock_guard lock(m);
@@ -122,6 +123,25 @@ TEST(DaemonReplay, FramesWithoutAFaceAreEachAnsweredNoFace) {
   EXPECT_EQ(nlohmann::json::parse(run.light)["sequence"], 7);
   EXPECT_NE(nlohmann::json::parse(run.unknown)["error"].get<std::string>().find("requests: status, light, ping"),
             std::string::npos);
+}
+
+TEST(DaemonReplay, AFastReplayKeepsItsImuWithinReachOfTheFrames) {
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  // 30 s of IMU after the last frame and a history of 2.5 s: unpaced, the IMU thread would be at the end of the
+  // recording before the first frame is read, the frames' stamps long gone from the history; lossless, it waits.
+  hil::ReplaySpec spec;
+  spec.gray = cv::Mat(120, 160, CV_8UC1, cv::Scalar(90));
+  spec.frames = 6;
+  spec.imuTail = std::chrono::seconds(30);
+  const fs::path file = tempFile("lead");
+  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  const ReplayRun run = replay(file, {}, 512);
+  fs::remove(file);
+  ASSERT_EQ(run.results.size(), 6u);
+  const auto j = nlohmann::json::parse(run.status);
+  EXPECT_EQ(j["frames_without_orientation"], 0) << run.status;
+  // Held within a second of the frames: the 0.5 s before them, their 0.2 s and at most the 1 s lead, at 200 Hz.
+  EXPECT_LT(j["imu"]["samples"].get<int>(), 400);
 }
 
 TEST(DaemonReplay, AFaceGivesTheLightInTheCameraAndInTheWorld) {

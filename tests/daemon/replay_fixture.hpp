@@ -35,6 +35,8 @@ struct ReplaySpec {
   double imuRate_Hz = 200;
   Mat3 R_world_device = R_world_device_facingNorth();
   Timestamp firstFrame{std::chrono::seconds(100)};
+  Duration imuLead = std::chrono::milliseconds(500);  ///< the IMU starts this long before the first frame
+  Duration imuTail = std::chrono::milliseconds(200);  ///< and ends this long after the last
 };
 
 inline Status writeReplay(const std::filesystem::path& file, const ReplaySpec& spec) {
@@ -44,8 +46,8 @@ inline Status writeReplay(const std::filesystem::path& file, const ReplaySpec& s
   if (!w) return w.error();
   const Duration imuStep{static_cast<std::int64_t>(1e9 / spec.imuRate_Hz)};
   const Duration frameStep{static_cast<std::int64_t>(1e9 / spec.fps)};
-  const Timestamp imuStart = spec.firstFrame + Duration(-std::chrono::milliseconds(500));
-  const Timestamp end = spec.firstFrame + frameStep * spec.frames + Duration(std::chrono::milliseconds(200));
+  const Timestamp imuStart = spec.firstFrame + Duration(-spec.imuLead);
+  const Timestamp end = spec.firstFrame + frameStep * spec.frames + spec.imuTail;
   const Mat3 R_device_world = spec.R_world_device.transpose();
   const Vec3 fieldWorld(0.0, 22.0, -40.0);  // µT: north and down (a mid-northern-latitude field)
   Timestamp nextFrame = spec.firstFrame;

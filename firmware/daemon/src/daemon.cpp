@@ -196,7 +196,15 @@ void Daemon::imuLoop() {
       std::this_thread::sleep_for(settings_.pollTimeout);
     } else if (r.status == drivers::ImuReadStatus::Sample) {
       got = 1;
-      std::lock_guard lock(orientationMutex_);
+      std::unique_lock lock(orientationMutex_);
+      if (settings_.losslessFrames) {
+        // A fast replay: hold this sample until the frames catch up (the estimator notifies; before its first frame
+        // nothing is known, so wait for it), beating meanwhile.
+        while (!stop_ && (!newestFrame_ || r.sample.stamp - *newestFrame_ > settings_.losslessImuLead)) {
+          orientationCv_.wait_for(lock, settings_.pollTimeout);
+          beats_.beat(imuId_, drivers::monotonicNow());
+        }
+      }
       ++imuSamples_;
       imuFaultLatest_ = false;
       if (Status s = motion::update(ahrs_, settings_.ahrs, r.sample); !s) ++ahrsRefused_;
@@ -212,6 +220,8 @@ void Daemon::imuLoop() {
 std::optional<geo::DeviceOrientation> Daemon::orientationAt(Timestamp t) {
   if (!sources_.imu) return std::nullopt;
   std::unique_lock lock(orientationMutex_);
+  if (!newestFrame_ || t > *newestFrame_) newestFrame_ = t;
+  orientationCv_.notify_all();  // a lossless replay's IMU thread may be waiting for the frames
   // Pair by stamp, never by "latest": wait (bounded) until the IMU has passed the frame's stamp.
   orientationCv_.wait_for(lock, settings_.orientationWait,
                           [&] { return stop_.load() || imuEnded_.load() || (newestImu_ && *newestImu_ >= t); });

@@ -58,6 +58,9 @@ struct DaemonSettings {
   std::chrono::milliseconds pollTimeout{100};
   /// Every frame reaches the estimator: the capture thread waits for the mailbox to empty instead of replacing
   /// its frame. For recordings replayed as fast as possible (bit-reproducible runs); live, the newest frame wins.
+  /// With losslessFrames, the IMU thread also keeps within this of the newest frame asked about, so a fast replay
+  /// of a long recording does not run its IMU past what the orientation history holds.
+  Duration losslessImuLead = std::chrono::seconds(1);
   bool losslessFrames = false;
   std::string imuUnavailable;  ///< why there is no IMU source (reported in the status), if there is none
 };
@@ -130,6 +133,7 @@ class Daemon {
   motion::AhrsState ahrs_;
   motion::OrientationHistory history_;
   std::optional<Timestamp> newestImu_;
+  std::optional<Timestamp> newestFrame_;  ///< the newest frame stamp the estimator asked about (lossless pacing)
   std::uint64_t imuSamples_ = 0, imuFaults_ = 0, ahrsRefused_ = 0;
   bool imuFaultLatest_ = false;  ///< the IMU's newest read was a fault (not a sample)
   std::string lastImuFault_;
