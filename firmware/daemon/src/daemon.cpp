@@ -73,6 +73,7 @@ Daemon::Daemon(DaemonSources sources, std::unique_ptr<FrontPath> front, DaemonSe
       settings_(std::move(settings)),
       sink_(std::move(sink)),
       history_(settings_.orientationCapacity) {
+  if (front_) user_.stage = front_->user().stage();
   captureId_ = beats_.add("capture");
   estimateId_ = beats_.add("estimate");
   if (sources_.imu) imuId_ = beats_.add("imu");

@@ -142,7 +142,7 @@ class Daemon {
   mutable std::mutex stateMutex_;
   std::optional<FrontResult> latest_;
   struct UserProgress {
-    UserLearner::Stage stage = UserLearner::Stage::Shape;
+    UserLearner::Stage stage = UserLearner::Stage::Off;  ///< set from the front path at construction
     int shapeFrames = 0, faceFrames = 0;
     std::string lastError;
   } user_;                          ///< a copy of the front path's learner, for the diagnostics thread

@@ -1,18 +1,18 @@
 #pragma once
 // Learning the user the unit is looking at, from frames whose light nobody knows (docs/face-model.md, "The user's
-// shape" and "The user's face"): first the user's shape — the median of the landmarks of `shapeFrames` frames with
-// the head facing the camera (face::UserShape), turned into the warp the estimator reads the face through
-// (light::makeShapeWarp) — then the user's own normals, albedo and depth from `faceFrames` frames read through that
-// warp (uncalibrated photometric stereo anchored by the mean face, light::solveUserFace), kept only when their
-// light (head frame) is at least `minSeparation_deg` from every frame already kept: the same sun seen from the same
-// head pose teaches nothing new, a turn of the head does. On yaleb-dev the two together (with the landmarks' user
-// pose) take the median error from 7.13° to 5.62° (facelight-eval --user-shape 10 --user-pose-gain 0 1
-// --user-face 30). The solve costs ~0.2 s once (73 ms from 30 frames + the new face's cast-shadow map), on the
-// estimation thread: live, the frames that arrive meanwhile are dropped and counted by the mailbox.
+// face"): the user's own normals, albedo and depth from `faceFrames` frames (uncalibrated photometric stereo anchored
+// by the mean face, light::solveUserFace), kept only when their light (head frame) is at least `minSeparation_deg`
+// from every frame already kept: the same sun seen from the same head pose teaches nothing new, a turn of the head
+// does. Optionally first the user's shape (`learnShape`): the median landmarks of `shapeFrames` frames with the head
+// facing the camera (face::UserShape) as the warp the face is then read through (light::makeShapeWarp).
 //
-// What is not carried over from the evaluation: its user pose (the median landmarks' pitch at gain 1 — Yale B's
-// subjects hold still; the unit's head moves, so each frame keeps its own landmark pose), and its landmarks from the
-// model's box convention (the tracker's boxes put them ~1.7 px lower, which the shape carries as a misregistration).
+// Measured on the daemon's own front path (facelight-eval yaleb --daemon, docs/daemon.md): the learnt face reads
+// the later frames at 6.76° / 15.16° against 7.09° / 18.01° with the mean face; with the shape first, 7.41° against
+// 7.04° — the shape from tracked landmarks hurts (the crop evaluation's landmarks are fitted in the model's box
+// convention, the tracker's sit ~1.7 px lower), so it is off by default. The evaluation's user pose (the median
+// landmarks' pitch at gain 1) is not carried over: Yale B's subjects hold still, the unit's user moves, so each frame
+// keeps its own landmark pose. The solve costs ~0.2 s once (73 ms from 30 frames + the new face's cast-shadow map),
+// on the estimation thread: live, the frames that arrive meanwhile are dropped and counted by the mailbox.
 //
 // Pure: no threads, no clocks. Called from the estimation thread only.
 #include <optional>
