@@ -15,7 +15,9 @@ json vecJson(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 double ms(Duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
-json estimateJson(const FrontResult& r) {
+}  // namespace
+
+nlohmann::json estimateJson(const FrontResult& r) {
   json j{{"stamp_ns", r.stamp.sinceEpoch.count()},
          {"sequence", r.sequence},
          {"face", r.faceFound},
@@ -58,6 +60,8 @@ json estimateJson(const FrontResult& r) {
                 {"reason", r.sun->reason}};
   return j;
 }
+
+namespace {
 
 json statsJson(const drivers::FrameSourceStats& s) {
   return {{"frames", s.frames},     {"dropped", s.dropped},         {"stalls", s.stalls},
@@ -334,13 +338,6 @@ std::string Daemon::statusJson() const {
                        {"age_ms", w.started ? ms(now - w.last) : -1.0}});
   j["workers"] = std::move(workers);
   j["estimates"] = estimates_.load();
-  {
-    std::lock_guard lock(stateMutex_);
-    j["user"] = {{"stage", UserLearner::stageName(user_.stage)},
-                 {"shape_frames", user_.shapeFrames},
-                 {"face_frames", user_.faceFrames}};
-    if (!user_.lastError.empty()) j["user"]["last_error"] = user_.lastError;
-  }
   j["faces"] = faces_.load();
   j["front"] = {{"source", sources_.front ? sources_.front->name() : std::string("(none)")},
                 {"format", sources_.front ? sources_.front->format().describe() : std::string()},
@@ -361,6 +358,10 @@ std::string Daemon::statusJson() const {
     if (!settings_.imuUnavailable.empty()) j["imu"]["unavailable"] = settings_.imuUnavailable;
   }
   std::lock_guard lock(stateMutex_);
+  j["user"] = {{"stage", UserLearner::stageName(user_.stage)},
+               {"shape_frames", user_.shapeFrames},
+               {"face_frames", user_.faceFrames}};
+  if (!user_.lastError.empty()) j["user"]["last_error"] = user_.lastError;
   j["unreadable_frames"] = unreadable_;
   j["frames_without_orientation"] = noOrientation_;
   if (fatal_) j["fatal"] = *fatal_;

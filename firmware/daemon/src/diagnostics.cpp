@@ -33,13 +33,11 @@ int msLeft(Timestamp deadline, Timestamp now) {
   return ms <= 0 ? 0 : static_cast<int>(ms);
 }
 
-Timestamp now() { return drivers::monotonicNow(); }
-
 // Writes all of `text` before `deadline`; false on a peer that went away or stopped reading.
 bool writeAll(int fd, std::string_view text, Timestamp deadline) {
   while (!text.empty()) {
     pollfd p{fd, POLLOUT, 0};
-    const int r = ::poll(&p, 1, msLeft(deadline, now()));
+    const int r = ::poll(&p, 1, msLeft(deadline, drivers::monotonicNow()));
     if (r < 0 && errno == EINTR) continue;
     if (r <= 0) return false;
     const ssize_t n = ::send(fd, text.data(), text.size(), MSG_NOSIGNAL);
@@ -113,13 +111,13 @@ std::uint64_t DiagnosticsServer::serve() {
 }
 
 void DiagnosticsServer::answer(int client) {
-  const Timestamp deadline = now() + deadline_;
+  const Timestamp deadline = drivers::monotonicNow() + deadline_;
   std::string request;
   char buf[256];
   bool complete = false;
   while (!complete && request.size() <= kMaxRequest) {
     pollfd p[2] = {{client, POLLIN, 0}, {wake_.get(), POLLIN, 0}};
-    const int r = ::poll(p, 2, msLeft(deadline, now()));
+    const int r = ::poll(p, 2, msLeft(deadline, drivers::monotonicNow()));
     if (r < 0 && errno == EINTR) continue;
     if (r <= 0 || (p[1].revents & POLLIN)) return;  // deadline passed or shutting down: drop the client
     const ssize_t n = ::recv(client, buf, sizeof buf, 0);
@@ -156,7 +154,7 @@ Result<std::string> diagnosticsRequest(const std::string& path, std::string_view
   if (!fd.valid()) return makeError(errnoText("socket"));
   if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&*addr), sizeof(sockaddr_un)) != 0)
     return makeError(errnoText("cannot reach facelightd at '" + path + "' (is it running?)"));
-  const Timestamp deadline = now() + timeout;
+  const Timestamp deadline = drivers::monotonicNow() + timeout;
   std::string line(request);
   line += '\n';
   if (!writeAll(fd.get(), line, deadline)) return makeError("facelightd at '" + path + "' did not take the request");
@@ -164,7 +162,7 @@ Result<std::string> diagnosticsRequest(const std::string& path, std::string_view
   char buf[4096];
   for (;;) {
     pollfd p{fd.get(), POLLIN, 0};
-    const int r = ::poll(&p, 1, msLeft(deadline, now()));
+    const int r = ::poll(&p, 1, msLeft(deadline, drivers::monotonicNow()));
     if (r < 0 && errno == EINTR) continue;
     if (r == 0) return makeError("facelightd at '" + path + "' did not answer within the timeout");
     if (r < 0) return makeError(errnoText("poll"));

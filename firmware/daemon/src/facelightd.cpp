@@ -59,23 +59,9 @@ class JsonLog {
   explicit JsonLog(const std::string& path) : out_(path) {}
   [[nodiscard]] bool ok() const { return static_cast<bool>(out_); }
   void write(const daemon::FrontResult& r) {
-    nlohmann::json j{{"stamp_ns", r.stamp.sinceEpoch.count()},
-                     {"sequence", r.sequence},
-                     {"face", r.faceFound},
-                     {"valid", r.front.valid}};
-    if (!r.front.lights.empty()) {
-      const Vec3& d = r.front.lights.front().direction;
-      j["camera"] = {d.x(), d.y(), d.z()};
-      j["confidence"] = r.front.lights.front().confidence;
-    }
-    if (r.world && !r.world->estimate.lights.empty()) {
-      const Vec3& w = r.world->estimate.lights.front().direction;
-      j["world_enu"] = {w.x(), w.y(), w.z()};
-    }
-    if (r.sun) j["sun"] = geo::sunVerdictName(r.sun->verdict);
-    if (!r.front.failure.empty()) j["failure"] = r.front.failure;
+    const std::string line = daemon::estimateJson(r).dump();
     std::lock_guard lock(mutex_);
-    out_ << j.dump() << '\n';
+    out_ << line << '\n';
     out_.flush();
   }
 

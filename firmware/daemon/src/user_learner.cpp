@@ -37,16 +37,19 @@ void UserLearner::observe(const ImageView& image, const FaceObservation& face, c
     return;  // this frame was read without the warp: the face starts with the next
   }
   if (stage_ != Stage::Face || !estimate.valid || estimate.lights.empty()) return;
+  // The light first (in the head frame), the frame's samples only for a light not seen yet: under a steady sun most
+  // frames repeat one, and resampling them would cost ~5 ms each for nothing.
+  auto frame = light::userFaceFrame(estimate, face, {});
+  if (!frame) return;
+  const double minCos = std::cos(degToRad(s_.minSeparation_deg));
+  for (const light::UserFaceFrame& f : frames_)
+    if (f.light.dot(frame->light) > minCos) return;  // the same light again
   light::PrepareSettings prep = estimator.settings().prepare;
   prep.sampleStride = 1;
   auto samples = light::prepareFaceSamples(image, face, estimator.model(), prep,
                                            estimator.userShape().empty() ? nullptr : &estimator.userShape());
   if (!samples) return;
-  auto frame = light::userFaceFrame(estimate, face, std::move(*samples));
-  if (!frame) return;
-  const double minCos = std::cos(degToRad(s_.minSeparation_deg));
-  for (const light::UserFaceFrame& f : frames_)
-    if (f.light.dot(frame->light) > minCos) return;  // the same light again
+  frame->samples = std::move(*samples);
   frames_.push_back(std::move(*frame));
   if (static_cast<int>(frames_.size()) < s_.faceFrames) return;
   light::UserFaceSettings solve = s_.solve;

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <ctime>
 
+#include "facelight/drivers/frame_source.hpp"  // monotonicNow
+
 namespace facelight::daemon {
 
 geo::CivilTime civilFromUnix(double unixSeconds) {
@@ -40,11 +42,10 @@ Result<double> unixFromCivil(const geo::CivilTime& t) {
 }
 
 WallClock WallClock::system() {
-  timespec mono{}, real{};
-  ::clock_gettime(CLOCK_MONOTONIC, &mono);
+  const Timestamp mono = drivers::monotonicNow();
+  timespec real{};
   ::clock_gettime(CLOCK_REALTIME, &real);
-  return WallClock(Timestamp{Duration{std::int64_t{mono.tv_sec} * 1'000'000'000 + mono.tv_nsec}},
-                   static_cast<double>(real.tv_sec) + real.tv_nsec * 1e-9);
+  return WallClock(mono, static_cast<double>(real.tv_sec) + real.tv_nsec * 1e-9);
 }
 
 geo::CivilTime WallClock::utcAt(Timestamp t) const {

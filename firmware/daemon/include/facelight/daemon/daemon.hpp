@@ -19,6 +19,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <thread>
@@ -34,6 +35,10 @@
 #include "facelight/motion/orientation_history.hpp"
 
 namespace facelight::daemon {
+
+/// One estimate as the diagnostics and the --log-json lines give it: stamp, sequence, face, the lights in the camera
+/// and (when known) in ENU with azimuth and elevation, timings, head, sun verdict.
+[[nodiscard]] nlohmann::json estimateJson(const FrontResult& r);
 
 struct Site {
   double latitude_deg = 0;   ///< geodetic, north positive
