@@ -11,6 +11,7 @@
 #include "facelight/daemon/front_path.hpp"
 #include "facelight/datasets/progress.hpp"
 #include "facelight/face/image_convert.hpp"
+#include "facelight/geo/solar.hpp"
 
 namespace facelight::eval {
 namespace {
@@ -29,6 +30,34 @@ std::string row(const std::string& name, const std::vector<ImageResult>& r) {
   return buf;
 }
 
+// The SPA reference case (NREL/TP-560-34302 Table A4): Golden, Colorado, 2003-10-17 19:30:30 UTC; the sun at
+// elevation ~39.9°, azimuth ~194.3°.
+geo::SpaInput referenceSite() {
+  geo::SpaInput in;
+  in.utc = geo::CivilTime{2003, 10, 17, 19, 30, 30};
+  in.deltaT_s = 67;
+  in.latitude_deg = 39.742476;
+  in.longitude_deg = -105.1786;
+  in.elevation_m = 1830.14;
+  in.pressure_mbar = 820;
+  in.temperature_C = 11;
+  return in;
+}
+
+// The device (front camera = device) orientation under which the world direction `sun` is seen in the camera at
+// `light`: the level camera looking north (x east, y down, z north) turned by the smallest rotation that carries
+// its view of `light` onto the sun.
+geo::DeviceOrientation orientationFor(const Vec3& light, const Vec3& sun) {
+  Mat3 level;
+  level.col(0) = Vec3(1, 0, 0);
+  level.col(1) = Vec3(0, 0, -1);
+  level.col(2) = Vec3(0, 1, 0);
+  const Quat turn = Quat::FromTwoVectors(level * light.normalized(), sun.normalized());
+  geo::DeviceOrientation o;
+  o.R_world_device = (turn * Quat(level)).normalized();
+  return o;
+}
+
 }  // namespace
 
 int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, const std::string& reportDir,
@@ -42,6 +71,14 @@ int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, cons
   // Per phase of the learning path, and the same frames read by the path that does not learn.
   enum Phase { MeanFace, UserShape, UserFace, kPhases };
   std::vector<ImageResult> plain, learning, byPhase[kPhases], plainByPhase[kPhases];
+  std::vector<ImageResult> sunLit, sunCalibrated, sunUncalibrated;  // every frame; after sunPairs pairs, both ways
+  std::vector<double> sunPitches;                                   // per subject, at the end of its stream
+  const geo::SpaInput site = referenceSite();
+  auto sunPosition = geo::solarPosition(site, geo::SolarAlgorithm::Fast);
+  if (!sunPosition) {
+    std::fprintf(stderr, "facelight-eval --daemon: %s\n", sunPosition.error().message.c_str());
+    return 1;
+  }
   datasets::ProgressBar bar("daemon front path", ds.imageCount());
   std::size_t done = 0;
   for (std::size_t s = 0; s < ds.subjects.size(); ++s) {
@@ -57,9 +94,13 @@ int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, cons
     off.user.enabled = false;
     auto learner = daemon::FrontPath::create(*landmarks, model, fs);
     auto reader = daemon::FrontPath::create(*landmarks, model, off);
-    if (!learner || !reader) {
+    auto sunPath = daemon::FrontPath::create(*landmarks, model, fs);
+    if (!learner || !reader || !sunPath) {
       std::fprintf(stderr, "facelight-eval --daemon: %s\n",
-                   (!learner ? learner.error() : reader.error()).message.c_str());
+                   (!learner  ? learner.error()
+                    : !reader ? reader.error()
+                              : sunPath.error())
+                       .message.c_str());
       return 1;
     }
     std::uint32_t seq = 0;
@@ -77,14 +118,15 @@ int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, cons
       const Phase phase = (*learner)->user().stage() == daemon::UserLearner::Stage::Learnt ? UserFace
                           : (*learner)->user().stage() == daemon::UserLearner::Stage::Face ? UserShape
                                                                                            : MeanFace;
-      auto read = [&](daemon::FrontPath& p) {
+      auto read = [&](daemon::FrontPath& p, const std::optional<geo::DeviceOrientation>& orientation,
+                      const std::optional<geo::SpaInput>& at) {
         ImageResult r;
         r.subject = subj.name;
         r.file = yi.file.filename().string();
         r.truth = yi.lightDirection();
         r.trueOffAxis_deg = radToDeg(angleBetween(r.truth, Vec3(0, 0, -1)));
         const double t0 = threadCpuMs();
-        const daemon::FrontResult fr = p.process(view, stamp, seq, std::nullopt, std::nullopt);
+        const daemon::FrontResult fr = p.process(view, stamp, seq, orientation, at);
         r.ms = threadCpuMs() - t0;
         if (!fr.front.valid || fr.front.lights.empty()) {
           r.failed = true;
@@ -96,13 +138,20 @@ int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, cons
         }
         return r;
       };
-      const ImageResult a = read(**learner), b = read(**reader);
+      const ImageResult a = read(**learner, std::nullopt, std::nullopt), b = read(**reader, std::nullopt, std::nullopt);
+      if (st.sunPairs > 0) {
+        const bool calibrated = (*sunPath)->sunCalibration().count() >= static_cast<std::size_t>(st.sunPairs);
+        const ImageResult c = read(**sunPath, orientationFor(yi.lightDirection(), sunPosition->directionEnu), site);
+        sunLit.push_back(c);
+        if (calibrated) sunCalibrated.push_back(c), sunUncalibrated.push_back(a);
+      }
       learning.push_back(a);
       plain.push_back(b);
       byPhase[phase].push_back(a);
       plainByPhase[phase].push_back(b);
       ++seq;
     }
+    if (st.sunPairs > 0) sunPitches.push_back(radToDeg((*sunPath)->sunCalibration().pitch()));
   }
   bar.finish();
   std::string md =
@@ -124,6 +173,19 @@ int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, cons
     md += row(std::string("learning: frames read ") + names[p], byPhase[p]);
     md += row(std::string("  the same frames, mean face"), plainByPhase[p]);
   }
+  if (st.sunPairs > 0) {
+    md += row("learning + sun calibration, every frame", sunLit);
+    md += row("  frames read after " + std::to_string(st.sunPairs) + " sun pairs", sunCalibrated);
+    md += row("  the same frames, learning without the sun", sunUncalibrated);
+    std::sort(sunPitches.begin(), sunPitches.end());
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "\nThe sun calibration's pitch at the end of each stream: %.1f° … %.1f° (median %.1f°); the sun "
+                  "of the SPA reference case, each frame's orientation the one that puts it on the frame's flash.\n",
+                  sunPitches.empty() ? 0.0 : sunPitches.front(), sunPitches.empty() ? 0.0 : sunPitches.back(),
+                  sunPitches.empty() ? 0.0 : sunPitches[sunPitches.size() / 2]);
+    md += buf;
+  }
   std::printf("\n## The daemon's front path (facelightd)\n\n%s", md.c_str());
   if (!jsonFile.empty()) {
     nlohmann::json list = nlohmann::json::array();
@@ -141,6 +203,10 @@ int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, cons
     add("daemon: the same frames, mean face", plainByPhase[UserFace]);
     add("daemon: learning, every frame", learning);
     add("daemon: mean face, every frame", plain);
+    if (st.sunPairs > 0) {
+      add("daemon: frames read after the sun pairs", sunCalibrated);
+      add("daemon: the same frames, learning without the sun", sunUncalibrated);
+    }
     std::ofstream out(jsonFile);
     out << nlohmann::json{{"estimators", list}}.dump(2) << "\n";
     if (!out) {

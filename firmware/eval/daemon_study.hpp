@@ -15,6 +15,11 @@ struct DaemonStudySettings {
   int userShapeFrames = 0;  ///< > 0: a user shape from this many frames first (the daemon's default: none)
   int userFaceFrames = 30;
   double modelScale = 0.5;
+  /// > 0: a third path, learning as the daemon does and calibrating the user's pitch from the sun (a site and a
+  /// clock known): each frame's device orientation is the one under which the fixed sun of the SPA reference case
+  /// falls on the frame's flash direction, as if the user had turned the unit until the sun lit the face from there.
+  /// The frames read after this many kept pairs are reported against the same frames without the sun.
+  int sunPairs = 10;
 };
 
 /// Prints the tables (and writes daemon.md into `reportDir` when not empty; with `jsonFile`, the summaries in

@@ -225,6 +225,11 @@ int main(int argc, char** argv) {
   y->add_flag("--daemon", daemonStudy,
               "instead: the unit's own front path (facelightd: detect + track, landmark pose, the user learnt from the "
               "frames) over each subject's images as one stream, against the same stream without learning");
+  int daemonSunPairs = 10;
+  y->add_option("--daemon-sun", daemonSunPairs,
+                "with --daemon: also the path calibrating the user's pitch from the sun (a site and clock known), "
+                "reported on the frames after this many pairs (0: off; default 10)")
+      ->check(CLI::NonNegativeNumber);
   std::vector<std::string> knobs;
   y->add_option("--set", knobs, "shading/model knob key=value for the default run (e.g. sh_order=2); repeatable");
   eval::DetectSettings detect;
@@ -299,6 +304,7 @@ int main(int argc, char** argv) {
     study.modelScale = shadingScale;
     if (y->count("--user-shape")) study.userShapeFrames = userShape.frames;
     if (y->count("--user-face")) study.userFaceFrames = userFace.frames;
+    study.sunPairs = daemonSunPairs;
     return eval::runDaemonStudy(*ev, study, report, json);
   }
   if (pose == "default") pose = align == "detect" ? "wp" : "roll";

@@ -92,6 +92,32 @@ fs::path tempFile(const std::string& tag) {
   return fs::temp_directory_path() / ("facelight-hil-" + tag + "-" + std::to_string(::getpid()) + ".flrec");
 }
 
+// One subject's flash images within `maxOffAxis_deg` of the camera, in file order, each centred in a 640x480 frame,
+// with the flash's direction in the camera.
+struct Flash {
+  cv::Mat frame;
+  Vec3 light;
+};
+std::vector<Flash> flashesOf(const fs::path& dir, double maxOffAxis_deg) {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  const std::regex name(R"(A([+-]\d{3})E([+-]\d{2})\.pgm$)");
+  std::vector<Flash> out;
+  for (const fs::path& f : files) {
+    std::smatch m;
+    const std::string s = f.filename().string();
+    if (!std::regex_search(s, m, name)) continue;
+    const Vec3 l = cameraFromAzimuthElevation(degToRad(std::stod(m[1])), degToRad(std::stod(m[2])));
+    if (radToDeg(angleBetween(l, Vec3(0, 0, -1))) > maxOffAxis_deg) continue;
+    const cv::Mat crop = cv::imread(f.string(), cv::IMREAD_GRAYSCALE);
+    auto frame = face::padIntoFrame(crop, 640, 480, face::PadMode::MidGray);
+    if (crop.empty() || !frame) continue;
+    out.push_back({*frame, l});
+  }
+  return out;
+}
+
 }  // namespace
 
 TEST(DaemonReplay, FramesWithoutAFaceAreEachAnsweredNoFace) {
@@ -195,21 +221,9 @@ TEST(DaemonReplay, TheUserIsLearntFromFramesWhoseLightNobodyKnows) {
   // One user under 48 lights (the subject's flashes within 75° of the camera, in file order), one per frame.
   hil::ReplaySpec spec;
   std::vector<Vec3> truth;
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  const std::regex name(R"(A([+-]\d{3})E([+-]\d{2})\.pgm$)");
-  for (const fs::path& f : files) {
-    std::smatch m;
-    const std::string s = f.filename().string();
-    if (!std::regex_search(s, m, name)) continue;
-    const Vec3 l = cameraFromAzimuthElevation(degToRad(std::stod(m[1])), degToRad(std::stod(m[2])));
-    if (radToDeg(angleBetween(l, Vec3(0, 0, -1))) > 75) continue;
-    const cv::Mat crop = cv::imread(f.string(), cv::IMREAD_GRAYSCALE);
-    auto frame = face::padIntoFrame(crop, 640, 480, face::PadMode::MidGray);
-    if (crop.empty() || !frame) continue;
-    spec.sequence.push_back(*frame);
-    truth.push_back(l);
+  for (const Flash& f : flashesOf(dir, 75)) {
+    spec.sequence.push_back(f.frame);
+    truth.push_back(f.light);
   }
   ASSERT_GE(spec.sequence.size(), 40u);
   spec.frames = static_cast<int>(spec.sequence.size());
@@ -309,4 +323,64 @@ TEST(DaemonReplay, StartNeedsItsSources) {
   const Status s = d.start();
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.error().message.find("no front camera source"), std::string::npos);
+}
+
+// The sun calibration inside the front path: frames of one subject, each under the device orientation that puts a
+// fixed sun on its flash, with a site and clock: the pairs are kept, every estimate is the uncorrected one turned by
+// the learnt pitch in the head frame (checked against a path that does not calibrate), and forgetting the user
+// forgets the calibration.
+TEST(DaemonFrontPath, TheUsersPitchIsCalibratedFromTheSunAndForgottenWithTheUser) {
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  const fs::path dir = kShared / "data/yaleb-dev/yaleB07";
+  if (!fs::exists(dir)) GTEST_SKIP() << "../shared absent: " << dir;
+  auto make = [](bool calibrate) {
+    auto model = loadFaceModelFile(kFaceModel.string());
+    EXPECT_TRUE(model.ok());
+    FrontPathSettings s;
+    s.inputGamma = 1.0;
+    s.calibrateWithSun = calibrate;
+    s.user.enabled = false;  // the two paths must read every frame through the same face
+    auto p = FrontPath::create(landmarks(), std::move(*model), s);
+    EXPECT_TRUE(p.ok());
+    return std::move(*p);
+  };
+  auto sunPath = make(true), plainPath = make(false);
+  geo::SpaInput site;
+  site.utc = geo::CivilTime{2026, 6, 21, 18, 0, 0};
+  site.latitude_deg = 48.0;
+  site.longitude_deg = 11.0;  // the sun high in the south-west
+  const auto sun = geo::solarPosition(site, geo::SolarAlgorithm::Fast);
+  ASSERT_TRUE(sun.ok());
+  std::uint32_t seq = 0;
+  std::size_t kept = 0, compared = 0;
+  for (const Flash& f : flashesOf(dir, 60)) {
+    const Vec3& l = f.light;
+    const cv::Mat* frame = &f.frame;
+    const ImageView v{frame->data, frame->cols, frame->rows, frame->step[0], PixelFormat::Gray8};
+    // Device = front camera (identity mount), turned from facing north until it sees the sun where the flash was.
+    geo::DeviceOrientation o;
+    o.R_world_device = Quat::FromTwoVectors(hil::R_world_device_facingNorth() * l, sun->directionEnu) *
+                       Quat(hil::R_world_device_facingNorth());
+    const Timestamp t{std::chrono::milliseconds(33 * seq)};
+    const FrontResult a = sunPath->process(v, t, seq, o, site), b = plainPath->process(v, t, seq, o, site);
+    ++seq;
+    if (a.sunPair == "kept") ++kept;
+    if (!a.front.valid || !b.front.valid || !a.face) continue;
+    const Mat3 rch = a.face->R_cam_head.normalized().toRotationMatrix();
+    const Mat3 turn =
+        rch * Eigen::AngleAxisd(degToRad(a.sunPitch_deg), Vec3::UnitX()).toRotationMatrix() * rch.transpose();
+    EXPECT_LT(angleBetween(a.front.lights.front().direction, turn * b.front.lights.front().direction), 1e-6);
+    ASSERT_TRUE(a.world.has_value());
+    ++compared;
+  }
+  std::printf("%zu frames compared, %zu pairs kept, pitch %.2f deg\n", compared, kept,
+              radToDeg(sunPath->sunCalibration().pitch()));
+  EXPECT_GE(compared, 20u);
+  EXPECT_GE(kept, 10u);
+  EXPECT_EQ(sunPath->sunCalibration().count(), kept);
+  EXPECT_GT(std::abs(sunPath->sunCalibration().pitch()), 0.0);
+  EXPECT_LT(std::abs(radToDeg(sunPath->sunCalibration().pitch())), 20.0);
+  sunPath->resetUser();
+  EXPECT_EQ(sunPath->sunCalibration().count(), 0u);
+  EXPECT_EQ(sunPath->sunCalibration().pitch(), 0.0);
 }

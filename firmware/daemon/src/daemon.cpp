@@ -58,6 +58,8 @@ nlohmann::json estimateJson(const FrontResult& r) {
                 {"heading_offset_deg", radToDeg(r.sun->headingOffset)},
                 {"heading_observable", r.sun->headingObservable},
                 {"reason", r.sun->reason}};
+  if (r.sunPairs > 0 || !r.sunPair.empty())
+    j["sun_calibration"] = {{"pitch_deg", r.sunPitch_deg}, {"pairs", r.sunPairs}, {"this_frame", r.sunPair}};
   return j;
 }
 

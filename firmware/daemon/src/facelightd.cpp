@@ -160,6 +160,9 @@ int main(int argc, char** argv) {
   app.add_option("--detect-every", detectEvery, "full face detection every N frames, tracking between")
       ->capture_default_str();
   app.add_flag("--no-user-learning", noUserLearning, "read every frame with the mean face (no user shape or face)");
+  bool noSunCalibration = false;
+  app.add_flag("--no-sun-calibration", noSunCalibration,
+               "with --site: do not calibrate the user's face pitch from the sun (geo::SunPitchCalibration)");
   app.add_option("--user-shape-frames", userShapeFrames,
                  "learn the user's shape first, from this many frames' median landmarks (0: no shape; measured worse)")
       ->capture_default_str();
@@ -186,6 +189,7 @@ int main(int argc, char** argv) {
   daemon::FrontPathSettings front;
   front.tracker.detectEvery = detectEvery;
   front.user.enabled = !noUserLearning;
+  front.calibrateWithSun = !noSunCalibration;
   front.user.learnShape = userShapeFrames > 0;
   front.user.shapeFrames = std::max(1, userShapeFrames);
   front.user.faceFrames = userFaceFrames;

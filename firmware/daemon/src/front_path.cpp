@@ -43,10 +43,14 @@ Result<std::unique_ptr<FrontPath>> FrontPath::create(std::shared_ptr<const face:
   s.prepare.inputGamma = p->settings_.inputGamma;
   p->estimator_ = std::make_unique<light::ShadingEstimator>(*p->model_, s);
   p->user_.emplace(p->settings_.user);
+  p->sunCalibration_ = geo::SunPitchCalibration(p->settings_.sunCalibration);
   return p;
 }
 
-void FrontPath::resetUser() { user_->reset(*estimator_); }
+void FrontPath::resetUser() {
+  user_->reset(*estimator_);
+  sunCalibration_.clear();
+}
 
 FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
                                const std::optional<geo::DeviceOrientation>& orientation,
@@ -69,7 +73,12 @@ FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uin
   r.face = **face;
   r.front = estimator_->estimate(image, **face);
   r.front.stamp = stamp;
+  // The learner reads the light in the model's frame, as the estimator gives it; the sun's correction comes after.
   user_->observe(image, **face, r.front, *estimator_);
+  const LightEstimate raw = r.front;
+  if (settings_.calibrateWithSun && r.front.valid) r.front = sunCalibration_.corrected(r.front, r.face->R_cam_head);
+  r.sunPitch_deg = radToDeg(sunCalibration_.pitch());
+  r.sunPairs = sunCalibration_.count();
   if (!orientation) {
     r.note = "no device orientation at the frame's stamp yet: light in the front-camera frame only";
     return r;
@@ -85,10 +94,18 @@ FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uin
     return r;
   }
   auto sun = geo::fuseEstimateWithSite(r.front, *chain, *site, geo::SolarAlgorithm::Fast, settings_.fusion);
-  if (sun)
-    r.sun = std::move(*sun);
-  else
+  if (!sun) {
     r.note = "sun: " + sun.error().message;
+    return r;
+  }
+  r.sun = std::move(*sun);
+  if (settings_.calibrateWithSun && raw.valid && !raw.lights.empty()) {
+    // The pair is the uncorrected light: the calibration is of the estimator's frame, not of its own output.
+    const Mat3 rch = r.face->R_cam_head.normalized().toRotationMatrix();
+    const DirectionalLight& l = raw.lights.front();
+    r.sunPair = geo::sunCalibrationOutcomeName(sunCalibration_.add(
+        rch.transpose() * l.direction, l.confidence, raw.overcast, chain->R_world_front() * rch, r.sun->astronomical));
+  }
   return r;
 }
 

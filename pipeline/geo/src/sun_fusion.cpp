@@ -30,6 +30,7 @@ const char* sunVerdictName(SunVerdict v) {
 SunFusionResult fuseSun(const SunFusionInput& in, const SunFusionSettings& st) {
   SunFusionResult out;
   const Vec3 a = in.astronomical.directionEnu.normalized();
+  out.astronomical = a;
   if (!in.astronomical.aboveHorizon) {
     out.verdict = SunVerdict::Night;
     out.reason = "sun below the horizon";

@@ -17,6 +17,7 @@
 #include "facelight/face/tracker.hpp"
 #include "facelight/geo/frames.hpp"
 #include "facelight/geo/spa.hpp"
+#include "facelight/geo/sun_calibration.hpp"
 #include "facelight/geo/sun_fusion.hpp"
 #include "facelight/light/face_model.hpp"
 #include "facelight/light/shading_estimator.hpp"
@@ -38,6 +39,10 @@ struct FrontPathSettings {
   Iso3 T_device_front = Iso3::Identity();  ///< board mounts (BoardConfig::front/back.T_device_camera)
   Iso3 T_device_back = Iso3::Identity();
   geo::SunFusionSettings fusion;
+  /// While the sun lights the face (site and clock known), learn the user's face pitch from the astronomical sun's
+  /// elevation (geo::SunPitchCalibration) and correct every estimate with it.
+  bool calibrateWithSun = true;
+  geo::SunCalibrationSettings sunCalibration;
   UserLearningSettings user;  ///< the user's shape and face, learnt from the frames (user_learner.hpp)
 };
 
@@ -51,6 +56,11 @@ struct FrontResult {
   std::optional<geo::ProjectedLightEstimate> world;  ///< ENU, when the orientation at `stamp` was known
   std::optional<geo::SunFusionResult> sun;           ///< when the site and wall-clock time were known
   std::string note;                                  ///< why `world` or `sun` is missing, if one is
+  /// The sun calibration: the pitch `front` (and so `world`, `sun`) was corrected by, from how many pairs, and what
+  /// became of this frame's pair (geo::sunCalibrationOutcomeName; empty: none offered, no site or orientation).
+  double sunPitch_deg = 0;
+  std::size_t sunPairs = 0;
+  std::string sunPair;
 };
 
 class FrontPath {
@@ -66,7 +76,8 @@ class FrontPath {
 
   [[nodiscard]] const FrontPathSettings& settings() const { return settings_; }
   [[nodiscard]] const UserLearner& user() const { return *user_; }
-  /// Forget the user (a new person holds the unit): the mean face again, learning from scratch.
+  [[nodiscard]] const geo::SunPitchCalibration& sunCalibration() const { return sunCalibration_; }
+  /// Forget the user (a new person holds the unit): the mean face and no sun calibration, learning from scratch.
   void resetUser();
 
  private:
@@ -77,6 +88,7 @@ class FrontPath {
   std::optional<face::FaceTracker> tracker_;  // borrows detector_
   std::unique_ptr<light::ShadingEstimator> estimator_;
   std::optional<UserLearner> user_;
+  geo::SunPitchCalibration sunCalibration_;
 };
 
 /// The daemon's face model file (FLFM, docs/face-model.md), with the file named in every error.

@@ -50,6 +50,7 @@ enum class SunVerdict {
 
 struct SunFusionResult {
   SunVerdict verdict = SunVerdict::Night;
+  Vec3 astronomical{0, 0, 1};    ///< the astronomical sun, unit, ENU (as given, also at night)
   double disagreement = 0;       ///< angle face ↔ astronomical, radians (health figure); 0 when not compared
   double mahalanobis2 = 0;       ///< m² of the full residual
   double health = 0;             ///< exp(−m²/2) in [0, 1]; 0 when not compared
