@@ -23,6 +23,11 @@ if(FACELIGHT_UNIT_TESTS_ONLY)
   return()
 endif()
 
+# The back path (marker → renderer → output): GLES through EGL, so kept out of the sanitizer job's libraries.
+add_library(facelight_daemon_back STATIC src/back_path.cpp)
+target_include_directories(facelight_daemon_back PUBLIC include)
+target_link_libraries(facelight_daemon_back PUBLIC facelight_core facelight_tracking facelight_gl facelight_output)
+
 add_executable(facelightd src/facelightd.cpp)
 target_link_libraries(facelightd PRIVATE facelight_daemon facelight_recording CLI11::CLI11)
 target_compile_definitions(facelightd PRIVATE

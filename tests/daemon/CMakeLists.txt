@@ -11,6 +11,8 @@ if(NOT FACELIGHT_UNIT_TESTS_ONLY)
                                                           FACELIGHTCTL="$<TARGET_FILE:facelightctl>")
   target_include_directories(facelightd_tool_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(facelightd_tool_test facelightd facelightctl)
+  # The back path on EGL surfaceless (llvmpipe): marker → renderer → output.
+  facelight_add_test(back_path_test SOURCES back_path_test.cpp LIBS facelight_daemon_back opencv_core)
 endif()
 
 facelight_add_benchmark(bench_daemon SOURCES bench_daemon.cpp LIBS facelight_daemon facelight_recording opencv_imgcodecs)

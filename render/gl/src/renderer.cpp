@@ -11,7 +11,6 @@
 #include "facelight/render/sh_rotation.hpp"
 #include "facelight/render/tonemap_glsl.hpp"
 #include "gl_objects.hpp"
-#include "facelight/render/tonemap_glsl.hpp"
 #include "shaders.hpp"
 
 namespace facelight::gl {
@@ -69,6 +68,7 @@ struct GpuObject {
   Vec3f albedo;
   mesh::Bounds bounds;
   Iso3 T_world_object = Iso3::Identity();
+  bool visible = true;
   // Lighting rotated into the object frame, reused while the pose, the light and the band do not change.
   sh::CoeffsRgb lighting;
   Mat3 cachedRotation = Mat3::Zero();
@@ -310,6 +310,12 @@ void Renderer::setObjectPose(ObjectId id, const Iso3& T) {
   o.T_world_object = T;
 }
 
+void Renderer::setObjectVisible(ObjectId id, bool visible) {
+  auto& o = impl_->objects.at(id);
+  if (o.visible != visible) impl_->dirty = true;
+  o.visible = visible;
+}
+
 void Renderer::setCamera(const Camera& c) {
   auto& cur = impl_->camera;
   if (cur.fx != c.fx || cur.fy != c.fy || cur.cx != c.cx || cur.cy != c.cy || cur.width != c.width ||
@@ -418,13 +424,15 @@ Status Renderer::render(unsigned framebuffer) {
   auto& I = *impl_;
   const SceneLight& L = I.light;
   const bool sunOn = L.sunEnabled && L.sunDirection.z() > -0.05 && luminance(L.sunIrradiance) > 0;
-  const bool shadows = sunOn && L.sunShadows && !I.objects.empty();
+  const bool anyVisible = std::any_of(I.objects.begin(), I.objects.end(), [](const GpuObject& o) { return o.visible; });
+  const bool shadows = sunOn && L.sunShadows && anyVisible;
   const Vec3 sunDir = L.sunDirection.normalized();
   // Shadow pass.
   Eigen::Matrix4d lightVP = Eigen::Matrix4d::Identity();
   if (shadows) {
     Vec3 lo = Vec3::Constant(1e30), hi = Vec3::Constant(-1e30);
     for (const auto& o : I.objects) {
+      if (!o.visible) continue;
       for (int k = 0; k < 8; ++k) {
         const Vec3 corner((k & 1) ? o.bounds.max.x() : o.bounds.min.x(), (k & 2) ? o.bounds.max.y() : o.bounds.min.y(),
                           (k & 4) ? o.bounds.max.z() : o.bounds.min.z());
@@ -448,6 +456,7 @@ Status Renderer::render(unsigned framebuffer) {
     glPolygonOffset(1.5f, 4.0f);
     glUseProgram(I.depth.get());
     for (const auto& o : I.objects) {
+      if (!o.visible) continue;
       const Eigen::Matrix4f m = toF(lightVP * o.T_world_object.matrix());
       glUniformMatrix4fv(loc(I.depth, "u_lightViewProjModel"), 1, GL_FALSE, m.data());
       glBindVertexArray(o.vao.get());
@@ -496,7 +505,7 @@ Status Renderer::render(unsigned framebuffer) {
   glDepthFunc(GL_LEQUAL);
   glDepthMask(GL_TRUE);
   // 2. the shadow catcher on the real ground: multiplies the picture, writes depth (hides what is underground)
-  if (I.options.shadowCatcher && !I.objects.empty()) {
+  if (I.options.shadowCatcher && anyVisible) {
     glUseProgram(I.ground.get());
     glUniformMatrix4fv(loc(I.ground, "u_viewProj"), 1, GL_FALSE, viewProj.data());
     setSunUniforms(I.ground, 0.0f);
@@ -536,6 +545,7 @@ Status Renderer::render(unsigned framebuffer) {
   glUniform1i(loc(prog, "uTmSrgb"), 1);
   for (std::size_t id = 0; id < I.objects.size(); ++id) {
     const auto& o = I.objects[id];
+    if (!o.visible) continue;
     const Eigen::Matrix4f model = o.T_world_object.matrix().cast<float>();
     glUniformMatrix4fv(loc(prog, "u_model"), 1, GL_FALSE, model.data());
     if (lambert) {

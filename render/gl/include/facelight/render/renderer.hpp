@@ -86,6 +86,8 @@ class Renderer {
   /// Uploads the mesh and its transfer. Errors: a transfer band above kMaxRenderBand, a mismatched asset.
   [[nodiscard]] Result<ObjectId> addObject(const prt::PrtAsset& asset);
   void setObjectPose(ObjectId id, const Iso3& T_world_object);
+  /// A hidden object is not drawn, casts no shadow and leaves the ground as the camera saw it (the marker is lost).
+  void setObjectVisible(ObjectId id, bool visible);
   void setCamera(const Camera& c);
   /// Rejects (and keeps the previous light): a non-finite or zero sun direction, a negative or non-finite sun
   /// irradiance, sky channels of unequal or non-square size, non-finite sky coefficients.

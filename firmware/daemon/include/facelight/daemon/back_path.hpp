@@ -1,0 +1,84 @@
+#pragma once
+// The back path, one frame at a time (DESIGN.md §1, thesis ch. 4): the marker found in the back camera's frame
+// (AprilTag + layout pose, smoothed: tracking::MarkerTracker), the face's light carried into the marker's frame, and
+// the virtual find drawn over the frame under that sun and sky (gl::Renderer: SH transfer with self-shadowing, the
+// Preetham or CIE overcast sky, Reinhard tone mapping, its shadow on the real ground), then shown (output::Output:
+// KMS on the unit, EGL surfaceless headless and in the tests).
+//
+// The light: the newest front estimate's strongest light, camera → back camera through the board's mounts alone
+// (R_back_front = R_device_backᵀ R_device_front: rigid, so no IMU is needed), then into the marker frame by the
+// marker's pose, R_marker_back = R_back_markerᵀ. The marker frame is the site's ground frame: the marker lies on the
+// ground, z up (the renderer's world). A frame without a confident light, or one the face estimator calls diffuse,
+// is drawn under the overcast sky; before the first estimate the same. No marker: the camera's picture is shown
+// alone (the find hidden), never a stale pose.
+//
+// Threads: create() and process() on ONE thread (the render thread): the output's EGL context is current there.
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "facelight/core/image.hpp"
+#include "facelight/core/light_estimate.hpp"
+#include "facelight/render/output.hpp"
+#include "facelight/render/prt_asset.hpp"
+#include "facelight/render/renderer.hpp"
+#include "facelight/tracking/marker_tracker.hpp"
+
+namespace facelight::daemon {
+
+struct BackPathSettings {
+  tracking::CameraIntrinsics camera;  ///< the back camera's, at the frames' size (board calibration)
+  tracking::TagLayout layout = tracking::singleTagLayout(0, 0.16);
+  tracking::TagDetectorSettings detector;
+  tracking::MarkerTrackerSettings tracker;
+  std::string model = "column_drum";        ///< a site model name (gl::siteModelNames) or a .flprt path
+  Iso3 T_marker_object = Iso3::Identity();  ///< where the find stands in the marker (ground) frame
+  Iso3 T_device_front = Iso3::Identity();   ///< board mounts
+  Iso3 T_device_back = Iso3::Identity();
+  double turbidity = 3.0;      ///< Preetham's, for the clear sky
+  double minConfidence = 0.3;  ///< as SunFusionSettings::minConfidence: below, the sky is overcast
+  int bakeBand = 3;            ///< a procedural model's transfer, baked at create()
+  int bakeSamples = 256;
+};
+
+struct BackResult {
+  Timestamp stamp;
+  std::uint32_t sequence = 0;
+  bool markerFound = false;
+  std::optional<tracking::MarkerPose> marker;
+  bool sunLit = false;      ///< drawn under a clear sky with the face's sun (else overcast)
+  Vec3 sunMarker{0, 0, 1};  ///< the sun in the marker frame, when sunLit
+  bool presented = false;   ///< the frame reached the output
+  double ms = 0;            ///< wall time of the whole step (detect, track, draw, present)
+  std::string note;         ///< why the marker or the light is missing, if one is; an output error
+};
+
+class BackPath {
+ public:
+  [[nodiscard]] static Result<std::unique_ptr<BackPath>> create(BackPathSettings settings,
+                                                                std::unique_ptr<output::Output> output);
+  ~BackPath();
+  BackPath(const BackPath&) = delete;
+  BackPath& operator=(const BackPath&) = delete;
+
+  /// One back frame, drawn under `front` (the newest front estimate, front-camera frame; null: none yet).
+  [[nodiscard]] BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
+                                   const LightEstimate* front);
+
+  [[nodiscard]] const output::Output& output() const { return *output_; }
+  [[nodiscard]] const gl::RenderStats& renderStats() const { return renderer_->stats(); }
+
+ private:
+  BackPath() = default;
+  BackPathSettings settings_;
+  std::unique_ptr<output::Output> output_;
+  std::unique_ptr<tracking::AprilTagDetector> detector_;
+  std::optional<tracking::MarkerTracker> tracker_;
+  std::unique_ptr<gl::Renderer> renderer_;
+  prt::PrtAsset asset_;
+  gl::ObjectId object_ = 0;
+  std::optional<Vec3> lastSun_;  // the light last set (nullopt: overcast), so an unchanged one is not re-projected
+  bool lightSet_ = false;
+};
+
+}  // namespace facelight::daemon

@@ -1,0 +1,125 @@
+#include "facelight/daemon/back_path.hpp"
+
+#include <chrono>
+
+#include "facelight/render/scene_presets.hpp"
+
+namespace facelight::daemon {
+
+BackPath::~BackPath() = default;
+
+Result<std::unique_ptr<BackPath>> BackPath::create(BackPathSettings settings, std::unique_ptr<output::Output> out) {
+  if (!out) return makeError("back path: no output");
+  if (Status s = settings.camera.validate(); !s) return makeError("back path: camera: " + s.error().message);
+  std::unique_ptr<BackPath> p(new BackPath);
+  p->settings_ = std::move(settings);
+  p->output_ = std::move(out);
+  auto det = tracking::AprilTagDetector::create(p->settings_.detector);
+  if (!det) return makeError("back path: " + det.error().message);
+  p->detector_ = std::make_unique<tracking::AprilTagDetector>(std::move(*det));
+  auto tracker = tracking::MarkerTracker::create(p->settings_.layout, p->settings_.camera, p->settings_.tracker);
+  if (!tracker) return makeError("back path: " + tracker.error().message);
+  p->tracker_.emplace(std::move(*tracker));
+  gl::DemoScene scene;
+  scene.model = p->settings_.model;
+  scene.bakeBand = p->settings_.bakeBand;
+  scene.bakeSamples = p->settings_.bakeSamples;
+  auto asset = gl::demoAsset(scene);
+  if (!asset) return makeError("back path: model '" + p->settings_.model + "': " + asset.error().message);
+  p->asset_ = std::move(*asset);
+  if (Status s = p->output_->beginFrame(); !s) return makeError("back path: " + s.error().message);
+  auto r = gl::Renderer::create(p->output_->width(), p->output_->height());
+  if (!r) return makeError("back path: " + r.error().message);
+  p->renderer_ = std::move(*r);
+  auto id = p->renderer_->addObject(p->asset_);
+  if (!id) return makeError("back path: " + id.error().message);
+  p->object_ = *id;
+  p->renderer_->setObjectPose(p->object_, p->settings_.T_marker_object);
+  return p;
+}
+
+BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
+                             const LightEstimate* front) {
+  const auto t0 = std::chrono::steady_clock::now();
+  BackResult r;
+  r.stamp = stamp;
+  r.sequence = sequence;
+  auto finish = [&]() -> BackResult {
+    r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  };
+  if (Status s = output_->beginFrame(); !s) {
+    r.note = "output: " + s.error().message;
+    return finish();
+  }
+  // The marker.
+  auto dets = detector_->detect(frame, stamp);
+  if (dets) {
+    auto pose = tracker_->track(*dets);
+    if (pose) {
+      r.markerFound = true;
+      r.marker = *pose;
+    } else {
+      r.note = "marker: " + pose.error().message;
+    }
+  } else {
+    r.note = "marker: " + dets.error().message;
+  }
+  renderer_->setObjectVisible(object_, r.markerFound);
+  // The light in the marker frame (only with a marker: its pose is the rotation into the ground frame).
+  std::optional<Vec3> sun;
+  if (r.markerFound && front && front->valid && !front->lights.empty() && !front->overcast &&
+      front->lights.front().confidence >= settings_.minConfidence) {
+    const Mat3 R_back_front = settings_.T_device_back.linear().transpose() * settings_.T_device_front.linear();
+    const Mat3 R_marker_back = r.marker->T_backcam_marker.linear().transpose();
+    sun = (R_marker_back * R_back_front * front->lights.front().direction).normalized();
+  }
+  if (r.markerFound && !sun)
+    r.note = front ? "no confident face light: drawn under the overcast sky" : "no face estimate yet: overcast sky";
+  // Re-project the sky only when the light moved by more than half a degree (or changed kind).
+  const bool changed =
+      !lightSet_ || sun.has_value() != lastSun_.has_value() || (sun && angleBetween(*sun, *lastSun_) > degToRad(0.5));
+  if (r.markerFound && changed) {
+    gl::SkyLightOptions so;
+    so.sunDirection = sun.value_or(Vec3(0, 0, 1));
+    so.overcast = !sun;
+    so.turbidity = settings_.turbidity;
+    auto light = gl::skyLight(so);
+    if (light && renderer_->setLight(*light).ok()) {
+      renderer_->setToneMapping(gl::estimateToneMapping(asset_, settings_.T_marker_object, *light));
+      lastSun_ = sun;
+      lightSet_ = true;
+    } else {
+      r.note = "sky: " + (light ? std::string("rejected by the renderer") : light.error().message);
+    }
+  }
+  r.sunLit = sun.has_value() && lastSun_.has_value();
+  if (r.sunLit) r.sunMarker = *lastSun_;
+  if (r.markerFound) {
+    gl::Camera cam;
+    cam.fx = settings_.camera.fx;
+    cam.fy = settings_.camera.fy;
+    cam.cx = settings_.camera.cx;
+    cam.cy = settings_.camera.cy;
+    cam.width = settings_.camera.width;
+    cam.height = settings_.camera.height;
+    cam.T_camera_world = r.marker->T_backcam_marker;
+    renderer_->setCamera(cam);
+  }
+  if (Status s = renderer_->setBackground(frame); !s) {
+    r.note = "background: " + s.error().message;
+    return finish();
+  }
+  if (Status s = renderer_->render(output_->drawFramebuffer()); !s) {
+    r.note = "render: " + s.error().message;
+    return finish();
+  }
+  if (Status s = output_->present(); !s) {
+    r.note = "present: " + s.error().message;
+    return finish();
+  }
+  r.presented = true;
+  return finish();
+}
+
+}  // namespace facelight::daemon
