@@ -17,6 +17,7 @@ add_library(facelight_daemon STATIC
 target_include_directories(facelight_daemon PUBLIC include)
 target_link_libraries(facelight_daemon PUBLIC facelight_core facelight_camera facelight_face facelight_light
   facelight_geo facelight_motion facelight_board facelight_datasets facelight_v4l2 facelight_i2c facelight_imu facelight_gpio
+  facelight_tracking
   nlohmann_json::nlohmann_json opencv_imgcodecs Threads::Threads PRIVATE PkgConfig::SYSTEMD)
 
 if(FACELIGHT_UNIT_TESTS_ONLY)
@@ -29,7 +30,7 @@ target_include_directories(facelight_daemon_back PUBLIC include)
 target_link_libraries(facelight_daemon_back PUBLIC facelight_core facelight_tracking facelight_gl facelight_output)
 
 add_executable(facelightd src/facelightd.cpp)
-target_link_libraries(facelightd PRIVATE facelight_daemon facelight_recording CLI11::CLI11)
+target_link_libraries(facelightd PRIVATE facelight_daemon facelight_daemon_back facelight_recording CLI11::CLI11)
 target_compile_definitions(facelightd PRIVATE
   FACELIGHT_INSTALLED_FACE_MODEL="${CMAKE_INSTALL_FULL_DATADIR}/facelight/face_model.flfm"
   FACELIGHT_SOURCE_FACE_MODEL="${CMAKE_SOURCE_DIR}/assets/face_model.flfm")

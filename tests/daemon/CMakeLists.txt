@@ -6,7 +6,8 @@ facelight_add_test(daemon_replay_test SOURCES daemon_replay_test.cpp
   LIBS facelight_daemon facelight_recording opencv_imgcodecs)
 # The programs themselves (not in the sanitizer job, which builds no firmware programs).
 if(NOT FACELIGHT_UNIT_TESTS_ONLY)
-  facelight_add_test(facelightd_tool_test SOURCES facelightd_tool_test.cpp LIBS facelight_recording opencv_core)
+  facelight_add_test(facelightd_tool_test SOURCES facelightd_tool_test.cpp
+    LIBS facelight_recording facelight_tracking opencv_core opencv_imgcodecs)
   target_compile_definitions(facelightd_tool_test PRIVATE FACELIGHTD="$<TARGET_FILE:facelightd>"
                                                           FACELIGHTCTL="$<TARGET_FILE:facelightctl>")
   target_include_directories(facelightd_tool_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -16,6 +17,9 @@ if(NOT FACELIGHT_UNIT_TESTS_ONLY)
 endif()
 
 facelight_add_benchmark(bench_daemon SOURCES bench_daemon.cpp LIBS facelight_daemon facelight_recording opencv_imgcodecs)
+if(TARGET facelight_daemon_back)
+  facelight_add_benchmark(bench_back SOURCES bench_back.cpp LIBS facelight_daemon_back opencv_core)
+endif()
 if(TARGET bench_daemon)
   target_include_directories(bench_daemon PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()

@@ -39,6 +39,24 @@ std::shared_ptr<const face::DlibLandmarkModel> landmarks() {
   return m;
 }
 
+// A recording's streams as the daemon's sources: the front stream, and its IMU and back stream when asked for.
+DaemonSources replaySources(const fs::path& file, bool imu, bool back) {
+  DaemonSources src;
+  auto reader = drivers::recording::RecordingReader::open(file.string());
+  EXPECT_TRUE(reader.ok()) << reader.error().message;
+  if (!reader) return src;
+  drivers::recording::ReplayOptions ro;
+  for (const char* stream : {"front", "back"}) {
+    if (std::string(stream) == "back" && !back) break;
+    ro.stream = stream;
+    auto s = drivers::recording::ReplayFrameSource::create(*reader, ro);
+    EXPECT_TRUE(s.ok()) << s.error().message;
+    if (s) (ro.stream == "front" ? src.front : src.back) = std::move(*s);
+  }
+  if (imu) src.imu = std::make_unique<drivers::recording::ImuReplaySource>(*reader);
+  return src;
+}
+
 struct ReplayRun {
   std::vector<FrontResult> results;
   std::string status;
@@ -55,15 +73,7 @@ ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}, std::size_t o
   fs_.T_device_front.linear() = hil::R_device_front_devkit();
   auto path = FrontPath::create(landmarks(), std::move(*model), fs_);
   EXPECT_TRUE(path.ok()) << path.error().message;
-  auto reader = drivers::recording::RecordingReader::open(file.string());
-  EXPECT_TRUE(reader.ok()) << reader.error().message;
-  drivers::recording::ReplayOptions ro;
-  ro.stream = "front";
-  DaemonSources src;
-  auto front = drivers::recording::ReplayFrameSource::create(*reader, ro);
-  EXPECT_TRUE(front.ok());
-  src.front = std::move(*front);
-  src.imu = std::make_unique<drivers::recording::ImuReplaySource>(*reader);
+  DaemonSources src = replaySources(file, true, false);
   DaemonSettings ds;
   // As fast as possible, the IMU thread may lag a frame by more than a live IMU would: wait for it longer.
   ds.orientationWait = std::chrono::seconds(5);
@@ -383,4 +393,114 @@ TEST(DaemonFrontPath, TheUsersPitchIsCalibratedFromTheSunAndForgottenWithTheUser
   sunPath->resetUser();
   EXPECT_EQ(sunPath->sunCalibration().count(), 0u);
   EXPECT_EQ(sunPath->sunCalibration().pitch(), 0.0);
+}
+
+namespace {
+
+// A back stage without GL: counts what the render thread gives it, on which thread it lives.
+struct StageLog {
+  std::mutex m;
+  std::thread::id made, destroyed;
+  int frames = 0, withLight = 0;
+};
+
+class FakeStage final : public BackStage {
+ public:
+  explicit FakeStage(std::shared_ptr<StageLog> log) : log_(std::move(log)) {
+    std::lock_guard lock(log_->m);
+    log_->made = std::this_thread::get_id();
+  }
+  ~FakeStage() override {
+    std::lock_guard lock(log_->m);
+    log_->destroyed = std::this_thread::get_id();
+  }
+  BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
+                     const LightEstimate* front) override {
+    std::lock_guard lock(log_->m);
+    ++log_->frames;
+    if (front) ++log_->withLight;
+    BackResult r;
+    r.stamp = stamp;
+    r.sequence = sequence;
+    r.presented = frame.width == 64;  // the recording's back frames are 64 wide
+    return r;
+  }
+  std::string outputName() const override { return "fake"; }
+
+ private:
+  std::shared_ptr<StageLog> log_;
+};
+
+struct BackRun {
+  Status started;
+  std::string status;
+  std::uint64_t shown = 0;
+  bool ready = false;
+  std::optional<std::string> fatal;
+};
+
+BackRun runWithBack(const fs::path& file, std::function<Result<std::unique_ptr<BackStage>>()> factory,
+                    bool withBackSource = true) {
+  BackRun out;
+  auto model = loadFaceModelFile(kFaceModel.string());
+  auto path = FrontPath::create(landmarks(), std::move(*model), {});
+  DaemonSources src = replaySources(file, false, withBackSource);
+  src.makeBackStage = std::move(factory);
+  DaemonSettings ds;
+  ds.losslessFrames = true;
+  Daemon d(std::move(src), std::move(*path), ds);
+  out.started = d.start();
+  if (!out.started) return out;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!d.finished() && !d.fatal() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  out.status = d.statusJson();
+  out.shown = d.framesShown();
+  out.ready = d.ready();
+  out.fatal = d.fatal();
+  d.requestStop();
+  d.join();
+  return out;
+}
+
+}  // namespace
+
+TEST(DaemonReplay, TheBackStreamIsDrawnOnItsOwnThreadAndReadyWaitsForTheFirstFrameShown) {
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  hil::ReplaySpec spec;
+  spec.gray = cv::Mat(240, 320, CV_8UC1, cv::Scalar(90));  // no face: the stage gets no light
+  spec.back = cv::Mat(48, 64, CV_8UC1, cv::Scalar(120));
+  spec.frames = 8;
+  const fs::path file = tempFile("back");
+  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  auto log = std::make_shared<StageLog>();
+  const BackRun run = runWithBack(file, [log]() -> Result<std::unique_ptr<BackStage>> {
+    return std::unique_ptr<BackStage>(std::make_unique<FakeStage>(log));
+  });
+  ASSERT_TRUE(run.started.ok()) << run.started.error().message;
+  EXPECT_FALSE(run.fatal.has_value()) << *run.fatal;
+  EXPECT_EQ(run.shown, 8u);
+  EXPECT_TRUE(run.ready);
+  EXPECT_EQ(log->frames, 8);
+  EXPECT_EQ(log->withLight, 0);  // no face was ever found
+  EXPECT_NE(log->made, std::this_thread::get_id());
+  EXPECT_EQ(log->made, log->destroyed) << "the stage (its EGL context) must die on the thread that made it";
+  const auto j = nlohmann::json::parse(run.status);
+  EXPECT_EQ(j["back"]["output"], "fake");
+  EXPECT_EQ(j["back"]["shown"], 8);
+  EXPECT_EQ(j["back"]["rendered"], 8);
+
+  // A stage that cannot be made (no display): fatal, and said why.
+  const BackRun broken =
+      runWithBack(file, []() -> Result<std::unique_ptr<BackStage>> { return makeError("display: no DRM device"); });
+  ASSERT_TRUE(broken.started.ok());
+  ASSERT_TRUE(broken.fatal.has_value());
+  EXPECT_NE(broken.fatal->find("back path: display: no DRM device"), std::string::npos) << *broken.fatal;
+  EXPECT_FALSE(broken.ready);
+  // A back stage without a back camera is refused before anything starts.
+  const BackRun half = runWithBack(
+      file, []() -> Result<std::unique_ptr<BackStage>> { return makeError("unused"); }, false);
+  ASSERT_FALSE(half.started.ok());
+  EXPECT_NE(half.started.error().message.find("back camera needs its back stage"), std::string::npos);
+  fs::remove(file);
 }

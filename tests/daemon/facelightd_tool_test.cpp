@@ -17,10 +17,12 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <regex>
 #include <sstream>
 #include <thread>
 
+#include "facelight/tracking/synthetic.hpp"
 #include "replay_fixture.hpp"
 #include "unix_socket.hpp"
 
@@ -51,10 +53,11 @@ Output runCommand(const std::string& cmd) {
   return o;
 }
 
-fs::path noFaceReplay(const std::string& tag, int frames) {
+fs::path noFaceReplay(const std::string& tag, int frames, const cv::Mat& back = {}) {
   hil::ReplaySpec spec;
   spec.gray = cv::Mat(240, 320, CV_8UC1, cv::Scalar(100));
   spec.frames = frames;
+  spec.back = back;
   const fs::path file = temp(tag).string() + ".flrec";
   EXPECT_TRUE(hil::writeReplay(file, spec).ok());
   return file;
@@ -126,6 +129,56 @@ TEST(FacelightdTool, AFastReplayLogsEveryEstimateAndExitsCleanly) {
   EXPECT_FALSE(fs::exists(sock)) << "the socket is removed on the way out";
   fs::remove(rec);
   fs::remove(log);
+}
+
+// The back path through the program: a recording with a back stream showing a tag on the ground, drawn headless.
+TEST(FacelightdTool, AReplayWithABackStreamShowsTheFindOnTheMarker) {
+  if (!landmarkModelPresent()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  const tracking::CameraIntrinsics cam = tracking::pinholeFromFov(320, 240, degToRad(60));
+  auto family = tracking::tagFamilyInfo("tag36h11");
+  ASSERT_TRUE(family.ok());
+  auto tag = tracking::tagTarget(*family, 3, 0.3, tracking::lookAtTarget(2.5, degToRad(-50)));
+  ASSERT_TRUE(tag.ok());
+  const cv::Mat back = tracking::renderScene(cam, {*tag});
+  const fs::path rec = noFaceReplay("back", 6, back), dir = temp("frames"), sock = temp("back.sock");
+  Output o = runCommand(std::string(FACELIGHTD) + " --replay " + rec.string() + " --replay-pace fast --socket " +
+                        sock.string() + " --output surfaceless:" + dir.string() + " --marker 3,0.3 --find arch");
+  if (o.text.find("EGL") != std::string::npos && o.rc != 0) GTEST_SKIP() << "no EGL here: " << o.text;
+  EXPECT_EQ(o.rc, 0) << o.text;
+  int shown = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const cv::Mat f = cv::imread(e.path().string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_EQ(f.size(), back.size()) << e.path();
+    cv::Mat diff;
+    cv::absdiff(f, back, diff);
+    EXPECT_GT(cv::countNonZero(diff > 8), 200) << e.path() << ": the find is not drawn";
+    ++shown;
+  }
+  EXPECT_EQ(shown, 6);
+  // The wrong marker: every frame shown as the camera saw it.
+  fs::remove_all(dir);
+  o = runCommand(std::string(FACELIGHTD) + " --replay " + rec.string() + " --replay-pace fast --socket " +
+                 sock.string() + " --output surfaceless:" + dir.string() + " --marker 4,0.3");
+  EXPECT_EQ(o.rc, 0) << o.text;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    cv::Mat diff;
+    cv::absdiff(cv::imread(e.path().string(), cv::IMREAD_GRAYSCALE), back, diff);
+    EXPECT_EQ(cv::countNonZero(diff > 2), 0) << e.path();
+  }
+  // Bad back-path arguments are named before anything starts.
+  o = runCommand(std::string(FACELIGHTD) + " --replay " + rec.string() + " --output surfaceless --marker 3");
+  EXPECT_EQ(o.rc, 1);
+  EXPECT_NE(o.text.find("--marker wants ID,SIZE_M"), std::string::npos) << o.text;
+  o = runCommand(std::string(FACELIGHTD) + " --replay " + rec.string() + " --output hologram");
+  EXPECT_EQ(o.rc, 1);
+  EXPECT_NE(o.text.find("--output: kms, surfaceless[:DIR] or none"), std::string::npos) << o.text;
+  const fs::path frontOnly = noFaceReplay("front-only", 2);
+  o = runCommand(std::string(FACELIGHTD) + " --replay " + frontOnly.string() + " --output surfaceless");
+  EXPECT_EQ(o.rc, 1);
+  EXPECT_NE(o.text.find("back stream"), std::string::npos) << o.text;
+  fs::remove_all(dir);
+  fs::remove(rec);
+  fs::remove(frontOnly);
 }
 
 TEST(FacelightdTool, FacelightctlAsksARunningDaemonAndSigtermStopsIt) {

@@ -30,6 +30,7 @@ inline Mat3 R_device_front_devkit() { return Vec3(-1, -1, 1).asDiagonal(); }
 struct ReplaySpec {
   cv::Mat gray;                   ///< CV_8UC1, the picture every frame shows
   std::vector<cv::Mat> sequence;  ///< if not empty: frame i shows sequence[i % size] instead
+  cv::Mat back;                   ///< if not empty (CV_8UC1): a "back" stream, one frame 1 ms after each front one
   int frames = 12;
   double fps = 30;
   double imuRate_Hz = 200;
@@ -67,6 +68,18 @@ inline Status writeReplay(const std::filesystem::path& file, const ReplaySpec& s
       p.bytesUsed = gray.step[0] * static_cast<std::size_t>(gray.rows);
       const std::array<drivers::FramePlane, 1> planes{p};
       if (Status s = (*w)->writeFrame(info, planes); !s) return s;
+      if (!spec.back.empty()) {
+        drivers::FrameInfo b = info;
+        b.stream = "back";
+        b.format = drivers::recording::rawFormat(drivers::fourcc::kGrey, spec.back.cols, spec.back.rows);
+        b.stamp = nextFrame + Duration(std::chrono::milliseconds(1));
+        drivers::FramePlane bp;
+        bp.data = spec.back.data;
+        bp.stride = static_cast<std::uint32_t>(spec.back.step[0]);
+        bp.bytesUsed = spec.back.step[0] * static_cast<std::size_t>(spec.back.rows);
+        const std::array<drivers::FramePlane, 1> bplanes{bp};
+        if (Status s = (*w)->writeFrame(b, bplanes); !s) return s;
+      }
       ++frame;
       nextFrame = spec.firstFrame + frameStep * frame;
     }

@@ -65,6 +65,39 @@ nlohmann::json estimateJson(const FrontResult& r) {
 
 namespace {
 
+// The frame's picture: its own planes, or (MJPEG) decoded into `decoded` — gray for the face, colour for the display.
+// An empty view: unreadable.
+ImageView frameView(const drivers::Frame& frame, cv::Mat& decoded, bool colour) {
+  if (drivers::isCompressed(frame.format().fourcc)) {
+    const drivers::FramePlane& p = frame.planes().front();
+    decoded = cv::imdecode(cv::Mat(1, static_cast<int>(p.bytesUsed), CV_8UC1, const_cast<std::uint8_t*>(p.data)),
+                           colour ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
+    if (decoded.empty()) return {};
+    return ImageView{decoded.data, decoded.cols, decoded.rows, decoded.step[0],
+                     colour ? PixelFormat::Bgr8 : PixelFormat::Gray8};
+  }
+  if (auto v = frame.image(); v) return *v;
+  return {};
+}
+
+json backJson(const BackResult& r) {
+  json j{{"stamp_ns", r.stamp.sinceEpoch.count()},
+         {"sequence", r.sequence},
+         {"marker", r.markerFound},
+         {"sun_lit", r.sunLit},
+         {"presented", r.presented},
+         {"ms", r.ms}};
+  if (r.marker) {
+    const Vec3 t = r.marker->T_backcam_marker.translation();
+    j["marker_distance_m"] = t.norm();
+    j["marker_tags"] = r.marker->tagsUsed;
+    j["marker_reprojection_px"] = r.marker->reprojRms_px;
+  }
+  if (r.sunLit) j["sun_marker"] = {r.sunMarker.x(), r.sunMarker.y(), r.sunMarker.z()};
+  if (!r.note.empty()) j["note"] = r.note;
+  return j;
+}
+
 json statsJson(const drivers::FrameSourceStats& s) {
   return {{"frames", s.frames},     {"dropped", s.dropped},         {"stalls", s.stalls},
           {"restarts", s.restarts}, {"disconnects", s.disconnects}, {"reconnects", s.reconnects},
@@ -83,6 +116,10 @@ Daemon::Daemon(DaemonSources sources, std::unique_ptr<FrontPath> front, DaemonSe
   captureId_ = beats_.add("capture");
   estimateId_ = beats_.add("estimate");
   if (sources_.imu) imuId_ = beats_.add("imu");
+  if (sources_.back) {
+    backCaptureId_ = beats_.add("back-capture");
+    renderId_ = beats_.add("render");
+  }
 }
 
 Daemon::~Daemon() {
@@ -96,10 +133,22 @@ Status Daemon::start() {
   if (!front_) return makeError("facelightd: no front path");
   if (settings_.pollTimeout <= std::chrono::milliseconds(0)) return makeError("facelightd: poll timeout must be > 0");
   if (Status s = motion::validate(settings_.ahrs); !s) return makeError("facelightd: AHRS: " + s.error().message);
+  if (static_cast<bool>(sources_.back) != static_cast<bool>(sources_.makeBackStage))
+    return makeError("facelightd: a back camera needs its back stage, and a back stage its camera");
   if (Status s = sources_.front->start(); !s)
     return makeError("facelightd: front camera " + sources_.front->name() + ": " + s.error().message);
+  if (sources_.back) {
+    if (Status s = sources_.back->start(); !s) {
+      sources_.front->stop();
+      return makeError("facelightd: back camera " + sources_.back->name() + ": " + s.error().message);
+    }
+  }
   startedAt_ = drivers::monotonicNow();
-  threads_.emplace_back([this] { captureLoop(); });
+  threads_.emplace_back([this] { captureLoop(*sources_.front, frames_, captureId_, captureEnded_, "front"); });
+  if (sources_.back) {
+    threads_.emplace_back([this] { captureLoop(*sources_.back, backFrames_, backCaptureId_, backEnded_, "back"); });
+    threads_.emplace_back([this] { renderLoop(); });
+  }
   threads_.emplace_back([this] { estimateLoop(); });
   if (sources_.imu)
     threads_.emplace_back([this] { imuLoop(); });
@@ -111,6 +160,7 @@ Status Daemon::start() {
 void Daemon::requestStop() {
   stop_ = true;
   frames_.close();
+  backFrames_.close();
   orientationCv_.notify_all();
 }
 
@@ -134,11 +184,12 @@ void Daemon::noteEvent(std::string text) {
 
 void Daemon::finishIfDone() {
   // Nothing left once the frames ended and were all read; the IMU alone keeps nothing alive.
-  if (captureEnded_ && !frames_.pending()) finished_ = true;
+  if (captureEnded_ && !frames_.pending() && (!sources_.back || (backEnded_ && !backFrames_.pending())))
+    finished_ = true;
 }
 
-void Daemon::captureLoop() {
-  drivers::FrameSource& src = *sources_.front;
+void Daemon::captureLoop(drivers::FrameSource& src, drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
+                         std::atomic<bool>& ended, const char* which) {
   struct StopOnExit {  // every way out of the loop stops the stream (frames still held stay readable)
     drivers::FrameSource& s;
     ~StopOnExit() { s.stop(); }
@@ -151,31 +202,30 @@ void Daemon::captureLoop() {
     switch (n.status) {
       case drivers::NextStatus::Frame:
         if (settings_.losslessFrames)
-          while (!stop_ && !frames_.waitUntilEmpty(settings_.pollTimeout))
-            beats_.beat(captureId_, drivers::monotonicNow());
-        frames_.put(std::move(n.frame));
+          while (!stop_ && !box.waitUntilEmpty(settings_.pollTimeout)) beats_.beat(beat, drivers::monotonicNow());
+        box.put(std::move(n.frame));
         got = 1;
-        beats_.setState(captureId_, "streaming");
+        beats_.setState(beat, "streaming");
         break;
-      case drivers::NextStatus::Timeout: beats_.setState(captureId_, "waiting"); break;
+      case drivers::NextStatus::Timeout: beats_.setState(beat, "waiting"); break;
       case drivers::NextStatus::Disconnected:
         // The source reopens the device on later calls; the loop keeps turning (and beating) meanwhile.
-        beats_.setState(captureId_, "disconnected");
+        beats_.setState(beat, "disconnected");
         break;
       case drivers::NextStatus::EndOfStream:
-        captureEnded_ = true;
-        beats_.finish(captureId_, drivers::monotonicNow());
+        ended = true;
+        beats_.finish(beat, drivers::monotonicNow());
         return;
       case drivers::NextStatus::Failed: {
         std::lock_guard lock(stateMutex_);
-        fatal_ = "front camera " + src.name() + " failed: " + n.message;
+        fatal_ = std::string(which) + " camera " + src.name() + " failed: " + n.message;
         events_.push_back(*fatal_);
       }
-        captureEnded_ = true;
-        beats_.fail(captureId_, "failed");  // unhealthy from now on: no more watchdog pings
+        ended = true;
+        beats_.fail(beat, "failed");  // unhealthy from now on: no more watchdog pings
         return;
     }
-    beats_.beat(captureId_, drivers::monotonicNow(), got);
+    beats_.beat(beat, drivers::monotonicNow(), got);
   }
 }
 
@@ -238,38 +288,38 @@ std::optional<geo::DeviceOrientation> Daemon::orientationAt(Timestamp t) {
       *q, geo::orientationCovariance(degToRad(settings_.tiltSigma_deg), degToRad(settings_.headingSigma_deg))};
 }
 
+std::optional<Daemon::TakenFrame> Daemon::takeFrame(drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
+                                                    const std::atomic<bool>& ended, cv::Mat& decoded, bool colour,
+                                                    std::uint64_t& unreadable) {
+  std::optional<drivers::Frame> frame = box.take(settings_.pollTimeout);
+  if (!frame || !frame->valid()) {
+    beats_.setState(beat, ended ? "idle" : "waiting");
+    beats_.beat(beat, drivers::monotonicNow());
+    finishIfDone();
+    return std::nullopt;
+  }
+  const ImageView view = frameView(*frame, decoded, colour);
+  if (!view.data) {
+    {
+      std::lock_guard lock(stateMutex_);
+      ++unreadable;
+    }
+    beats_.beat(beat, drivers::monotonicNow());
+    return std::nullopt;
+  }
+  return TakenFrame{std::move(frame), view};
+}
+
 void Daemon::estimateLoop() {
   cv::Mat decoded;
   while (!stop_) {
-    std::optional<drivers::Frame> frame = frames_.take(settings_.pollTimeout);
-    if (!frame || !frame->valid()) {
-      beats_.setState(estimateId_, captureEnded_ ? "idle" : "waiting");
-      beats_.beat(estimateId_, drivers::monotonicNow());
-      finishIfDone();
+    std::optional<TakenFrame> taken = takeFrame(frames_, estimateId_, captureEnded_, decoded, false, unreadable_);
+    if (!taken) {
       if (finished_) break;
       continue;
     }
-    ImageView view;
-    if (drivers::isCompressed(frame->format().fourcc)) {
-      const drivers::FramePlane& p = frame->planes().front();
-      decoded = cv::imdecode(cv::Mat(1, static_cast<int>(p.bytesUsed), CV_8UC1, const_cast<std::uint8_t*>(p.data)),
-                             cv::IMREAD_GRAYSCALE);
-      if (decoded.empty()) {
-        std::lock_guard lock(stateMutex_);
-        ++unreadable_;
-      } else {
-        view = ImageView{decoded.data, decoded.cols, decoded.rows, decoded.step[0], PixelFormat::Gray8};
-      }
-    } else if (auto v = frame->image(); v) {
-      view = *v;
-    } else {
-      std::lock_guard lock(stateMutex_);
-      ++unreadable_;
-    }
-    if (!view.data) {
-      beats_.beat(estimateId_, drivers::monotonicNow());
-      continue;
-    }
+    std::optional<drivers::Frame>& frame = taken->frame;
+    const ImageView view = taken->view;
     if (forgetUser_.exchange(false)) front_->resetUser();
     const Timestamp stamp = frame->stamp();
     const auto orientation = orientationAt(stamp);
@@ -309,7 +359,7 @@ HealthVerdict Daemon::health(Timestamp now) const { return judge(beats_.snapshot
 PanelState Daemon::panelState(Timestamp now) const {
   PanelState p;
   const HealthVerdict h = health(now);
-  p.ready = estimates_.load() > 0;
+  p.ready = ready();
   p.healthy = h.healthy;
   {
     std::lock_guard lock(orientationMutex_);
@@ -319,6 +369,55 @@ PanelState Daemon::panelState(Timestamp now) const {
   p.fatal = fatal_.has_value();
   p.user = user_.stage;
   return p;
+}
+
+void Daemon::renderLoop() {
+  auto stage = sources_.makeBackStage();  // on this thread: the output's EGL context is current here
+  if (!stage || !*stage) {
+    {
+      std::lock_guard lock(stateMutex_);
+      fatal_ = "back path: " + (stage ? std::string("no stage") : stage.error().message);
+      events_.push_back(*fatal_);
+    }
+    backFrames_.close();
+    beats_.fail(renderId_, "failed");
+    return;
+  }
+  {
+    std::lock_guard lock(stateMutex_);
+    backOutput_ = (*stage)->outputName();
+  }
+  cv::Mat decoded;
+  while (!stop_) {
+    std::optional<TakenFrame> taken = takeFrame(backFrames_, renderId_, backEnded_, decoded, true, backUnreadable_);
+    if (!taken) {
+      if (finished_) break;
+      continue;
+    }
+    std::optional<drivers::Frame>& frame = taken->frame;
+    const ImageView view = taken->view;
+    std::optional<LightEstimate> light;  // the newest front estimate, copied out of the lock
+    {
+      std::lock_guard lock(stateMutex_);
+      if (latest_ && latest_->faceFound) light = latest_->front;
+    }
+    BackResult r = (*stage)->process(view, frame->stamp(), frame->sequence(), light ? &*light : nullptr);
+    frame->reset();
+    if (r.presented) ++shown_;
+    beats_.setState(renderId_, !r.presented ? "not-shown" : r.markerFound ? "drawing" : "no-marker");
+    {
+      std::lock_guard lock(stateMutex_);
+      ++backRendered_;
+      if (r.markerFound) ++markers_;
+      latestBack_ = std::move(r);
+    }
+    beats_.beat(renderId_, drivers::monotonicNow(), 1);
+  }
+}  // the stage, its renderer and its EGL context go here, on the thread that made them
+
+std::optional<BackResult> Daemon::latestBack() const {
+  std::lock_guard lock(stateMutex_);
+  return latestBack_;
 }
 
 std::optional<FrontResult> Daemon::latest() const {
@@ -364,6 +463,18 @@ std::string Daemon::statusJson() const {
                {"shape_frames", user_.shapeFrames},
                {"face_frames", user_.faceFrames}};
   if (!user_.lastError.empty()) j["user"]["last_error"] = user_.lastError;
+  if (sources_.back) {
+    j["back"] = {{"source", sources_.back->name()},
+                 {"format", sources_.back->format().describe()},
+                 {"stats", statsJson(sources_.back->stats())},
+                 {"mailbox_dropped", backFrames_.dropped()},
+                 {"output", backOutput_},
+                 {"rendered", backRendered_},
+                 {"with_marker", markers_},
+                 {"shown", shown_.load()},
+                 {"unreadable", backUnreadable_}};
+    if (latestBack_) j["back"]["latest"] = backJson(*latestBack_);
+  }
   j["unreadable_frames"] = unreadable_;
   j["frames_without_orientation"] = noOrientation_;
   if (fatal_) j["fatal"] = *fatal_;

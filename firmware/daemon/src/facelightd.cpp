@@ -1,9 +1,12 @@
-// facelightd: the unit's daemon. Live, from the board file (front camera over V4L2, IMU over I2C), or as a
-// hardware-in-the-loop replay of a recording (its front stream and IMU samples through the same threads):
+// facelightd: the unit's daemon. Live, from the board file (both cameras over V4L2, IMU over I2C, the display over
+// KMS), or as a hardware-in-the-loop replay of a recording (its front and back streams and IMU samples through the
+// same threads):
 //   facelightd --board /etc/facelight/board.toml --site 37.97,23.72
 //   facelightd --replay run-0042.flrec --replay-utc 2026-06-21T09:30:00Z --site 37.97,23.72 --log-json out.jsonl
+//   facelightd --replay run-0042.flrec --output surfaceless:/tmp/frames --marker 0,0.16 --find arch
 // Threads: daemon.hpp. This (main) thread is the supervisor: signals through signalfd, the systemd notifications
-// (READY after the first estimate, WATCHDOG only while every worker beats, STATUS, STOPPING) and the shutdown.
+// (READY after the first estimate and, with a back path, the first frame shown; WATCHDOG only while every worker
+// beats, STATUS, STOPPING) and the shutdown.
 #include <poll.h>
 #include <sys/signalfd.h>
 #include <unistd.h>
@@ -20,6 +23,7 @@
 #include <thread>
 
 #include "facelight/board/board_config.hpp"
+#include "facelight/daemon/back_path.hpp"
 #include "facelight/daemon/daemon.hpp"
 #include "facelight/daemon/diagnostics.hpp"
 #include "facelight/daemon/front_path.hpp"
@@ -134,6 +138,92 @@ Result<daemon::Site> parseSite(const std::vector<double>& v) {
   return s;
 }
 
+// What the back path needs besides its camera; turned into the render thread's factory by backStageFactory().
+struct BackOptions {
+  std::string output;  ///< kms | surfaceless[:DIR] | none
+  std::string kmsConnector;
+  std::string markerLayoutFile;
+  std::vector<double> marker{0, 0.16};  ///< ID, SIZE_M of a single tag36h11
+  std::string find = "column_drum";
+  std::string calibrationFile;  ///< OpenCV YAML; empty: a nominal 60° pinhole (said on stderr)
+  int width = 0, height = 0;    ///< the back frames' size (the board's, or the recording's back stream)
+};
+
+std::string readText(const std::filesystem::path& p, bool& ok) {
+  std::ifstream in(p);
+  std::stringstream text;
+  text << in.rdbuf();
+  ok = static_cast<bool>(in) || in.eof();
+  return text.str();
+}
+
+// The render thread's factory: settings checked here, on the supervisor (bad arguments fail before any thread).
+Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFactory(
+    const BackOptions& o, int w, int h, const daemon::FrontPathSettings& front) {
+  daemon::BackPathSettings bs;
+  bs.T_device_front = front.T_device_front;
+  bs.T_device_back = front.T_device_back;
+  bs.model = o.find;
+  if (!o.markerLayoutFile.empty()) {
+    bool ok = false;
+    const std::string text = readText(o.markerLayoutFile, ok);
+    if (!ok) return makeError("--marker-layout '" + o.markerLayoutFile + "': cannot read");
+    auto layout = tracking::parseTagLayoutToml(text, o.markerLayoutFile);
+    if (!layout) return layout.error();
+    bs.layout = *layout;
+  } else {
+    if (o.marker.size() != 2 || !(o.marker[0] >= 0) || o.marker[0] != std::floor(o.marker[0]) || !(o.marker[1] > 0))
+      return makeError("--marker wants ID,SIZE_M (a tag36h11 id ≥ 0 and its black square's edge in metres)");
+    bs.layout = tracking::singleTagLayout(static_cast<int>(o.marker[0]), o.marker[1]);
+  }
+  bs.detector.family = bs.layout.family;
+  if (w <= 0 || h <= 0) return makeError("back camera: the frame size is not known");
+  if (o.calibrationFile.empty()) {
+    bs.camera = tracking::pinholeFromFov(w, h, degToRad(60));
+    std::fprintf(stderr, "facelightd: no back-camera calibration: a nominal 60° pinhole at %dx%d\n", w, h);
+  } else {
+    bool ok = false;
+    const std::string text = readText(o.calibrationFile, ok);
+    if (!ok) return makeError("back-camera calibration '" + o.calibrationFile + "': cannot read");
+    auto cam = tracking::parseCalibrationYaml(text, o.calibrationFile);
+    if (!cam) return cam.error();
+    bs.camera = cam->width == w && cam->height == h ? *cam : cam->scaledTo(w, h);
+  }
+  const std::string kind = o.output.substr(0, o.output.find(':'));
+  std::optional<std::filesystem::path> record;
+  if (kind == "surfaceless" && o.output.size() > kind.size()) {
+    record = o.output.substr(kind.size() + 1);
+    std::error_code ec;
+    std::filesystem::create_directories(*record, ec);
+    if (ec) return makeError("--output: cannot create '" + record->string() + "': " + ec.message());
+  }
+  if (kind != "kms" && kind != "surfaceless") return makeError("--output: kms, surfaceless[:DIR] or none");
+  const std::string connector = o.kmsConnector;
+  return std::function<Result<std::unique_ptr<daemon::BackStage>>()>(
+      [bs, kind, record, connector, w, h]() -> Result<std::unique_ptr<daemon::BackStage>> {
+        std::unique_ptr<output::Output> out;
+        if (kind == "kms") {
+          output::KmsOptions ko;
+          ko.connector = connector;
+          auto k = output::KmsOutput::create(ko);
+          if (!k) return makeError("display: " + k.error().message);
+          out = std::move(*k);
+        } else {
+          output::SurfacelessOptions so;
+          so.width = w;
+          so.height = h;
+          so.recordDirectory = record;
+          so.readBack = record.has_value();
+          auto sl = output::SurfacelessOutput::create(so);
+          if (!sl) return makeError("output: " + sl.error().message);
+          out = std::move(*sl);
+        }
+        auto p = daemon::BackPath::create(bs, std::move(out));
+        if (!p) return p.error();
+        return std::unique_ptr<daemon::BackStage>(std::move(*p));
+      });
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -168,7 +258,17 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--user-face-frames", userFaceFrames, "frames of distinct light the user's face is solved from")
       ->capture_default_str();
+  BackOptions back;
+  app.add_option("--output", back.output,
+                 "the back path's frames: kms | surfaceless[:DIR] (PNG per frame) | none (default: kms live, none "
+                 "for a replay)");
+  app.add_option("--marker-layout", back.markerLayoutFile, "tag layout TOML (pipeline/tracking/tag_pose.hpp)");
+  app.add_option("--marker", back.marker, "ID,SIZE_M: a single tag36h11 marker (default 0,0.16)")->delimiter(',');
+  app.add_option("--find", back.find, "the virtual find: a site model name or a .flprt file")->capture_default_str();
+  app.add_option("--back-calibration", back.calibrationFile,
+                 "back-camera intrinsics (OpenCV YAML; live default: the board's)");
   CLI11_PARSE(app, argc, argv);
+  if (back.output.empty()) back.output = boardFile.empty() ? "none" : "kms";
   if (userShapeFrames < 0 || userFaceFrames < 3) return fail("--user-shape-frames ≥ 0 and --user-face-frames ≥ 3");
   if (boardFile.empty() == replayFile.empty()) return fail("give exactly one of --board (live) or --replay FILE");
   if (replayPace != "recorded" && replayPace != "fast") return fail("--replay-pace: recorded or fast");
@@ -207,9 +307,19 @@ int main(int argc, char** argv) {
     front.T_device_front = board->front.T_device_camera;
     front.T_device_back = board->back.T_device_camera;
     front.inputGamma = inputGamma > 0 ? inputGamma : 2.2;
-    auto cam = daemon::openFrontCamera(*board);
+    auto cam = daemon::openCamera(*board, daemon::CameraSide::Front);
     if (!cam) return fail(cam.error().message);
     sources.front = std::move(*cam);
+    if (back.output != "none") {
+      auto b = daemon::openCamera(*board, daemon::CameraSide::Back);
+      if (!b) return fail(b.error().message);
+      sources.back = std::move(*b);
+      if (back.calibrationFile.empty())
+        back.calibrationFile = (std::filesystem::path(boardFile).parent_path() / board->back.calibration).string();
+      back.kmsConnector = board->display.connector;
+      back.width = board->back.width;
+      back.height = board->back.height;
+    }
     // Without its IMU the unit still reads the light (in the front camera's frame): a NACKing or missing chip is
     // reported in the status, not a reason to stop.
     auto imu = daemon::openImu(*board, hardware);
@@ -244,6 +354,15 @@ int main(int argc, char** argv) {
       if ((*src)->frameCount() > 0) settings.clock = daemon::WallClock((*src)->frameStamp(0), *unix);
     }
     sources.front = std::move(*src);
+    if (back.output != "none") {
+      drivers::recording::ReplayOptions bo = ro;
+      bo.stream = "back";
+      auto b = drivers::recording::ReplayFrameSource::create(*reader, bo);
+      if (!b) return fail("--output needs the recording's back stream: " + b.error().message);
+      back.width = static_cast<int>((*b)->format().width);
+      back.height = static_cast<int>((*b)->format().height);
+      sources.back = std::move(*b);
+    }
     auto imu = std::make_unique<drivers::recording::ImuReplaySource>(*reader, pace, replaySpeed, ro.epoch);
     sources.imu = std::move(imu);
     front.inputGamma = inputGamma > 0 ? inputGamma : 1.0;
@@ -258,6 +377,11 @@ int main(int argc, char** argv) {
   }
   settings.stopAfterEstimates = stopAfter;
 
+  if (sources.back) {
+    auto factory = backStageFactory(back, back.width, back.height, front);
+    if (!factory) return fail(factory.error().message);
+    sources.makeBackStage = std::move(*factory);
+  }
   auto model = daemon::loadFaceModelFile(faceModelFile);
   if (!model) return fail(model.error().message);
   auto landmarks = face::DlibLandmarkModel::load(landmarkFile);
@@ -322,7 +446,7 @@ int main(int argc, char** argv) {
     }
     const Timestamp now = drivers::monotonicNow();
     const daemon::HealthVerdict h = d.health(now);
-    if (!ready && d.estimates() > 0) {
+    if (!ready && d.ready()) {
       (void)notify.ready(h.status);
       ready = true;
       lastStatus = now;

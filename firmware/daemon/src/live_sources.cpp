@@ -11,15 +11,17 @@
 
 namespace facelight::daemon {
 
-Result<std::unique_ptr<drivers::FrameSource>> openFrontCamera(const board::BoardConfig& board) {
-  const board::CameraConfig& c = board.front;
-  const std::string where = board.sourceName + ": cameras.front";
+Result<std::unique_ptr<drivers::FrameSource>> openCamera(const board::BoardConfig& board, CameraSide side) {
+  const bool front = side == CameraSide::Front;
+  const board::CameraConfig& c = front ? board.front : board.back;
+  const std::string name = front ? "front" : "back";
+  const std::string where = board.sourceName + ": cameras." + name;
   if (c.driver != "v4l2")
-    return makeError(where + ": driver '" + c.driver + "': facelightd drives the front camera through V4L2 only");
+    return makeError(where + ": driver '" + c.driver + "': facelightd drives the cameras through V4L2 only");
   if (c.fourcc.size() != 4) return makeError(where + ": format '" + c.fourcc + "' is not a fourcc");
   drivers::v4l2::V4l2Config cfg;
   cfg.device = c.node;
-  cfg.stream = "front";
+  cfg.stream = name;
   cfg.fourcc = drivers::makeFourcc(c.fourcc[0], c.fourcc[1], c.fourcc[2], c.fourcc[3]);
   cfg.width = c.width;
   cfg.height = c.height;

@@ -17,8 +17,7 @@
 #include <optional>
 #include <string>
 
-#include "facelight/core/image.hpp"
-#include "facelight/core/light_estimate.hpp"
+#include "facelight/daemon/back_stage.hpp"
 #include "facelight/render/output.hpp"
 #include "facelight/render/prt_asset.hpp"
 #include "facelight/render/renderer.hpp"
@@ -41,29 +40,18 @@ struct BackPathSettings {
   int bakeSamples = 256;
 };
 
-struct BackResult {
-  Timestamp stamp;
-  std::uint32_t sequence = 0;
-  bool markerFound = false;
-  std::optional<tracking::MarkerPose> marker;
-  bool sunLit = false;      ///< drawn under a clear sky with the face's sun (else overcast)
-  Vec3 sunMarker{0, 0, 1};  ///< the sun in the marker frame, when sunLit
-  bool presented = false;   ///< the frame reached the output
-  double ms = 0;            ///< wall time of the whole step (detect, track, draw, present)
-  std::string note;         ///< why the marker or the light is missing, if one is; an output error
-};
-
-class BackPath {
+class BackPath final : public BackStage {
  public:
   [[nodiscard]] static Result<std::unique_ptr<BackPath>> create(BackPathSettings settings,
                                                                 std::unique_ptr<output::Output> output);
-  ~BackPath();
+  ~BackPath() override;
   BackPath(const BackPath&) = delete;
   BackPath& operator=(const BackPath&) = delete;
 
   /// One back frame, drawn under `front` (the newest front estimate, front-camera frame; null: none yet).
   [[nodiscard]] BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
-                                   const LightEstimate* front);
+                                   const LightEstimate* front) override;
+  [[nodiscard]] std::string outputName() const override { return std::string(output_->name()); }
 
   [[nodiscard]] const output::Output& output() const { return *output_; }
   [[nodiscard]] const gl::RenderStats& renderStats() const { return renderer_->stats(); }

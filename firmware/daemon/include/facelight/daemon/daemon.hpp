@@ -7,7 +7,12 @@
 //   IMU thread        ImuSource::next → AHRS (motion::update) → orientation history (stamped samples)
 //   estimation thread mailbox → waits until the orientation history covers the frame's stamp (bounded) →
 //                     FrontPath::process (face, light, world, sun) → the latest result + the caller's sink
+//   back capture      (with a back source) FrameSource::next → its own depth-1 mailbox
+//   render thread     (with a back source) creates the BackStage on itself (the EGL context is per thread), then
+//                     back mailbox → BackStage::process under the newest front estimate (marker, light into the
+//                     marker frame, draw, present) → the latest back result
 //
+// READY (ready()): the first estimate is out and, with a back path, the first frame has been shown.
 // Every worker beats its heartbeat once per loop turn (Heartbeats); the supervisor (facelightd's main thread) turns
 // them into watchdog pings and STATUS. Stop: requestStop() sets an atomic flag and closes the mailbox; every
 // blocking call in a worker has a timeout (pollTimeout), so each loop sees the flag within one turn.
@@ -20,10 +25,12 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
 #include <thread>
 
+#include "facelight/daemon/back_stage.hpp"
 #include "facelight/daemon/front_path.hpp"
 #include "facelight/daemon/health.hpp"
 #include "facelight/daemon/panel.hpp"
@@ -73,6 +80,9 @@ struct DaemonSettings {
 struct DaemonSources {
   std::unique_ptr<drivers::FrameSource> front;
   std::unique_ptr<drivers::ImuSource> imu;  ///< may be null: then lights stay in the front-camera frame
+  /// The back camera and the stage that draws over it (both or neither): the stage is made on the render thread.
+  std::unique_ptr<drivers::FrameSource> back;
+  std::function<Result<std::unique_ptr<BackStage>>()> makeBackStage;
 };
 
 class Daemon {
@@ -101,15 +111,32 @@ class Daemon {
   /// The panel's view of the daemon (panel.hpp).
   [[nodiscard]] PanelState panelState(Timestamp now) const;
   [[nodiscard]] std::uint64_t estimates() const { return estimates_.load(); }
+  /// Back frames shown so far (0 without a back path).
+  [[nodiscard]] std::uint64_t framesShown() const { return shown_.load(); }
+  /// READY for systemd and the panel: the first estimate is out and, with a back path, the first frame shown.
+  [[nodiscard]] bool ready() const { return estimates_.load() > 0 && (!sources_.back || shown_.load() > 0); }
+  [[nodiscard]] std::optional<BackResult> latestBack() const;
   [[nodiscard]] std::optional<FrontResult> latest() const;
   /// The diagnostics protocol: "status" (everything), "light" (the newest estimate), "ping".
   [[nodiscard]] std::string handleRequest(std::string_view request) const;
   [[nodiscard]] std::string statusJson() const;
 
  private:
-  void captureLoop();
+  void captureLoop(drivers::FrameSource& src, drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
+                   std::atomic<bool>& ended, const char* which);
   void imuLoop();
   void estimateLoop();
+  void renderLoop();
+  /// A consumer loop's turn: the newest frame and its picture (MJPEG decoded into `decoded`, gray or colour), or
+  /// nothing this turn — none came (the loop beats; finished once its source ended and all was read) or it was
+  /// unreadable (counted under stateMutex_).
+  struct TakenFrame {
+    std::optional<drivers::Frame> frame;
+    ImageView view;
+  };
+  std::optional<TakenFrame> takeFrame(drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
+                                      const std::atomic<bool>& ended, cv::Mat& decoded, bool colour,
+                                      std::uint64_t& unreadable);
   std::optional<geo::DeviceOrientation> orientationAt(Timestamp t);
   void noteEvent(std::string text);
   void finishIfDone();
@@ -123,13 +150,16 @@ class Daemon {
   std::atomic<bool> stop_{false};
   std::atomic<bool> finished_{false};
   std::atomic<bool> captureEnded_{false};
+  std::atomic<bool> backEnded_{false};
+  std::atomic<std::uint64_t> shown_{0};
   std::atomic<bool> imuEnded_{false};
   std::atomic<bool> forgetUser_{false};
   std::atomic<std::uint64_t> estimates_{0};
   std::atomic<std::uint64_t> faces_{0};
   drivers::LatestMailbox<drivers::Frame> frames_;
+  drivers::LatestMailbox<drivers::Frame> backFrames_;
   Heartbeats beats_;
-  std::size_t captureId_ = 0, imuId_ = 0, estimateId_ = 0;
+  std::size_t captureId_ = 0, imuId_ = 0, estimateId_ = 0, backCaptureId_ = 0, renderId_ = 0;
   std::vector<std::thread> threads_;
 
   // The IMU thread writes, the estimation thread reads (under orientationMutex_).
@@ -146,6 +176,9 @@ class Daemon {
   // Published state (under stateMutex_).
   mutable std::mutex stateMutex_;
   std::optional<FrontResult> latest_;
+  std::optional<BackResult> latestBack_;
+  std::uint64_t backRendered_ = 0, markers_ = 0, backUnreadable_ = 0;
+  std::string backOutput_;
   struct UserProgress {
     UserLearner::Stage stage = UserLearner::Stage::Off;  ///< set from the front path at construction
     int shapeFrames = 0, faceFrames = 0;

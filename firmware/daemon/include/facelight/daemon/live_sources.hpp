@@ -1,5 +1,5 @@
 #pragma once
-// The unit's own hardware as the daemon's sources, opened from its board file: the front camera through V4L2
+// The unit's own hardware as the daemon's sources, opened from its board file: the cameras through V4L2
 // (drivers/v4l2) and the IMU chip on its I2C bus (drivers/i2c + drivers/imu, retried with back-off), polled by
 // LiveImuSource. Every failure names the board file, the device node and the reason; nothing is half-opened.
 //
@@ -22,8 +22,10 @@ struct LiveHardware {
   std::unique_ptr<drivers::ImuDevice> imu;
 };
 
-/// The front camera of `board` as a V4L2 capture (not started: Daemon::start starts it).
-[[nodiscard]] Result<std::unique_ptr<drivers::FrameSource>> openFrontCamera(const board::BoardConfig& board);
+enum class CameraSide { Front, Back };
+/// The front or back camera of `board` as a V4L2 capture (not started: Daemon::start starts it).
+[[nodiscard]] Result<std::unique_ptr<drivers::FrameSource>> openCamera(const board::BoardConfig& board,
+                                                                       CameraSide side);
 
 /// The IMU of `board`: bus opened, chip identified and configured. `hw` receives the owned parts; the returned
 /// source borrows them.

@@ -1,0 +1,36 @@
+#pragma once
+// The back path as the daemon's render thread drives it, without the GL behind it (back_path.hpp's BackPath is the
+// unit's; the daemon library stays free of EGL so its sanitizer tests need no display).
+#include <optional>
+#include <string>
+
+#include "facelight/core/image.hpp"
+#include "facelight/core/light_estimate.hpp"
+#include "facelight/tracking/marker_tracker.hpp"
+
+namespace facelight::daemon {
+
+struct BackResult {
+  Timestamp stamp;
+  std::uint32_t sequence = 0;
+  bool markerFound = false;
+  std::optional<tracking::MarkerPose> marker;
+  bool sunLit = false;      ///< drawn under a clear sky with the face's sun (else overcast)
+  Vec3 sunMarker{0, 0, 1};  ///< the sun in the marker frame, when sunLit
+  bool presented = false;   ///< the frame reached the output
+  double ms = 0;            ///< wall time of the whole step (detect, track, draw, present)
+  std::string note;         ///< why the marker or the light is missing, if one is; an output error
+};
+
+/// Threads: created, called and destroyed on the render thread only.
+class BackStage {
+ public:
+  virtual ~BackStage() = default;
+  /// One back frame drawn under `front` (the newest front estimate, front-camera frame; null: none yet).
+  [[nodiscard]] virtual BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
+                                           const LightEstimate* front) = 0;
+  /// Where the frames go ("egl-surfaceless", "kms DSI-1", a test's name).
+  [[nodiscard]] virtual std::string outputName() const = 0;
+};
+
+}  // namespace facelight::daemon
