@@ -85,7 +85,7 @@ TEST(BackPath, TheFindStandsOnTheMarkerUnderTheFacesSun) {
   // A sun high in the marker's sky, as the front camera sees it (identity mounts: front = back camera).
   const Vec3 sunMarker = Vec3(0.3, -0.4, 0.87).normalized();
   const LightEstimate front = sunIn(s.T_cam_tag.linear() * sunMarker);
-  const BackResult r = path->process(tracking::viewOf(s.gray), at(1), 1, &front);
+  const BackResult r = path->process(tracking::viewOf(s.gray), at(1), 1, &front, std::nullopt);
   ASSERT_TRUE(r.markerFound) << r.note;
   EXPECT_TRUE(r.presented) << r.note;
   EXPECT_LT((r.marker->T_backcam_marker.translation() - s.T_cam_tag.translation()).norm(), 0.02);
@@ -100,16 +100,40 @@ TEST(BackPath, TheFindStandsOnTheMarkerUnderTheFacesSun) {
   EXPECT_LT(changed, 640 * 480 * 6 / 10);
 }
 
+TEST(BackPath, TheEphemerisGivesTheSunsElevationAndTheFaceItsAzimuth) {
+  const Scene s = tagScene();
+  const output::SurfacelessOutput* out = nullptr;
+  auto path = makePath(s, &out);
+  if (!path) GTEST_SKIP() << "no EGL surfaceless display here";
+  // The face reads the sun 8° too high; the fusion said it is the sun, at 35° elevation.
+  const double az = degToRad(40);
+  auto dir = [&](double elDeg) {
+    const double el = degToRad(elDeg);
+    return Vec3(std::cos(el) * std::sin(az), std::cos(el) * std::cos(az), std::sin(el));
+  };
+  const LightEstimate front = sunIn(s.T_cam_tag.linear() * dir(43));
+  const BackResult r = path->process(tracking::viewOf(s.gray), at(1), 1, &front, degToRad(35));
+  ASSERT_TRUE(r.sunLit) << r.note;
+  EXPECT_TRUE(r.ephemeris);
+  // Within the marker pose's error (the face's azimuth is kept, the elevation is exactly the ephemeris's).
+  EXPECT_NEAR(radToDeg(std::asin(r.sunMarker.z())), 35.0, 1e-9);
+  EXPECT_LT(radToDeg(angleBetween(r.sunMarker, dir(35))), 2.0);
+  // Non-finite elevations are ignored (the face's own is drawn).
+  const BackResult n = path->process(tracking::viewOf(s.gray), at(2), 2, &front, NAN);
+  EXPECT_FALSE(n.ephemeris);
+  EXPECT_LT(radToDeg(angleBetween(n.sunMarker, dir(43))), 2.0);
+}
+
 TEST(BackPath, WithoutTheMarkerTheCameraPictureIsShownAlone) {
   const Scene s = tagScene();
   const output::SurfacelessOutput* out = nullptr;
   auto path = makePath(s, &out);
   if (!path) GTEST_SKIP() << "no EGL surfaceless display here";
   const LightEstimate front = sunIn(Vec3(0, -1, 0.2));
-  ASSERT_TRUE(path->process(tracking::viewOf(s.gray), at(1), 1, &front).markerFound);
+  ASSERT_TRUE(path->process(tracking::viewOf(s.gray), at(1), 1, &front, std::nullopt).markerFound);
   // The marker leaves the view: the last pose is not drawn again.
   const cv::Mat empty(480, 640, CV_8UC1, cv::Scalar(128));
-  const BackResult r = path->process(tracking::viewOf(empty), at(2), 2, &front);
+  const BackResult r = path->process(tracking::viewOf(empty), at(2), 2, &front, std::nullopt);
   EXPECT_FALSE(r.markerFound);
   EXPECT_TRUE(r.presented) << r.note;
   EXPECT_NE(r.note.find("marker"), std::string::npos) << r.note;
@@ -122,16 +146,16 @@ TEST(BackPath, NoConfidentOrOnlyDiffuseLightIsDrawnUnderTheOvercastSky) {
   const output::SurfacelessOutput* out = nullptr;
   auto path = makePath(s, &out);
   if (!path) GTEST_SKIP() << "no EGL surfaceless display here";
-  const BackResult none = path->process(tracking::viewOf(s.gray), at(1), 1, nullptr);
+  const BackResult none = path->process(tracking::viewOf(s.gray), at(1), 1, nullptr, std::nullopt);
   ASSERT_TRUE(none.markerFound);
   EXPECT_FALSE(none.sunLit);
   EXPECT_NE(none.note.find("overcast"), std::string::npos) << none.note;
   EXPECT_TRUE(none.presented);
   const LightEstimate diffuse = sunIn(Vec3(0, -1, 0.2), 0.9, true), weak = sunIn(Vec3(0, -1, 0.2), 0.1);
-  EXPECT_FALSE(path->process(tracking::viewOf(s.gray), at(2), 2, &diffuse).sunLit);
-  EXPECT_FALSE(path->process(tracking::viewOf(s.gray), at(3), 3, &weak).sunLit);
+  EXPECT_FALSE(path->process(tracking::viewOf(s.gray), at(2), 2, &diffuse, std::nullopt).sunLit);
+  EXPECT_FALSE(path->process(tracking::viewOf(s.gray), at(3), 3, &weak, std::nullopt).sunLit);
   const LightEstimate sun = sunIn(s.T_cam_tag.linear() * Vec3(0, 0.5, 0.86));
-  const BackResult lit = path->process(tracking::viewOf(s.gray), at(4), 4, &sun);
+  const BackResult lit = path->process(tracking::viewOf(s.gray), at(4), 4, &sun, std::nullopt);
   EXPECT_TRUE(lit.sunLit) << lit.note;
 }
 

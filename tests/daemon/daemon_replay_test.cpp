@@ -414,8 +414,8 @@ class FakeStage final : public BackStage {
     std::lock_guard lock(log_->m);
     log_->destroyed = std::this_thread::get_id();
   }
-  BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
-                     const LightEstimate* front) override {
+  BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence, const LightEstimate* front,
+                     std::optional<double>) override {
     std::lock_guard lock(log_->m);
     ++log_->frames;
     if (front) ++log_->withLight;

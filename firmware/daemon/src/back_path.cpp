@@ -1,6 +1,8 @@
 #include "facelight/daemon/back_path.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 
 #include "facelight/render/scene_presets.hpp"
 
@@ -39,7 +41,7 @@ Result<std::unique_ptr<BackPath>> BackPath::create(BackPathSettings settings, st
 }
 
 BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
-                             const LightEstimate* front) {
+                             const LightEstimate* front, std::optional<double> sunElevation) {
   const auto t0 = std::chrono::steady_clock::now();
   BackResult r;
   r.stamp = stamp;
@@ -73,6 +75,12 @@ BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint3
     const Mat3 R_back_front = settings_.T_device_back.linear().transpose() * settings_.T_device_front.linear();
     const Mat3 R_marker_back = r.marker->T_backcam_marker.linear().transpose();
     sun = (R_marker_back * R_back_front * front->lights.front().direction).normalized();
+    const double horizontal = std::hypot(sun->x(), sun->y());
+    if (sunElevation && std::isfinite(*sunElevation) && horizontal > 1e-6) {
+      const double el = std::clamp(*sunElevation, -kPi / 2, kPi / 2);
+      sun = Vec3(sun->x() / horizontal * std::cos(el), sun->y() / horizontal * std::cos(el), std::sin(el));
+      r.ephemeris = true;
+    }
   }
   if (r.markerFound && !sun)
     r.note = front ? "no confident face light: drawn under the overcast sky" : "no face estimate yet: overcast sky";

@@ -85,6 +85,7 @@ json backJson(const BackResult& r) {
          {"sequence", r.sequence},
          {"marker", r.markerFound},
          {"sun_lit", r.sunLit},
+         {"sun_elevation_from_ephemeris", r.ephemeris},
          {"presented", r.presented},
          {"ms", r.ms}};
   if (r.marker) {
@@ -397,11 +398,16 @@ void Daemon::renderLoop() {
     std::optional<drivers::Frame>& frame = taken->frame;
     const ImageView view = taken->view;
     std::optional<LightEstimate> light;  // the newest front estimate, copied out of the lock
+    std::optional<double> sunElevation;  // the ephemeris's, when the fusion found that estimate's light is the sun
     {
       std::lock_guard lock(stateMutex_);
-      if (latest_ && latest_->faceFound) light = latest_->front;
+      if (latest_ && latest_->faceFound) {
+        light = latest_->front;
+        if (latest_->sun && latest_->sun->verdict == geo::SunVerdict::Agrees)
+          sunElevation = std::asin(std::clamp(latest_->sun->astronomical.z(), -1.0, 1.0));
+      }
     }
-    BackResult r = (*stage)->process(view, frame->stamp(), frame->sequence(), light ? &*light : nullptr);
+    BackResult r = (*stage)->process(view, frame->stamp(), frame->sequence(), light ? &*light : nullptr, sunElevation);
     frame->reset();
     if (r.presented) ++shown_;
     beats_.setState(renderId_, !r.presented ? "not-shown" : r.markerFound ? "drawing" : "no-marker");

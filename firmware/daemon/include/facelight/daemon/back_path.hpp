@@ -9,7 +9,9 @@
 // (R_back_front = R_device_backᵀ R_device_front: rigid, so no IMU is needed), then into the marker frame by the
 // marker's pose, R_marker_back = R_back_markerᵀ. The marker frame is the site's ground frame: the marker lies on the
 // ground, z up (the renderer's world). A frame without a confident light, or one the face estimator calls diffuse,
-// is drawn under the overcast sky; before the first estimate the same. No marker: the camera's picture is shown
+// is drawn under the overcast sky; before the first estimate the same. When the sun fusion says the face's light is
+// the sun, its elevation is replaced by the ephemeris's (gravity-referenced, 0.27°) and its azimuth kept (the face's:
+// no compass in it), which needs the marker level — it is the ground. No marker: the camera's picture is shown
 // alone (the find hidden), never a stale pose.
 //
 // Threads: create() and process() on ONE thread (the render thread): the output's EGL context is current there.
@@ -50,7 +52,7 @@ class BackPath final : public BackStage {
 
   /// One back frame, drawn under `front` (the newest front estimate, front-camera frame; null: none yet).
   [[nodiscard]] BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
-                                   const LightEstimate* front) override;
+                                   const LightEstimate* front, std::optional<double> sunElevation) override;
   [[nodiscard]] std::string outputName() const override { return std::string(output_->name()); }
 
   [[nodiscard]] const output::Output& output() const { return *output_; }

@@ -16,6 +16,7 @@ struct BackResult {
   bool markerFound = false;
   std::optional<tracking::MarkerPose> marker;
   bool sunLit = false;      ///< drawn under a clear sky with the face's sun (else overcast)
+  bool ephemeris = false;   ///< the sun's elevation was the astronomical one
   Vec3 sunMarker{0, 0, 1};  ///< the sun in the marker frame, when sunLit
   bool presented = false;   ///< the frame reached the output
   double ms = 0;            ///< wall time of the whole step (detect, track, draw, present)
@@ -27,8 +28,10 @@ class BackStage {
  public:
   virtual ~BackStage() = default;
   /// One back frame drawn under `front` (the newest front estimate, front-camera frame; null: none yet).
+  /// `sunElevation` (radians): the astronomical sun's, when the sun fusion found the face's light to be the sun —
+  /// then the drawn sun keeps the face's azimuth (compass-free) at the ephemeris's elevation (gravity-referenced).
   [[nodiscard]] virtual BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
-                                           const LightEstimate* front) = 0;
+                                           const LightEstimate* front, std::optional<double> sunElevation) = 0;
   /// Where the frames go ("egl-surfaceless", "kms DSI-1", a test's name).
   [[nodiscard]] virtual std::string outputName() const = 0;
 };
