@@ -169,6 +169,9 @@ TEST(FacelightdTool, AReplayWithABackStreamShowsTheFindOnTheMarker) {
   o = runCommand(std::string(FACELIGHTD) + " --replay " + rec.string() + " --output surfaceless --marker 3");
   EXPECT_EQ(o.rc, 1);
   EXPECT_NE(o.text.find("--marker wants ID,SIZE_M"), std::string::npos) << o.text;
+  o = runCommand(std::string(FACELIGHTD) + " --replay " + rec.string() + " --output surfaceless --find /no/such.flprt");
+  EXPECT_EQ(o.rc, 1);
+  EXPECT_NE(o.text.find("--find '/no/such.flprt': neither a site model"), std::string::npos) << o.text;
   o = runCommand(std::string(FACELIGHTD) + " --replay " + rec.string() + " --output hologram");
   EXPECT_EQ(o.rc, 1);
   EXPECT_NE(o.text.find("--output: kms, surfaceless[:DIR] or none"), std::string::npos) << o.text;

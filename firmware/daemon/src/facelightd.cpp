@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -36,6 +37,7 @@
 #include "facelight/drivers/recording/imu_replay_source.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 #include "facelight/drivers/recording/replay.hpp"
+#include "facelight/render/scene_presets.hpp"
 
 namespace {
 
@@ -164,6 +166,9 @@ Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFac
   bs.T_device_front = front.T_device_front;
   bs.T_device_back = front.T_device_back;
   bs.model = o.find;
+  const std::vector<std::string> names = gl::siteModelNames();
+  if (std::find(names.begin(), names.end(), o.find) == names.end() && !std::filesystem::is_regular_file(o.find))
+    return makeError("--find '" + o.find + "': neither a site model (column_drum, arch, wall_stretch) nor a file");
   if (!o.markerLayoutFile.empty()) {
     bool ok = false;
     const std::string text = readText(o.markerLayoutFile, ok);
