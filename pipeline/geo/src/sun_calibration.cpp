@@ -9,8 +9,6 @@
 namespace facelight::geo {
 namespace {
 
-double elevationOf(const Vec3& d) { return std::atan2(d.z(), std::hypot(d.x(), d.y())); }
-
 Mat3 pitchRotation(double phi) { return Eigen::AngleAxisd(phi, Vec3::UnitX()).toRotationMatrix(); }
 
 }  // namespace
@@ -35,12 +33,12 @@ SunPitchCalibration::Outcome SunPitchCalibration::add(const Vec3& headLight, dou
       (R_world_head * R_world_head.transpose() - Mat3::Identity()).norm() > 1e-6)
     return Outcome::Invalid;
   const Vec3 sun = sunEnu.normalized();
-  const double beta = elevationOf(sun);
+  const double beta = elevationFromEnu(sun);
   if (beta < degToRad(s_.minSunElevation_deg)) return Outcome::SunLow;
   if (overcast) return Outcome::Diffuse;
   if (confidence < s_.minConfidence) return Outcome::NoLight;
   const Vec3 e = headLight.normalized();
-  if (std::abs(elevationOf(R_world_head * e) - beta) > degToRad(s_.maxElevationGap_deg)) return Outcome::TooFar;
+  if (std::abs(elevationFromEnu(R_world_head * e) - beta) > degToRad(s_.maxElevationGap_deg)) return Outcome::TooFar;
   const Vec3 sunHead = R_world_head.transpose() * sun;
   if (!pairs_.empty() && angleBetween(pairs_.back().sunHead, sunHead) < degToRad(s_.minDistinct_deg) &&
       angleBetween(pairs_.back().e, e) < degToRad(s_.minDistinct_deg))
@@ -64,7 +62,7 @@ void SunPitchCalibration::solve() {
         const Pair& p = pairs_[i];
         const Vec3 he = rx * p.e;
         const Vec3 w = p.R * he;
-        const double el = elevationOf(w);
+        const double el = elevationFromEnu(w);
         const double dw = (p.R * Vec3::UnitX().cross(he)).z();
         const double j = dw / std::max(std::cos(el), 1e-6);
         const double wt = p.w * robust[i];
@@ -78,8 +76,8 @@ void SunPitchCalibration::solve() {
     if (round == s_.robustRounds) break;
     const Mat3 rx = pitchRotation(phi);
     for (std::size_t i = 0; i < pairs_.size(); ++i) {
-      const double u = (elevationOf(pairs_[i].R * rx * pairs_[i].e) - pairs_[i].el) / c;
-      robust[i] = std::abs(u) < 1 ? (1 - u * u) * (1 - u * u) : 0.0;
+      const double u = (elevationFromEnu(pairs_[i].R * rx * pairs_[i].e) - pairs_[i].el) / c;
+      robust[i] = tukeyBiweight(u);
     }
   }
   const double cap = degToRad(s_.maxCorrection_deg);

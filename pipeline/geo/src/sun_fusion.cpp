@@ -13,8 +13,6 @@ double wrapPi(double a) {
   return r;
 }
 
-double elevationOf(const Vec3& d) { return std::atan2(d.z(), std::hypot(d.x(), d.y())); }
-
 }  // namespace
 
 const char* sunVerdictName(SunVerdict v) {
@@ -72,16 +70,16 @@ SunFusionResult fuseSun(const SunFusionInput& in, const SunFusionSettings& st) {
   out.mahalanobis2 = r.dot(s.ldlt().solve(r));
   out.health = std::exp(-out.mahalanobis2 / 2);
 
-  out.elevationResidual = elevationOf(f) - elevationOf(a);
+  out.elevationResidual = elevationFromEnu(f) - elevationFromEnu(a);
   out.elevationSigma = std::sqrt(s(1, 1));
-  const double cosElFace = std::cos(elevationOf(f));
+  const double cosElFace = std::cos(elevationFromEnu(f));
   out.headingOffset = wrapPi(azimuthZenithFromEnu(f).azimuth - in.astronomical.azimuth);
   // The azimuth spread of the face sun along its own azimuth tangent (not the astronomical one's).
   Vec3 eAzFace = -up.cross(f);
   eAzFace = eAzFace.norm() > 1e-9 ? Vec3(eAzFace.normalized()) : eAz;
   const double varAz = eAzFace.dot(in.faceSunWorld.covariance * eAzFace) + st.astronomicalSigma * st.astronomicalSigma;
   out.headingOffsetSigma = std::sqrt(varAz) / std::max(cosElFace, 1e-9);
-  out.headingObservable = elevationOf(f) < st.maxHeadingElevation && elevationOf(a) < st.maxHeadingElevation;
+  out.headingObservable = elevationFromEnu(f) < st.maxHeadingElevation && elevationFromEnu(a) < st.maxHeadingElevation;
 
   const bool elevationDisagrees = out.elevationResidual * out.elevationResidual / s(1, 1) > st.chi2OneDof;
   const bool fullDisagrees = st.headingTrusted && out.mahalanobis2 > st.chi2TwoDof;

@@ -553,7 +553,7 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
       const double scale = std::max(0.5, 1.4826 * medianOf(absr));
       for (std::size_t i = 0; i < res.size(); ++i) {
         const double u = res[i] / (settings_.tukeyC * scale);
-        fine.weight[i] = fine.prior[i] * (std::abs(u) < 1 ? (1 - u * u) * (1 - u * u) : 0.0);
+        fine.weight[i] = fine.prior[i] * tukeyBiweight(u);
       }
       ff.emplace(fine, hz);  // the weights changed
       l = search(*ff, l, coarseStep / 4, fit);

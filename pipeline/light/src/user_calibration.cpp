@@ -35,7 +35,7 @@ Mat3 UserCalibration::rotation() const {
   for (int round = 0; round < s_.robustRounds && pairs_.size() > 2; ++round) {
     for (std::size_t i = 0; i < pairs_.size(); ++i) {
       const double u = angleBetween(c * e[i], r[i]) / cap;
-      w[i] = pairs_[i].w * (u < 1 ? (1 - u * u) * (1 - u * u) : 0.0);
+      w[i] = pairs_[i].w * tukeyBiweight(u);
     }
     c = wahbaRotation(e, r, w, s_.prior);
   }

@@ -136,7 +136,7 @@ Result<UserFace> solveUserFace(const FaceModel& model, const UserFace& current,
       const double scale = std::max(global, 1.4826 * medianOf(std::move(own)));
       for (std::size_t j = 0; j < residual[i].size(); ++j) {
         const double u = residual[i][j] / (s.tukeyC * scale);
-        weight[i][j] = static_cast<float>(std::abs(u) < 1 ? (1 - u * u) * (1 - u * u) : 0.0);
+        weight[i][j] = static_cast<float>(tukeyBiweight(u));
       }
     }
   }

@@ -56,6 +56,10 @@ inline constexpr double kPi = std::numbers::pi;
   return std::atan2(a.cross(b).norm(), a.dot(b));
 }
 
+// ---- robust weights ----------------------------------------------------------------------------------
+/// Tukey's biweight for a residual in units of its cut-off c: (1 − u²)² for |u| < 1, else 0.
+[[nodiscard]] inline double tukeyBiweight(double u) { return std::abs(u) < 1 ? (1 - u * u) * (1 - u * u) : 0.0; }
+
 // ---- the I/O-edge spherical conventions -------------------------------------------------------
 /// Sun/light direction in ENU from azimuth (clockwise from north) and zenith (from up), both radians.
 [[nodiscard]] inline Vec3 enuFromAzimuthZenith(double azimuth, double zenith) {
@@ -67,6 +71,8 @@ struct AzimuthZenith {
   double zenith = 0;   ///< radians in [0, π]
 };
 [[nodiscard]] AzimuthZenith azimuthZenithFromEnu(const Vec3& d);
+/// Elevation above the horizon (radians, [−π/2, π/2]) of an ENU direction (not necessarily unit).
+[[nodiscard]] inline double elevationFromEnu(const Vec3& d) { return std::atan2(d.z(), std::hypot(d.x(), d.y())); }
 
 /// Yale-B style light angles, in the *front camera* frame: azimuth positive towards the camera's −x (the subject's
 /// right, which the image shows on its LEFT: measured on yaleB01, A+070 makes the image's left half 8x brighter than
