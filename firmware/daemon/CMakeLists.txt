@@ -8,6 +8,7 @@ add_library(facelight_daemon STATIC
   src/diagnostics.cpp
   src/front_path.cpp
   src/health.cpp
+  src/light_hold.cpp
   src/live_sources.cpp
   src/notify.cpp
   src/panel.cpp

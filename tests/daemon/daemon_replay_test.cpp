@@ -402,6 +402,7 @@ struct StageLog {
   std::mutex m;
   std::thread::id made, destroyed;
   int frames = 0, withLight = 0;
+  std::vector<bool> lit;  ///< per frame, in the order drawn: was it given a face light
 };
 
 class FakeStage final : public BackStage {
@@ -419,6 +420,7 @@ class FakeStage final : public BackStage {
     std::lock_guard lock(log_->m);
     ++log_->frames;
     if (front) ++log_->withLight;
+    log_->lit.push_back(front != nullptr);
     BackResult r;
     r.stamp = stamp;
     r.sequence = sequence;
@@ -440,13 +442,12 @@ struct BackRun {
 };
 
 BackRun runWithBack(const fs::path& file, std::function<Result<std::unique_ptr<BackStage>>()> factory,
-                    bool withBackSource = true) {
+                    bool withBackSource = true, DaemonSettings ds = {}, FrontPathSettings fps = {}) {
   BackRun out;
   auto model = loadFaceModelFile(kFaceModel.string());
-  auto path = FrontPath::create(landmarks(), std::move(*model), {});
+  auto path = FrontPath::create(landmarks(), std::move(*model), fps);
   DaemonSources src = replaySources(file, false, withBackSource);
   src.makeBackStage = std::move(factory);
-  DaemonSettings ds;
   ds.losslessFrames = true;
   Daemon d(std::move(src), std::move(*path), ds);
   out.started = d.start();
@@ -489,6 +490,7 @@ TEST(DaemonReplay, TheBackStreamIsDrawnOnItsOwnThreadAndReadyWaitsForTheFirstFra
   EXPECT_EQ(j["back"]["output"], "fake");
   EXPECT_EQ(j["back"]["shown"], 8);
   EXPECT_EQ(j["back"]["rendered"], 8);
+  EXPECT_EQ(j["back"]["light_missing"], "no face seen yet");
 
   // A stage that cannot be made (no display): fatal, and said why.
   const BackRun broken =
@@ -503,4 +505,44 @@ TEST(DaemonReplay, TheBackStreamIsDrawnOnItsOwnThreadAndReadyWaitsForTheFirstFra
   ASSERT_FALSE(half.started.ok());
   EXPECT_NE(half.started.error().message.find("back camera needs its back stage"), std::string::npos);
   fs::remove(file);
+}
+
+TEST(DaemonReplay, EachBackFrameIsLitByTheFaceLightOfItsTimeHeldBrieflyWhileTheFaceIsMissed) {
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  const fs::path pgm = kShared / "data/yaleb-dev/yaleB05/yaleB05_P00A+020E+10.pgm";
+  if (!fs::exists(pgm)) GTEST_SKIP() << "../shared absent: " << pgm;
+  const cv::Mat crop = cv::imread(pgm.string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(crop.empty());
+  auto face = face::padIntoFrame(crop, 640, 480, face::PadMode::MidGray);
+  ASSERT_TRUE(face.ok());
+  // Six frames with the face, then eight without (the user looked away), a back frame 1 ms after each front one.
+  hil::ReplaySpec spec;
+  for (int i = 0; i < 14; ++i) spec.sequence.push_back(i < 6 ? *face : cv::Mat(480, 640, CV_8UC1, cv::Scalar(90)));
+  spec.back = cv::Mat(48, 64, CV_8UC1, cv::Scalar(120));
+  spec.frames = 14;
+  const fs::path file = tempFile("hold");
+  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  DaemonSettings ds;
+  ds.lightHold.hold = std::chrono::milliseconds(100);  // three front frames at 30 fps
+  FrontPathSettings fps;
+  fps.tracker.detectEvery = 1;  // a detection on every frame: the blank frames have no face
+  auto log = std::make_shared<StageLog>();
+  const BackRun run = runWithBack(
+      file,
+      [log]() -> Result<std::unique_ptr<BackStage>> {
+        return std::unique_ptr<BackStage>(std::make_unique<FakeStage>(log));
+      },
+      true, ds, fps);
+  fs::remove(file);
+  ASSERT_TRUE(run.started.ok()) << run.started.error().message;
+  ASSERT_FALSE(run.fatal.has_value()) << *run.fatal;
+  // Back frame i (stamp = front i + 1 ms) pairs with the newest face frame at or before it: front i while the face
+  // is there, then front 5 while it is no more than 100 ms old (i ≤ 7: 67 ms + 1 ms; i = 8: 101 ms), then none.
+  // The lossless replay waits for the front to pass each back frame's stamp, so this holds however the threads ran.
+  std::vector<bool> expected(14, false);
+  for (int i = 0; i <= 7; ++i) expected[i] = true;
+  EXPECT_EQ(log->lit, expected);
+  const auto j = nlohmann::json::parse(run.status);
+  EXPECT_EQ(j["faces"], 6);
+  EXPECT_EQ(j["back"]["light_missing"], "face not seen for longer than the hold");
 }

@@ -112,7 +112,8 @@ Daemon::Daemon(DaemonSources sources, std::unique_ptr<FrontPath> front, DaemonSe
       front_(std::move(front)),
       settings_(std::move(settings)),
       sink_(std::move(sink)),
-      history_(settings_.orientationCapacity) {
+      history_(settings_.orientationCapacity),
+      lights_(settings_.lightHold) {
   if (front_) user_.stage = front_->user().stage();
   captureId_ = beats_.add("capture");
   estimateId_ = beats_.add("estimate");
@@ -163,6 +164,8 @@ void Daemon::requestStop() {
   frames_.close();
   backFrames_.close();
   orientationCv_.notify_all();
+  { std::lock_guard lock(stateMutex_); }  // a render thread between its predicate and its wait sees stop_ now
+  lightCv_.notify_all();
 }
 
 void Daemon::join() {
@@ -316,6 +319,7 @@ void Daemon::estimateLoop() {
   while (!stop_) {
     std::optional<TakenFrame> taken = takeFrame(frames_, estimateId_, captureEnded_, decoded, false, unreadable_);
     if (!taken) {
+      if (captureEnded_ && !frames_.pending()) markFrontDrained();
       if (finished_) break;
       continue;
     }
@@ -342,9 +346,11 @@ void Daemon::estimateLoop() {
       std::lock_guard lock(stateMutex_);
       if (!orientation && sources_.imu) ++noOrientation_;
       latest_ = r;
+      lights_.push(r);
       const UserLearner& u = front_->user();
       user_ = {u.stage(), u.shapeFrames(), u.faceFrames(), u.lastError()};
     }
+    lightCv_.notify_all();
     const std::uint64_t n = ++estimates_;
     if (sink_) sink_(r);
     beats_.beat(estimateId_, drivers::monotonicNow(), 1);
@@ -353,6 +359,18 @@ void Daemon::estimateLoop() {
       break;
     }
   }
+  markFrontDrained();
+}
+
+void Daemon::markFrontDrained() {
+  // No more front estimates: a back frame waiting for one goes on without. Set under the lock the waiter checks
+  // its predicate under, so the wake-up cannot fall between its check and its wait.
+  if (frontDrained_) return;
+  {
+    std::lock_guard lock(stateMutex_);
+    frontDrained_ = true;
+  }
+  lightCv_.notify_all();
 }
 
 HealthVerdict Daemon::health(Timestamp now) const { return judge(beats_.snapshot(), now, settings_.heartbeatMaxAge); }
@@ -397,14 +415,24 @@ void Daemon::renderLoop() {
     }
     std::optional<drivers::Frame>& frame = taken->frame;
     const ImageView view = taken->view;
-    std::optional<LightEstimate> light;  // the newest front estimate, copied out of the lock
-    std::optional<double> sunElevation;  // the ephemeris's, when the fusion found that estimate's light is the sun
+    // The front light at this frame's stamp (LightHold), copied out of the lock. A lossless replay first waits,
+    // bounded, for the front to read past the stamp, so which light a frame gets does not depend on thread speed.
+    std::optional<LightEstimate> light;
+    std::optional<double> sunElevation;  // the ephemeris's, when the fusion found that light to be the sun
     {
-      std::lock_guard lock(stateMutex_);
-      if (latest_ && latest_->faceFound) {
-        light = latest_->front;
-        if (latest_->sun && latest_->sun->verdict == geo::SunVerdict::Agrees)
-          sunElevation = std::asin(std::clamp(latest_->sun->astronomical.z(), -1.0, 1.0));
+      std::unique_lock lock(stateMutex_);
+      if (settings_.losslessFrames)
+        lightCv_.wait_for(lock, settings_.lightWait,
+                          [&] { return stop_.load() || frontDrained_.load() || lights_.covers(frame->stamp()); });
+      const LightHold::Pick pick = lights_.at(frame->stamp());
+      if (pick.held) {
+        light = pick.held->light;
+        sunElevation = pick.held->sunElevation;
+        lastLightAge_ms_ = ms(pick.age);
+        lastLightWhy_.clear();
+      } else {
+        lastLightAge_ms_.reset();
+        lastLightWhy_ = pick.why;
       }
     }
     BackResult r = (*stage)->process(view, frame->stamp(), frame->sequence(), light ? &*light : nullptr, sunElevation);
@@ -479,6 +507,10 @@ std::string Daemon::statusJson() const {
                  {"with_marker", markers_},
                  {"shown", shown_.load()},
                  {"unreadable", backUnreadable_}};
+    if (lastLightAge_ms_)
+      j["back"]["light_age_ms"] = *lastLightAge_ms_;
+    else if (!lastLightWhy_.empty())
+      j["back"]["light_missing"] = lastLightWhy_;
     if (latestBack_) j["back"]["latest"] = backJson(*latestBack_);
   }
   j["unreadable_frames"] = unreadable_;

@@ -9,8 +9,9 @@
 //                     FrontPath::process (face, light, world, sun) → the latest result + the caller's sink
 //   back capture      (with a back source) FrameSource::next → its own depth-1 mailbox
 //   render thread     (with a back source) creates the BackStage on itself (the EGL context is per thread), then
-//                     back mailbox → BackStage::process under the newest front estimate (marker, light into the
-//                     marker frame, draw, present) → the latest back result
+//                     back mailbox → the front light at the back frame's stamp (LightHold: paired by stamp, held
+//                     for a face missed a moment; a lossless replay waits for the front to pass the stamp) →
+//                     BackStage::process (marker, light into the marker frame, draw, present) → the latest back result
 //
 // READY (ready()): the first estimate is out and, with a back path, the first frame has been shown.
 // Every worker beats its heartbeat once per loop turn (Heartbeats); the supervisor (facelightd's main thread) turns
@@ -33,6 +34,7 @@
 #include "facelight/daemon/back_stage.hpp"
 #include "facelight/daemon/front_path.hpp"
 #include "facelight/daemon/health.hpp"
+#include "facelight/daemon/light_hold.hpp"
 #include "facelight/daemon/panel.hpp"
 #include "facelight/daemon/wall_clock.hpp"
 #include "facelight/drivers/frame_source.hpp"
@@ -74,6 +76,11 @@ struct DaemonSettings {
   /// of a long recording does not run its IMU past what the orientation history holds.
   Duration losslessImuLead = std::chrono::seconds(1);
   bool losslessFrames = false;
+  /// Which front estimate lights a back frame (paired by stamp, held while the face is missed for a moment).
+  LightHoldSettings lightHold;
+  /// With losslessFrames: how long a back frame waits for the front to read past its stamp (so a replay's picture
+  /// does not depend on which thread ran ahead).
+  Duration lightWait = std::chrono::seconds(2);
   std::string imuUnavailable;  ///< why there is no IMU source (reported in the status), if there is none
 };
 
@@ -140,6 +147,7 @@ class Daemon {
   std::optional<geo::DeviceOrientation> orientationAt(Timestamp t);
   void noteEvent(std::string text);
   void finishIfDone();
+  void markFrontDrained();
 
   DaemonSources sources_;
   std::unique_ptr<FrontPath> front_;
@@ -151,6 +159,7 @@ class Daemon {
   std::atomic<bool> finished_{false};
   std::atomic<bool> captureEnded_{false};
   std::atomic<bool> backEnded_{false};
+  std::atomic<bool> frontDrained_{false};  ///< the front source ended and the estimator read all it gave
   std::atomic<std::uint64_t> shown_{0};
   std::atomic<bool> imuEnded_{false};
   std::atomic<bool> forgetUser_{false};
@@ -177,6 +186,10 @@ class Daemon {
   mutable std::mutex stateMutex_;
   std::optional<FrontResult> latest_;
   std::optional<BackResult> latestBack_;
+  LightHold lights_;                       ///< the front's face lights, for the render thread to pair by stamp
+  std::condition_variable lightCv_;        ///< the front published (or drained): a waiting back frame re-checks
+  std::optional<double> lastLightAge_ms_;  ///< the age of the light the newest back frame was drawn under
+  std::string lastLightWhy_;               ///< or why it was drawn without one
   std::uint64_t backRendered_ = 0, markers_ = 0, backUnreadable_ = 0;
   std::string backOutput_;
   struct UserProgress {

@@ -1,0 +1,69 @@
+#pragma once
+// Which front estimate a back frame is drawn under, paired by stamp (DESIGN.md §4: pair by stamp, never by
+// "latest"). The two cameras run unsynchronised on their own threads, so the render thread asks for the light *at
+// the back frame's stamp*: the newest front frame that saw a face, stamped no later than the back frame (plus a
+// small tolerance: the cameras' exposures are not aligned), and no older than the hold. A face missed for a moment
+// (a blink of the detector, a hand in front of the lens) keeps the sun where it was; a user gone for longer than the
+// hold leaves the overcast sky, never a light from minutes ago. In a replay the pairing makes the picture independent
+// of how fast each thread happened to run (the daemon also waits for the front to pass the back frame's stamp).
+//
+// Pure: no clocks, no threads (the daemon holds one under its state mutex).
+#include <cstddef>
+#include <deque>
+#include <optional>
+
+#include "facelight/core/conventions.hpp"
+#include "facelight/core/light_estimate.hpp"
+
+namespace facelight::daemon {
+
+struct FrontResult;
+
+struct LightHoldSettings {
+  /// How long the last face light lights the back frames after the face was last seen.
+  Duration hold = std::chrono::seconds(2);
+  /// A front frame this much younger than the back frame still counts as its light (unaligned exposures).
+  Duration tolerance = std::chrono::milliseconds(20);
+  /// Face estimates kept (the oldest go first); 10 s at 30 fps covers a back camera lagging the front.
+  std::size_t capacity = 300;
+};
+
+/// One front frame that saw a face: its light (front-camera frame; `valid` false when the estimator read none) and,
+/// when the sun fusion found that light to be the sun, the ephemeris's elevation (radians).
+struct HeldLight {
+  Timestamp stamp;
+  LightEstimate light;
+  std::optional<double> sunElevation;
+};
+
+class LightHold {
+ public:
+  explicit LightHold(LightHoldSettings s = {}) : s_(s) {}
+
+  /// Every front result, in stamp order. A stamp earlier than the newest (a replay restarted, a clock stepped)
+  /// forgets what was held: pairing across the jump would be meaningless.
+  void push(const FrontResult& r);
+  void push(Timestamp stamp, bool faceFound, const LightEstimate& light, std::optional<double> sunElevation);
+
+  struct Pick {
+    const HeldLight* held = nullptr;  ///< null: no face light for this frame (see `why`); valid until the next push
+    Duration age{0};                  ///< back frame stamp − the held light's stamp (negative within the tolerance)
+    const char* why = "";             ///< why there is none (a static string)
+  };
+  /// The light for a back frame stamped `t`.
+  [[nodiscard]] Pick at(Timestamp t) const;
+
+  /// The newest front frame's stamp (with or without a face): the front has been read up to here.
+  [[nodiscard]] std::optional<Timestamp> newest() const { return newest_; }
+  /// True once the front has read past `t` by the tolerance, so no later front frame can change at(t).
+  [[nodiscard]] bool covers(Timestamp t) const { return newest_ && *newest_ > t + s_.tolerance; }
+  [[nodiscard]] std::size_t size() const { return held_.size(); }
+  [[nodiscard]] const LightHoldSettings& settings() const { return s_; }
+
+ private:
+  LightHoldSettings s_;
+  std::deque<HeldLight> held_;  // stamp order, faces only
+  std::optional<Timestamp> newest_;
+};
+
+}  // namespace facelight::daemon

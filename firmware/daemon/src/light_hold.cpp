@@ -1,0 +1,41 @@
+#include "facelight/daemon/light_hold.hpp"
+
+#include <algorithm>
+
+#include "facelight/daemon/front_path.hpp"
+
+namespace facelight::daemon {
+
+void LightHold::push(const FrontResult& r) {
+  std::optional<double> sunElevation;
+  if (r.faceFound && r.sun && r.sun->verdict == geo::SunVerdict::Agrees)
+    sunElevation = elevationFromEnu(r.sun->astronomical);
+  push(r.stamp, r.faceFound, r.front, sunElevation);
+}
+
+void LightHold::push(Timestamp stamp, bool faceFound, const LightEstimate& light, std::optional<double> sunElevation) {
+  if (newest_ && stamp < *newest_) held_.clear();
+  newest_ = stamp;
+  if (!faceFound) return;
+  held_.push_back({stamp, light, sunElevation});
+  while (held_.size() > std::max<std::size_t>(s_.capacity, 1)) held_.pop_front();
+}
+
+LightHold::Pick LightHold::at(Timestamp t) const {
+  Pick p;
+  // The newest face frame stamped at or before t + tolerance (the deque is in stamp order: search from the back).
+  for (auto it = held_.rbegin(); it != held_.rend(); ++it) {
+    if (it->stamp > t + s_.tolerance) continue;
+    p.age = t - it->stamp;
+    if (p.age > s_.hold) {
+      p.why = "face not seen for longer than the hold";
+      return p;
+    }
+    p.held = &*it;
+    return p;
+  }
+  p.why = held_.empty() ? "no face seen yet" : "no face seen before this frame";
+  return p;
+}
+
+}  // namespace facelight::daemon

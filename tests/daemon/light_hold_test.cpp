@@ -1,0 +1,114 @@
+// LightHold: which front estimate a back frame is drawn under. Paired by stamp (the newest face frame at or before
+// the back frame, within the tolerance), held while the face is missed for less than the hold, never from the
+// future beyond the tolerance, forgotten across a stamp that goes back.
+#include "facelight/daemon/light_hold.hpp"
+
+#include <gtest/gtest.h>
+
+#include "facelight/daemon/front_path.hpp"
+
+using namespace facelight;
+using namespace facelight::daemon;
+using namespace std::chrono_literals;
+
+namespace {
+
+Timestamp at(Duration d) { return Timestamp{d}; }
+
+LightEstimate lightFrom(double x) {
+  LightEstimate e;
+  e.valid = true;
+  DirectionalLight l;
+  l.direction = Vec3(x, 0, 1).normalized();
+  e.lights.push_back(l);
+  return e;
+}
+
+double xOf(const LightHold::Pick& p) { return p.held->light.lights.front().direction.x(); }
+
+}  // namespace
+
+TEST(LightHold, ABackFrameGetsTheNewestFaceLightAtOrBeforeItsStampWithinTheTolerance) {
+  LightHold h({.hold = 2s, .tolerance = 20ms, .capacity = 300});
+  EXPECT_EQ(h.at(at(1s)).held, nullptr);
+  EXPECT_STREQ(h.at(at(1s)).why, "no face seen yet");
+  EXPECT_FALSE(h.newest().has_value());
+
+  h.push(at(1000ms), true, lightFrom(0.1), std::nullopt);
+  h.push(at(1033ms), true, lightFrom(0.2), std::nullopt);
+  h.push(at(1066ms), true, lightFrom(0.3), 0.5);
+
+  const LightHold::Pick before = h.at(at(900ms));  // earlier than any face frame: nothing from the future
+  EXPECT_EQ(before.held, nullptr);
+  EXPECT_STREQ(before.why, "no face seen before this frame");
+  const LightHold::Pick p40 = h.at(at(1040ms));  // 1040 + 20 < 1066: the 1033 frame, 7 ms old
+  ASSERT_NE(p40.held, nullptr);
+  EXPECT_NEAR(xOf(p40), Vec3(0.2, 0, 1).normalized().x(), 1e-12);
+  EXPECT_EQ(p40.age, 7ms);
+  EXPECT_FALSE(p40.held->sunElevation.has_value());
+  const LightHold::Pick p50 = h.at(at(1050ms));  // 1050 + 20 ≥ 1066: the younger frame counts, age negative
+  ASSERT_NE(p50.held, nullptr);
+  EXPECT_EQ(p50.age, -16ms);
+  ASSERT_TRUE(p50.held->sunElevation.has_value());
+  EXPECT_DOUBLE_EQ(*p50.held->sunElevation, 0.5);
+  EXPECT_EQ(h.newest(), at(1066ms));
+  EXPECT_TRUE(h.covers(at(1040ms)));
+  EXPECT_FALSE(h.covers(at(1050ms)));  // a front frame up to 1070 could still change the answer
+}
+
+TEST(LightHold, AMissedFaceKeepsTheLightForTheHoldAndNoLonger) {
+  LightHold h({.hold = 100ms, .tolerance = 0ms, .capacity = 300});
+  h.push(at(1000ms), true, lightFrom(0.4), std::nullopt);
+  for (int i = 1; i <= 10; ++i) h.push(at(1000ms + i * 33ms), false, LightEstimate{}, std::nullopt);  // no face
+  EXPECT_EQ(h.size(), 1u);
+  EXPECT_EQ(h.newest(), at(1330ms));
+  const LightHold::Pick held = h.at(at(1100ms));  // exactly the hold: still lit
+  ASSERT_NE(held.held, nullptr);
+  EXPECT_EQ(held.age, 100ms);
+  const LightHold::Pick gone = h.at(at(1101ms));
+  EXPECT_EQ(gone.held, nullptr);
+  EXPECT_STREQ(gone.why, "face not seen for longer than the hold");
+  EXPECT_EQ(gone.age, 101ms);
+  // The face back: lit again from its new frame.
+  h.push(at(1400ms), true, lightFrom(-0.4), std::nullopt);
+  ASSERT_NE(h.at(at(1410ms)).held, nullptr);
+  EXPECT_LT(xOf(h.at(at(1410ms))), 0);
+}
+
+TEST(LightHold, AStampGoingBackForgetsWhatWasHeldAndTheCapacityBoundsIt) {
+  LightHold h({.hold = 2s, .tolerance = 20ms, .capacity = 3});
+  for (int i = 0; i < 5; ++i) h.push(at(1s + i * 10ms), true, lightFrom(0.1 * i), std::nullopt);
+  EXPECT_EQ(h.size(), 3u);                   // the oldest two went first
+  EXPECT_EQ(h.at(at(995ms)).held, nullptr);  // 1000 and 1010 are gone: what is left is younger than 995 + 20
+  h.push(at(500ms), true, lightFrom(0.9), std::nullopt);  // a replay restarted
+  EXPECT_EQ(h.size(), 1u);
+  EXPECT_EQ(h.newest(), at(500ms));
+  const LightHold::Pick p = h.at(at(1040ms));  // the 1.04 s light is gone: the restarted stream's is the newest
+  ASSERT_NE(p.held, nullptr);
+  EXPECT_EQ(p.age, 540ms);
+  EXPECT_NEAR(xOf(p), Vec3(0.9, 0, 1).normalized().x(), 1e-12);
+}
+
+TEST(LightHold, TheEphemerisElevationComesOnlyWithALightTheFusionFoundToBeTheSun) {
+  LightHold h;
+  FrontResult r;
+  r.stamp = at(1s);
+  r.faceFound = true;
+  r.front = lightFrom(0);
+  r.sun = geo::SunFusionResult{};
+  r.sun->astronomical = Vec3(0, 1, 1).normalized();  // 45° up, north
+  r.sun->verdict = geo::SunVerdict::OtherLight;
+  h.push(r);
+  ASSERT_NE(h.at(at(1s)).held, nullptr);
+  EXPECT_FALSE(h.at(at(1s)).held->sunElevation.has_value());
+  r.stamp = at(2s);
+  r.sun->verdict = geo::SunVerdict::Agrees;
+  h.push(r);
+  ASSERT_TRUE(h.at(at(2s)).held->sunElevation.has_value());
+  EXPECT_NEAR(radToDeg(*h.at(at(2s)).held->sunElevation), 45.0, 1e-9);
+  r.stamp = at(3s);
+  r.faceFound = false;  // a frame without a face holds nothing, whatever else it carries
+  h.push(r);
+  EXPECT_EQ(h.size(), 2u);
+  EXPECT_EQ(h.newest(), at(3s));
+}
