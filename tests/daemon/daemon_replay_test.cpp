@@ -402,7 +402,9 @@ struct StageLog {
   std::mutex m;
   std::thread::id made, destroyed;
   int frames = 0, withLight = 0;
-  std::vector<bool> lit;  ///< per frame, in the order drawn: was it given a face light
+  std::vector<bool> lit;                  ///< per frame, in the order drawn: was it given a face light
+  std::vector<Vec3> strongest;            ///< and its strongest light (front camera frame), where it had one
+  std::vector<Timestamp> strongestStamp;  ///< the back frame's stamp
 };
 
 class FakeStage final : public BackStage {
@@ -421,6 +423,10 @@ class FakeStage final : public BackStage {
     ++log_->frames;
     if (front) ++log_->withLight;
     log_->lit.push_back(front != nullptr);
+    if (front && !front->lights.empty()) {
+      log_->strongest.push_back(front->lights.front().direction);
+      log_->strongestStamp.push_back(stamp);
+    }
     BackResult r;
     r.stamp = stamp;
     r.sequence = sequence;
@@ -442,11 +448,12 @@ struct BackRun {
 };
 
 BackRun runWithBack(const fs::path& file, std::function<Result<std::unique_ptr<BackStage>>()> factory,
-                    bool withBackSource = true, DaemonSettings ds = {}, FrontPathSettings fps = {}) {
+                    bool withBackSource = true, DaemonSettings ds = {}, FrontPathSettings fps = {},
+                    bool withImu = false) {
   BackRun out;
   auto model = loadFaceModelFile(kFaceModel.string());
   auto path = FrontPath::create(landmarks(), std::move(*model), fps);
-  DaemonSources src = replaySources(file, false, withBackSource);
+  DaemonSources src = replaySources(file, withImu, withBackSource);
   src.makeBackStage = std::move(factory);
   ds.losslessFrames = true;
   Daemon d(std::move(src), std::move(*path), ds);
@@ -462,6 +469,29 @@ BackRun runWithBack(const fs::path& file, std::function<Result<std::unique_ptr<B
   d.requestStop();
   d.join();
   return out;
+}
+
+std::function<Result<std::unique_ptr<BackStage>>()> fakeStage(std::shared_ptr<StageLog> log) {
+  return [log]() -> Result<std::unique_ptr<BackStage>> {
+    return std::unique_ptr<BackStage>(std::make_unique<FakeStage>(log));
+  };
+}
+
+/// Six frames with a real face (Yale B, padded to 640x480), then eight without (the user looked away), a back frame
+/// 1 ms after each front one. An error (to skip with) when dlib's model or ../shared is absent.
+Result<hil::ReplaySpec> faceThenAway() {
+  if (!landmarks()) return makeError("dlib's landmark model is absent (libdlib-data)");
+  const fs::path pgm = kShared / "data/yaleb-dev/yaleB05/yaleB05_P00A+020E+10.pgm";
+  if (!fs::exists(pgm)) return makeError("../shared absent: " + pgm.string());
+  const cv::Mat crop = cv::imread(pgm.string(), cv::IMREAD_GRAYSCALE);
+  if (crop.empty()) return makeError("unreadable: " + pgm.string());
+  auto face = face::padIntoFrame(crop, 640, 480, face::PadMode::MidGray);
+  if (!face) return face.error();
+  hil::ReplaySpec spec;
+  for (int i = 0; i < 14; ++i) spec.sequence.push_back(i < 6 ? *face : cv::Mat(480, 640, CV_8UC1, cv::Scalar(90)));
+  spec.back = cv::Mat(48, 64, CV_8UC1, cv::Scalar(120));
+  spec.frames = 14;
+  return spec;
 }
 
 }  // namespace
@@ -508,18 +538,9 @@ TEST(DaemonReplay, TheBackStreamIsDrawnOnItsOwnThreadAndReadyWaitsForTheFirstFra
 }
 
 TEST(DaemonReplay, EachBackFrameIsLitByTheFaceLightOfItsTimeHeldBrieflyWhileTheFaceIsMissed) {
-  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
-  const fs::path pgm = kShared / "data/yaleb-dev/yaleB05/yaleB05_P00A+020E+10.pgm";
-  if (!fs::exists(pgm)) GTEST_SKIP() << "../shared absent: " << pgm;
-  const cv::Mat crop = cv::imread(pgm.string(), cv::IMREAD_GRAYSCALE);
-  ASSERT_FALSE(crop.empty());
-  auto face = face::padIntoFrame(crop, 640, 480, face::PadMode::MidGray);
-  ASSERT_TRUE(face.ok());
-  // Six frames with the face, then eight without (the user looked away), a back frame 1 ms after each front one.
-  hil::ReplaySpec spec;
-  for (int i = 0; i < 14; ++i) spec.sequence.push_back(i < 6 ? *face : cv::Mat(480, 640, CV_8UC1, cv::Scalar(90)));
-  spec.back = cv::Mat(48, 64, CV_8UC1, cv::Scalar(120));
-  spec.frames = 14;
+  auto made = faceThenAway();
+  if (!made) GTEST_SKIP() << made.error().message;
+  const hil::ReplaySpec& spec = *made;
   const fs::path file = tempFile("hold");
   ASSERT_TRUE(hil::writeReplay(file, spec).ok());
   DaemonSettings ds;
@@ -527,12 +548,7 @@ TEST(DaemonReplay, EachBackFrameIsLitByTheFaceLightOfItsTimeHeldBrieflyWhileTheF
   FrontPathSettings fps;
   fps.tracker.detectEvery = 1;  // a detection on every frame: the blank frames have no face
   auto log = std::make_shared<StageLog>();
-  const BackRun run = runWithBack(
-      file,
-      [log]() -> Result<std::unique_ptr<BackStage>> {
-        return std::unique_ptr<BackStage>(std::make_unique<FakeStage>(log));
-      },
-      true, ds, fps);
+  const BackRun run = runWithBack(file, fakeStage(log), true, ds, fps);
   fs::remove(file);
   ASSERT_TRUE(run.started.ok()) << run.started.error().message;
   ASSERT_FALSE(run.fatal.has_value()) << *run.fatal;
@@ -545,4 +561,41 @@ TEST(DaemonReplay, EachBackFrameIsLitByTheFaceLightOfItsTimeHeldBrieflyWhileTheF
   const auto j = nlohmann::json::parse(run.status);
   EXPECT_EQ(j["faces"], 6);
   EXPECT_EQ(j["back"]["light_missing"], "face not seen for longer than the hold");
+}
+
+TEST(DaemonReplay, AHeldLightTurnsWithTheDeviceBetweenItsFaceFrameAndTheBackFrame) {
+  // The user looks away after six frames while the device turns about the vertical at 60°/s: the light the back
+  // frames are drawn under (held from front frame 5) must turn in the camera as a light fixed in the world does.
+  auto made = faceThenAway();
+  if (!made) GTEST_SKIP() << made.error().message;
+  hil::ReplaySpec spec = *made;
+  spec.spinWorld_radps = Vec3(0, 0, degToRad(60));
+  const fs::path file = tempFile("turn");
+  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  FrontPathSettings fps;
+  fps.tracker.detectEvery = 1;
+  fps.T_device_front.linear() = hil::R_device_front_devkit();
+  auto log = std::make_shared<StageLog>();
+  const BackRun run = runWithBack(file, fakeStage(log), true, {}, fps, true);
+  fs::remove(file);
+  ASSERT_TRUE(run.started.ok()) << run.started.error().message;
+  ASSERT_FALSE(run.fatal.has_value()) << *run.fatal;
+  ASSERT_EQ(log->lit, std::vector<bool>(14, true));  // held all along (2 s)
+  ASSERT_EQ(log->strongest.size(), 14u);
+  // Back frame i ≥ 5 is lit by front frame 5's light: d_i = M(t5 → t_i)·d_5 in the camera, with M from the truth.
+  const Mat3 rdc = hil::R_device_front_devkit();
+  const Vec3 d5 = log->strongest[5];
+  const Mat3 R5 = hil::replayOrientation(spec, log->strongestStamp[5]);
+  for (std::size_t i = 6; i < 14; ++i) {
+    const Mat3 Ri = hil::replayOrientation(spec, log->strongestStamp[i]);
+    const Vec3 expected = rdc.transpose() * Ri.transpose() * R5 * rdc * d5;
+    const double off = radToDeg(angleBetween(log->strongest[i], expected));
+    EXPECT_LT(off, 0.5) << "back frame " << i;
+    std::printf("back frame %zu: the held light turned %.2f deg, %.3f deg off the truth\n", i,
+                radToDeg(angleBetween(log->strongest[i], d5)), off);
+  }
+  // And the turn is real: 8 frames at 60°/s, some 16° of rotation about the vertical.
+  EXPECT_GT(radToDeg(angleBetween(log->strongest[13], d5)), 8.0);
+  const auto j = nlohmann::json::parse(run.status);
+  EXPECT_NEAR(j["back"]["light_turn_deg"].get<double>(), 60.0 * j["back"]["light_age_ms"].get<double>() / 1000, 0.5);
 }

@@ -112,3 +112,22 @@ TEST(LightHold, TheEphemerisElevationComesOnlyWithALightTheFusionFoundToBeTheSun
   EXPECT_EQ(h.size(), 2u);
   EXPECT_EQ(h.newest(), at(3s));
 }
+
+TEST(LightHold, AWorldFixedLightTurnsInTheCameraAsTheDeviceTurnsAndACommonHeadingErrorCancels) {
+  const Quat R0(Eigen::AngleAxisd(0.7, Vec3(0.3, -0.5, 0.8).normalized()));
+  const Quat R1 = Quat(Eigen::AngleAxisd(degToRad(35), Vec3::UnitZ())) * R0;  // the device turned about up
+  const Mat3 rdc = Vec3(-1, -1, 1).asDiagonal();                              // the devkit's front mount
+  const Vec3 world = Vec3(0.2, 0.9, 0.4).normalized();                        // a light fixed in ENU
+  const Vec3 then = rdc.transpose() * R0.toRotationMatrix().transpose() * world;
+  const Vec3 now = rdc.transpose() * R1.toRotationMatrix().transpose() * world;
+  const Mat3 m = cameraTurnBetween(R0, R1, rdc);
+  EXPECT_LT((m * then - now).norm(), 1e-12);
+  EXPECT_NEAR(radToDeg(Eigen::AngleAxisd(m).angle()), 35.0, 1e-9);
+  EXPECT_LT((cameraTurnBetween(R0, R0, rdc) - Mat3::Identity()).norm(), 1e-12);
+  // An AHRS heading off by 20° at both stamps (the compass not yet checked) changes nothing: only the relative
+  // rotation enters.
+  const Quat yawError(Eigen::AngleAxisd(degToRad(20), Vec3::UnitZ()));
+  EXPECT_LT((cameraTurnBetween(yawError * R0, yawError * R1, rdc) - m).norm(), 1e-12);
+  // Unnormalised quaternions (as a filter may hand them over) give the same turn.
+  EXPECT_LT((cameraTurnBetween(Quat(R0.coeffs() * 2.0), R1, rdc) - m).norm(), 1e-12);
+}

@@ -1,7 +1,10 @@
 #pragma once
 // A recording made for the daemon's hardware-in-the-loop tests: gray frames of a given picture at 30 fps and IMU
 // samples at 200 Hz of a device held still at a known orientation (gravity and a mid-latitude field, both through
-// that orientation), starting 0.5 s before the first frame. Written with the project's own RecordingWriter.
+// that orientation) or turning steadily from the first frame on, starting 0.5 s before the first frame. Written with
+// the project's own RecordingWriter.
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <string>
@@ -34,11 +37,22 @@ struct ReplaySpec {
   int frames = 12;
   double fps = 30;
   double imuRate_Hz = 200;
-  Mat3 R_world_device = R_world_device_facingNorth();
+  Mat3 R_world_device = R_world_device_facingNorth();  ///< the device's orientation (until the first frame)
+  /// From the first frame on, the device turns at this rate about a fixed world axis (rad/s, ENU): the orientation
+  /// at t is Exp(ω·(t − firstFrame))·R_world_device, the gyro reads the body rate R(t)ᵀω.
+  Vec3 spinWorld_radps = Vec3::Zero();
   Timestamp firstFrame{std::chrono::seconds(100)};
   Duration imuLead = std::chrono::milliseconds(500);  ///< the IMU starts this long before the first frame
   Duration imuTail = std::chrono::milliseconds(200);  ///< and ends this long after the last
 };
+
+/// The replay's device orientation at t (ReplaySpec::spinWorld_radps).
+inline Mat3 replayOrientation(const ReplaySpec& spec, Timestamp t) {
+  const double s = std::max(0.0, std::chrono::duration<double>(t - spec.firstFrame).count());
+  const double angle = spec.spinWorld_radps.norm() * s;
+  if (angle == 0) return spec.R_world_device;
+  return Eigen::AngleAxisd(angle, spec.spinWorld_radps.normalized()).toRotationMatrix() * spec.R_world_device;
+}
 
 inline Status writeReplay(const std::filesystem::path& file, const ReplaySpec& spec) {
   auto sink = drivers::recording::openFileSink(file.string(), true);
@@ -49,7 +63,6 @@ inline Status writeReplay(const std::filesystem::path& file, const ReplaySpec& s
   const Duration frameStep{static_cast<std::int64_t>(1e9 / spec.fps)};
   const Timestamp imuStart = spec.firstFrame + Duration(-spec.imuLead);
   const Timestamp end = spec.firstFrame + frameStep * spec.frames + spec.imuTail;
-  const Mat3 R_device_world = spec.R_world_device.transpose();
   const Vec3 fieldWorld(0.0, 22.0, -40.0);  // µT: north and down (a mid-northern-latitude field)
   Timestamp nextFrame = spec.firstFrame;
   int frame = 0;
@@ -85,8 +98,9 @@ inline Status writeReplay(const std::filesystem::path& file, const ReplaySpec& s
     }
     ImuSample s;
     s.stamp = t;
+    const Mat3 R_device_world = replayOrientation(spec, t).transpose();
     s.accel_mps2 = R_device_world * Vec3(0, 0, kStandardGravity_mps2);
-    s.gyro_radps = Vec3::Zero();
+    s.gyro_radps = t >= spec.firstFrame ? Vec3(R_device_world * spec.spinWorld_radps) : Vec3::Zero();
     s.mag_uT = R_device_world * fieldWorld;
     s.hasAccel = s.hasGyro = s.hasMag = true;
     if (Status st = (*w)->writeImu(s); !st) return st;

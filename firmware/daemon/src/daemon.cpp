@@ -292,6 +292,14 @@ std::optional<geo::DeviceOrientation> Daemon::orientationAt(Timestamp t) {
       *q, geo::orientationCovariance(degToRad(settings_.tiltSigma_deg), degToRad(settings_.headingSigma_deg))};
 }
 
+std::optional<Quat> Daemon::orientationHeld(Timestamp t) const {
+  if (!sources_.imu) return std::nullopt;
+  std::lock_guard lock(orientationMutex_);
+  auto q = history_.at(t, settings_.maxExtrapolation);
+  if (!q) return std::nullopt;
+  return *q;
+}
+
 std::optional<Daemon::TakenFrame> Daemon::takeFrame(drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
                                                     const std::atomic<bool>& ended, cv::Mat& decoded, bool colour,
                                                     std::uint64_t& unreadable) {
@@ -419,6 +427,9 @@ void Daemon::renderLoop() {
     // bounded, for the front to read past the stamp, so which light a frame gets does not depend on thread speed.
     std::optional<LightEstimate> light;
     std::optional<double> sunElevation;  // the ephemeris's, when the fusion found that light to be the sun
+    Timestamp lightStamp;
+    Duration lightAge{0};
+    const char* why = "";
     {
       std::unique_lock lock(stateMutex_);
       if (settings_.losslessFrames)
@@ -428,12 +439,28 @@ void Daemon::renderLoop() {
       if (pick.held) {
         light = pick.held->light;
         sunElevation = pick.held->sunElevation;
-        lastLightAge_ms_ = ms(pick.age);
-        lastLightWhy_.clear();
-      } else {
-        lastLightAge_ms_.reset();
-        lastLightWhy_ = pick.why;
+        lightStamp = pick.held->stamp;
+        lightAge = pick.age;
       }
+      why = pick.why;
+    }
+    // The light was read in the front camera at its own stamp: turn it by the device's rotation since (a light fixed
+    // in the world moves in a turning camera). Without the orientation at both stamps it is drawn as read.
+    std::optional<double> turn_deg;
+    if (light) {
+      const auto then = orientationHeld(lightStamp);
+      const auto now = then ? orientationHeld(frame->stamp()) : std::nullopt;
+      if (then && now) {
+        const Mat3 m = cameraTurnBetween(*then, *now, front_->settings().T_device_front.rotation());
+        light = geo::rotateEstimate(*light, m);
+        turn_deg = radToDeg(Eigen::AngleAxisd(m).angle());
+      }
+    }
+    {
+      std::lock_guard lock(stateMutex_);
+      lastLightAge_ms_ = light ? std::optional<double>(ms(lightAge)) : std::nullopt;
+      lastLightTurn_deg_ = turn_deg;
+      lastLightWhy_ = light ? "" : why;
     }
     BackResult r = (*stage)->process(view, frame->stamp(), frame->sequence(), light ? &*light : nullptr, sunElevation);
     frame->reset();
@@ -507,9 +534,10 @@ std::string Daemon::statusJson() const {
                  {"with_marker", markers_},
                  {"shown", shown_.load()},
                  {"unreadable", backUnreadable_}};
-    if (lastLightAge_ms_)
+    if (lastLightAge_ms_) {
       j["back"]["light_age_ms"] = *lastLightAge_ms_;
-    else if (!lastLightWhy_.empty())
+      if (lastLightTurn_deg_) j["back"]["light_turn_deg"] = *lastLightTurn_deg_;
+    } else if (!lastLightWhy_.empty())
       j["back"]["light_missing"] = lastLightWhy_;
     if (latestBack_) j["back"]["latest"] = backJson(*latestBack_);
   }

@@ -21,6 +21,12 @@ void LightHold::push(Timestamp stamp, bool faceFound, const LightEstimate& light
   while (held_.size() > std::max<std::size_t>(s_.capacity, 1)) held_.pop_front();
 }
 
+Mat3 cameraTurnBetween(const Quat& R_world_device_then, const Quat& R_world_device_now, const Mat3& R_device_camera) {
+  const Mat3 deviceTurn =
+      (R_world_device_now.normalized().conjugate() * R_world_device_then.normalized()).toRotationMatrix();
+  return R_device_camera.transpose() * deviceTurn * R_device_camera;
+}
+
 LightHold::Pick LightHold::at(Timestamp t) const {
   Pick p;
   // The newest face frame stamped at or before t + tolerance (the deque is in stamp order: search from the back).

@@ -158,4 +158,11 @@ ShRgb rotateShRgb(const ShRgb& sh, const Mat3& r) {
   return out;
 }
 
+LightEstimate rotateEstimate(const LightEstimate& estimate, const Mat3& r) {
+  LightEstimate out = estimate;
+  for (auto& l : out.lights) l.direction = (r * l.direction).normalized();
+  out.ambient = rotateShRgb(estimate.ambient, r);
+  return out;
+}
+
 }  // namespace facelight::geo

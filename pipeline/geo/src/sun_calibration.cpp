@@ -89,11 +89,7 @@ Mat3 SunPitchCalibration::rotation() const { return pitchRotation(pitch_); }
 LightEstimate SunPitchCalibration::corrected(const LightEstimate& camera, const Quat& R_cam_head) const {
   if (pairs_.empty()) return camera;
   const Mat3 rch = R_cam_head.normalized().toRotationMatrix();
-  const Mat3 m = rch * rotation() * rch.transpose();
-  LightEstimate out = camera;
-  for (auto& l : out.lights) l.direction = (m * l.direction).normalized();
-  out.ambient = rotateShRgb(camera.ambient, m);
-  return out;
+  return rotateEstimate(camera, rch * rotation() * rch.transpose());
 }
 
 void SunPitchCalibration::clear() {

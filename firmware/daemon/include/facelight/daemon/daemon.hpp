@@ -10,7 +10,8 @@
 //   back capture      (with a back source) FrameSource::next → its own depth-1 mailbox
 //   render thread     (with a back source) creates the BackStage on itself (the EGL context is per thread), then
 //                     back mailbox → the front light at the back frame's stamp (LightHold: paired by stamp, held
-//                     for a face missed a moment; a lossless replay waits for the front to pass the stamp) →
+//                     for a face missed a moment, turned by the device's rotation since; a lossless replay
+//                     waits for the front to pass the stamp) →
 //                     BackStage::process (marker, light into the marker frame, draw, present) → the latest back result
 //
 // READY (ready()): the first estimate is out and, with a back path, the first frame has been shown.
@@ -145,6 +146,8 @@ class Daemon {
                                       const std::atomic<bool>& ended, cv::Mat& decoded, bool colour,
                                       std::uint64_t& unreadable);
   std::optional<geo::DeviceOrientation> orientationAt(Timestamp t);
+  /// The orientation history at t as it stands (no waiting): for the render thread's held lights.
+  std::optional<Quat> orientationHeld(Timestamp t) const;
   void noteEvent(std::string text);
   void finishIfDone();
   void markFrontDrained();
@@ -186,10 +189,11 @@ class Daemon {
   mutable std::mutex stateMutex_;
   std::optional<FrontResult> latest_;
   std::optional<BackResult> latestBack_;
-  LightHold lights_;                       ///< the front's face lights, for the render thread to pair by stamp
-  std::condition_variable lightCv_;        ///< the front published (or drained): a waiting back frame re-checks
-  std::optional<double> lastLightAge_ms_;  ///< the age of the light the newest back frame was drawn under
-  std::string lastLightWhy_;               ///< or why it was drawn without one
+  LightHold lights_;                         ///< the front's face lights, for the render thread to pair by stamp
+  std::condition_variable lightCv_;          ///< the front published (or drained): a waiting back frame re-checks
+  std::optional<double> lastLightAge_ms_;    ///< the age of the light the newest back frame was drawn under
+  std::optional<double> lastLightTurn_deg_;  ///< and how far the device's rotation since turned it (IMU known)
+  std::string lastLightWhy_;                 ///< or why it was drawn without one
   std::uint64_t backRendered_ = 0, markers_ = 0, backUnreadable_ = 0;
   std::string backOutput_;
   struct UserProgress {

@@ -6,6 +6,9 @@
 // (a blink of the detector, a hand in front of the lens) keeps the sun where it was; a user gone for longer than the
 // hold leaves the overcast sky, never a light from minutes ago. In a replay the pairing makes the picture independent
 // of how fast each thread happened to run (the daemon also waits for the front to pass the back frame's stamp).
+// The light is held in the front camera's frame, so when the IMU knows the device's orientation at both stamps the
+// daemon turns it by the device's own rotation in between (cameraTurnBetween): a user turning the unit at 90°/s
+// would otherwise carry a 33 ms old light 3° off, and a light held for the whole 2 s anywhere.
 //
 // Pure: no clocks, no threads (the daemon holds one under its state mutex).
 #include <cstddef>
@@ -35,6 +38,13 @@ struct HeldLight {
   LightEstimate light;
   std::optional<double> sunElevation;
 };
+
+/// The turn a light fixed in the world makes in a camera rigidly mounted on the device, from the device's
+/// orientation `then` (the held light's stamp) to `now` (the back frame's): d_cam(now) = M·d_cam(then) with
+/// M = R_dcᵀ·R_wd(now)ᵀ·R_wd(then)·R_dc (R_dc = R_device_camera, R_wd = R_world_device). Only the relative
+/// rotation enters, so the AHRS's slow heading drift cancels over a hold of seconds.
+[[nodiscard]] Mat3 cameraTurnBetween(const Quat& R_world_device_then, const Quat& R_world_device_now,
+                                     const Mat3& R_device_camera);
 
 class LightHold {
  public:

@@ -81,5 +81,8 @@ class FrameChain {
 /// Q' = RQRᵀ (the l = 2 harmonics span exactly the traceless quadratic forms on the sphere). Exact, no recursion.
 [[nodiscard]] Sh9 rotateSh9(const Sh9& coefficients, const Mat3& R);
 [[nodiscard]] ShRgb rotateShRgb(const ShRgb& sh, const Mat3& R);
+/// The whole estimate turned by R (within one frame, or into another without added uncertainty): every light's
+/// direction (re-normalised) and the ambient SH; spreads, intensities and everything else kept.
+[[nodiscard]] LightEstimate rotateEstimate(const LightEstimate& estimate, const Mat3& R);
 
 }  // namespace facelight::geo
