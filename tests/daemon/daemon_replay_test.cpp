@@ -520,7 +520,7 @@ TEST(DaemonReplay, TheBackStreamIsDrawnOnItsOwnThreadAndReadyWaitsForTheFirstFra
   EXPECT_EQ(j["back"]["output"], "fake");
   EXPECT_EQ(j["back"]["shown"], 8);
   EXPECT_EQ(j["back"]["rendered"], 8);
-  EXPECT_EQ(j["back"]["light_missing"], "no face seen yet");
+  EXPECT_EQ(j["back"]["light_missing"], "no face light yet");
 
   // A stage that cannot be made (no display): fatal, and said why.
   const BackRun broken =
@@ -560,7 +560,7 @@ TEST(DaemonReplay, EachBackFrameIsLitByTheFaceLightOfItsTimeHeldBrieflyWhileTheF
   EXPECT_EQ(log->lit, expected);
   const auto j = nlohmann::json::parse(run.status);
   EXPECT_EQ(j["faces"], 6);
-  EXPECT_EQ(j["back"]["light_missing"], "face not seen for longer than the hold");
+  EXPECT_EQ(j["back"]["light_missing"], "no face light for longer than the hold");
 }
 
 TEST(DaemonReplay, AHeldLightTurnsWithTheDeviceBetweenItsFaceFrameAndTheBackFrame) {

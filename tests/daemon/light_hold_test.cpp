@@ -1,4 +1,4 @@
-// LightHold: which front estimate a back frame is drawn under. Paired by stamp (the newest face frame at or before
+// LightHold: which front estimate a back frame is drawn under. Paired by stamp (the newest face estimate at or before
 // the back frame, within the tolerance), held while the face is missed for less than the hold, never from the
 // future beyond the tolerance, forgotten across a stamp that goes back.
 #include "facelight/daemon/light_hold.hpp"
@@ -31,7 +31,7 @@ double xOf(const LightHold::Pick& p) { return p.held->light.lights.front().direc
 TEST(LightHold, ABackFrameGetsTheNewestFaceLightAtOrBeforeItsStampWithinTheTolerance) {
   LightHold h({.hold = 2s, .tolerance = 20ms, .capacity = 300});
   EXPECT_EQ(h.at(at(1s)).held, nullptr);
-  EXPECT_STREQ(h.at(at(1s)).why, "no face seen yet");
+  EXPECT_STREQ(h.at(at(1s)).why, "no face light yet");
   EXPECT_FALSE(h.newest().has_value());
 
   h.push(at(1000ms), true, lightFrom(0.1), std::nullopt);
@@ -40,7 +40,7 @@ TEST(LightHold, ABackFrameGetsTheNewestFaceLightAtOrBeforeItsStampWithinTheToler
 
   const LightHold::Pick before = h.at(at(900ms));  // earlier than any face frame: nothing from the future
   EXPECT_EQ(before.held, nullptr);
-  EXPECT_STREQ(before.why, "no face seen before this frame");
+  EXPECT_STREQ(before.why, "no face light before this frame");
   const LightHold::Pick p40 = h.at(at(1040ms));  // 1040 + 20 < 1066: the 1033 frame, 7 ms old
   ASSERT_NE(p40.held, nullptr);
   EXPECT_NEAR(xOf(p40), Vec3(0.2, 0, 1).normalized().x(), 1e-12);
@@ -67,12 +67,29 @@ TEST(LightHold, AMissedFaceKeepsTheLightForTheHoldAndNoLonger) {
   EXPECT_EQ(held.age, 100ms);
   const LightHold::Pick gone = h.at(at(1101ms));
   EXPECT_EQ(gone.held, nullptr);
-  EXPECT_STREQ(gone.why, "face not seen for longer than the hold");
+  EXPECT_STREQ(gone.why, "no face light for longer than the hold");
   EXPECT_EQ(gone.age, 101ms);
   // The face back: lit again from its new frame.
   h.push(at(1400ms), true, lightFrom(-0.4), std::nullopt);
   ASSERT_NE(h.at(at(1410ms)).held, nullptr);
   EXPECT_LT(xOf(h.at(at(1410ms))), 0);
+}
+
+TEST(LightHold, AFaceTheEstimatorCouldNotReadIsAMissedFaceButADiffuseReadingIsAReading) {
+  LightHold h({.hold = 2s, .tolerance = 0ms, .capacity = 300});
+  h.push(at(1000ms), true, lightFrom(0.4), std::nullopt);
+  LightEstimate failed;  // valid false: e.g. too few usable pixels
+  failed.failure = "too few pixels";
+  h.push(at(1033ms), true, failed, std::nullopt);
+  EXPECT_EQ(h.size(), 1u);
+  const LightHold::Pick p = h.at(at(1040ms));
+  ASSERT_NE(p.held, nullptr);
+  EXPECT_EQ(p.age, 40ms);  // the 1000 ms reading still stands
+  LightEstimate diffuse = lightFrom(0);
+  diffuse.overcast = true;
+  h.push(at(1066ms), true, diffuse, std::nullopt);
+  ASSERT_NE(h.at(at(1070ms)).held, nullptr);
+  EXPECT_TRUE(h.at(at(1070ms)).held->light.overcast);  // the back path draws it under the overcast sky
 }
 
 TEST(LightHold, AStampGoingBackForgetsWhatWasHeldAndTheCapacityBoundsIt) {

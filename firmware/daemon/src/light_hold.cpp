@@ -16,7 +16,7 @@ void LightHold::push(const FrontResult& r) {
 void LightHold::push(Timestamp stamp, bool faceFound, const LightEstimate& light, std::optional<double> sunElevation) {
   if (newest_ && stamp < *newest_) held_.clear();
   newest_ = stamp;
-  if (!faceFound) return;
+  if (!faceFound || !light.valid) return;  // the estimator read nothing here: the last reading stands
   held_.push_back({stamp, light, sunElevation});
   while (held_.size() > std::max<std::size_t>(s_.capacity, 1)) held_.pop_front();
 }
@@ -34,13 +34,13 @@ LightHold::Pick LightHold::at(Timestamp t) const {
     if (it->stamp > t + s_.tolerance) continue;
     p.age = t - it->stamp;
     if (p.age > s_.hold) {
-      p.why = "face not seen for longer than the hold";
+      p.why = "no face light for longer than the hold";
       return p;
     }
     p.held = &*it;
     return p;
   }
-  p.why = held_.empty() ? "no face seen yet" : "no face seen before this frame";
+  p.why = held_.empty() ? "no face light yet" : "no face light before this frame";
   return p;
 }
 

@@ -1,14 +1,15 @@
 #pragma once
 // Which front estimate a back frame is drawn under, paired by stamp (DESIGN.md §4: pair by stamp, never by
 // "latest"). The two cameras run unsynchronised on their own threads, so the render thread asks for the light *at
-// the back frame's stamp*: the newest front frame that saw a face, stamped no later than the back frame (plus a
-// small tolerance: the cameras' exposures are not aligned), and no older than the hold. A face missed for a moment
-// (a blink of the detector, a hand in front of the lens) keeps the sun where it was; a user gone for longer than the
-// hold leaves the overcast sky, never a light from minutes ago. In a replay the pairing makes the picture independent
-// of how fast each thread happened to run (the daemon also waits for the front to pass the back frame's stamp).
-// The light is held in the front camera's frame, so when the IMU knows the device's orientation at both stamps the
-// daemon turns it by the device's own rotation in between (cameraTurnBetween): a user turning the unit at 90°/s
-// would otherwise carry a 33 ms old light 3° off, and a light held for the whole 2 s anywhere.
+// the back frame's stamp*: the newest front frame whose face gave an estimate, stamped no later than the back frame
+// (plus a small tolerance: the cameras' exposures are not aligned), and no older than the hold. A face missed for a
+// moment (a blink of the detector, a hand in front of the lens, a frame the estimator could not read) keeps the sun
+// where it was; an estimate that reads the light as diffuse or unsure is a reading, and is held like any other; a user
+// gone for longer than the hold leaves the overcast sky, never a light from minutes ago. In a replay the pairing makes
+// the picture independent of how fast each thread happened to run (the daemon also waits for the front to pass the back
+// frame's stamp). The light is held in the front camera's frame, so when the IMU knows the device's orientation at both
+// stamps the daemon turns it by the device's own rotation in between (cameraTurnBetween): a user turning the unit at
+// 90°/s would otherwise carry a 33 ms old light 3° off, and a light held for the whole 2 s anywhere.
 //
 // Pure: no clocks, no threads (the daemon holds one under its state mutex).
 #include <cstddef>
@@ -31,8 +32,8 @@ struct LightHoldSettings {
   std::size_t capacity = 300;
 };
 
-/// One front frame that saw a face: its light (front-camera frame; `valid` false when the estimator read none) and,
-/// when the sun fusion found that light to be the sun, the ephemeris's elevation (radians).
+/// One front frame whose face gave an estimate: its light (front-camera frame, `valid`) and, when the sun fusion
+/// found that light to be the sun, the ephemeris's elevation (radians).
 struct HeldLight {
   Timestamp stamp;
   LightEstimate light;
@@ -50,8 +51,8 @@ class LightHold {
  public:
   explicit LightHold(LightHoldSettings s = {}) : s_(s) {}
 
-  /// Every front result, in stamp order. A stamp earlier than the newest (a replay restarted, a clock stepped)
-  /// forgets what was held: pairing across the jump would be meaningless.
+  /// Every front result, in stamp order; only a face with a valid estimate is held. A stamp earlier than the newest (a
+  /// replay restarted, a clock stepped) forgets what was held: pairing across the jump would be meaningless.
   void push(const FrontResult& r);
   void push(Timestamp stamp, bool faceFound, const LightEstimate& light, std::optional<double> sunElevation);
 
@@ -72,7 +73,7 @@ class LightHold {
 
  private:
   LightHoldSettings s_;
-  std::deque<HeldLight> held_;  // stamp order, faces only
+  std::deque<HeldLight> held_;  // stamp order, valid face estimates only
   std::optional<Timestamp> newest_;
 };
 
