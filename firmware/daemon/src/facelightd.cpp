@@ -151,11 +151,13 @@ struct BackOptions {
   int width = 0, height = 0;    ///< the back frames' size (the board's, or the recording's back stream)
 };
 
-std::string readText(const std::filesystem::path& p, bool& ok) {
+/// A whole text file (the board file, a tag layout, a calibration); nullopt when it cannot be opened or read.
+std::optional<std::string> readText(const std::filesystem::path& p) {
   std::ifstream in(p);
+  if (!in) return std::nullopt;
   std::stringstream text;
   text << in.rdbuf();
-  ok = static_cast<bool>(in) || in.eof();
+  if (in.bad()) return std::nullopt;
   return text.str();
 }
 
@@ -170,10 +172,9 @@ Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFac
   if (std::find(names.begin(), names.end(), o.find) == names.end() && !std::filesystem::is_regular_file(o.find))
     return makeError("--find '" + o.find + "': neither a site model (column_drum, arch, wall_stretch) nor a file");
   if (!o.markerLayoutFile.empty()) {
-    bool ok = false;
-    const std::string text = readText(o.markerLayoutFile, ok);
-    if (!ok) return makeError("--marker-layout '" + o.markerLayoutFile + "': cannot read");
-    auto layout = tracking::parseTagLayoutToml(text, o.markerLayoutFile);
+    const auto text = readText(o.markerLayoutFile);
+    if (!text) return makeError("--marker-layout '" + o.markerLayoutFile + "': cannot read");
+    auto layout = tracking::parseTagLayoutToml(*text, o.markerLayoutFile);
     if (!layout) return layout.error();
     bs.layout = *layout;
   } else {
@@ -187,10 +188,9 @@ Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFac
     bs.camera = tracking::pinholeFromFov(w, h, degToRad(60));
     std::fprintf(stderr, "facelightd: no back-camera calibration: a nominal 60° pinhole at %dx%d\n", w, h);
   } else {
-    bool ok = false;
-    const std::string text = readText(o.calibrationFile, ok);
-    if (!ok) return makeError("back-camera calibration '" + o.calibrationFile + "': cannot read");
-    auto cam = tracking::parseCalibrationYaml(text, o.calibrationFile);
+    const auto text = readText(o.calibrationFile);
+    if (!text) return makeError("back-camera calibration '" + o.calibrationFile + "': cannot read");
+    auto cam = tracking::parseCalibrationYaml(*text, o.calibrationFile);
     if (!cam) return cam.error();
     bs.camera = cam->width == w && cam->height == h ? *cam : cam->scaledTo(w, h);
   }
@@ -303,11 +303,9 @@ int main(int argc, char** argv) {
   PanelHardware panelHardware;
   std::string origin;
   if (!boardFile.empty()) {
-    std::ifstream in(boardFile);
-    if (!in) return fail("board file '" + boardFile + "': cannot open");
-    std::stringstream text;
-    text << in.rdbuf();
-    auto board = board::parseBoardConfig(text.str(), boardFile);
+    const auto text = readText(boardFile);
+    if (!text) return fail("board file '" + boardFile + "': cannot open");
+    auto board = board::parseBoardConfig(*text, boardFile);
     if (!board) return fail(board.error().message);
     front.T_device_front = board->front.T_device_camera;
     front.T_device_back = board->back.T_device_camera;

@@ -5,14 +5,14 @@
 // Preetham or CIE overcast sky, Reinhard tone mapping, its shadow on the real ground), then shown (output::Output:
 // KMS on the unit, EGL surfaceless headless and in the tests).
 //
-// The light: the newest front estimate's strongest light, camera → back camera through the board's mounts alone
-// (R_back_front = R_device_backᵀ R_device_front: rigid, so no IMU is needed), then into the marker frame by the
-// marker's pose, R_marker_back = R_back_markerᵀ. The marker frame is the site's ground frame: the marker lies on the
-// ground, z up (the renderer's world). A frame without a confident light, or one the face estimator calls diffuse,
-// is drawn under the overcast sky; before the first estimate the same. When the sun fusion says the face's light is
-// the sun, its elevation is replaced by the ephemeris's (gravity-referenced, 0.27°) and its azimuth kept (the face's:
-// no compass in it), which needs the marker level — it is the ground. No marker: the camera's picture is shown
-// alone (the find hidden), never a stale pose.
+// The light: the strongest light of the face estimate given (the daemon pairs it by stamp: light_hold.hpp), camera →
+// back camera through the board's mounts alone (R_back_front = R_device_backᵀ R_device_front: rigid, so no IMU is
+// needed), then into the marker frame by the marker's pose, R_marker_back = R_back_markerᵀ. The marker frame is the
+// site's ground frame: the marker lies on the ground, z up (the renderer's world). A frame without a confident light,
+// or one the face estimator calls diffuse, is drawn under the overcast sky; without one (none yet, or none within the
+// hold) the same. When the sun fusion says the face's light is the sun, its elevation is replaced by the ephemeris's
+// (gravity-referenced, 0.27°) and its azimuth kept (the face's: no compass in it), which needs the marker level — it is
+// the ground. No marker: the camera's picture is shown alone (the find hidden), never a stale pose.
 //
 // Threads: create() and process() on ONE thread (the render thread): the output's EGL context is current there.
 #include <memory>
@@ -50,7 +50,7 @@ class BackPath final : public BackStage {
   BackPath(const BackPath&) = delete;
   BackPath& operator=(const BackPath&) = delete;
 
-  /// One back frame, drawn under `front` (the newest front estimate, front-camera frame; null: none yet).
+  /// One back frame, drawn under `front` (the face light at its stamp, front-camera frame; null: none).
   [[nodiscard]] BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
                                    const LightEstimate* front, std::optional<double> sunElevation) override;
   [[nodiscard]] std::string outputName() const override { return std::string(output_->name()); }

@@ -27,7 +27,8 @@ struct BackResult {
 class BackStage {
  public:
   virtual ~BackStage() = default;
-  /// One back frame drawn under `front` (the newest front estimate, front-camera frame; null: none yet).
+  /// One back frame drawn under `front` (the face light at its stamp, the daemon's LightHold: front-camera frame,
+  /// turned by the device's rotation since it was read; null: no face light yet, or none within the hold).
   /// `sunElevation` (radians): the astronomical sun's, when the sun fusion found the face's light to be the sun —
   /// then the drawn sun keeps the face's azimuth (compass-free) at the ephemeris's elevation (gravity-referenced).
   [[nodiscard]] virtual BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
