@@ -8,17 +8,16 @@
 //   facelight-record --out hil.flrec --fake-from run.flrec --frames 100         (through the real capture code)
 #include <CLI/CLI.hpp>
 #include <atomic>
-#include <condition_variable>
 #include <csignal>
 #include <cstdio>
 #include <deque>
 #include <fstream>
 #include <iostream>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
+#include "facelight/core/sync.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 #include "facelight/drivers/recording/synthetic.hpp"
 #include "facelight/drivers/recording/writer.hpp"
@@ -73,34 +72,35 @@ class BoundedQueue {
  public:
   explicit BoundedQueue(std::size_t capacity) : capacity_(capacity) {}
   bool push(Frame f) {
-    std::unique_lock lock(m_);
-    notFull_.wait(lock, [&] { return q_.size() < capacity_ || closed_; });
+    Lock lock(m_);
+    notFull_.wait(lock, [&]() FL_REQUIRES(m_) { return q_.size() < capacity_ || closed_; });
     if (closed_) return false;
     q_.push_back(std::move(f));
-    notEmpty_.notify_one();
+    notEmpty_.notifyOne();
     return true;
   }
   std::optional<Frame> pop(std::chrono::milliseconds timeout) {
-    std::unique_lock lock(m_);
-    if (!notEmpty_.wait_for(lock, timeout, [&] { return !q_.empty() || closed_; }) || q_.empty()) return std::nullopt;
+    Lock lock(m_);
+    if (!notEmpty_.waitFor(lock, timeout, [&]() FL_REQUIRES(m_) { return !q_.empty() || closed_; }) || q_.empty())
+      return std::nullopt;
     Frame f = std::move(q_.front());
     q_.pop_front();
-    notFull_.notify_one();
+    notFull_.notifyOne();
     return f;
   }
   void close() {
-    std::lock_guard lock(m_);
+    Lock lock(m_);
     closed_ = true;
-    notFull_.notify_all();
-    notEmpty_.notify_all();
+    notFull_.notifyAll();
+    notEmpty_.notifyAll();
   }
 
  private:
-  std::mutex m_;
-  std::condition_variable notFull_, notEmpty_;
-  std::deque<Frame> q_;
+  Mutex m_;
+  CondVar notFull_, notEmpty_;
+  std::deque<Frame> q_ FL_GUARDED_BY(m_);
   std::size_t capacity_;
-  bool closed_ = false;
+  bool closed_ FL_GUARDED_BY(m_) = false;
 };
 
 int finish(const RecordingWriter& w, const std::string& out, const std::string& why) {

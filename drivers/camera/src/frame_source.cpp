@@ -145,7 +145,7 @@ std::string_view toString(SourceEventKind k) {
 }
 
 void EventLog::record(SourceEvent e) {
-  std::lock_guard lock(mutex_);
+  Lock lock(mutex_);
   switch (e.kind) {
     case SourceEventKind::FrameDropped: stats_.dropped += e.count; break;
     case SourceEventKind::Stall: ++stats_.stalls; break;
@@ -162,17 +162,17 @@ void EventLog::record(SourceEvent e) {
 }
 
 void EventLog::countFrame() {
-  std::lock_guard lock(mutex_);
+  Lock lock(mutex_);
   ++stats_.frames;
 }
 
 FrameSourceStats EventLog::stats() const {
-  std::lock_guard lock(mutex_);
+  Lock lock(mutex_);
   return stats_;
 }
 
 std::vector<SourceEvent> EventLog::take() {
-  std::lock_guard lock(mutex_);
+  Lock lock(mutex_);
   std::vector<SourceEvent> out;
   out.swap(events_);
   return out;

@@ -3,11 +3,11 @@
 #include <libcamera/libcamera.h>
 #include <sys/mman.h>
 
-#include <condition_variable>
 #include <cstring>
 #include <deque>
 #include <map>
-#include <mutex>
+
+#include "facelight/core/sync.hpp"
 
 namespace facelight::drivers::libcam {
 
@@ -17,10 +17,12 @@ namespace {
 
 /// libcamera allows one CameraManager per process: every capture shares it while any is alive.
 std::shared_ptr<lc::CameraManager> sharedManager(std::string* error) {
-  static std::mutex m;
-  static std::weak_ptr<lc::CameraManager> weak;
-  std::lock_guard lock(m);
-  if (auto cm = weak.lock()) return cm;
+  static struct {
+    Mutex mutex;
+    std::weak_ptr<lc::CameraManager> manager FL_GUARDED_BY(mutex);
+  } shared;
+  Lock lock(shared.mutex);
+  if (auto cm = shared.manager.lock()) return cm;
   auto cm = std::shared_ptr<lc::CameraManager>(new lc::CameraManager(), [](lc::CameraManager* p) {
     p->stop();
     delete p;
@@ -29,7 +31,7 @@ std::shared_ptr<lc::CameraManager> sharedManager(std::string* error) {
     *error = std::string("libcamera: CameraManager::start: ") + std::strerror(-r);
     return nullptr;
   }
-  weak = cm;
+  shared.manager = cm;
   return cm;
 }
 
@@ -62,34 +64,34 @@ struct LibcameraCapture::Impl {
   std::vector<std::unique_ptr<lc::Request>> requests;
   std::map<const lc::FrameBuffer*, std::vector<Mapping>> maps;  // per plane (base already includes the offset)
   std::vector<std::pair<void*, std::size_t>> unmaps;
-  std::mutex mutex;
-  std::condition_variable cv;
-  std::deque<lc::Request*> completed;  // guarded by mutex
-  std::size_t queued = 0;              // guarded by mutex
-  bool running = false;                // guarded by mutex
-  bool disconnected = false;           // guarded by mutex
-  lc::ControlList pending;             // guarded by mutex: applied with the next queued request
+  Mutex mutex;
+  CondVar cv;
+  std::deque<lc::Request*> completed FL_GUARDED_BY(mutex);
+  std::size_t queued FL_GUARDED_BY(mutex) = 0;
+  bool running FL_GUARDED_BY(mutex) = false;
+  bool disconnected FL_GUARDED_BY(mutex) = false;
+  lc::ControlList pending FL_GUARDED_BY(mutex);  ///< applied with the next queued request
   bool acquired = false;
 
   void onCompleted(lc::Request* r) {
     {
-      std::lock_guard lock(mutex);
+      Lock lock(mutex);
       if (queued > 0) --queued;
       if (r->status() == lc::Request::RequestCancelled) return;
       completed.push_back(r);
     }
-    cv.notify_one();
+    cv.notifyOne();
   }
   void onDisconnected() {
     {
-      std::lock_guard lock(mutex);
+      Lock lock(mutex);
       disconnected = true;
     }
-    cv.notify_all();
+    cv.notifyAll();
   }
   /// Re-queues a request whose frame was released (any thread).
   void requeue(lc::Request* r) {
-    std::lock_guard lock(mutex);
+    Lock lock(mutex);
     if (!running || disconnected) return;
     r->reuse(lc::Request::ReuseBuffers);
     if (!pending.empty()) {
@@ -101,7 +103,7 @@ struct LibcameraCapture::Impl {
   void stopCamera() {
     bool was;
     {
-      std::lock_guard lock(mutex);
+      Lock lock(mutex);
       was = running;
       running = false;
       completed.clear();
@@ -236,7 +238,7 @@ Status LibcameraCapture::start() {
   }
   lc::ControlList initial;
   {
-    std::lock_guard lock(impl->mutex);
+    Lock lock(impl->mutex);
     initial = impl->pending;
     impl->pending.clear();
   }
@@ -245,7 +247,7 @@ Status LibcameraCapture::start() {
     return makeError(name() + ": start: " + std::strerror(-r));
   }
   {
-    std::lock_guard lock(impl->mutex);
+    Lock lock(impl->mutex);
     impl->running = true;
     for (auto& req : impl->requests)
       if (impl->camera->queueRequest(req.get()) == 0) ++impl->queued;
@@ -262,7 +264,7 @@ Status LibcameraCapture::setControls(const ControlSettings& c) {
   if (!impl_) return makeError(name() + ": setControls before start()");
   if (c.whiteBalance_K)
     return makeError(name() + ": libcamera 0.0.3 cannot set a white-balance temperature (only AwbEnable/ColourGains)");
-  std::lock_guard lock(impl_->mutex);
+  Lock lock(impl_->mutex);
   if (c.autoExposure) impl_->pending.set(lc::controls::AeEnable, *c.autoExposure);
   if (c.exposure_us) {
     if (*c.exposure_us <= 0) return makeError(name() + ": exposure must be positive");
@@ -279,9 +281,10 @@ NextFrame LibcameraCapture::next(std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   int restarts = 0;
   for (;;) {
-    std::unique_lock lock(im.mutex);
+    Lock lock(im.mutex);
     const auto stallAt = std::chrono::steady_clock::now() + config_.stallTimeout;
-    im.cv.wait_until(lock, std::min(deadline, stallAt), [&] { return !im.completed.empty() || im.disconnected; });
+    (void)im.cv.waitUntil(lock, std::min(deadline, stallAt),
+                          [&]() FL_REQUIRES(im.mutex) { return !im.completed.empty() || im.disconnected; });
     if (im.disconnected) {
       lock.unlock();
       log_.record({SourceEventKind::Disconnected, monotonicNow(), 1, name() + ": camera disconnected"});
@@ -300,7 +303,7 @@ NextFrame LibcameraCapture::next(std::chrono::milliseconds timeout) {
       if (int r = im.camera->start(); r < 0)
         return {NextStatus::Failed, {}, name() + ": restart: " + std::strerror(-r)};
       {
-        std::lock_guard relock(im.mutex);
+        Lock relock(im.mutex);
         im.running = true;
         for (auto& req : im.requests) {
           req->reuse(lc::Request::ReuseBuffers);

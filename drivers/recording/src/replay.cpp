@@ -6,13 +6,13 @@
 namespace facelight::drivers::recording {
 
 std::pair<Timestamp, Timestamp> ReplayEpoch::anchor(Timestamp stamp, Timestamp wallNow) {
-  std::lock_guard lock(mutex_);
+  Lock lock(mutex_);
   if (!origin_) origin_.emplace(stamp, wallNow);
   return *origin_;
 }
 
 void ReplayEpoch::reset() {
-  std::lock_guard lock(mutex_);
+  Lock lock(mutex_);
   origin_.reset();
 }
 
@@ -125,23 +125,26 @@ NextFrame ReplayFrameSource::next(std::chrono::milliseconds timeout) {
     }
     // Pool back-pressure: a slot must be free.
     {
-      std::unique_lock lock(pool_->mutex);
-      if (pool_->outstanding >= options_.poolSize) {
-        if (!pool_->cv.wait_until(lock, deadline, [&] { return pool_->outstanding < options_.poolSize; })) {
+      Pool& pool = *pool_;
+      Lock lock(pool.mutex);
+      if (pool.outstanding >= options_.poolSize) {
+        if (!pool.cv.waitUntil(lock, deadline,
+                               [&]() FL_REQUIRES(pool.mutex) { return pool.outstanding < options_.poolSize; })) {
           lock.unlock();
           log_.record({SourceEventKind::PoolExhausted, stamps_[pos_], 1,
                        name() + ": all " + std::to_string(options_.poolSize) + " frames are held by consumers"});
           return {NextStatus::Timeout, {}, {}};
         }
       }
-      ++pool_->outstanding;
+      ++pool.outstanding;
     }
     const RecordRef ref = frames_[pos_++];
     auto view = reader_->frame(ref);
     if (!view) {
       {
-        std::lock_guard lock(pool_->mutex);
-        --pool_->outstanding;
+        Pool& pool = *pool_;
+        Lock lock(pool.mutex);
+        --pool.outstanding;
       }
       log_.record({SourceEventKind::CorruptFrame, monotonicNow(), 1, view.error().message});
       continue;
@@ -156,10 +159,10 @@ NextFrame ReplayFrameSource::next(std::chrono::milliseconds timeout) {
         std::move(view->info), std::move(planes),
         [pool] {
           {
-            std::lock_guard lock(pool->mutex);
+            Lock lock(pool->mutex);
             --pool->outstanding;
           }
-          pool->cv.notify_one();
+          pool->cv.notifyOne();
         },
         reader_);
     log_.countFrame();

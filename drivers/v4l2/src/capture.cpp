@@ -1,5 +1,7 @@
 #include "facelight/drivers/v4l2/capture.hpp"
 
+#include "facelight/core/sync.hpp"
+
 #include <fcntl.h>
 #include <linux/videodev2.h>
 #include <sys/mman.h>
@@ -8,7 +10,6 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <mutex>
 
 namespace facelight::drivers::v4l2 {
 
@@ -56,15 +57,15 @@ struct V4l2Capture::BufferSet {
   std::uint32_t type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   std::size_t planes = 1;
   std::vector<std::vector<Mapping>> maps;  // [buffer][plane]
-  mutable std::mutex mutex;
-  std::vector<BufState> state;  // guarded by mutex
-  bool streaming = false;       // guarded by mutex
-  bool dead = false;            // guarded by mutex (ENODEV seen)
+  mutable Mutex mutex;
+  std::vector<BufState> state FL_GUARDED_BY(mutex);
+  bool streaming FL_GUARDED_BY(mutex) = false;
+  bool dead FL_GUARDED_BY(mutex) = false;  ///< ENODEV seen
 
   bool multiplanar() const { return type == V4L2_BUF_TYPE_VIDEO_CAPTURE_MPLANE; }
 
   /// QBUF; the caller holds `mutex`.
-  int queueLocked(std::uint32_t index) {
+  int queueLocked(std::uint32_t index) FL_REQUIRES(mutex) {
     v4l2_buffer b{};
     v4l2_plane pl[VIDEO_MAX_PLANES]{};
     b.type = type;
@@ -83,7 +84,7 @@ struct V4l2Capture::BufferSet {
   }
 
   void release(std::uint32_t index) {
-    std::lock_guard lock(mutex);
+    Lock lock(mutex);
     state[index] = BufState::Free;
     if (streaming && !dead) (void)queueLocked(index);
   }
@@ -118,7 +119,7 @@ V4l2Capture::~V4l2Capture() { stop(); }
 
 std::size_t V4l2Capture::queuedBuffers() const {
   if (!set_) return 0;
-  std::lock_guard lock(set_->mutex);
+  Lock lock(set_->mutex);
   return static_cast<std::size_t>(std::count(set_->state.begin(), set_->state.end(), BufState::Queued));
 }
 
@@ -141,7 +142,7 @@ void V4l2Capture::stop() {
 void V4l2Capture::close() {
   if (!set_) return;
   {
-    std::lock_guard lock(set_->mutex);
+    Lock lock(set_->mutex);
     if (set_->streaming && !set_->dead) {
       std::uint32_t t = set_->type;
       (void)xioctl(*io_, set_->fd, VIDIOC_STREAMOFF, &t);
@@ -256,7 +257,10 @@ Status V4l2Capture::open() {
     return makeError(dev + ": VIDIOC_REQBUFS " + std::to_string(config_.bufferCount) + " mmap buffers: " + err(r));
   if (req.count < 2) return makeError(dev + ": driver granted only " + std::to_string(req.count) + " buffers");
   set->maps.resize(req.count);
-  set->state.assign(req.count, BufState::Free);
+  {
+    Lock lock(set->mutex);  // not shared yet; taken so the state is only ever touched under it
+    set->state.assign(req.count, BufState::Free);
+  }
   for (std::uint32_t i = 0; i < req.count; ++i) {
     v4l2_buffer b{};
     v4l2_plane pl[VIDEO_MAX_PLANES]{};
@@ -296,7 +300,7 @@ Status V4l2Capture::open() {
   }
 
   {
-    std::lock_guard lock(set->mutex);
+    Lock lock(set->mutex);
     for (std::uint32_t i = 0; i < req.count; ++i)
       if (int r = set->queueLocked(i); r < 0)
         return makeError(dev + ": VIDIOC_QBUF " + std::to_string(i) + ": " + err(r));
@@ -320,7 +324,7 @@ Status V4l2Capture::open() {
 
 Status V4l2Capture::restartStream() {
   BufferSet& s = *set_;
-  std::lock_guard lock(s.mutex);
+  Lock lock(s.mutex);
   std::uint32_t t = s.type;
   if (int r = xioctl(*io_, s.fd, VIDIOC_STREAMOFF, &t); r < 0)
     return makeError(config_.device + ": VIDIOC_STREAMOFF: " + err(r));
@@ -340,7 +344,7 @@ Status V4l2Capture::restartStream() {
 void V4l2Capture::markDisconnected(const std::string& why) {
   log_.record({SourceEventKind::Disconnected, monotonicNow(), 1, config_.device + ": " + why});
   if (set_) {
-    std::lock_guard lock(set_->mutex);
+    Lock lock(set_->mutex);
     set_->dead = true;
     set_->streaming = false;
   }
@@ -470,7 +474,7 @@ NextFrame V4l2Capture::dequeue() {
   }
   int r;
   {
-    std::lock_guard lock(s.mutex);
+    Lock lock(s.mutex);
     r = xioctl(*io_, s.fd, VIDIOC_DQBUF, &b);
     if (r == 0 && b.index < s.state.size()) s.state[b.index] = BufState::Held;
   }

@@ -1,5 +1,7 @@
 #include "facelight/drivers/v4l2/fake_device.hpp"
 
+#include "facelight/core/sync.hpp"
+
 #include <fcntl.h>
 #include <linux/videodev2.h>
 #include <sys/mman.h>
@@ -7,7 +9,6 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <condition_variable>
 #include <cstring>
 #include <deque>
 #include <map>
@@ -53,27 +54,28 @@ struct FakeV4l2Io::Impl {
   FakeV4l2Io& self;
   FakeDeviceConfig cfg;
   std::uint32_t type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  mutable std::mutex m;
-  std::condition_variable cv;
-  std::map<int, Handle> fds;
-  int nextFd = 1000;
-  int generation = 0;
-  bool present = true;
-  int owner = -1;
-  std::vector<Buf> bufs;
-  bool streaming = false;
-  std::deque<std::uint32_t> queued, done;
-  std::map<void*, Map> maps;
-  std::size_t feedPos = 0;  // absolute index of the next feed frame (counts over loops)
-  bool stallCleared = false;
-  bool unplugFired = false;
-  std::chrono::steady_clock::time_point paceWall{};
-  Timestamp paceStamp{};
-  Timestamp lastDelivered{};
-  const FeedFrame* lastFrame = nullptr;
-  Duration interval{33'333'333};
-  std::map<std::uint32_t, Control> ctrls;
-  FakeDeviceStats stats;
+  mutable Mutex m;
+  CondVar cv;
+  std::map<int, Handle> fds FL_GUARDED_BY(m);
+  int nextFd FL_GUARDED_BY(m) = 1000;
+  int generation FL_GUARDED_BY(m) = 0;
+  bool present FL_GUARDED_BY(m) = true;
+  int owner FL_GUARDED_BY(m) = -1;
+  std::vector<Buf> bufs FL_GUARDED_BY(m);
+  bool streaming FL_GUARDED_BY(m) = false;
+  std::deque<std::uint32_t> queued FL_GUARDED_BY(m);
+  std::deque<std::uint32_t> done FL_GUARDED_BY(m);
+  std::map<void*, Map> maps FL_GUARDED_BY(m);
+  std::size_t feedPos FL_GUARDED_BY(m) = 0;  // absolute index of the next feed frame (counts over loops)
+  bool stallCleared FL_GUARDED_BY(m) = false;
+  bool unplugFired FL_GUARDED_BY(m) = false;
+  std::chrono::steady_clock::time_point paceWall FL_GUARDED_BY(m) = {};
+  Timestamp paceStamp FL_GUARDED_BY(m) = {};
+  Timestamp lastDelivered FL_GUARDED_BY(m) = {};
+  const FeedFrame* lastFrame FL_GUARDED_BY(m) = nullptr;
+  Duration interval FL_GUARDED_BY(m) = Duration{33'333'333};
+  std::map<std::uint32_t, Control> ctrls FL_GUARDED_BY(m);
+  FakeDeviceStats stats FL_GUARDED_BY(m);
 
   Impl(FakeV4l2Io& s, FakeDeviceConfig c) : self(s), cfg(std::move(c)) {
     type = cfg.multiplanar ? V4L2_BUF_TYPE_VIDEO_CAPTURE_MPLANE : V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -86,7 +88,7 @@ struct FakeV4l2Io::Impl {
                                                  "White Balance Temperature"};
   }
 
-  int reject(unsigned long req, int e, const std::string& why) {
+  int reject(unsigned long req, int e, const std::string& why) FL_REQUIRES(m) {
     stats.rejected.push_back(ioctlName(req) + ": " + strerrorname(e) + " (" + why + ")");
     return -e;
   }
@@ -105,7 +107,7 @@ struct FakeV4l2Io::Impl {
   std::size_t nplanes() const { return self.format_.planes.size(); }
   bool mp() const { return cfg.multiplanar; }
 
-  void freeBuffers() {
+  void freeBuffers() FL_REQUIRES(m) {
     for (Buf& b : bufs)
       for (Plane& p : b.planes) {
         if (p.ptr) ::munmap(p.ptr, p.length);
@@ -120,7 +122,7 @@ struct FakeV4l2Io::Impl {
   }
 
   // Feed frame for absolute index `abs`, with the loop's stamp/sequence offsets.
-  const FeedFrame& feedAt(std::size_t abs, Timestamp* stamp, std::uint32_t* seq) const {
+  const FeedFrame& feedAt(std::size_t abs, Timestamp* stamp, std::uint32_t* seq) const FL_REQUIRES(m) {
     const auto& f = self.feed_;
     const std::size_t n = f.size();
     const std::size_t lap = abs / n, k = abs % n;
@@ -131,15 +133,15 @@ struct FakeV4l2Io::Impl {
     return f[k];
   }
 
-  void doUnplug() {
+  void doUnplug() FL_REQUIRES(m) {
     present = false;
     ++generation;
     freeBuffers();
-    cv.notify_all();
+    cv.notifyAll();
   }
 
   /// Fills the oldest queued buffer with the next due feed frame. Returns the wall time it is due if not yet.
-  std::optional<std::chrono::steady_clock::time_point> produce() {
+  std::optional<std::chrono::steady_clock::time_point> produce() FL_REQUIRES(m) {
     const auto& f = self.feed_;
     while (streaming && present && !queued.empty()) {
       if (!cfg.loop && feedPos >= f.size()) return std::nullopt;
@@ -192,7 +194,7 @@ struct FakeV4l2Io::Impl {
     return std::nullopt;
   }
 
-  int checkHandle(int fd, Handle** h) {
+  int checkHandle(int fd, Handle** h) FL_REQUIRES(m) {
     auto it = fds.find(fd);
     if (it == fds.end()) return -EBADF;
     if (!present || it->second.generation != generation) return -ENODEV;
@@ -200,7 +202,7 @@ struct FakeV4l2Io::Impl {
     return 0;
   }
 
-  void fillFormat(v4l2_format& f) const {
+  void fillFormat(v4l2_format& f) const FL_REQUIRES(m) {
     const FrameFormat& ff = self.format_;
     if (mp()) {
       auto& p = f.fmt.pix_mp;
@@ -228,7 +230,7 @@ struct FakeV4l2Io::Impl {
     }
   }
 
-  std::int32_t ctrlValue(std::uint32_t id) const {
+  std::int32_t ctrlValue(std::uint32_t id) const FL_REQUIRES(m) {
     const Control& c = ctrls.at(id);
     // In auto mode the device reports what its auto loop chose: the recorded frame's values.
     if (lastFrame) {
@@ -242,7 +244,7 @@ struct FakeV4l2Io::Impl {
     return c.value;
   }
 
-  int setCtrl(unsigned long req, std::uint32_t id, std::int32_t v) {
+  int setCtrl(unsigned long req, std::uint32_t id, std::int32_t v) FL_REQUIRES(m) {
     auto it = ctrls.find(id);
     if (it == ctrls.end()) return reject(req, EINVAL, "unknown control 0x" + std::to_string(id));
     Control& c = it->second;
@@ -256,7 +258,7 @@ struct FakeV4l2Io::Impl {
     return 0;
   }
 
-  int ioctl(int fd, unsigned long req, void* arg);
+  int ioctl(int fd, unsigned long req, void* arg) FL_REQUIRES(m);
 };
 
 // ---- construction -------------------------------------------------------------------------------------------
@@ -278,7 +280,10 @@ Status FakeV4l2Io::init(FakeDeviceConfig config) {
     std::vector<std::int64_t> d;
     for (std::size_t i = 1; i < feed_.size(); ++i) d.push_back((feed_[i].info.stamp - feed_[i - 1].info.stamp).count());
     std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-    if (d[d.size() / 2] > 0) impl_->interval = Duration{d[d.size() / 2]};
+    if (d[d.size() / 2] > 0) {
+      Lock lock(impl_->m);  // no other thread has the device yet; taken so its state is only touched under it
+      impl_->interval = Duration{d[d.size() / 2]};
+    }
   }
   return {};
 }
@@ -327,24 +332,24 @@ FakeV4l2Io::~FakeV4l2Io() {
 }
 
 void FakeV4l2Io::unplug() {
-  std::lock_guard lock(impl_->m);
+  Lock lock(impl_->m);
   impl_->doUnplug();
 }
 
 void FakeV4l2Io::replug() {
-  std::lock_guard lock(impl_->m);
+  Lock lock(impl_->m);
   impl_->present = true;
 }
 
 FakeDeviceStats FakeV4l2Io::stats() const {
-  std::lock_guard lock(impl_->m);
+  Lock lock(impl_->m);
   return impl_->stats;
 }
 
 // ---- system calls -------------------------------------------------------------------------------------------
 
 int FakeV4l2Io::open(const std::string& path, int flags) {
-  std::lock_guard lock(impl_->m);
+  Lock lock(impl_->m);
   if (path != impl_->cfg.path || !impl_->present) return -ENOENT;
   const int fd = impl_->nextFd++;
   impl_->fds[fd] = {impl_->generation, (flags & O_NONBLOCK) != 0};
@@ -352,7 +357,7 @@ int FakeV4l2Io::open(const std::string& path, int flags) {
 }
 
 int FakeV4l2Io::close(int fd) {
-  std::lock_guard lock(impl_->m);
+  Lock lock(impl_->m);
   auto it = impl_->fds.find(fd);
   if (it == impl_->fds.end()) return -EBADF;
   impl_->fds.erase(it);
@@ -361,7 +366,7 @@ int FakeV4l2Io::close(int fd) {
 }
 
 void* FakeV4l2Io::mmap(std::size_t length, int prot, int flags, int fd, off_t offset, int* err) {
-  std::lock_guard lock(impl_->m);
+  Lock lock(impl_->m);
   Impl::Handle* h = nullptr;
   if (int r = impl_->checkHandle(fd, &h); r < 0) {
     *err = -r;
@@ -398,7 +403,7 @@ void* FakeV4l2Io::mmap(std::size_t length, int prot, int flags, int fd, off_t of
 }
 
 int FakeV4l2Io::munmap(void* addr, std::size_t length) {
-  std::lock_guard lock(impl_->m);
+  Lock lock(impl_->m);
   auto it = impl_->maps.find(addr);
   if (it == impl_->maps.end() || it->second.length != length) return -EINVAL;
   ::munmap(addr, length);
@@ -412,7 +417,7 @@ int FakeV4l2Io::munmap(void* addr, std::size_t length) {
 }
 
 int FakeV4l2Io::poll(pollfd* pfds, nfds_t count, int timeout_ms) {
-  std::unique_lock lock(impl_->m);
+  Lock lock(impl_->m);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(std::max(timeout_ms, 0));
   for (;;) {
     int ready = 0;
@@ -440,12 +445,12 @@ int FakeV4l2Io::poll(pollfd* pfds, nfds_t count, int timeout_ms) {
     const auto now = std::chrono::steady_clock::now();
     if (now >= deadline) return 0;
     const auto wakeAt = due ? std::min(*due, deadline) : deadline;
-    impl_->cv.wait_until(lock, wakeAt);  // QBUF, STREAMON or unplug from another thread wake us
+    impl_->cv.waitUntil(lock, wakeAt);  // QBUF, STREAMON or unplug from another thread wake us
   }
 }
 
 int FakeV4l2Io::ioctl(int fd, unsigned long req, void* arg) {
-  std::unique_lock lock(impl_->m);
+  Lock lock(impl_->m);
   ++impl_->stats.ioctls;
   return impl_->ioctl(fd, req, arg);
 }
@@ -456,7 +461,7 @@ int FakeV4l2Io::Impl::ioctl(int fd, unsigned long req, void* arg) {
   Handle* h = nullptr;
   if (int r = checkHandle(fd, &h); r < 0) return reject(req, -r, r == -ENODEV ? "device unplugged" : "bad descriptor");
   auto wrongType = [&](std::uint32_t t) { return t != type; };
-  auto notOwner = [&]() { return owner != -1 && owner != fd; };
+  auto notOwner = [&]() FL_REQUIRES(m) { return owner != -1 && owner != fd; };
   switch (req) {
     case VIDIOC_QUERYCAP: {
       auto* c = static_cast<v4l2_capability*>(arg);
@@ -611,7 +616,7 @@ int FakeV4l2Io::Impl::ioctl(int fd, unsigned long req, void* arg) {
         return reject(req, EINVAL, "buffer " + std::to_string(b->index) + " is already queued");
       buf.st = St::Queued;
       queued.push_back(b->index);
-      cv.notify_all();
+      cv.notifyAll();
       return 0;
     }
     case VIDIOC_EXPBUF: {
@@ -637,7 +642,7 @@ int FakeV4l2Io::Impl::ioctl(int fd, unsigned long req, void* arg) {
         paceWall = std::chrono::steady_clock::now();
         std::uint32_t seq = 0;
         if (cfg.loop || feedPos < self.feed_.size()) feedAt(feedPos, &paceStamp, &seq);
-        cv.notify_all();
+        cv.notifyAll();
         return 0;
       }
       streaming = false;

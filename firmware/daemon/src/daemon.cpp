@@ -163,9 +163,9 @@ void Daemon::requestStop() {
   stop_ = true;
   frames_.close();
   backFrames_.close();
-  orientationCv_.notify_all();
-  { std::lock_guard lock(stateMutex_); }  // a render thread between its predicate and its wait sees stop_ now
-  lightCv_.notify_all();
+  orientationCv_.notifyAll();
+  { Lock lock(stateMutex_); }  // a render thread between its predicate and its wait sees stop_ now
+  lightCv_.notifyAll();
 }
 
 void Daemon::join() {
@@ -176,12 +176,12 @@ void Daemon::join() {
 }
 
 std::optional<std::string> Daemon::fatal() const {
-  std::lock_guard lock(stateMutex_);
+  Lock lock(stateMutex_);
   return fatal_;
 }
 
 void Daemon::noteEvent(std::string text) {
-  std::lock_guard lock(stateMutex_);
+  Lock lock(stateMutex_);
   events_.push_back(std::move(text));
   while (events_.size() > kEvents) events_.pop_front();
 }
@@ -221,7 +221,7 @@ void Daemon::captureLoop(drivers::FrameSource& src, drivers::LatestMailbox<drive
         beats_.finish(beat, drivers::monotonicNow());
         return;
       case drivers::NextStatus::Failed: {
-        std::lock_guard lock(stateMutex_);
+        Lock lock(stateMutex_);
         fatal_ = std::string(which) + " camera " + src.name() + " failed: " + n.message;
         events_.push_back(*fatal_);
       }
@@ -240,13 +240,13 @@ void Daemon::imuLoop() {
     std::uint64_t got = 0;
     if (r.status == drivers::ImuReadStatus::EndOfStream) {
       imuEnded_ = true;
-      orientationCv_.notify_all();
+      orientationCv_.notifyAll();
       beats_.finish(imuId_, drivers::monotonicNow());
       return;
     }
     if (r.status == drivers::ImuReadStatus::Fault) {
       {
-        std::lock_guard lock(orientationMutex_);
+        Lock lock(orientationMutex_);
         ++imuFaults_;
         imuFaultLatest_ = true;
         lastImuFault_ = r.error.message;
@@ -257,12 +257,12 @@ void Daemon::imuLoop() {
       std::this_thread::sleep_for(settings_.pollTimeout);
     } else if (r.status == drivers::ImuReadStatus::Sample) {
       got = 1;
-      std::unique_lock lock(orientationMutex_);
+      Lock lock(orientationMutex_);
       if (settings_.losslessFrames) {
         // A fast replay: hold this sample until the frames catch up (the estimator notifies; before its first frame
         // nothing is known, so wait for it), beating meanwhile.
         while (!stop_ && (!newestFrame_ || r.sample.stamp - *newestFrame_ > settings_.losslessImuLead)) {
-          orientationCv_.wait_for(lock, settings_.pollTimeout);
+          orientationCv_.waitFor(lock, settings_.pollTimeout);
           beats_.beat(imuId_, drivers::monotonicNow());
         }
       }
@@ -273,19 +273,20 @@ void Daemon::imuLoop() {
         newestImu_ = r.sample.stamp;
       beats_.setState(imuId_, ahrs_.diag.initialising ? "aligning" : "tracking");
     }
-    if (got) orientationCv_.notify_all();
+    if (got) orientationCv_.notifyAll();
     beats_.beat(imuId_, drivers::monotonicNow(), got);
   }
 }
 
 std::optional<geo::DeviceOrientation> Daemon::orientationAt(Timestamp t) {
   if (!sources_.imu) return std::nullopt;
-  std::unique_lock lock(orientationMutex_);
+  Lock lock(orientationMutex_);
   if (!newestFrame_ || t > *newestFrame_) newestFrame_ = t;
-  orientationCv_.notify_all();  // a lossless replay's IMU thread may be waiting for the frames
+  orientationCv_.notifyAll();  // a lossless replay's IMU thread may be waiting for the frames
   // Pair by stamp, never by "latest": wait (bounded) until the IMU has passed the frame's stamp.
-  orientationCv_.wait_for(lock, settings_.orientationWait,
-                          [&] { return stop_.load() || imuEnded_.load() || (newestImu_ && *newestImu_ >= t); });
+  (void)orientationCv_.waitFor(lock, settings_.orientationWait, [&]() FL_REQUIRES(orientationMutex_) {
+    return stop_.load() || imuEnded_.load() || (newestImu_ && *newestImu_ >= t);
+  });
   auto q = history_.at(t, settings_.maxExtrapolation);
   if (!q) return std::nullopt;
   return geo::DeviceOrientation{
@@ -294,15 +295,14 @@ std::optional<geo::DeviceOrientation> Daemon::orientationAt(Timestamp t) {
 
 std::optional<Quat> Daemon::orientationHeld(Timestamp t) const {
   if (!sources_.imu) return std::nullopt;
-  std::lock_guard lock(orientationMutex_);
+  Lock lock(orientationMutex_);
   auto q = history_.at(t, settings_.maxExtrapolation);
   if (!q) return std::nullopt;
   return *q;
 }
 
 std::optional<Daemon::TakenFrame> Daemon::takeFrame(drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
-                                                    const std::atomic<bool>& ended, cv::Mat& decoded, bool colour,
-                                                    std::uint64_t& unreadable) {
+                                                    const std::atomic<bool>& ended, cv::Mat& decoded, bool back) {
   std::optional<drivers::Frame> frame = box.take(settings_.pollTimeout);
   if (!frame || !frame->valid()) {
     beats_.setState(beat, ended ? "idle" : "waiting");
@@ -310,11 +310,11 @@ std::optional<Daemon::TakenFrame> Daemon::takeFrame(drivers::LatestMailbox<drive
     finishIfDone();
     return std::nullopt;
   }
-  const ImageView view = frameView(*frame, decoded, colour);
+  const ImageView view = frameView(*frame, decoded, back);
   if (!view.data) {
     {
-      std::lock_guard lock(stateMutex_);
-      ++unreadable;
+      Lock lock(stateMutex_);
+      ++(back ? backUnreadable_ : unreadable_);
     }
     beats_.beat(beat, drivers::monotonicNow());
     return std::nullopt;
@@ -325,7 +325,7 @@ std::optional<Daemon::TakenFrame> Daemon::takeFrame(drivers::LatestMailbox<drive
 void Daemon::estimateLoop() {
   cv::Mat decoded;
   while (!stop_) {
-    std::optional<TakenFrame> taken = takeFrame(frames_, estimateId_, captureEnded_, decoded, false, unreadable_);
+    std::optional<TakenFrame> taken = takeFrame(frames_, estimateId_, captureEnded_, decoded, false);
     if (!taken) {
       if (captureEnded_ && !frames_.pending()) markFrontDrained();
       if (finished_) break;
@@ -351,14 +351,14 @@ void Daemon::estimateLoop() {
     if (r.faceFound) ++faces_;
     beats_.setState(estimateId_, r.faceFound ? (r.front.valid ? "light" : "no-light") : "no-face");
     {
-      std::lock_guard lock(stateMutex_);
+      Lock lock(stateMutex_);
       if (!orientation && sources_.imu) ++noOrientation_;
       latest_ = r;
       lights_.push(r);
       const UserLearner& u = front_->user();
       user_ = {u.stage(), u.shapeFrames(), u.faceFrames(), u.lastError()};
     }
-    lightCv_.notify_all();
+    lightCv_.notifyAll();
     const std::uint64_t n = ++estimates_;
     if (sink_) sink_(r);
     beats_.beat(estimateId_, drivers::monotonicNow(), 1);
@@ -375,10 +375,10 @@ void Daemon::markFrontDrained() {
   // its predicate under, so the wake-up cannot fall between its check and its wait.
   if (frontDrained_) return;
   {
-    std::lock_guard lock(stateMutex_);
+    Lock lock(stateMutex_);
     frontDrained_ = true;
   }
-  lightCv_.notify_all();
+  lightCv_.notifyAll();
 }
 
 HealthVerdict Daemon::health(Timestamp now) const { return judge(beats_.snapshot(), now, settings_.heartbeatMaxAge); }
@@ -389,10 +389,10 @@ PanelState Daemon::panelState(Timestamp now) const {
   p.ready = ready();
   p.healthy = h.healthy;
   {
-    std::lock_guard lock(orientationMutex_);
+    Lock lock(orientationMutex_);
     p.imuFaulty = !sources_.imu || imuFaultLatest_;
   }
-  std::lock_guard lock(stateMutex_);
+  Lock lock(stateMutex_);
   p.fatal = fatal_.has_value();
   p.user = user_.stage;
   return p;
@@ -402,7 +402,7 @@ void Daemon::renderLoop() {
   auto stage = sources_.makeBackStage();  // on this thread: the output's EGL context is current here
   if (!stage || !*stage) {
     {
-      std::lock_guard lock(stateMutex_);
+      Lock lock(stateMutex_);
       fatal_ = "back path: " + (stage ? std::string("no stage") : stage.error().message);
       events_.push_back(*fatal_);
     }
@@ -411,12 +411,12 @@ void Daemon::renderLoop() {
     return;
   }
   {
-    std::lock_guard lock(stateMutex_);
+    Lock lock(stateMutex_);
     backOutput_ = (*stage)->outputName();
   }
   cv::Mat decoded;
   while (!stop_) {
-    std::optional<TakenFrame> taken = takeFrame(backFrames_, renderId_, backEnded_, decoded, true, backUnreadable_);
+    std::optional<TakenFrame> taken = takeFrame(backFrames_, renderId_, backEnded_, decoded, true);
     if (!taken) {
       if (finished_) break;
       continue;
@@ -431,10 +431,11 @@ void Daemon::renderLoop() {
     Duration lightAge{0};
     const char* why = "";
     {
-      std::unique_lock lock(stateMutex_);
+      Lock lock(stateMutex_);
       if (settings_.losslessFrames)
-        lightCv_.wait_for(lock, settings_.lightWait,
-                          [&] { return stop_.load() || frontDrained_.load() || lights_.covers(frame->stamp()); });
+        (void)lightCv_.waitFor(lock, settings_.lightWait, [&]() FL_REQUIRES(stateMutex_) {
+          return stop_.load() || frontDrained_.load() || lights_.covers(frame->stamp());
+        });
       const LightHold::Pick pick = lights_.at(frame->stamp());
       if (pick.held) {
         light = pick.held->light;
@@ -457,7 +458,7 @@ void Daemon::renderLoop() {
       }
     }
     {
-      std::lock_guard lock(stateMutex_);
+      Lock lock(stateMutex_);
       lastLightAge_ms_ = light ? std::optional<double>(ms(lightAge)) : std::nullopt;
       lastLightTurn_deg_ = turn_deg;
       lastLightWhy_ = light ? "" : why;
@@ -467,7 +468,7 @@ void Daemon::renderLoop() {
     if (r.presented) ++shown_;
     beats_.setState(renderId_, !r.presented ? "not-shown" : r.markerFound ? "drawing" : "no-marker");
     {
-      std::lock_guard lock(stateMutex_);
+      Lock lock(stateMutex_);
       ++backRendered_;
       if (r.markerFound) ++markers_;
       latestBack_ = std::move(r);
@@ -477,12 +478,12 @@ void Daemon::renderLoop() {
 }  // the stage, its renderer and its EGL context go here, on the thread that made them
 
 std::optional<BackResult> Daemon::latestBack() const {
-  std::lock_guard lock(stateMutex_);
+  Lock lock(stateMutex_);
   return latestBack_;
 }
 
 std::optional<FrontResult> Daemon::latest() const {
-  std::lock_guard lock(stateMutex_);
+  Lock lock(stateMutex_);
   return latest_;
 }
 
@@ -506,7 +507,7 @@ std::string Daemon::statusJson() const {
                 {"stats", sources_.front ? statsJson(sources_.front->stats()) : json()},
                 {"mailbox_dropped", frames_.dropped()}};
   {
-    std::lock_guard lock(orientationMutex_);
+    Lock lock(orientationMutex_);
     j["imu"] = {{"source", sources_.imu ? sources_.imu->describe() : std::string("(none)")},
                 {"samples", imuSamples_},
                 {"faults", imuFaults_},
@@ -519,7 +520,7 @@ std::string Daemon::statusJson() const {
     if (!lastImuFault_.empty()) j["imu"]["last_fault"] = lastImuFault_;
     if (!settings_.imuUnavailable.empty()) j["imu"]["unavailable"] = settings_.imuUnavailable;
   }
-  std::lock_guard lock(stateMutex_);
+  Lock lock(stateMutex_);
   j["user"] = {{"stage", UserLearner::stageName(user_.stage)},
                {"shape_frames", user_.shapeFrames},
                {"face_frames", user_.faceFrames}};

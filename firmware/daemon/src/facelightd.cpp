@@ -18,12 +18,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
 #include "facelight/board/board_config.hpp"
+#include "facelight/core/sync.hpp"
 #include "facelight/daemon/back_path.hpp"
 #include "facelight/daemon/daemon.hpp"
 #include "facelight/daemon/diagnostics.hpp"
@@ -63,17 +63,20 @@ std::string defaultSocket() {
 class JsonLog {
  public:
   explicit JsonLog(const std::string& path) : out_(path) {}
-  [[nodiscard]] bool ok() const { return static_cast<bool>(out_); }
+  [[nodiscard]] bool ok() FL_EXCLUDES(mutex_) {
+    Lock lock(mutex_);
+    return static_cast<bool>(out_);
+  }
   void write(const daemon::FrontResult& r) {
     const std::string line = daemon::estimateJson(r).dump();
-    std::lock_guard lock(mutex_);
+    Lock lock(mutex_);
     out_ << line << '\n';
     out_.flush();
   }
 
  private:
-  std::mutex mutex_;
-  std::ofstream out_;
+  Mutex mutex_;
+  std::ofstream out_ FL_GUARDED_BY(mutex_);
 };
 
 // The board's buttons and status LED, opened by line name. Whatever cannot be opened is left out with a message.

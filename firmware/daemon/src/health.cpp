@@ -5,13 +5,13 @@
 namespace facelight::daemon {
 
 std::size_t Heartbeats::add(std::string name) {
-  std::lock_guard lock(mutex_);
+  Lock lock(mutex_);
   workers_.push_back(WorkerBeat{std::move(name), false, false, false, {}, 0, 0, "starting"});
   return workers_.size() - 1;
 }
 
 void Heartbeats::beat(std::size_t id, Timestamp now, std::uint64_t newItems) {
-  std::lock_guard lock(mutex_);
+  Lock lock(mutex_);
   WorkerBeat& w = workers_.at(id);
   w.started = true;
   w.last = now;
@@ -20,12 +20,12 @@ void Heartbeats::beat(std::size_t id, Timestamp now, std::uint64_t newItems) {
 }
 
 void Heartbeats::setState(std::size_t id, std::string state) {
-  std::lock_guard lock(mutex_);
+  Lock lock(mutex_);
   workers_.at(id).state = std::move(state);
 }
 
 void Heartbeats::finish(std::size_t id, Timestamp now) {
-  std::lock_guard lock(mutex_);
+  Lock lock(mutex_);
   WorkerBeat& w = workers_.at(id);
   w.started = w.finished = true;
   w.last = now;
@@ -33,14 +33,14 @@ void Heartbeats::finish(std::size_t id, Timestamp now) {
 }
 
 void Heartbeats::fail(std::size_t id, std::string state) {
-  std::lock_guard lock(mutex_);
+  Lock lock(mutex_);
   WorkerBeat& w = workers_.at(id);
   w.failed = true;
   w.state = std::move(state);
 }
 
 std::vector<WorkerBeat> Heartbeats::snapshot() const {
-  std::lock_guard lock(mutex_);
+  Lock lock(mutex_);
   return workers_;
 }
 

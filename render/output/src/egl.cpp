@@ -3,7 +3,8 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
-#include <mutex>
+
+#include "facelight/core/sync.hpp"
 
 namespace facelight::output::egl {
 
@@ -37,24 +38,26 @@ namespace {
 // eglGetPlatformDisplay returns the SAME EGLDisplay for the same platform and native display, and eglTerminate is
 // not reference counted (EGL 1.5 §3.2): two outputs on one display must not terminate it under each other. This
 // process-wide count (the only global of render/output) terminates it when the last owner goes.
-std::mutex& displayMutex() {
-  static std::mutex m;
-  return m;
-}
-std::map<EGLDisplay, int>& displayRefs() {
-  static std::map<EGLDisplay, int> refs;
+struct DisplayRefs {
+  Mutex mutex;
+  std::map<EGLDisplay, int> owners FL_GUARDED_BY(mutex);
+};
+DisplayRefs& displayRefs() {
+  static DisplayRefs refs;
   return refs;
 }
 void retain(EGLDisplay d) {
-  std::lock_guard lock(displayMutex());
-  ++displayRefs()[d];
+  DisplayRefs& r = displayRefs();
+  Lock lock(r.mutex);
+  ++r.owners[d];
 }
 void releaseDisplay(EGLDisplay d) {
   if (d == EGL_NO_DISPLAY) return;
-  std::lock_guard lock(displayMutex());
-  auto it = displayRefs().find(d);
-  if (it == displayRefs().end() || --it->second > 0) return;
-  displayRefs().erase(it);
+  DisplayRefs& r = displayRefs();
+  Lock lock(r.mutex);
+  auto it = r.owners.find(d);
+  if (it == r.owners.end() || --it->second > 0) return;
+  r.owners.erase(it);
   eglTerminate(d);
 }
 }  // namespace

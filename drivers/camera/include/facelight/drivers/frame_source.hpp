@@ -11,7 +11,6 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -19,6 +18,7 @@
 #include "facelight/core/conventions.hpp"
 #include "facelight/core/image.hpp"
 #include "facelight/core/result.hpp"
+#include "facelight/core/sync.hpp"
 
 namespace facelight::drivers {
 
@@ -198,10 +198,10 @@ class EventLog {
   [[nodiscard]] std::vector<SourceEvent> take();
 
  private:
-  mutable std::mutex mutex_;
+  mutable Mutex mutex_;
   std::size_t capacity_;
-  std::vector<SourceEvent> events_;
-  FrameSourceStats stats_;
+  std::vector<SourceEvent> events_ FL_GUARDED_BY(mutex_);
+  FrameSourceStats stats_ FL_GUARDED_BY(mutex_);
 };
 
 /// Watches sequence numbers and stamps of one stream: gaps become FrameDropped, backwards stamps TimestampReordered.

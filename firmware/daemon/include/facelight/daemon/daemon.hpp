@@ -21,17 +21,16 @@
 //
 // Threads: start/requestStop/join from the supervisor; statusJson/handleRequest/latest/health from any thread.
 #include <atomic>
-#include <condition_variable>
 #include <deque>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
 #include <thread>
 
+#include "facelight/core/sync.hpp"
 #include "facelight/daemon/back_stage.hpp"
 #include "facelight/daemon/front_path.hpp"
 #include "facelight/daemon/health.hpp"
@@ -137,14 +136,14 @@ class Daemon {
   void renderLoop();
   /// A consumer loop's turn: the newest frame and its picture (MJPEG decoded into `decoded`, gray or colour), or
   /// nothing this turn — none came (the loop beats; finished once its source ended and all was read) or it was
-  /// unreadable (counted under stateMutex_).
+  /// unreadable (counted under stateMutex_, in backUnreadable_ when `back`, else unreadable_). `back` also decodes
+  /// in colour (the renderer draws the picture), the front in gray (the face).
   struct TakenFrame {
     std::optional<drivers::Frame> frame;
     ImageView view;
   };
   std::optional<TakenFrame> takeFrame(drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
-                                      const std::atomic<bool>& ended, cv::Mat& decoded, bool colour,
-                                      std::uint64_t& unreadable);
+                                      const std::atomic<bool>& ended, cv::Mat& decoded, bool back);
   std::optional<geo::DeviceOrientation> orientationAt(Timestamp t);
   /// The orientation history at t as it stands (no waiting): for the render thread's held lights.
   std::optional<Quat> orientationHeld(Timestamp t) const;
@@ -174,36 +173,46 @@ class Daemon {
   std::size_t captureId_ = 0, imuId_ = 0, estimateId_ = 0, backCaptureId_ = 0, renderId_ = 0;
   std::vector<std::thread> threads_;
 
-  // The IMU thread writes, the estimation thread reads (under orientationMutex_).
-  mutable std::mutex orientationMutex_;
-  std::condition_variable orientationCv_;
-  motion::AhrsState ahrs_;
-  motion::OrientationHistory history_;
-  std::optional<Timestamp> newestImu_;
-  std::optional<Timestamp> newestFrame_;  ///< the newest frame stamp the estimator asked about (lossless pacing)
-  std::uint64_t imuSamples_ = 0, imuFaults_ = 0, ahrsRefused_ = 0;
-  bool imuFaultLatest_ = false;  ///< the IMU's newest read was a fault (not a sample)
-  std::string lastImuFault_;
+  // The IMU thread writes, the estimation and render threads read (clang's -Wthread-safety checks every access:
+  // tests/thread_safety).
+  mutable Mutex orientationMutex_;
+  CondVar orientationCv_;
+  motion::AhrsState ahrs_ FL_GUARDED_BY(orientationMutex_);
+  motion::OrientationHistory history_ FL_GUARDED_BY(orientationMutex_);
+  std::optional<Timestamp> newestImu_ FL_GUARDED_BY(orientationMutex_);
+  /// The newest frame stamp the estimator asked about (lossless pacing).
+  std::optional<Timestamp> newestFrame_ FL_GUARDED_BY(orientationMutex_);
+  std::uint64_t imuSamples_ FL_GUARDED_BY(orientationMutex_) = 0;
+  std::uint64_t imuFaults_ FL_GUARDED_BY(orientationMutex_) = 0;
+  std::uint64_t ahrsRefused_ FL_GUARDED_BY(orientationMutex_) = 0;
+  bool imuFaultLatest_ FL_GUARDED_BY(orientationMutex_) = false;  ///< the IMU's newest read was a fault
+  std::string lastImuFault_ FL_GUARDED_BY(orientationMutex_);
 
-  // Published state (under stateMutex_).
-  mutable std::mutex stateMutex_;
-  std::optional<FrontResult> latest_;
-  std::optional<BackResult> latestBack_;
-  LightHold lights_;                         ///< the front's face lights, for the render thread to pair by stamp
-  std::condition_variable lightCv_;          ///< the front published (or drained): a waiting back frame re-checks
-  std::optional<double> lastLightAge_ms_;    ///< the age of the light the newest back frame was drawn under
-  std::optional<double> lastLightTurn_deg_;  ///< and how far the device's rotation since turned it (IMU known)
-  std::string lastLightWhy_;                 ///< or why it was drawn without one
-  std::uint64_t backRendered_ = 0, markers_ = 0, backUnreadable_ = 0;
-  std::string backOutput_;
+  // Published state: the estimation and render threads write, the diagnostics thread reads.
+  mutable Mutex stateMutex_;
+  std::optional<FrontResult> latest_ FL_GUARDED_BY(stateMutex_);
+  std::optional<BackResult> latestBack_ FL_GUARDED_BY(stateMutex_);
+  LightHold lights_ FL_GUARDED_BY(stateMutex_);  ///< the front's face lights, for the render thread to pair by stamp
+  CondVar lightCv_;                              ///< the front published (or drained): a waiting back frame re-checks
+  /// The age of the light the newest back frame was drawn under, and how far the device's rotation since turned it
+  /// (IMU known), or why it was drawn without one.
+  std::optional<double> lastLightAge_ms_ FL_GUARDED_BY(stateMutex_);
+  std::optional<double> lastLightTurn_deg_ FL_GUARDED_BY(stateMutex_);
+  std::string lastLightWhy_ FL_GUARDED_BY(stateMutex_);
+  std::uint64_t backRendered_ FL_GUARDED_BY(stateMutex_) = 0;
+  std::uint64_t markers_ FL_GUARDED_BY(stateMutex_) = 0;
+  std::uint64_t backUnreadable_ FL_GUARDED_BY(stateMutex_) = 0;
+  std::string backOutput_ FL_GUARDED_BY(stateMutex_);
   struct UserProgress {
     UserLearner::Stage stage = UserLearner::Stage::Off;  ///< set from the front path at construction
     int shapeFrames = 0, faceFrames = 0;
     std::string lastError;
-  } user_;                          ///< a copy of the front path's learner, for the diagnostics thread
-  std::deque<std::string> events_;  ///< the last kEvents source events and faults, oldest first
-  std::optional<std::string> fatal_;
-  std::uint64_t unreadable_ = 0, noOrientation_ = 0;
+  } user_ FL_GUARDED_BY(stateMutex_);  ///< a copy of the front path's learner, for the diagnostics thread
+  /// The last kEvents source events and faults, oldest first.
+  std::deque<std::string> events_ FL_GUARDED_BY(stateMutex_);
+  std::optional<std::string> fatal_ FL_GUARDED_BY(stateMutex_);
+  std::uint64_t unreadable_ FL_GUARDED_BY(stateMutex_) = 0;
+  std::uint64_t noOrientation_ FL_GUARDED_BY(stateMutex_) = 0;
 };
 
 }  // namespace facelight::daemon

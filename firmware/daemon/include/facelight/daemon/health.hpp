@@ -8,11 +8,11 @@
 // is pure.
 #include <cstddef>
 #include <cstdint>
-#include <mutex>
 #include <string>
 #include <vector>
 
 #include "facelight/core/conventions.hpp"
+#include "facelight/core/sync.hpp"
 
 namespace facelight::daemon {
 
@@ -38,8 +38,8 @@ class Heartbeats {
   [[nodiscard]] std::vector<WorkerBeat> snapshot() const;
 
  private:
-  mutable std::mutex mutex_;
-  std::vector<WorkerBeat> workers_;
+  mutable Mutex mutex_;
+  std::vector<WorkerBeat> workers_ FL_GUARDED_BY(mutex_);
 };
 
 struct HealthVerdict {

@@ -5,14 +5,13 @@
 //
 // Threads: one thread drives a source (next, seek); frames may be released on any thread.
 #include <chrono>
-#include <condition_variable>
 #include <cstddef>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "facelight/core/sync.hpp"
 #include "facelight/drivers/frame_source.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 
@@ -34,8 +33,8 @@ class ReplayEpoch {
   void reset();
 
  private:
-  std::mutex mutex_;
-  std::optional<std::pair<Timestamp, Timestamp>> origin_;
+  Mutex mutex_;
+  std::optional<std::pair<Timestamp, Timestamp>> origin_ FL_GUARDED_BY(mutex_);
 };
 
 /// Maps sensor stamps to wall (CLOCK_MONOTONIC) deadlines for paced replay. Restarts at every seek (a shared epoch
@@ -94,9 +93,9 @@ class ReplayFrameSource final : public FrameSource {
 
  private:
   struct Pool {
-    std::mutex mutex;
-    std::condition_variable cv;
-    std::size_t outstanding = 0;
+    Mutex mutex;
+    CondVar cv;
+    std::size_t outstanding FL_GUARDED_BY(mutex) = 0;
   };
   ReplayFrameSource(std::shared_ptr<const RecordingReader> reader, ReplayOptions options);
   std::shared_ptr<const RecordingReader> reader_;

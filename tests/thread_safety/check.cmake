@@ -1,0 +1,107 @@
+# Clang's thread-safety analysis over one folder's sources (tests/thread_safety/CMakeLists.txt runs one per folder):
+# each translation unit of FOLDER in the build's compile_commands.json is re-run as `clang++ -fsyntax-only
+# -Wthread-safety -Werror=thread-safety` with the build's own include paths and defines (the GCC warning flags are
+# dropped: this checks the locking, the GCC build checks the rest). With VIOLATION set it instead checks the check:
+# that file must be refused with the analysis's own message on exactly its lines marked "// race N:", or the
+# attributes are not reaching clang.
+#   cmake -DCLANG=clang++ -DCOMMANDS=build/compile_commands.json -DSOURCE_DIR=$PWD -DFOLDER=firmware/daemon -P check.cmake
+#   cmake -DCLANG=clang++ -DSOURCE_DIR=$PWD -DVIOLATION=tests/thread_safety/violation.cpp -P check.cmake
+# With RAW_LOCKS it checks that no product source locks with the std types directly (the analysis cannot see them).
+cmake_minimum_required(VERSION 3.19)  # string(JSON)
+set(flags -fsyntax-only -Wthread-safety -Werror=thread-safety)
+
+if(RAW_LOCKS)
+  # The product's code locks only through facelight/core/sync.hpp (the one file allowed the std types).
+  file(GLOB_RECURSE sources LIST_DIRECTORIES false ${SOURCE_DIR}/pipeline/*.[ch]pp ${SOURCE_DIR}/drivers/*.[ch]pp
+       ${SOURCE_DIR}/render/*.[ch]pp ${SOURCE_DIR}/firmware/*.[ch]pp)
+  set(raw "")
+  foreach(f IN LISTS sources)
+    if(f MATCHES "/core/sync\\.hpp$")
+      continue()
+    endif()
+    file(STRINGS ${f} hits REGEX "std::(mutex|shared_mutex|recursive_mutex|condition_variable|lock_guard|unique_lock|scoped_lock)")
+    if(hits)
+      file(RELATIVE_PATH rel ${SOURCE_DIR} ${f})
+      list(APPEND raw ${rel})
+    endif()
+  endforeach()
+  list(LENGTH sources n)
+  if(raw)
+    message(FATAL_ERROR "these lock with std types clang's analysis cannot see (use facelight::Mutex, Lock, CondVar "
+                        "from facelight/core/sync.hpp): ${raw}")
+  endif()
+  message(STATUS "no raw std locks in ${n} product sources")
+  return()
+endif()
+
+if(VIOLATION)
+  # The lines planted with a race carry "// race N:"; the analysis must report exactly those lines.
+  file(STRINGS ${VIOLATION} lines)
+  set(planted "")
+  set(n 0)
+  foreach(line IN LISTS lines)
+    math(EXPR n "${n} + 1")
+    if(line MATCHES "// race [0-9]+:")
+      list(APPEND planted ${n})
+    endif()
+  endforeach()
+  execute_process(COMMAND ${CLANG} -std=c++20 ${flags} -I${SOURCE_DIR}/pipeline/core/include ${VIOLATION}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE out)
+  string(REGEX MATCHALL "violation.cpp:[0-9]+:[0-9]+: error: [^\n]*requires holding mutex" hits "${out}")
+  set(reported "")
+  foreach(h IN LISTS hits)
+    string(REGEX REPLACE "violation.cpp:([0-9]+):.*" "\\1" at "${h}")
+    list(APPEND reported ${at})
+  endforeach()
+  list(REMOVE_DUPLICATES reported)
+  list(LENGTH planted np)
+  if(rc EQUAL 0 OR np EQUAL 0 OR NOT reported STREQUAL planted)
+    message(FATAL_ERROR "thread-safety check is not live: ${VIOLATION} gave rc ${rc}; races planted on lines "
+                        "'${planted}', reported on '${reported}':\n${out}")
+  endif()
+  message(STATUS "the analysis refuses all ${np} planted races in ${VIOLATION} (lines ${planted}) and nothing else")
+  return()
+endif()
+
+file(READ ${COMMANDS} db)
+string(JSON count LENGTH "${db}")
+math(EXPR last "${count} - 1")
+set(checked 0)
+set(failures "")
+foreach(i RANGE ${last})
+  string(JSON file GET "${db}" ${i} file)
+  if(NOT file MATCHES "^${SOURCE_DIR}/${FOLDER}/")
+    continue()
+  endif()
+  string(JSON dir GET "${db}" ${i} directory)
+  string(JSON command GET "${db}" ${i} command)
+  separate_arguments(args UNIX_COMMAND "${command}")
+  list(POP_FRONT args)  # the build's compiler
+  set(keep "")
+  set(skipNext OFF)
+  foreach(a IN LISTS args)
+    if(skipNext)
+      set(skipNext OFF)
+    elseif(a STREQUAL "-o")
+      set(skipNext ON)
+    elseif(NOT a MATCHES "^-W" AND NOT a STREQUAL "-c")
+      list(APPEND keep "${a}")
+    endif()
+  endforeach()
+  execute_process(COMMAND ${CLANG} ${keep} ${flags} WORKING_DIRECTORY ${dir}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE out)
+  math(EXPR checked "${checked} + 1")
+  file(RELATIVE_PATH rel ${SOURCE_DIR} ${file})
+  if(NOT rc EQUAL 0)
+    list(APPEND failures ${rel})
+    message("${rel}:\n${out}")
+  endif()
+endforeach()
+if(checked EQUAL 0)
+  message(FATAL_ERROR "no translation unit of ${FOLDER} in ${COMMANDS}")
+endif()
+list(LENGTH failures nfailed)
+if(nfailed GREATER 0)
+  message(FATAL_ERROR "thread-safety analysis: ${nfailed} of ${checked} sources of ${FOLDER} refused: ${failures}")
+endif()
+message(STATUS "thread-safety analysis: ${checked} sources of ${FOLDER} clean")
