@@ -264,6 +264,9 @@ TEST(FacelightdTool, BadCommandLinesAndAbsentHardwareGetClearErrors) {
   EXPECT_NE(o.text.find("/nonexistent/run.flrec"), std::string::npos) << o.text;
   o = runCommand(std::string(FACELIGHTD) + " --replay x --replay-pace sometimes");
   EXPECT_EQ(o.rc, 1);
+  o = runCommand(std::string(FACELIGHTD) + " --replay x --light-hold -1");
+  EXPECT_NE(o.rc, 0);
+  EXPECT_NE(o.text.find("--light-hold"), std::string::npos) << o.text;
   if (!landmarkModelPresent()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
   if (fs::exists("/dev/i2c-1") || fs::exists("/dev/video0")) GTEST_SKIP() << "this machine has camera/IMU devices";
   // The devkit's board file on a machine without its camera: the IMU is reported missing and left out; the camera

@@ -240,6 +240,7 @@ int main(int argc, char** argv) {
   std::vector<double> siteArgs;
   std::uint64_t stopAfter = 0;
   double inputGamma = -1, replaySpeed = 1.0;
+  double lightHold_s = std::chrono::duration<double>(daemon::LightHoldSettings{}.hold).count();
   int detectEvery = 10, userShapeFrames = 0, userFaceFrames = 30;
   bool noUserLearning = false;
   CLI::App app{"facelightd: the light of the scene from the user's face, in world directions"};
@@ -256,6 +257,10 @@ int main(int argc, char** argv) {
   app.add_option("--log-json", logFile, "append one JSON line per estimate");
   app.add_option("--input-gamma", inputGamma, "camera encoding (default: 2.2 live, 1 for a replay)");
   app.add_option("--detect-every", detectEvery, "full face detection every N frames, tracking between")
+      ->capture_default_str();
+  app.add_option("--light-hold", lightHold_s,
+                 "seconds the last face light stays on the find after the face was lost (then the overcast sky)")
+      ->check(CLI::Range(0.0, 60.0))
       ->capture_default_str();
   app.add_flag("--no-user-learning", noUserLearning, "read every frame with the mean face (no user shape or face)");
   bool noSunCalibration = false;
@@ -382,6 +387,7 @@ int main(int argc, char** argv) {
     if (!settings.clock) std::fprintf(stderr, "facelightd: --site without a clock (--replay-utc): sun not fused\n");
   }
   settings.stopAfterEstimates = stopAfter;
+  settings.lightHold.hold = std::chrono::duration_cast<Duration>(std::chrono::duration<double>(lightHold_s));
 
   if (sources.back) {
     auto factory = backStageFactory(back, back.width, back.height, front);
