@@ -12,6 +12,7 @@ add_library(facelight_daemon STATIC
   src/live_sources.cpp
   src/notify.cpp
   src/panel.cpp
+  src/snapshot.cpp
   src/user_learner.cpp
   src/wall_clock.cpp
 )

@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "facelight/daemon/daemon.hpp"
+#include "facelight/daemon/snapshot.hpp"
 #include "facelight/drivers/recording/imu_replay_source.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 #include "facelight/drivers/recording/replay.hpp"
@@ -96,6 +97,24 @@ void BM_DaemonReplay(benchmark::State& state) {
   state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_DaemonReplay)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
+
+// What a `snapshot` request costs the estimation thread: one 640x480 gray frame drawn with a face and the lit ball
+// (the PNG is encoded and written on the diagnostics thread).
+void BM_DrawFrontSnapshot(benchmark::State& state) {
+  cv::Mat gray(480, 640, CV_8UC1, cv::Scalar(90));
+  const ImageView view{gray.data, gray.cols, gray.rows, gray.step[0], PixelFormat::Gray8};
+  FrontResult r;
+  r.faceFound = true;
+  FaceObservation f;
+  f.box = {220, 140, 200, 220};
+  for (int i = 0; i < 68; ++i) f.landmarks.emplace_back(240 + 2.5 * i, 200 + (i % 17) * 8);
+  r.face = f;
+  r.front.valid = true;
+  r.front.lights.push_back({Vec3(0.5, -0.3, -0.8).normalized(), 1.0, 0.1, 0.8});
+  for (auto& ch : r.front.ambient.channel) ch[0] = 0.3;
+  for (auto _ : state) benchmark::DoNotOptimize(drawFrontSnapshot(view, r));
+}
+BENCHMARK(BM_DrawFrontSnapshot)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace facelight::daemon

@@ -13,6 +13,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <regex>
 
 #include "facelight/daemon/daemon.hpp"
@@ -157,8 +158,70 @@ TEST(DaemonReplay, FramesWithoutAFaceAreEachAnsweredNoFace) {
   EXPECT_EQ(j["front"]["stats"]["frames"], 8);
   EXPECT_EQ(j["estimate"]["failure"], "no face in the frame");
   EXPECT_EQ(nlohmann::json::parse(run.light)["sequence"], 7);
-  EXPECT_NE(nlohmann::json::parse(run.unknown)["error"].get<std::string>().find("requests: status, light, ping"),
+  EXPECT_NE(
+      nlohmann::json::parse(run.unknown)["error"].get<std::string>().find("requests: status, light, ping, snapshot"),
+      std::string::npos);
+}
+
+TEST(DaemonReplay, ASnapshotDrawsTheNextFrontFrameIntoAPng) {
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  hil::ReplaySpec spec;
+  spec.gray = cv::Mat(480, 640, CV_8UC1, cv::Scalar(90));
+  cv::rectangle(spec.gray, cv::Rect(20, 300, 100, 100), cv::Scalar(200), cv::FILLED);  // the PNG must show it
+  spec.frames = 40;
+  const fs::path file = tempFile("snapshot");
+  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  const fs::path dir = fs::temp_directory_path() / ("facelight-snapshot-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  auto model = loadFaceModelFile(kFaceModel.string());
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  FrontPathSettings fs_;
+  fs_.inputGamma = 1.0;
+  auto path = FrontPath::create(landmarks(), std::move(*model), fs_);
+  ASSERT_TRUE(path.ok()) << path.error().message;
+  DaemonSettings ds;
+  ds.losslessFrames = true;
+  ds.orientationWait = std::chrono::seconds(5);
+  ds.snapshotDir = dir;
+  ds.snapshotWait = std::chrono::seconds(30);  // the first frame, even under the sanitizers on a busy machine
+  Daemon d(replaySources(file, true, false), std::move(*path), ds);
+  ASSERT_TRUE(d.start().ok());
+  // Asked as the replay starts: the estimation thread draws the next frame it reads (40 frames: plenty to come).
+  const auto j = nlohmann::json::parse(d.handleRequest("snapshot"));
+  ASSERT_TRUE(j.contains("front")) << j.dump();
+  EXPECT_EQ(j["front"], (dir / "front.png").string());
+  EXPECT_EQ(j["caption"], "no face");
+  EXPECT_EQ(j["width"], 640);
+  EXPECT_LT(j["sequence"].get<int>(), 40);
+  const cv::Mat png = cv::imread((dir / "front.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(png.size(), cv::Size(640, 480));
+  ASSERT_EQ(png.type(), CV_8UC3);
+  EXPECT_EQ(png.at<cv::Vec3b>(350, 70), cv::Vec3b(200, 200, 200));  // the frame's own picture
+  EXPECT_EQ(png.at<cv::Vec3b>(100, 300), cv::Vec3b(90, 90, 90));
+  EXPECT_FALSE(fs::exists(dir / "front.part.png"));
+  d.requestStop();
+  EXPECT_NE(nlohmann::json::parse(d.handleRequest("snapshot"))["error"].get<std::string>().find("stopping"),
             std::string::npos);
+  d.join();
+  fs::remove(file);
+  fs::remove_all(dir);
+}
+
+TEST(DaemonReplay, SnapshotsAreRefusedWithoutAFolder) {
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  auto model = loadFaceModelFile(kFaceModel.string());
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  auto path = FrontPath::create(landmarks(), std::move(*model), {});
+  ASSERT_TRUE(path.ok()) << path.error().message;
+  hil::ReplaySpec spec;
+  spec.gray = cv::Mat(120, 160, CV_8UC1, cv::Scalar(90));
+  spec.frames = 2;
+  const fs::path file = tempFile("nosnapshot");
+  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  Daemon d(replaySources(file, false, false), std::move(*path), DaemonSettings{});
+  EXPECT_NE(nlohmann::json::parse(d.handleRequest("snapshot"))["error"].get<std::string>().find("--snapshot-dir"),
+            std::string::npos);
+  fs::remove(file);
 }
 
 TEST(DaemonReplay, AFastReplayKeepsItsImuWithinReachOfTheFrames) {

@@ -4,6 +4,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "facelight/daemon/snapshot.hpp"
+
 namespace facelight::daemon {
 namespace {
 
@@ -347,6 +349,19 @@ void Daemon::estimateLoop() {
       site = in;
     }
     FrontResult r = front_->process(view, stamp, frame->sequence(), orientation, site);
+    if (snapshotWanted_.exchange(false)) {  // drawn from the frame's own picture, before its buffer goes back
+      Snapshot shot{{}, stamp, frame->sequence(), snapshotCaption(r), {}};
+      if (auto img = drawFrontSnapshot(view, r))
+        shot.image = std::move(*img);
+      else
+        shot.error = img.error().message;
+      {
+        Lock lock(stateMutex_);
+        snapshot_ = std::move(shot);
+        ++snapshotSerial_;
+      }
+      snapshotCv_.notifyAll();
+    }
     frame->reset();  // the buffer goes back to the pool before the sink runs
     if (r.faceFound) ++faces_;
     beats_.setState(estimateId_, r.faceFound ? (r.front.valid ? "light" : "no-light") : "no-face");
@@ -550,14 +565,54 @@ std::string Daemon::statusJson() const {
   return j.dump();
 }
 
-std::string Daemon::handleRequest(std::string_view request) const {
+std::string Daemon::snapshot() {
+  if (settings_.snapshotDir.empty()) return json{{"error", "snapshots are off (facelightd --snapshot-dir)"}}.dump();
+  std::optional<Snapshot> shot;
+  {
+    Lock lock(stateMutex_);
+    if (stop_) return json{{"error", "facelightd is stopping"}}.dump();
+    const std::uint64_t before = snapshotSerial_;
+    snapshotWanted_ = true;
+    if (!snapshotCv_.waitFor(lock, settings_.snapshotWait,
+                             [&]() FL_REQUIRES(stateMutex_) { return snapshotSerial_ > before || stop_.load(); }) ||
+        snapshotSerial_ == before)
+      return json{{"error", "no front frame within " + std::to_string(static_cast<long>(ms(settings_.snapshotWait))) +
+                                " ms (is the front camera streaming?)"}}
+          .dump();
+    shot = snapshot_;
+  }
+  if (!shot->error.empty()) return json{{"error", shot->error}}.dump();
+  // Written beside (OpenCV picks the encoder by the extension), then renamed over the last one: a reader never sees
+  // half a PNG; one file, so /run stays small.
+  const std::filesystem::path file = settings_.snapshotDir / "front.png",
+                              part = settings_.snapshotDir / "front.part.png";
+  bool written = false;
+  try {
+    written = cv::imwrite(part.string(), shot->image, {cv::IMWRITE_PNG_COMPRESSION, 3});
+  } catch (const cv::Exception&) {
+  }
+  std::error_code ec;
+  if (written) std::filesystem::rename(part, file, ec);
+  if (!written || ec) {
+    std::filesystem::remove(part, ec);
+    return json{{"error", "cannot write " + file.string()}}.dump();
+  }
+  return json{{"front", file.string()},     {"stamp_ns", shot->stamp.sinceEpoch.count()},
+              {"sequence", shot->sequence}, {"width", shot->image.cols},
+              {"height", shot->image.rows}, {"caption", shot->caption}}
+      .dump();
+}
+
+std::string Daemon::handleRequest(std::string_view request) {
   if (request == "status") return statusJson();
+  if (request == "snapshot") return snapshot();
   if (request == "ping") return json{{"pong", true}}.dump();
   if (request == "light") {
     auto l = latest();
     return l ? estimateJson(*l).dump() : json{{"error", "no estimate yet"}}.dump();
   }
-  return json{{"error", "unknown request '" + std::string(request.substr(0, 64)) + "'; requests: status, light, ping"}}
+  return json{{"error",
+               "unknown request '" + std::string(request.substr(0, 64)) + "'; requests: status, light, ping, snapshot"}}
       .dump();
 }
 

@@ -143,7 +143,9 @@ void DiagnosticsServer::answer(int client) {
     }
   }
   reply += '\n';
-  writeAll(client, reply, deadline);
+  // The answer gets its own deadline: a request that waits (snapshot: for the next frame) must not spend the
+  // client's time to read the request in.
+  writeAll(client, reply, drivers::monotonicNow() + deadline_);
 }
 
 Result<std::string> diagnosticsRequest(const std::string& path, std::string_view request, Duration timeout) {

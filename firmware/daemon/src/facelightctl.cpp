@@ -2,6 +2,7 @@
 //   facelightctl status        everything, as JSON (workers, cameras, IMU, the newest estimate)
 //   facelightctl light         the newest estimate
 //   facelightctl ping
+//   facelightctl snapshot      the next front frame drawn with its face and light, written to front.png
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
@@ -14,7 +15,7 @@ int main(int argc, char** argv) {
   if (const char* env = std::getenv("FACELIGHT_SOCKET"); env && *env) socket = env;
   double timeout_s = 5;
   CLI::App app{"facelightctl: ask the running facelightd"};
-  app.add_option("request", request, "status | light | ping")->capture_default_str();
+  app.add_option("request", request, "status | light | ping | snapshot")->capture_default_str();
   app.add_option("--socket", socket, "diagnostics socket ($FACELIGHT_SOCKET)")->capture_default_str();
   app.add_option("--timeout", timeout_s, "seconds")->capture_default_str();
   CLI11_PARSE(app, argc, argv);

@@ -236,7 +236,7 @@ Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFac
 
 int main(int argc, char** argv) {
   std::string boardFile, replayFile, replayPace = "recorded", replayUtc, faceModelFile = defaultFaceModel();
-  std::string landmarkFile = face::kDefaultLandmarkModel, socketPath = defaultSocket(), logFile;
+  std::string landmarkFile = face::kDefaultLandmarkModel, socketPath = defaultSocket(), logFile, snapshotDir = "-";
   std::vector<double> siteArgs;
   std::uint64_t stopAfter = 0;
   double inputGamma = -1, replaySpeed = 1.0;
@@ -258,6 +258,8 @@ int main(int argc, char** argv) {
   app.add_option("--input-gamma", inputGamma, "camera encoding (default: 2.2 live, 1 for a replay)");
   app.add_option("--detect-every", detectEvery, "full face detection every N frames, tracking between")
       ->capture_default_str();
+  app.add_option("--snapshot-dir", snapshotDir,
+                 "where `facelightctl snapshot` writes front.png (default: the socket's folder; '' turns it off)");
   app.add_option("--light-hold", lightHold_s,
                  "seconds the last face light stays on the find after the face was lost (then the overcast sky)")
       ->check(CLI::Range(0.0, 60.0))
@@ -387,6 +389,8 @@ int main(int argc, char** argv) {
     if (!settings.clock) std::fprintf(stderr, "facelightd: --site without a clock (--replay-utc): sun not fused\n");
   }
   settings.stopAfterEstimates = stopAfter;
+  settings.snapshotDir =
+      snapshotDir == "-" ? std::filesystem::path(socketPath).parent_path() : std::filesystem::path(snapshotDir);
   settings.lightHold.hold = std::chrono::duration_cast<Duration>(std::chrono::duration<double>(lightHold_s));
 
   if (sources.back) {

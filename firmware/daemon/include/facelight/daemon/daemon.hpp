@@ -22,6 +22,7 @@
 // Threads: start/requestStop/join from the supervisor; statusJson/handleRequest/latest/health from any thread.
 #include <atomic>
 #include <deque>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -82,6 +83,10 @@ struct DaemonSettings {
   /// does not depend on which thread ran ahead).
   Duration lightWait = std::chrono::seconds(2);
   std::string imuUnavailable;  ///< why there is no IMU source (reported in the status), if there is none
+  /// Where a `snapshot` request writes front.png (empty: snapshots are refused), and how long the request waits for
+  /// the estimation thread to draw its next frame.
+  std::filesystem::path snapshotDir;
+  Duration snapshotWait = std::chrono::seconds(2);
 };
 
 struct DaemonSources {
@@ -125,7 +130,9 @@ class Daemon {
   [[nodiscard]] std::optional<BackResult> latestBack() const;
   [[nodiscard]] std::optional<FrontResult> latest() const;
   /// The diagnostics protocol: "status" (everything), "light" (the newest estimate), "ping".
-  [[nodiscard]] std::string handleRequest(std::string_view request) const;
+  /// status | light | ping | snapshot (the next front frame drawn with its face and light into snapshotDir/front.png;
+  /// waits up to snapshotWait for it).
+  [[nodiscard]] std::string handleRequest(std::string_view request);
   [[nodiscard]] std::string statusJson() const;
 
  private:
@@ -150,6 +157,7 @@ class Daemon {
   void noteEvent(std::string text);
   void finishIfDone();
   void markFrontDrained();
+  std::string snapshot();
 
   DaemonSources sources_;
   std::unique_ptr<FrontPath> front_;
@@ -213,6 +221,19 @@ class Daemon {
   std::optional<std::string> fatal_ FL_GUARDED_BY(stateMutex_);
   std::uint64_t unreadable_ FL_GUARDED_BY(stateMutex_) = 0;
   std::uint64_t noOrientation_ FL_GUARDED_BY(stateMutex_) = 0;
+
+  // Snapshots: the diagnostics thread asks, the estimation thread draws its next frame (a cost only when asked).
+  std::atomic<bool> snapshotWanted_{false};
+  CondVar snapshotCv_;
+  struct Snapshot {
+    cv::Mat image;  ///< BGR, drawFrontSnapshot
+    Timestamp stamp;
+    std::uint32_t sequence = 0;
+    std::string caption;
+    std::string error;  ///< the frame could not be drawn
+  };
+  std::optional<Snapshot> snapshot_ FL_GUARDED_BY(stateMutex_);
+  std::uint64_t snapshotSerial_ FL_GUARDED_BY(stateMutex_) = 0;  ///< snapshots drawn so far
 };
 
 }  // namespace facelight::daemon
