@@ -100,6 +100,31 @@ TEST(BackPath, TheFindStandsOnTheMarkerUnderTheFacesSun) {
   EXPECT_LT(changed, 640 * 480 * 6 / 10);
 }
 
+TEST(BackPath, ACapturedFrameIsTheFrameAsPresented) {
+  const Scene s = tagScene();
+  const output::SurfacelessOutput* out = nullptr;
+  auto path = makePath(s, &out);
+  if (!path) GTEST_SKIP() << "no EGL surfaceless display here";
+  const LightEstimate front = sunIn(s.T_cam_tag.linear() * Vec3(0.3, -0.4, 0.87).normalized());
+  EXPECT_TRUE(path->process(tracking::viewOf(s.gray), at(1), 1, &front, std::nullopt).drawn.empty());  // not asked
+  path->captureNext();
+  const BackResult r = path->process(tracking::viewOf(s.gray), at(2), 2, &front, std::nullopt);
+  ASSERT_TRUE(r.presented) << r.note;
+  ASSERT_EQ(r.drawn.size(), cv::Size(640, 480));
+  ASSERT_EQ(r.drawn.type(), CV_8UC3);
+  // Read back before the present, it is what the output then read back itself: the same pixels, top row first.
+  const output::RgbaFrame& f = out->lastFrame();
+  int differ = 0;
+  for (int y = 0; y < f.height; ++y)
+    for (int x = 0; x < f.width; ++x) {
+      const std::uint8_t* p = &f.pixels[(static_cast<std::size_t>(y) * f.width + x) * 4];
+      const cv::Vec3b q = r.drawn.at<cv::Vec3b>(y, x);
+      if (q[0] != p[2] || q[1] != p[1] || q[2] != p[0]) ++differ;
+    }
+  EXPECT_EQ(differ, 0);
+  EXPECT_TRUE(path->process(tracking::viewOf(s.gray), at(3), 3, &front, std::nullopt).drawn.empty());  // once
+}
+
 TEST(BackPath, TheEphemerisGivesTheSunsElevationAndTheFaceItsAzimuth) {
   const Scene s = tagScene();
   const output::SurfacelessOutput* out = nullptr;

@@ -187,9 +187,11 @@ TEST(DaemonReplay, ASnapshotDrawsTheNextFrontFrameIntoAPng) {
   Daemon d(replaySources(file, true, false), std::move(*path), ds);
   ASSERT_TRUE(d.start().ok());
   // Asked as the replay starts: the estimation thread draws the next frame it reads (40 frames: plenty to come).
-  const auto j = nlohmann::json::parse(d.handleRequest("snapshot"));
-  ASSERT_TRUE(j.contains("front")) << j.dump();
-  EXPECT_EQ(j["front"], (dir / "front.png").string());
+  const auto reply = nlohmann::json::parse(d.handleRequest("snapshot"));
+  ASSERT_TRUE(reply.contains("front")) << reply.dump();
+  EXPECT_FALSE(reply.contains("back"));  // no back path
+  const auto& j = reply["front"];
+  EXPECT_EQ(j["file"], (dir / "front.png").string());
   EXPECT_EQ(j["caption"], "no face");
   EXPECT_EQ(j["width"], 640);
   EXPECT_LT(j["sequence"].get<int>(), 40);
@@ -494,12 +496,19 @@ class FakeStage final : public BackStage {
     r.stamp = stamp;
     r.sequence = sequence;
     r.presented = frame.width == 64;  // the recording's back frames are 64 wide
+    if (capture_) {  // "drawn": the frame itself, inverted (so a test can tell it from the camera's picture)
+      capture_ = false;
+      cv::Mat scratch;
+      if (auto g = face::grayView(frame, scratch)) cv::cvtColor(255 - *g, r.drawn, cv::COLOR_GRAY2BGR);
+    }
     return r;
   }
   std::string outputName() const override { return "fake"; }
+  void captureNext() override { capture_ = true; }
 
  private:
   std::shared_ptr<StageLog> log_;
+  bool capture_ = false;
 };
 
 struct BackRun {
@@ -508,11 +517,12 @@ struct BackRun {
   std::uint64_t shown = 0;
   bool ready = false;
   std::optional<std::string> fatal;
+  std::string snapshot;  ///< the answer to a snapshot request made as the replay starts, if asked for
 };
 
 BackRun runWithBack(const fs::path& file, std::function<Result<std::unique_ptr<BackStage>>()> factory,
                     bool withBackSource = true, DaemonSettings ds = {}, FrontPathSettings fps = {},
-                    bool withImu = false) {
+                    bool withImu = false, bool askSnapshot = false) {
   BackRun out;
   auto model = loadFaceModelFile(kFaceModel.string());
   auto path = FrontPath::create(landmarks(), std::move(*model), fps);
@@ -522,6 +532,7 @@ BackRun runWithBack(const fs::path& file, std::function<Result<std::unique_ptr<B
   Daemon d(std::move(src), std::move(*path), ds);
   out.started = d.start();
   if (!out.started) return out;
+  if (askSnapshot) out.snapshot = d.handleRequest("snapshot");
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   while (!d.finished() && !d.fatal() && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -598,6 +609,42 @@ TEST(DaemonReplay, TheBackStreamIsDrawnOnItsOwnThreadAndReadyWaitsForTheFirstFra
   ASSERT_FALSE(half.started.ok());
   EXPECT_NE(half.started.error().message.find("back camera needs its back stage"), std::string::npos);
   fs::remove(file);
+}
+
+TEST(DaemonReplay, ASnapshotAlsoWritesTheBackFrameAsDrawn) {
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  hil::ReplaySpec spec;
+  spec.gray = cv::Mat(240, 320, CV_8UC1, cv::Scalar(90));
+  spec.back = cv::Mat(48, 64, CV_8UC1, cv::Scalar(120));
+  spec.frames = 40;
+  const fs::path file = tempFile("backsnapshot");
+  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  const fs::path dir = fs::temp_directory_path() / ("facelight-backsnapshot-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  DaemonSettings ds;
+  ds.snapshotDir = dir;
+  ds.snapshotWait = std::chrono::seconds(30);
+  auto log = std::make_shared<StageLog>();
+  const BackRun run = runWithBack(
+      file,
+      [log]() -> Result<std::unique_ptr<BackStage>> {
+        return std::unique_ptr<BackStage>(std::make_unique<FakeStage>(log));
+      },
+      true, ds, {}, false, true);
+  ASSERT_TRUE(run.started.ok()) << run.started.error().message;
+  const auto j = nlohmann::json::parse(run.snapshot);
+  ASSERT_TRUE(j.contains("front") && j.contains("back")) << run.snapshot;
+  EXPECT_EQ(j["front"]["file"], (dir / "front.png").string()) << run.snapshot;
+  EXPECT_EQ(j["back"]["file"], (dir / "back.png").string()) << run.snapshot;
+  EXPECT_EQ(j["back"]["caption"], "no marker");
+  // The stage's drawn frame (the fake draws the camera's picture inverted), not the camera's picture.
+  const cv::Mat png = cv::imread((dir / "back.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(png.size(), cv::Size(64, 48));
+  EXPECT_EQ(png.at<cv::Vec3b>(10, 10), cv::Vec3b(135, 135, 135));
+  // The status keeps the back result, not its picture: the snapshot's frame is not held by it.
+  EXPECT_EQ(nlohmann::json::parse(run.status)["back"]["shown"], 40);
+  fs::remove(file);
+  fs::remove_all(dir);
 }
 
 TEST(DaemonReplay, EachBackFrameIsLitByTheFaceLightOfItsTimeHeldBrieflyWhileTheFaceIsMissed) {

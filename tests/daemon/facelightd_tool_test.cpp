@@ -186,7 +186,9 @@ TEST(FacelightdTool, AReplayWithABackStreamShowsTheFindOnTheMarker) {
 
 TEST(FacelightdTool, FacelightctlAsksARunningDaemonAndSigtermStopsIt) {
   if (!landmarkModelPresent()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
-  const fs::path rec = noFaceReplay("paced", 600), sock = temp("paced.sock");  // 20 s at 30 fps, paced
+  const fs::path rec = noFaceReplay("paced", 600);                   // 20 s at 30 fps, paced
+  const fs::path run = temp("paced-run"), sock = run / "diag.sock";  // a folder of its own, as /run/facelight
+  fs::create_directories(run);
   Child d;
   spawn(d, {FACELIGHTD, "--replay", rec.string(), "--replay-pace", "recorded", "--socket", sock.string()});
   Output status;
@@ -209,10 +211,17 @@ TEST(FacelightdTool, FacelightctlAsksARunningDaemonAndSigtermStopsIt) {
   const Output bad = runCommand(std::string(FACELIGHTCTL) + " reboot --socket " + sock.string());
   EXPECT_EQ(bad.rc, 1);
   EXPECT_NE(bad.text.find("unknown request"), std::string::npos);
+  // The snapshot lands beside the socket (the default --snapshot-dir), over the same protocol.
+  const Output shot = runCommand(std::string(FACELIGHTCTL) + " snapshot --socket " + sock.string());
+  ASSERT_EQ(shot.rc, 0) << shot.text;
+  const fs::path png = sock.parent_path() / "front.png";
+  EXPECT_EQ(nlohmann::json::parse(shot.text)["front"]["file"], png.string()) << shot.text;
+  EXPECT_EQ(cv::imread(png.string()).size(), cv::Size(320, 240)) << shot.text;
   ASSERT_EQ(::kill(d.pid, SIGTERM), 0);
   EXPECT_EQ(d.wait(), 0);
   EXPECT_NE(d.text().find("stopping (SIGTERM)"), std::string::npos) << d.text();
   fs::remove(rec);
+  fs::remove_all(run);
 }
 
 TEST(FacelightdTool, TellsSystemdReadyWatchdogAndStopping) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "facelight/render/scene_presets.hpp"
 
@@ -121,6 +122,15 @@ BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint3
   if (Status s = renderer_->render(output_->drawFramebuffer()); !s) {
     r.note = "render: " + s.error().message;
     return finish();
+  }
+  if (captureNext_) {  // before present(): after a KMS flip the drawn buffer is undefined
+    captureNext_ = false;
+    if (auto f = output_->readDrawn()) {
+      const cv::Mat rgba(f->height, f->width, CV_8UC4, f->pixels.data());
+      cv::cvtColor(rgba, r.drawn, cv::COLOR_RGBA2BGR);
+    } else {
+      r.note = "snapshot: " + f.error().message;
+    }
   }
   if (Status s = output_->present(); !s) {
     r.note = "present: " + s.error().message;

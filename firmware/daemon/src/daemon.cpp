@@ -478,8 +478,21 @@ void Daemon::renderLoop() {
       lastLightTurn_deg_ = turn_deg;
       lastLightWhy_ = light ? "" : why;
     }
+    const bool capture = backSnapshotWanted_.exchange(false);
+    if (capture) (*stage)->captureNext();
     BackResult r = (*stage)->process(view, frame->stamp(), frame->sequence(), light ? &*light : nullptr, sunElevation);
     frame->reset();
+    if (capture) {
+      Snapshot shot{std::move(r.drawn), r.stamp, r.sequence, backCaption(r), {}};
+      r.drawn = cv::Mat();  // the status keeps the result, not the picture
+      if (shot.image.empty()) shot.error = "the back frame was not drawn" + (r.note.empty() ? "" : ": " + r.note);
+      {
+        Lock lock(stateMutex_);
+        backSnapshot_ = std::move(shot);
+        ++backSnapshotSerial_;
+      }
+      snapshotCv_.notifyAll();
+    }
     if (r.presented) ++shown_;
     beats_.setState(renderId_, !r.presented ? "not-shown" : r.markerFound ? "drawing" : "no-marker");
     {
@@ -565,42 +578,64 @@ std::string Daemon::statusJson() const {
   return j.dump();
 }
 
-std::string Daemon::snapshot() {
-  if (settings_.snapshotDir.empty()) return json{{"error", "snapshots are off (facelightd --snapshot-dir)"}}.dump();
-  std::optional<Snapshot> shot;
-  {
-    Lock lock(stateMutex_);
-    if (stop_) return json{{"error", "facelightd is stopping"}}.dump();
-    const std::uint64_t before = snapshotSerial_;
-    snapshotWanted_ = true;
-    if (!snapshotCv_.waitFor(lock, settings_.snapshotWait,
-                             [&]() FL_REQUIRES(stateMutex_) { return snapshotSerial_ > before || stop_.load(); }) ||
-        snapshotSerial_ == before)
-      return json{{"error", "no front frame within " + std::to_string(static_cast<long>(ms(settings_.snapshotWait))) +
-                                " ms (is the front camera streaming?)"}}
-          .dump();
-    shot = snapshot_;
-  }
-  if (!shot->error.empty()) return json{{"error", shot->error}}.dump();
-  // Written beside (OpenCV picks the encoder by the extension), then renamed over the last one: a reader never sees
-  // half a PNG; one file, so /run stays small.
-  const std::filesystem::path file = settings_.snapshotDir / "front.png",
-                              part = settings_.snapshotDir / "front.part.png";
+namespace {
+
+// Written beside (OpenCV picks the encoder by the extension), then renamed over the last one: a reader never sees
+// half a PNG; one file per camera, so /run stays small. The JSON says where, or why not.
+json writeSnapshot(const std::filesystem::path& dir, const std::string& camera, const cv::Mat& image, Timestamp stamp,
+                   std::uint32_t sequence, const std::string& caption) {
+  const std::filesystem::path file = dir / (camera + ".png"), part = dir / (camera + ".part.png");
   bool written = false;
   try {
-    written = cv::imwrite(part.string(), shot->image, {cv::IMWRITE_PNG_COMPRESSION, 3});
+    written = cv::imwrite(part.string(), image, {cv::IMWRITE_PNG_COMPRESSION, 3});
   } catch (const cv::Exception&) {
   }
   std::error_code ec;
   if (written) std::filesystem::rename(part, file, ec);
   if (!written || ec) {
     std::filesystem::remove(part, ec);
-    return json{{"error", "cannot write " + file.string()}}.dump();
+    return json{{"error", "cannot write " + file.string()}};
   }
-  return json{{"front", file.string()},     {"stamp_ns", shot->stamp.sinceEpoch.count()},
-              {"sequence", shot->sequence}, {"width", shot->image.cols},
-              {"height", shot->image.rows}, {"caption", shot->caption}}
-      .dump();
+  return json{{"file", file.string()}, {"stamp_ns", stamp.sinceEpoch.count()},
+              {"sequence", sequence},  {"width", image.cols},
+              {"height", image.rows},  {"caption", caption}};
+}
+
+}  // namespace
+
+std::string Daemon::snapshot() {
+  if (settings_.snapshotDir.empty()) return json{{"error", "snapshots are off (facelightd --snapshot-dir)"}}.dump();
+  const bool withBack = sources_.back != nullptr;
+  std::optional<Snapshot> front, back;
+  {
+    Lock lock(stateMutex_);
+    if (stop_) return json{{"error", "facelightd is stopping"}}.dump();
+    const std::uint64_t frontBefore = snapshotSerial_, backBefore = backSnapshotSerial_;
+    snapshotWanted_ = true;
+    if (withBack) backSnapshotWanted_ = true;
+    (void)snapshotCv_.waitFor(lock, settings_.snapshotWait, [&]() FL_REQUIRES(stateMutex_) {
+      return stop_.load() || (snapshotSerial_ > frontBefore && (!withBack || backSnapshotSerial_ > backBefore));
+    });
+    if (snapshotSerial_ > frontBefore) front = snapshot_;
+    if (withBack && backSnapshotSerial_ > backBefore) back = backSnapshot_;
+  }
+  const std::string waited = std::to_string(static_cast<long>(ms(settings_.snapshotWait))) + " ms";
+  json reply = json::object();
+  auto put = [&](const std::string& camera, const std::optional<Snapshot>& shot) {
+    if (!shot)
+      reply[camera] = {{"error", "no " + camera + " frame within " + waited + " (is the camera streaming?)"}};
+    else if (!shot->error.empty())
+      reply[camera] = {{"error", shot->error}};
+    else
+      reply[camera] =
+          writeSnapshot(settings_.snapshotDir, camera, shot->image, shot->stamp, shot->sequence, shot->caption);
+  };
+  put("front", front);
+  if (withBack) put("back", back);
+  bool any = false;
+  for (const auto& [camera, v] : reply.items()) any = any || v.contains("file");
+  if (!any) return json{{"error", "no snapshot written"}, {"cameras", reply}}.dump();
+  return reply.dump();
 }
 
 std::string Daemon::handleRequest(std::string_view request) {

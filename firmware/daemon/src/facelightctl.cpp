@@ -2,7 +2,8 @@
 //   facelightctl status        everything, as JSON (workers, cameras, IMU, the newest estimate)
 //   facelightctl light         the newest estimate
 //   facelightctl ping
-//   facelightctl snapshot      the next front frame drawn with its face and light, written to front.png
+//   facelightctl snapshot      the next front frame drawn with its face and light, and the next back frame as
+//                              shown, written to front.png / back.png beside the socket
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>

@@ -62,6 +62,23 @@ std::string snapshotCaption(const FrontResult& r) {
   return text;
 }
 
+std::string backCaption(const BackResult& r) {
+  std::string text;
+  if (!r.presented) {
+    text = "not shown";
+  } else if (r.marker) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "marker %.2f m (%d tags)", r.marker->T_backcam_marker.translation().norm(),
+                  static_cast<int>(r.marker->tagsUsed));
+    text = buf;
+    text += r.sunLit ? (r.ephemeris ? " | sun, ephemeris elevation" : " | sun") : " | overcast";
+  } else {
+    text = "no marker";
+  }
+  if (!r.note.empty()) text += ": " + r.note;
+  return text;
+}
+
 Result<cv::Mat> drawFrontSnapshot(const ImageView& frame, const FrontResult& r) {
   cv::Mat scratch;
   auto gray = face::grayView(frame, scratch);

@@ -94,23 +94,33 @@ Status SurfacelessOutput::beginFrame() {
   return {};
 }
 
+Result<RgbaFrame> Output::readDrawn() const {
+  const int w = width(), h = height();
+  if (w <= 0 || h <= 0) return makeError(std::string(name()) + ": no frame size");
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, drawFramebuffer());
+  std::vector<std::uint8_t> raw(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 4);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
+  if (const GLenum err = glGetError(); err != GL_NO_ERROR)
+    return makeError(std::string(name()) + ": glReadPixels failed (GL error " + std::to_string(err) + ")");
+  RgbaFrame f;
+  f.width = w;
+  f.height = h;
+  f.pixels.resize(raw.size());
+  const std::size_t row = static_cast<std::size_t>(w) * 4;
+  for (int y = 0; y < h; ++y)  // GL's origin is the bottom row
+    std::memcpy(f.pixels.data() + static_cast<std::size_t>(y) * row,
+                raw.data() + static_cast<std::size_t>(h - 1 - y) * row, row);
+  return f;
+}
+
 Status SurfacelessOutput::present() {
   if (Status s = egl_->context.makeCurrent(); !s) return makeError("surfaceless output: " + s.error().message);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   if (options_.readBack || options_.recordDirectory) {
-    const int w = options_.width, h = options_.height;
-    std::vector<std::uint8_t> raw(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 4);
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
-    if (const GLenum err = glGetError(); err != GL_NO_ERROR)
-      return makeError("surfaceless output: glReadPixels failed (GL error " + std::to_string(err) + ")");
-    last_.width = w;
-    last_.height = h;
-    last_.pixels.resize(raw.size());
-    const std::size_t row = static_cast<std::size_t>(w) * 4;
-    for (int y = 0; y < h; ++y)  // GL's origin is the bottom row
-      std::memcpy(last_.pixels.data() + static_cast<std::size_t>(y) * row,
-                  raw.data() + static_cast<std::size_t>(h - 1 - y) * row, row);
+    auto f = readDrawn();
+    if (!f) return f.error();
+    last_ = std::move(*f);
   } else {
     glFinish();
   }

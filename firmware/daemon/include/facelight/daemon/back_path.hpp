@@ -54,6 +54,7 @@ class BackPath final : public BackStage {
   [[nodiscard]] BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
                                    const LightEstimate* front, std::optional<double> sunElevation) override;
   [[nodiscard]] std::string outputName() const override { return std::string(output_->name()); }
+  void captureNext() override { captureNext_ = true; }
 
   [[nodiscard]] const output::Output& output() const { return *output_; }
   [[nodiscard]] const gl::RenderStats& renderStats() const { return renderer_->stats(); }
@@ -69,6 +70,7 @@ class BackPath final : public BackStage {
   gl::ObjectId object_ = 0;
   std::optional<Vec3> lastSun_;  // the light last set (nullopt: overcast), so an unchanged one is not re-projected
   bool lightSet_ = false;
+  bool captureNext_ = false;
 };
 
 }  // namespace facelight::daemon

@@ -1,6 +1,7 @@
 #pragma once
 // The back path as the daemon's render thread drives it, without the GL behind it (back_path.hpp's BackPath is the
 // unit's; the daemon library stays free of EGL so its sanitizer tests need no display).
+#include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
 
@@ -21,6 +22,9 @@ struct BackResult {
   bool presented = false;   ///< the frame reached the output
   double ms = 0;            ///< wall time of the whole step (detect, track, draw, present)
   std::string note;         ///< why the marker or the light is missing, if one is; an output error
+  /// The frame as drawn (BGR, the output's size), when captureNext() was called before this step and it was drawn;
+  /// else empty. A failed read-back is said in `note`.
+  cv::Mat drawn;
 };
 
 /// Threads: created, called and destroyed on the render thread only.
@@ -35,6 +39,8 @@ class BackStage {
                                            const LightEstimate* front, std::optional<double> sunElevation) = 0;
   /// Where the frames go ("egl-surfaceless", "kms DSI-1", a test's name).
   [[nodiscard]] virtual std::string outputName() const = 0;
+  /// The next process() also reads its drawn frame back into BackResult::drawn (a snapshot: one GPU→CPU copy).
+  virtual void captureNext() = 0;
 };
 
 }  // namespace facelight::daemon

@@ -130,8 +130,8 @@ class Daemon {
   [[nodiscard]] std::optional<BackResult> latestBack() const;
   [[nodiscard]] std::optional<FrontResult> latest() const;
   /// The diagnostics protocol: "status" (everything), "light" (the newest estimate), "ping".
-  /// status | light | ping | snapshot (the next front frame drawn with its face and light into snapshotDir/front.png;
-  /// waits up to snapshotWait for it).
+  /// status | light | ping | snapshot (the next front frame drawn with its face and light into snapshotDir/front.png,
+  /// and with a back path the next frame as drawn into back.png; waits up to snapshotWait for them).
   [[nodiscard]] std::string handleRequest(std::string_view request);
   [[nodiscard]] std::string statusJson() const;
 
@@ -222,18 +222,22 @@ class Daemon {
   std::uint64_t unreadable_ FL_GUARDED_BY(stateMutex_) = 0;
   std::uint64_t noOrientation_ FL_GUARDED_BY(stateMutex_) = 0;
 
-  // Snapshots: the diagnostics thread asks, the estimation thread draws its next frame (a cost only when asked).
+  // Snapshots: the diagnostics thread asks, the estimation thread draws its next front frame and the render thread
+  // reads back its next drawn frame (a cost only when asked).
   std::atomic<bool> snapshotWanted_{false};
+  std::atomic<bool> backSnapshotWanted_{false};
   CondVar snapshotCv_;
   struct Snapshot {
-    cv::Mat image;  ///< BGR, drawFrontSnapshot
+    cv::Mat image;  ///< BGR: drawFrontSnapshot, or the back frame as drawn
     Timestamp stamp;
     std::uint32_t sequence = 0;
     std::string caption;
     std::string error;  ///< the frame could not be drawn
   };
   std::optional<Snapshot> snapshot_ FL_GUARDED_BY(stateMutex_);
-  std::uint64_t snapshotSerial_ FL_GUARDED_BY(stateMutex_) = 0;  ///< snapshots drawn so far
+  std::uint64_t snapshotSerial_ FL_GUARDED_BY(stateMutex_) = 0;  ///< front snapshots drawn so far
+  std::optional<Snapshot> backSnapshot_ FL_GUARDED_BY(stateMutex_);
+  std::uint64_t backSnapshotSerial_ FL_GUARDED_BY(stateMutex_) = 0;
 };
 
 }  // namespace facelight::daemon

@@ -10,6 +10,7 @@
 #include "facelight/core/image.hpp"
 #include "facelight/core/light_estimate.hpp"
 #include "facelight/core/result.hpp"
+#include "facelight/daemon/back_stage.hpp"
 #include "facelight/daemon/front_path.hpp"
 
 namespace facelight::daemon {
@@ -25,6 +26,10 @@ namespace facelight::daemon {
 /// The caption's one line: "light az +31.0 el -12.5 conf 0.83" (front camera, Yale convention, degrees), "overcast",
 /// "no face" or the estimator's failure; then the sun verdict if there is one.
 [[nodiscard]] std::string snapshotCaption(const FrontResult& r);
+
+/// The back frame's caption: "marker 1.24 m (3 tags) | sun" (or "sun, ephemeris elevation", "overcast"), "no marker"
+/// with the note, "not shown" with the note.
+[[nodiscard]] std::string backCaption(const BackResult& r);
 
 /// The whole snapshot: BGR, the frame's size. Errors: an unreadable view (ImageView::validate, an unknown format).
 [[nodiscard]] Result<cv::Mat> drawFrontSnapshot(const ImageView& frame, const FrontResult& r);

@@ -37,6 +37,10 @@ class Output {
   [[nodiscard]] virtual Status present() = 0;
   /// Frames presented so far.
   [[nodiscard]] virtual std::uint64_t framesPresented() const = 0;
+  /// The frame drawn since beginFrame(), read back before present() (after a KMS flip the buffer is undefined):
+  /// glReadPixels of drawFramebuffer() at the output's size, top row first. A GPU→CPU copy and a pipeline stall:
+  /// for snapshots and tests, not for every frame. The context must be current (the render thread).
+  [[nodiscard]] Result<RgbaFrame> readDrawn() const;
 };
 
 struct SurfacelessOptions {
