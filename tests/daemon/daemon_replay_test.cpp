@@ -470,6 +470,8 @@ struct StageLog {
   std::vector<bool> lit;                  ///< per frame, in the order drawn: was it given a face light
   std::vector<Vec3> strongest;            ///< and its strongest light (front camera frame), where it had one
   std::vector<Timestamp> strongestStamp;  ///< the back frame's stamp
+  /// Per frame drawn with a light: the ephemeris elevation it was given (the fusion found the light to be the sun).
+  std::vector<std::optional<double>> sunElevation;
 };
 
 class FakeStage final : public BackStage {
@@ -483,7 +485,7 @@ class FakeStage final : public BackStage {
     log_->destroyed = std::this_thread::get_id();
   }
   BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence, const LightEstimate* front,
-                     std::optional<double>) override {
+                     std::optional<double> sunElevation) override {
     std::lock_guard lock(log_->m);
     ++log_->frames;
     if (front) ++log_->withLight;
@@ -491,6 +493,7 @@ class FakeStage final : public BackStage {
     if (front && !front->lights.empty()) {
       log_->strongest.push_back(front->lights.front().direction);
       log_->strongestStamp.push_back(stamp);
+      log_->sunElevation.push_back(sunElevation);
     }
     BackResult r;
     r.stamp = stamp;
@@ -645,6 +648,59 @@ TEST(DaemonReplay, ASnapshotAlsoWritesTheBackFrameAsDrawn) {
   EXPECT_EQ(nlohmann::json::parse(run.status)["back"]["shown"], 40);
   fs::remove(file);
   fs::remove_all(dir);
+}
+
+TEST(DaemonReplay, WhenTheFaceLightIsTheSunTheStageGetsTheEphemerisElevation) {
+  auto spec = faceThenAway();  // 6 frames of yaleB05 lit by the flash at A+20 E+10, then no face
+  if (!spec) GTEST_SKIP() << spec.error().message;
+  // A site and a clock: 48° N 11° E, the first frame at 2026-06-21 18:00:00 UTC (the sun in the west, ~20° up).
+  const double firstUnix_s = 1782064800.0;
+  DaemonSettings ds;
+  ds.site = Site{48.0, 11.0, 0.0};
+  ds.clock = WallClock(spec->firstFrame, firstUnix_s);
+  geo::SpaInput at;
+  at.utc = ds.clock->utcAt(spec->firstFrame);
+  at.latitude_deg = 48.0;
+  at.longitude_deg = 11.0;
+  const auto sun = geo::solarPosition(at, geo::SolarAlgorithm::Fast);
+  ASSERT_TRUE(sun.ok());
+  // The device turned from facing north until its front camera (devkit's mount) sees the sun where the flash was.
+  const Vec3 flash = cameraFromAzimuthElevation(degToRad(20), degToRad(10));
+  const Mat3 R0 = spec->R_world_device;
+  spec->R_world_device =
+      Quat::FromTwoVectors(R0 * hil::R_device_front_devkit() * flash, sun->directionEnu).toRotationMatrix() * R0;
+  const fs::path file = tempFile("ephemeris");
+  ASSERT_TRUE(hil::writeReplay(file, *spec).ok());
+  FrontPathSettings fps;
+  fps.inputGamma = 1.0;
+  fps.T_device_front.linear() = hil::R_device_front_devkit();
+  fps.user.enabled = false;
+  auto log = std::make_shared<StageLog>();
+  const BackRun run = runWithBack(
+      file,
+      [log]() -> Result<std::unique_ptr<BackStage>> {
+        return std::unique_ptr<BackStage>(std::make_unique<FakeStage>(log));
+      },
+      true, ds, fps, true);
+  fs::remove(file);
+  ASSERT_TRUE(run.started.ok()) << run.started.error().message;
+  EXPECT_FALSE(run.fatal.has_value()) << *run.fatal;
+  // The face's light is found to be the sun (the device is still, the estimate within its error of the ephemeris),
+  // so each back frame drawn under it gets the ephemeris's elevation — the 6 with the face and the 8 after it, held
+  // (the hold keeps the elevation with the light; the tracker ends its track on the blank frames instead of reading
+  // the mean shape there until the next detection, which gave them a light that was not the sun).
+  std::lock_guard lock(log->m);
+  ASSERT_FALSE(log->sunElevation.empty());
+  int given = 0;
+  for (const std::optional<double>& e : log->sunElevation) {
+    if (!e) continue;
+    ++given;
+    EXPECT_NEAR(radToDeg(*e), radToDeg(elevationFromEnu(sun->directionEnu)), 0.02);  // the sun moves 0.004° in 0.5 s
+  }
+  std::printf("%d of %zu lit back frames drawn at the ephemeris elevation %.3f deg\n", given, log->sunElevation.size(),
+              radToDeg(elevationFromEnu(sun->directionEnu)));
+  EXPECT_EQ(log->sunElevation.size(), 14u);
+  EXPECT_EQ(given, 14);
 }
 
 TEST(DaemonReplay, EachBackFrameIsLitByTheFaceLightOfItsTimeHeldBrieflyWhileTheFaceIsMissed) {

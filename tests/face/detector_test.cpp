@@ -238,6 +238,29 @@ TEST_F(DlibTest, TrackerFollowsAMovingFace) {
   }
   auto det = detector();
   EXPECT_FALSE(FaceTracker::create(*det, TrackerOptions{0, TrackMethod::LandmarkRefit, 8.0}).ok());
+  EXPECT_FALSE(FaceTracker::create(*det, TrackerOptions{5, TrackMethod::LandmarkRefit, 8.0, -1.0}).ok());
+}
+
+TEST_F(DlibTest, ATrackOnAFeaturelessFrameIsLost) {
+  // The user goes, leaving a blank background: the shape predictor still returns its mean shape there (a small
+  // similarity residual), so only the contrast test ends the track before the next detection.
+  auto f = frontal("yaleB06");
+  ASSERT_TRUE(f);
+  const cv::Mat blank(f->size(), CV_8UC1, cv::Scalar(128));
+  for (double minContrast : {2.0, 0.0}) {
+    auto det = detector();
+    auto tracker = FaceTracker::create(*det, TrackerOptions{10, TrackMethod::LandmarkRefit, 8.0, minContrast});
+    ASSERT_TRUE(tracker.ok());
+    auto face = tracker->update(view(*f));
+    ASSERT_TRUE(face.ok() && face->has_value());
+    auto gone = tracker->update(view(blank));
+    ASSERT_TRUE(gone.ok()) << gone.error().message;
+    EXPECT_FALSE(tracker->lastWasDetection());
+    if (minContrast > 0)
+      EXPECT_FALSE(gone->has_value()) << "the track must end on a blank frame";
+    else
+      EXPECT_TRUE(gone->has_value()) << "without the contrast test the residual alone keeps it (what the test shows)";
+  }
 }
 
 // ---- Haar ---------------------------------------------------------------------------------------------------------

@@ -10,6 +10,7 @@ Result<FaceTracker> FaceTracker::create(DlibFaceDetector& detector, const Tracke
   if (options.detectEvery < 1)
     return makeError("face: tracker detectEvery must be >= 1, got " + std::to_string(options.detectEvery));
   if (!(options.maxResidual_px > 0)) return makeError("face: tracker maxResidual_px must be positive");
+  if (!(options.minContrast >= 0)) return makeError("face: tracker minContrast must be ≥ 0");
   return FaceTracker(detector, options);
 }
 
@@ -84,6 +85,15 @@ Result<std::optional<FaceObservation>> FaceTracker::track(const ImageView& frame
   auto sim = fitLandmarkSimilarity(obs.landmarks, model);
   if (!sim) return sim.error();
   if (sim->rms_px / sim->scale > options_.maxResidual_px) return std::optional<FaceObservation>{};  // lost
+  if (options_.minContrast > 0) {
+    const cv::Rect box = cv::Rect(static_cast<int>(obs.box.x), static_cast<int>(obs.box.y),
+                                  static_cast<int>(obs.box.width), static_cast<int>(obs.box.height)) &
+                         cv::Rect(0, 0, gray.cols, gray.rows);
+    if (box.area() == 0) return std::optional<FaceObservation>{};  // tracked out of the frame
+    cv::Scalar mean, sd;
+    cv::meanStdDev(gray(box), mean, sd);
+    if (sd[0] < options_.minContrast) return std::optional<FaceObservation>{};  // featureless: no face there
+  }
   obs.confidence = prev.confidence;
   return std::optional<FaceObservation>(std::move(obs));
 }

@@ -25,6 +25,11 @@ struct TrackerOptions {
   /// The track is lost (and the next frame detects) when the landmarks' similarity residual exceeds this, in
   /// model-crop pixels (interocular ≈ 97), or when optical flow loses more than a quarter of the points.
   double maxResidual_px = 8.0;
+  /// The track is also lost when the gray levels inside the tracked box vary by less than this (standard deviation,
+  /// 8-bit levels): a featureless patch — the face gone from a blank background, a covered lens — on which the
+  /// shape predictor still returns its mean shape, so the residual test alone would keep the track until the next
+  /// detection. A face under any light has eyes, nostrils and a mouth (far more). 0: off.
+  double minContrast = 2.0;
 };
 
 class FaceTracker {
