@@ -166,8 +166,9 @@ void Daemon::requestStop() {
   frames_.close();
   backFrames_.close();
   orientationCv_.notifyAll();
-  { Lock lock(stateMutex_); }  // a render thread between its predicate and its wait sees stop_ now
+  { Lock lock(stateMutex_); }  // a waiter between its predicate and its wait sees stop_ now
   lightCv_.notifyAll();
+  snapshotCv_.notifyAll();  // a snapshot request waiting for frames that will not come
 }
 
 void Daemon::join() {

@@ -102,8 +102,9 @@ Result<cv::Mat> drawFrontSnapshot(const ImageView& frame, const FrontResult& r) 
     const cv::Rect roi(out.cols - d - 2, 2, d, d);
     cv::Mat sphereBgr;
     cv::cvtColor(sphere, sphereBgr, cv::COLOR_GRAY2BGR);
-    cv::Mat mask = sphere > 0;
-    sphereBgr.copyTo(out(roi), mask);
+    cv::Mat disc(d, d, CV_8UC1, cv::Scalar(0));  // the whole ball, its shadowed side black, not see-through
+    cv::circle(disc, cv::Point(d / 2, d / 2), d / 2, cv::Scalar(255), cv::FILLED);
+    sphereBgr.copyTo(out(roi), disc);
     const cv::Point c(roi.x + d / 2, roi.y + d / 2);
     cv::circle(out, c, d / 2, white, thick);
     if (!r.front.lights.empty() && !r.front.overcast) {
