@@ -356,12 +356,7 @@ void Daemon::estimateLoop() {
         shot.image = std::move(*img);
       else
         shot.error = img.error().message;
-      {
-        Lock lock(stateMutex_);
-        snapshot_ = std::move(shot);
-        ++snapshotSerial_;
-      }
-      snapshotCv_.notifyAll();
+      publishSnapshot(false, std::move(shot));
     }
     frame->reset();  // the buffer goes back to the pool before the sink runs
     if (r.faceFound) ++faces_;
@@ -384,6 +379,15 @@ void Daemon::estimateLoop() {
     }
   }
   markFrontDrained();
+}
+
+void Daemon::publishSnapshot(bool back, Snapshot shot) {
+  {
+    Lock lock(stateMutex_);
+    (back ? backSnapshot_ : snapshot_) = std::move(shot);
+    ++(back ? backSnapshotSerial_ : snapshotSerial_);
+  }
+  snapshotCv_.notifyAll();
 }
 
 void Daemon::markFrontDrained() {
@@ -487,12 +491,7 @@ void Daemon::renderLoop() {
       Snapshot shot{std::move(r.drawn), r.stamp, r.sequence, backCaption(r), {}};
       r.drawn = cv::Mat();  // the status keeps the result, not the picture
       if (shot.image.empty()) shot.error = "the back frame was not drawn" + (r.note.empty() ? "" : ": " + r.note);
-      {
-        Lock lock(stateMutex_);
-        backSnapshot_ = std::move(shot);
-        ++backSnapshotSerial_;
-      }
-      snapshotCv_.notifyAll();
+      publishSnapshot(true, std::move(shot));
     }
     if (r.presented) ++shown_;
     beats_.setState(renderId_, !r.presented ? "not-shown" : r.markerFound ? "drawing" : "no-marker");

@@ -158,6 +158,15 @@ class Daemon {
   void finishIfDone();
   void markFrontDrained();
   std::string snapshot();
+  struct Snapshot {
+    cv::Mat image;  ///< BGR: drawFrontSnapshot, or the back frame as drawn
+    Timestamp stamp;
+    std::uint32_t sequence = 0;
+    std::string caption;
+    std::string error;  ///< the frame could not be drawn
+  };
+  /// The estimation (front) or render (back) thread's drawn snapshot, for the waiting request.
+  void publishSnapshot(bool back, Snapshot shot);
 
   DaemonSources sources_;
   std::unique_ptr<FrontPath> front_;
@@ -227,13 +236,6 @@ class Daemon {
   std::atomic<bool> snapshotWanted_{false};
   std::atomic<bool> backSnapshotWanted_{false};
   CondVar snapshotCv_;
-  struct Snapshot {
-    cv::Mat image;  ///< BGR: drawFrontSnapshot, or the back frame as drawn
-    Timestamp stamp;
-    std::uint32_t sequence = 0;
-    std::string caption;
-    std::string error;  ///< the frame could not be drawn
-  };
   std::optional<Snapshot> snapshot_ FL_GUARDED_BY(stateMutex_);
   std::uint64_t snapshotSerial_ FL_GUARDED_BY(stateMutex_) = 0;  ///< front snapshots drawn so far
   std::optional<Snapshot> backSnapshot_ FL_GUARDED_BY(stateMutex_);
