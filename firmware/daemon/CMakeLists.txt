@@ -12,6 +12,7 @@ add_library(facelight_daemon STATIC
   src/live_sources.cpp
   src/notify.cpp
   src/panel.cpp
+  src/session_recorder.cpp
   src/snapshot.cpp
   src/user_learner.cpp
   src/wall_clock.cpp
@@ -19,7 +20,7 @@ add_library(facelight_daemon STATIC
 target_include_directories(facelight_daemon PUBLIC include)
 target_link_libraries(facelight_daemon PUBLIC facelight_core facelight_camera facelight_face facelight_light
   facelight_geo facelight_motion facelight_board facelight_datasets facelight_v4l2 facelight_i2c facelight_imu facelight_gpio
-  facelight_tracking
+  facelight_tracking facelight_recording
   nlohmann_json::nlohmann_json opencv_imgcodecs Threads::Threads PRIVATE PkgConfig::SYSTEMD)
 
 if(FACELIGHT_UNIT_TESTS_ONLY)

@@ -1,0 +1,220 @@
+#include "facelight/daemon/session_recorder.hpp"
+
+#include <system_error>
+
+namespace facelight::daemon {
+
+using drivers::recording::RecordingWriter;
+using drivers::recording::StreamEvent;
+
+namespace {
+
+template <class... F>
+struct Overloaded : F... {
+  using F::operator()...;
+};
+template <class... F>
+Overloaded(F...) -> Overloaded<F...>;
+
+/// What a queued item is counted under when it is left out: the frame's stream, or its kind.
+std::string kindOf(const auto& item) {
+  return std::visit(Overloaded{[](const auto& f) -> std::string { return f.info.stream; },
+                               [](const ImuSample&) -> std::string { return "imu"; },
+                               [](const GpioEvent&) -> std::string { return "gpio"; },
+                               [](const StreamEvent&) -> std::string { return "events"; }},
+                    item);
+}
+
+std::optional<Timestamp> stampOf(const auto& item) {
+  return std::visit(Overloaded{[](const auto& f) -> std::optional<Timestamp> { return f.info.stamp; },
+                               [](const ImuSample& s) -> std::optional<Timestamp> { return s.stamp; },
+                               [](const GpioEvent& g) -> std::optional<Timestamp> { return g.stamp; },
+                               [](const StreamEvent& e) -> std::optional<Timestamp> { return e.event.stamp; }},
+                    item);
+}
+
+}  // namespace
+
+SessionRecorder::~SessionRecorder() { (void)stop(); }
+
+Result<std::string> SessionRecorder::start(const std::string& name, const std::string& metadata) {
+  if (!enabled()) return makeError("recording is off (facelightd --record-dir)");
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos)
+    return makeError("recording name '" + name + "': a file name, without folders");
+  Lock control(control_);
+  if (Status s = collectEnded(); !s) return s.error();  // before a file is made
+  std::error_code ec;
+  std::filesystem::create_directories(settings_.dir, ec);
+  if (ec) return makeError("recording folder " + settings_.dir.string() + ": " + ec.message());
+  auto sink = drivers::recording::openFileSink((settings_.dir / name).string());
+  if (!sink) return sink.error();
+  return begin(std::move(*sink), metadata);
+}
+
+Result<std::string> SessionRecorder::start(std::unique_ptr<drivers::recording::ByteSink> sink,
+                                           const std::string& metadata) {
+  Lock control(control_);
+  if (Status s = collectEnded(); !s) return s.error();
+  return begin(std::move(sink), metadata);
+}
+
+Status SessionRecorder::collectEnded() {
+  if (!thread_.joinable()) return {};
+  {
+    Lock lock(m_);
+    if (summary_ && summary_->open) return makeError("already recording to " + summary_->file);
+  }
+  thread_.join();  // the last one ended by itself (a limit, a full disk) and was not collected
+  return {};
+}
+
+Result<std::string> SessionRecorder::begin(std::unique_ptr<drivers::recording::ByteSink> sink,
+                                           const std::string& metadata) {
+  if (!sink) return makeError("recording: no file");
+  const std::string file = sink->name();
+  auto writer = RecordingWriter::create(std::move(sink), settings_.limits);
+  if (!writer) return writer.error();
+  if (!metadata.empty())
+    if (Status s = (*writer)->writeMetadata(metadata); !s) return s.error();
+  {
+    Lock lock(m_);
+    summary_ = RecordingSummary{};
+    summary_->file = file;
+    summary_->open = true;
+    summary_->state = "open";
+    summary_->records = (*writer)->recordsWritten();
+    summary_->bytes = (*writer)->bytesWritten();
+    queue_.clear();
+    queuedBytes_ = 0;
+    closing_ = false;
+    firstStamp_.reset();
+    lastStamp_.reset();
+  }
+  accepting_ = true;
+  thread_ = std::thread([this, w = std::move(*writer)]() mutable { writeLoop(std::move(w)); });
+  return file;
+}
+
+Result<RecordingSummary> SessionRecorder::stop() {
+  Lock control(control_);
+  if (!thread_.joinable()) return makeError("not recording");
+  accepting_ = false;
+  {
+    Lock lock(m_);
+    closing_ = true;
+  }
+  cv_.notifyAll();
+  thread_.join();
+  Lock lock(m_);
+  return *summary_;
+}
+
+std::optional<RecordingSummary> SessionRecorder::status() const {
+  Lock lock(m_);
+  return summary_;
+}
+
+void SessionRecorder::offer(const drivers::Frame& frame) {
+  if (!recording() || !frame.valid()) return;
+  // The copy is made here, on the capture thread, so that the pool's buffer is not held for the disk.
+  OwnedFrame f{frame.info(), {}, {}};
+  std::size_t bytes = 0;
+  for (const drivers::FramePlane& p : frame.planes()) {
+    f.planes.emplace_back(p.data, p.data + p.bytesUsed);
+    f.strides.push_back(p.stride);
+    bytes += p.bytesUsed;
+  }
+  push(std::move(f), bytes);
+}
+
+void SessionRecorder::offer(const ImuSample& sample) {
+  if (recording()) push(sample, sizeof(ImuSample));
+}
+
+void SessionRecorder::offer(const GpioEvent& event) {
+  if (recording()) push(event, sizeof(GpioEvent) + event.line.size());
+}
+
+void SessionRecorder::offer(const StreamEvent& event) {
+  if (recording()) push(event, sizeof(StreamEvent) + event.event.detail.size());
+}
+
+void SessionRecorder::push(Item item, std::size_t bytes) {
+  {
+    Lock lock(m_);
+    if (!summary_ || !summary_->open || closing_) return;  // stopped between recording() and here
+    if (queuedBytes_ + bytes > settings_.queueBytes) {
+      ++summary_->dropped[kindOf(item)];
+      return;
+    }
+    queuedBytes_ += bytes;
+    queue_.emplace_back(std::move(item), bytes);
+  }
+  cv_.notifyOne();
+}
+
+void SessionRecorder::writeLoop(std::unique_ptr<RecordingWriter> writer) {
+  for (;;) {
+    std::optional<Item> item;
+    {
+      Lock lock(m_);
+      cv_.wait(lock, [&]() FL_REQUIRES(m_) { return !queue_.empty() || closing_; });
+      if (queue_.empty()) break;  // closing, and everything queued is written
+      item = std::move(queue_.front().first);
+      queuedBytes_ -= queue_.front().second;
+      queue_.pop_front();
+    }
+    const Status written =
+        std::visit(Overloaded{[&](const OwnedFrame& f) {
+                                std::vector<drivers::FramePlane> planes;
+                                for (std::size_t i = 0; i < f.planes.size(); ++i)
+                                  planes.push_back({f.planes[i].data(), f.planes[i].size(), f.strides[i], -1, 0});
+                                return writer->writeFrame(f.info, planes);
+                              },
+                              [&](const ImuSample& s) { return writer->writeImu(s); },
+                              [&](const GpioEvent& g) { return writer->writeGpio(g); },
+                              [&](const StreamEvent& e) { return writer->writeEvent(e); }},
+                   *item);
+    Lock lock(m_);
+    RecordingSummary& s = *summary_;
+    s.records = writer->recordsWritten();
+    s.bytes = writer->bytesWritten();
+    if (!written && writer->state() == drivers::recording::WriterState::Open) {
+      // This one record was refused (a frame the format cannot hold): left out, the recording goes on.
+      ++s.dropped[kindOf(*item)];
+      s.message = written.error().message;
+      continue;
+    }
+    if (!written) {
+      // The writer refuses from now on: the recording ends here, and what was still queued is left out.
+      accepting_ = false;
+      s.state = std::string(drivers::recording::toString(writer->state()));
+      s.message = writer->stateMessage().empty() ? written.error().message : writer->stateMessage();
+      ++s.dropped[kindOf(*item)];
+      for (const auto& [rest, bytes] : queue_) ++s.dropped[kindOf(rest)];
+      queue_.clear();
+      queuedBytes_ = 0;
+      break;
+    }
+    std::visit(
+        Overloaded{[&](const OwnedFrame& f) { ++s.frames[f.info.stream]; }, [&](const ImuSample&) { ++s.imuSamples; },
+                   [&](const GpioEvent&) { ++s.gpioEvents; }, [&](const StreamEvent&) { ++s.sourceEvents; }},
+        *item);
+    if (const auto t = stampOf(*item)) {
+      if (!firstStamp_ || *t < *firstStamp_) firstStamp_ = *t;
+      if (!lastStamp_ || *t > *lastStamp_) lastStamp_ = *t;
+      s.seconds = std::chrono::duration<double>(*lastStamp_ - *firstStamp_).count();
+    }
+  }
+  const Status synced = writer->sync();
+  const std::uint64_t bytes = writer->bytesWritten();
+  writer.reset();  // closes the file
+  Lock lock(m_);
+  RecordingSummary& s = *summary_;
+  s.open = false;
+  s.bytes = bytes;
+  if (s.state == "open") s.state = "stopped";
+  if (!synced && s.message.empty()) s.message = synced.error().message;
+}
+
+}  // namespace facelight::daemon
