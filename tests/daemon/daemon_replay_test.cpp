@@ -63,10 +63,13 @@ struct ReplayRun {
   std::string status;
   std::string light;
   std::string unknown;
+  std::string recorded;  ///< the `record stop` answer, with `recordInto`
 };
 
-// Replays `file` through a Daemon (as fast as possible) until it finishes; collects every result.
-ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}, std::size_t orientationCapacity = 4096) {
+// Replays `file` through a Daemon (as fast as possible) until it finishes; collects every result. With
+// `recordInto`, the daemon records the session there from before its first frame (`record start`, `record stop`).
+ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}, std::size_t orientationCapacity = 4096,
+                 const fs::path& recordInto = {}) {
   ReplayRun run;
   auto model = loadFaceModelFile(kFaceModel.string());
   EXPECT_TRUE(model.ok()) << model.error().message;
@@ -80,11 +83,16 @@ ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}, std::size_t o
   ds.orientationWait = std::chrono::seconds(5);
   ds.losslessFrames = true;
   ds.orientationCapacity = orientationCapacity;
+  ds.recorder.dir = recordInto.parent_path();
   std::mutex m;
   Daemon d(std::move(src), std::move(*path), ds, [&](const FrontResult& r) {
     std::lock_guard lock(m);
     run.results.push_back(r);
   });
+  if (!recordInto.empty()) {
+    const auto started = nlohmann::json::parse(d.handleRequest("record start " + recordInto.filename().string()));
+    EXPECT_EQ(started.value("file", ""), recordInto.string()) << started.dump();
+  }
   const Status st = d.start();
   EXPECT_TRUE(st.ok()) << st.error().message;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(240);
@@ -94,6 +102,7 @@ ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}, std::size_t o
   run.status = d.handleRequest("status");
   run.light = d.handleRequest("light");
   run.unknown = d.handleRequest("shutdown");
+  if (!recordInto.empty()) run.recorded = d.handleRequest("record stop");
   d.requestStop();
   d.join();
   return run;
@@ -323,6 +332,88 @@ TEST(DaemonReplay, TheUserIsLearntFromFramesWhoseLightNobodyKnows) {
   std::printf("%zu of %zu frames read: median %.2f deg, max %.2f deg\n", err.size(), run.results.size(),
               err[err.size() / 2], err.back());
   EXPECT_LT(err[err.size() / 2], 10.0);
+}
+
+TEST(DaemonReplay, ASessionRecordedByTheDaemonReplaysAsTheSameSession) {
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  const fs::path faces = kShared / "data/yaleb-dev/yaleB05";
+  if (!fs::exists(faces)) GTEST_SKIP() << "../shared absent: " << faces;
+  hil::ReplaySpec spec;
+  for (const Flash& f : flashesOf(faces, 45)) spec.sequence.push_back(f.frame);
+  ASSERT_GE(spec.sequence.size(), 10u);
+  spec.frames = static_cast<int>(spec.sequence.size());
+  const fs::path source = tempFile("session-source");
+  ASSERT_TRUE(hil::writeReplay(source, spec).ok());
+  const fs::path dir = fs::temp_directory_path() / ("facelight-hil-record-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const fs::path recorded = dir / "field.flrec";
+
+  const ReplayRun first = replay(source, {}, 4096, recorded);
+  ASSERT_EQ(first.results.size(), spec.sequence.size());
+  const auto answer = nlohmann::json::parse(first.recorded);
+  EXPECT_EQ(answer["state"], "stopped") << first.recorded;
+  EXPECT_EQ(answer["frames"]["front"], spec.sequence.size()) << first.recorded;
+  EXPECT_TRUE(answer["dropped"].empty()) << first.recorded;  // a fast replay waits for the estimator, not the disk
+  const auto status = nlohmann::json::parse(first.status);
+  EXPECT_EQ(status["recording"]["file"], recorded.string()) << first.status;
+
+  // The recording against its source, record by record: the frames byte for byte, the IMU samples as read.
+  auto src = drivers::recording::RecordingReader::open(source.string());
+  auto rec = drivers::recording::RecordingReader::open(recorded.string());
+  ASSERT_TRUE(src.ok() && rec.ok());
+  const auto meta = nlohmann::json::parse((*rec)->metadata().value_or("{}"));
+  EXPECT_EQ(meta["recorded_by"], "facelightd");
+  const auto srcFrames = (*src)->recordsOfType(drivers::recording::RecordType::Frame);
+  const auto recFrames = (*rec)->recordsOfType(drivers::recording::RecordType::Frame);
+  ASSERT_EQ(recFrames.size(), srcFrames.size());
+  for (std::size_t i = 0; i < srcFrames.size(); ++i) {
+    auto a = (*src)->frame((*src)->records()[srcFrames[i]]);
+    auto b = (*rec)->frame((*rec)->records()[recFrames[i]]);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_EQ(b->info.sequence, a->info.sequence);
+    EXPECT_EQ(b->info.stamp, a->info.stamp);
+    EXPECT_EQ(b->info.format, a->info.format);
+    ASSERT_EQ(b->planes.size(), a->planes.size());
+    EXPECT_TRUE(std::equal(b->planes[0].begin(), b->planes[0].end(), a->planes[0].begin(), a->planes[0].end()))
+        << "frame " << i;
+  }
+  const auto srcImu = (*src)->recordsOfType(drivers::recording::RecordType::Imu);
+  const auto recImu = (*rec)->recordsOfType(drivers::recording::RecordType::Imu);
+  ASSERT_GT(recImu.size(), 0u);
+  ASSERT_LE(recImu.size(), srcImu.size());
+  EXPECT_EQ(answer["imu_samples"], recImu.size());
+  for (std::size_t i = 0; i < recImu.size(); ++i) {
+    auto a = (*src)->imu((*src)->records()[srcImu[i]]);
+    auto b = (*rec)->imu((*rec)->records()[recImu[i]]);
+    ASSERT_TRUE(a.ok() && b.ok());
+    ASSERT_EQ(b->stamp, a->stamp) << "IMU sample " << i;
+    ASSERT_EQ(b->gyro_radps, a->gyro_radps) << "IMU sample " << i;
+  }
+  // The IMU covers every frame (the estimator waited for it to pass each frame's stamp).
+  auto lastImu = (*rec)->imu((*rec)->records()[recImu.back()]);
+  auto lastFrame = (*rec)->frame((*rec)->records()[recFrames.back()]);
+  EXPECT_GE(lastImu->stamp, lastFrame->info.stamp);
+
+  // Replayed as hardware, the field session gives the same session: every light, bit for bit.
+  const ReplayRun second = replay(recorded);
+  ASSERT_EQ(second.results.size(), first.results.size());
+  std::size_t lit = 0;
+  for (std::size_t i = 0; i < first.results.size(); ++i) {
+    const FrontResult& a = first.results[i];
+    const FrontResult& b = second.results[i];
+    EXPECT_EQ(b.sequence, a.sequence);
+    ASSERT_EQ(b.front.valid, a.front.valid) << "frame " << i;
+    if (!a.front.valid) continue;
+    ++lit;
+    EXPECT_EQ(b.front.lights.front().direction, a.front.lights.front().direction) << "frame " << i;
+    ASSERT_EQ(b.world.has_value(), a.world.has_value());
+    if (a.world) {
+      EXPECT_EQ(b.world->estimate.lights.front().direction, a.world->estimate.lights.front().direction);
+    }
+  }
+  EXPECT_GE(lit, first.results.size() / 2);
+  fs::remove(source);
+  fs::remove_all(dir);
 }
 
 namespace {

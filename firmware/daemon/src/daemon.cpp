@@ -101,6 +101,22 @@ json backJson(const BackResult& r) {
   return j;
 }
 
+json recordingJson(const RecordingSummary& r) {
+  json j{{"recording", r.open},
+         {"file", r.file},
+         {"state", r.state},
+         {"records", r.records},
+         {"bytes", r.bytes},
+         {"seconds", r.seconds},
+         {"frames", r.frames},
+         {"dropped", r.dropped},
+         {"imu_samples", r.imuSamples},
+         {"gpio_events", r.gpioEvents},
+         {"source_events", r.sourceEvents}};
+  if (!r.message.empty()) j["message"] = r.message;
+  return j;
+}
+
 json statsJson(const drivers::FrameSourceStats& s) {
   return {{"frames", s.frames},     {"dropped", s.dropped},         {"stalls", s.stalls},
           {"restarts", s.restarts}, {"disconnects", s.disconnects}, {"reconnects", s.reconnects},
@@ -114,6 +130,7 @@ Daemon::Daemon(DaemonSources sources, std::unique_ptr<FrontPath> front, DaemonSe
       front_(std::move(front)),
       settings_(std::move(settings)),
       sink_(std::move(sink)),
+      recorder_(settings_.recorder),
       history_(settings_.orientationCapacity),
       lights_(settings_.lightHold) {
   if (front_) user_.stage = front_->user().stage();
@@ -175,6 +192,7 @@ void Daemon::join() {
   for (std::thread& t : threads_)
     if (t.joinable()) t.join();
   threads_.clear();
+  (void)recorder_.stop();  // an open recording ends with the workers, everything they offered written
   finished_ = true;
 }
 
@@ -203,11 +221,14 @@ void Daemon::captureLoop(drivers::FrameSource& src, drivers::LatestMailbox<drive
   } stopOnExit{src};
   while (!stop_) {
     drivers::NextFrame n = src.next(settings_.pollTimeout);
-    for (drivers::SourceEvent& e : src.takeEvents())
+    for (drivers::SourceEvent& e : src.takeEvents()) {
       noteEvent(std::string(drivers::toString(e.kind)) + " (" + src.name() + "): " + e.detail);
+      recorder_.offer(drivers::recording::StreamEvent{which, e});
+    }
     std::uint64_t got = 0;
     switch (n.status) {
       case drivers::NextStatus::Frame:
+        recorder_.offer(n.frame);  // a copy, when recording: the buffer is not held for the disk
         if (settings_.losslessFrames)
           while (!stop_ && !box.waitUntilEmpty(settings_.pollTimeout)) beats_.beat(beat, drivers::monotonicNow());
         box.put(std::move(n.frame));
@@ -269,6 +290,7 @@ void Daemon::imuLoop() {
           beats_.beat(imuId_, drivers::monotonicNow());
         }
       }
+      recorder_.offer(r.sample);
       ++imuSamples_;
       imuFaultLatest_ = false;
       if (Status s = motion::update(ahrs_, settings_.ahrs, r.sample); !s) ++ahrsRefused_;
@@ -575,6 +597,7 @@ std::string Daemon::statusJson() const {
   if (fatal_) j["fatal"] = *fatal_;
   j["events"] = json(std::vector<std::string>(events_.begin(), events_.end()));
   if (latest_) j["estimate"] = estimateJson(*latest_);
+  if (auto rec = recorder_.status()) j["recording"] = recordingJson(*rec);
   return j.dump();
 }
 
@@ -638,16 +661,63 @@ std::string Daemon::snapshot() {
   return reply.dump();
 }
 
+std::string Daemon::record(std::string_view args) {
+  const auto word = args.substr(0, args.find(' '));
+  const auto rest = word.size() < args.size() ? args.substr(word.size() + 1) : std::string_view();
+  if (word.empty()) {
+    auto rec = recorder_.status();
+    if (!rec) return json{{"recording", false}, {"enabled", recorder_.enabled()}}.dump();
+    return recordingJson(*rec).dump();
+  }
+  if (word == "stop") {
+    auto done = recorder_.stop();
+    return done ? recordingJson(*done).dump() : json{{"error", done.error().message}}.dump();
+  }
+  if (word != "start") return json{{"error", "record: start [NAME] | stop | (nothing: the state)"}}.dump();
+  const Timestamp now = drivers::monotonicNow();
+  std::string name(rest);
+  json meta = settings_.recordingMetadata.is_object() ? settings_.recordingMetadata : json::object();
+  meta["recorded_by"] = "facelightd";
+  meta["started"] = {{"stamp_ns", now.sinceEpoch.count()}};
+  if (settings_.clock) {
+    // The anchor a replay needs for the sun: facelightd --replay-utc takes the UTC of the first frame.
+    const std::string utc = geo::formatIso8601(settings_.clock->utcAt(now));
+    meta["started"]["utc"] = utc;
+    if (name.empty()) {
+      std::string compact;
+      for (char c : utc.substr(0, 19))
+        if (c != '-' && c != ':') compact += c;
+      name = "session-" + compact + "Z.flrec";
+    }
+  }
+  if (name.empty()) name = "session-" + std::to_string(now.sinceEpoch.count()) + ".flrec";
+  if (settings_.site)
+    meta["site"] = {{"latitude_deg", settings_.site->latitude_deg},
+                    {"longitude_deg", settings_.site->longitude_deg},
+                    {"elevation_m", settings_.site->elevation_m}};
+  auto file = recorder_.start(name, meta.dump());
+  if (!file) return json{{"error", file.error().message}}.dump();
+  noteEvent("recording to " + *file);
+  return json{{"recording", true}, {"file", *file}}.dump();
+}
+
+std::string Daemon::toggleRecording() {
+  const auto rec = recorder_.status();
+  return record(rec && rec->open ? "stop" : "start");
+}
+
 std::string Daemon::handleRequest(std::string_view request) {
   if (request == "status") return statusJson();
   if (request == "snapshot") return snapshot();
+  if (request == "record" || request.starts_with("record "))
+    return record(request.substr(std::min<std::size_t>(7, request.size())));
   if (request == "ping") return json{{"pong", true}}.dump();
   if (request == "light") {
     auto l = latest();
     return l ? estimateJson(*l).dump() : json{{"error", "no estimate yet"}}.dump();
   }
-  return json{{"error",
-               "unknown request '" + std::string(request.substr(0, 64)) + "'; requests: status, light, ping, snapshot"}}
+  return json{{"error", "unknown request '" + std::string(request.substr(0, 64)) +
+                            "'; requests: status, light, ping, snapshot, record [start [NAME] | stop]"}}
       .dump();
 }
 

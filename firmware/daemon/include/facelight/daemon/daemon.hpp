@@ -37,6 +37,7 @@
 #include "facelight/daemon/health.hpp"
 #include "facelight/daemon/light_hold.hpp"
 #include "facelight/daemon/panel.hpp"
+#include "facelight/daemon/session_recorder.hpp"
 #include "facelight/daemon/wall_clock.hpp"
 #include "facelight/drivers/frame_source.hpp"
 #include "facelight/drivers/imu_source.hpp"
@@ -87,6 +88,10 @@ struct DaemonSettings {
   /// the estimation thread to draw its next frame.
   std::filesystem::path snapshotDir;
   Duration snapshotWait = std::chrono::seconds(2);
+  /// `record start|stop` (and the record button): the session into recorder.dir (empty: refused). The metadata
+  /// (board, site, ...) goes into each recording's first record, with when it started.
+  RecorderSettings recorder;
+  nlohmann::json recordingMetadata = nlohmann::json::object();
 };
 
 struct DaemonSources {
@@ -129,10 +134,17 @@ class Daemon {
   [[nodiscard]] bool ready() const { return estimates_.load() > 0 && (!sources_.back || shown_.load() > 0); }
   [[nodiscard]] std::optional<BackResult> latestBack() const;
   [[nodiscard]] std::optional<FrontResult> latest() const;
-  /// The diagnostics protocol: "status" (everything), "light" (the newest estimate), "ping".
-  /// status | light | ping | snapshot (the next front frame drawn with its face and light into snapshotDir/front.png,
-  /// and with a back path the next frame as drawn into back.png; waits up to snapshotWait for them).
+  /// The diagnostics protocol: "status" (everything), "light" (the newest estimate), "ping",
+  /// "snapshot" (the next front frame drawn with its face and light into snapshotDir/front.png, and with a back path
+  /// the next frame as drawn into back.png; waits up to snapshotWait for them), "record start [NAME]", "record stop",
+  /// "record" (the session's frames, IMU samples, button presses and source events into recorder.dir/NAME, default
+  /// session-<UTC>.flrec; replayable by facelightd --replay).
   [[nodiscard]] std::string handleRequest(std::string_view request);
+  /// The record button: starts a recording, or stops the open one. The answer as `record start|stop` gives it.
+  [[nodiscard]] std::string toggleRecording();
+  /// Any thread (the panel): a button press, for the recording.
+  void noteGpio(const GpioEvent& e) { recorder_.offer(e); }
+  [[nodiscard]] std::optional<RecordingSummary> recording() const { return recorder_.status(); }
   [[nodiscard]] std::string statusJson() const;
 
  private:
@@ -158,6 +170,7 @@ class Daemon {
   void finishIfDone();
   void markFrontDrained();
   std::string snapshot();
+  std::string record(std::string_view args);
   struct Snapshot {
     cv::Mat image;  ///< BGR: drawFrontSnapshot, or the back frame as drawn
     Timestamp stamp;
@@ -172,6 +185,7 @@ class Daemon {
   std::unique_ptr<FrontPath> front_;
   DaemonSettings settings_;
   Sink sink_;
+  SessionRecorder recorder_;  ///< offered to by the capture, IMU and panel threads
   Timestamp startedAt_;
 
   std::atomic<bool> stop_{false};
