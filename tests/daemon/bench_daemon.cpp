@@ -8,11 +8,13 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
+#include "../recording/null_sink.hpp"
 #include "facelight/daemon/daemon.hpp"
 #include "facelight/daemon/snapshot.hpp"
 #include "facelight/drivers/recording/imu_replay_source.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 #include "facelight/drivers/recording/replay.hpp"
+#include "facelight/drivers/recording/synthetic.hpp"
 #include "facelight/face/image_convert.hpp"
 #include "replay_fixture.hpp"
 
@@ -115,6 +117,30 @@ void BM_DrawFrontSnapshot(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(drawFrontSnapshot(view, r));
 }
 BENCHMARK(BM_DrawFrontSnapshot)->Unit(benchmark::kMillisecond);
+
+// What a recording costs each capture thread per frame: the copy of a 640x480 YUYV frame off the pool's buffer and
+// its hand-off to the writer thread (here into a sink that keeps nothing, so the disk is not what is measured).
+
+void BM_RecorderOffer(benchmark::State& state) {
+  std::vector<std::uint8_t> pixels(640 * 480 * 2, 77);
+  drivers::FrameInfo info;
+  info.stream = "front";
+  info.format = drivers::recording::rawFormat(drivers::fourcc::kYuyv, 640, 480);
+  const drivers::Frame frame =
+      drivers::Frame::make(info, {drivers::FramePlane{pixels.data(), pixels.size(), 1280, -1, 0}}, nullptr);
+  RecorderSettings settings;
+  settings.dir = "unused";
+  SessionRecorder rec(settings);
+  if (!rec.start(std::make_unique<drivers::recording::NullSink>(), "{}").ok()) state.SkipWithError("cannot start");
+  for (auto _ : state) rec.offer(frame);
+  auto summary = rec.stop();
+  if (summary) {
+    state.counters["written"] = static_cast<double>(summary->frames["front"]);
+    state.counters["dropped"] = static_cast<double>(summary->dropped["front"]);
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * pixels.size()));
+}
+BENCHMARK(BM_RecorderOffer)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace facelight::daemon

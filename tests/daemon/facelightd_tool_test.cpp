@@ -224,6 +224,59 @@ TEST(FacelightdTool, FacelightctlAsksARunningDaemonAndSigtermStopsIt) {
   fs::remove_all(run);
 }
 
+TEST(FacelightdTool, FacelightctlRecordsTheSessionAndTheRecordingReplays) {
+  if (!landmarkModelPresent()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  const fs::path rec = noFaceReplay("record-src", 600);  // 20 s at 30 fps, paced: the daemon as it runs live
+  const fs::path run = temp("record-run"), sock = run / "diag.sock", dir = run / "recordings";
+  fs::create_directories(run);
+  Child d;
+  spawn(d, {FACELIGHTD, "--replay", rec.string(), "--replay-pace", "recorded", "--socket", sock.string(),
+            "--record-dir", dir.string()});
+  const std::string ctl = std::string(FACELIGHTCTL) + " --socket " + sock.string() + " ";
+  Output status;
+  for (int i = 0; i < 300; ++i) {
+    status = runCommand(ctl + "status");
+    if (status.rc == 0 && status.text.find("\"estimates\":0") == std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(status.rc, 0) << status.text << d.text();
+  Output o = runCommand(ctl + "record");
+  EXPECT_EQ(o.rc, 0) << o.text;
+  EXPECT_EQ(nlohmann::json::parse(o.text)["recording"], false) << o.text;
+  o = runCommand(ctl + "record start field.flrec");
+  ASSERT_EQ(o.rc, 0) << o.text;
+  EXPECT_EQ(nlohmann::json::parse(o.text)["file"], (dir / "field.flrec").string()) << o.text;
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  o = runCommand(ctl + "record");
+  EXPECT_EQ(nlohmann::json::parse(o.text)["recording"], true) << o.text;
+  o = runCommand(ctl + "record start other.flrec");
+  EXPECT_EQ(o.rc, 1);
+  EXPECT_NE(o.text.find("already recording to"), std::string::npos) << o.text;
+  o = runCommand(ctl + "record stop");
+  ASSERT_EQ(o.rc, 0) << o.text;
+  const auto stopped = nlohmann::json::parse(o.text);
+  EXPECT_EQ(stopped["state"], "stopped") << o.text;
+  const int frames = stopped["frames"].value("front", 0);
+  EXPECT_GE(frames, 5) << o.text;
+  EXPECT_GT(stopped["imu_samples"].get<int>(), frames) << o.text;
+  o = runCommand(ctl + "record start field.flrec");  // the name is taken: never overwritten
+  EXPECT_EQ(o.rc, 1);
+  EXPECT_NE(o.text.find("refusing to overwrite"), std::string::npos) << o.text;
+  ASSERT_EQ(::kill(d.pid, SIGTERM), 0);
+  EXPECT_EQ(d.wait(), 0) << d.text();
+  // The session replays as hardware: every recorded frame read once.
+  const fs::path log = run / "replay.jsonl";
+  o = runCommand(std::string(FACELIGHTD) + " --replay " + (dir / "field.flrec").string() +
+                 " --replay-pace fast --socket " + (run / "replay.sock").string() + " --log-json " + log.string());
+  EXPECT_EQ(o.rc, 0) << o.text;
+  std::ifstream in(log);
+  int lines = 0;
+  for (std::string line; std::getline(in, line);) ++lines;
+  EXPECT_EQ(lines, frames) << o.text;
+  fs::remove(rec);
+  fs::remove_all(run);
+}
+
 TEST(FacelightdTool, TellsSystemdReadyWatchdogAndStopping) {
   if (!landmarkModelPresent()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
   const fs::path rec = noFaceReplay("notify", 60), sock = temp("notify.sock"), ns = temp("notify-dgram");

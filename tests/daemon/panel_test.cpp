@@ -36,10 +36,11 @@ TEST(Panel, ButtonsActOnceAPressAndTheLedBlinks) {
   drivers::SimGpioOutput line(clock);
   drivers::StatusLed led(line);
   Panel panel(buttons->get(), &led, clock);
-  int forgets = 0, snapshots = 0;
+  int forgets = 0, snapshots = 0, records = 0;
   std::vector<std::string> logs;
-  const PanelActions actions{[&] { ++forgets; }, [&] { ++snapshots; },
-                             [&](const std::string& l) { logs.push_back(l); }};
+  std::vector<GpioEvent> edges;
+  const PanelActions actions{[&] { ++forgets; }, [&] { ++snapshots; }, [&](const std::string& l) { logs.push_back(l); },
+                             [&] { ++records; }, [&](const GpioEvent& e) { edges.push_back(e); }};
   const Timestamp t0 = clock.now();
   inputs.injectBouncyPress(0, t0 + Duration(std::chrono::milliseconds(100)), std::chrono::milliseconds(300), 3,
                            std::chrono::milliseconds(2));
@@ -54,10 +55,20 @@ TEST(Panel, ButtonsActOnceAPressAndTheLedBlinks) {
     panel.step(std::chrono::milliseconds(50), healthy, actions);
   EXPECT_EQ(forgets, 1);
   EXPECT_EQ(snapshots, 1);
+  EXPECT_EQ(records, 1);
   EXPECT_EQ(panel.presses(), 3u);
-  ASSERT_GE(logs.size(), 2u);
+  ASSERT_GE(logs.size(), 1u);
   EXPECT_NE(logs[0].find("forgetting the user"), std::string::npos);
-  EXPECT_NE(logs.back().find("button record: not handled"), std::string::npos);
+  // Every debounced edge reaches the recording: a press and a release per button, in time order.
+  ASSERT_EQ(edges.size(), 6u);
+  const char* lines[] = {"calibrate", "calibrate", "snapshot", "snapshot", "record", "record"};
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    EXPECT_EQ(edges[i].line, lines[i]);
+    EXPECT_EQ(edges[i].edge, i % 2 ? GpioEdge::Falling : GpioEdge::Rising) << i;
+    if (i > 0) {
+      EXPECT_GE(edges[i].stamp, edges[i - 1].stamp);
+    }
+  }
   // The heartbeat: two 100 ms blips every 1.2 s — 2.5 s hold at least four rising writes.
   int rises = 0;
   for (const auto& w : line.writes()) rises += w.high ? 1 : 0;
@@ -72,7 +83,7 @@ TEST(Panel, AFailingLineIsLoggedOnceAndDoesNotSpin) {
   ASSERT_TRUE(buttons.ok());
   Panel panel(buttons->get(), nullptr, clock);
   std::vector<std::string> logs;
-  const PanelActions actions{{}, {}, [&](const std::string& l) { logs.push_back(l); }};
+  const PanelActions actions{{}, {}, [&](const std::string& l) { logs.push_back(l); }, {}, {}};
   for (int i = 0; i < 3; ++i) {
     inputs.failNextWait("gpiochip0: line 17 is gone");
     const Timestamp before = clock.now();

@@ -10,6 +10,7 @@
 #include "facelight/drivers/recording/replay.hpp"
 #include "facelight/drivers/recording/synthetic.hpp"
 #include "facelight/drivers/recording/writer.hpp"
+#include "null_sink.hpp"
 
 using namespace facelight;
 using namespace facelight::drivers;
@@ -17,22 +18,6 @@ using namespace facelight::drivers::recording;
 namespace fs = std::filesystem;
 
 namespace {
-
-/// Counts bytes and drops them: the writer's own cost (encoding + CRC), no storage.
-class NullSink final : public ByteSink {
- public:
-  Status append(std::span<const iovec> iov) override {
-    for (const iovec& v : iov) size_ += v.iov_len;
-    return {};
-  }
-  int lastErrno() const override { return 0; }
-  Status sync() override { return {}; }
-  std::uint64_t size() const override { return size_; }
-  std::string name() const override { return "null"; }
-
- private:
-  std::uint64_t size_ = 0;
-};
 
 OwnedFrame frameOf(int w, int h) {
   return makeSyntheticFrame(rawFormat(fourcc::kYuyv, w, h), "front", 0, Timestamp{Duration{0}});

@@ -674,6 +674,7 @@ std::string Daemon::record(std::string_view args) {
     return done ? recordingJson(*done).dump() : json{{"error", done.error().message}}.dump();
   }
   if (word != "start") return json{{"error", "record: start [NAME] | stop | (nothing: the state)"}}.dump();
+  if (stop_) return json{{"error", "facelightd is stopping"}}.dump();
   const Timestamp now = drivers::monotonicNow();
   std::string name(rest);
   json meta = settings_.recordingMetadata.is_object() ? settings_.recordingMetadata : json::object();

@@ -237,6 +237,9 @@ Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFac
 int main(int argc, char** argv) {
   std::string boardFile, replayFile, replayPace = "recorded", replayUtc, faceModelFile = defaultFaceModel();
   std::string landmarkFile = face::kDefaultLandmarkModel, socketPath = defaultSocket(), logFile, snapshotDir = "-";
+  std::string recordDir;
+  double recordMaxSeconds = 900;
+  std::uint64_t recordMaxMiB = 4096;
   std::vector<double> siteArgs;
   std::uint64_t stopAfter = 0;
   double inputGamma = -1, replaySpeed = 1.0;
@@ -260,6 +263,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--snapshot-dir", snapshotDir,
                  "where `facelightctl snapshot` writes front.png (default: the socket's folder; '' turns it off)");
+  app.add_option("--record-dir", recordDir,
+                 "where `facelightctl record start` and the record button write the session (default: off)");
+  app.add_option("--record-max-seconds", recordMaxSeconds, "a recording ends by itself after this much sensor time")
+      ->check(CLI::Range(1.0, 86400.0))
+      ->capture_default_str();
+  app.add_option("--record-max-mib", recordMaxMiB, "a recording ends by itself at this size (MiB)")
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 20))
+      ->capture_default_str();
   app.add_option("--light-hold", lightHold_s,
                  "seconds the last face light stays on the find after the face was lost (then the overcast sky)")
       ->check(CLI::Range(0.0, 60.0))
@@ -312,6 +323,7 @@ int main(int argc, char** argv) {
   daemon::LiveHardware hardware;
   PanelHardware panelHardware;
   std::string origin;
+  nlohmann::json recordingMeta = nlohmann::json::object();  // each recording's first record: what made it
   if (!boardFile.empty()) {
     const auto text = readText(boardFile);
     if (!text) return fail("board file '" + boardFile + "': cannot open");
@@ -345,6 +357,8 @@ int main(int argc, char** argv) {
     settings.clock = daemon::WallClock::system();
     openPanel(*board, panelHardware);
     origin = "board " + board->name;
+    recordingMeta["board_file"] = boardFile;
+    recordingMeta["board_toml"] = *text;  // the mounts and calibrations a replay of it needs
   } else {
     auto reader = drivers::recording::RecordingReader::open(replayFile);
     if (!reader) return fail(reader.error().message);
@@ -381,6 +395,7 @@ int main(int argc, char** argv) {
     front.inputGamma = inputGamma > 0 ? inputGamma : 1.0;
     settings.losslessFrames = pace == drivers::recording::ReplayPace::AsFastAsPossible;
     origin = "replay " + replayFile;
+    recordingMeta["replayed_from"] = replayFile;
   }
   if (!siteArgs.empty()) {
     auto site = parseSite(siteArgs);
@@ -392,6 +407,12 @@ int main(int argc, char** argv) {
   settings.snapshotDir =
       snapshotDir == "-" ? std::filesystem::path(socketPath).parent_path() : std::filesystem::path(snapshotDir);
   settings.lightHold.hold = std::chrono::duration_cast<Duration>(std::chrono::duration<double>(lightHold_s));
+  settings.recorder.dir = recordDir;
+  settings.recorder.limits.maxBytes = recordMaxMiB << 20;
+  settings.recorder.limits.maxDuration =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(recordMaxSeconds));
+  recordingMeta["origin"] = origin;
+  settings.recordingMetadata = std::move(recordingMeta);
 
   if (sources.back) {
     auto factory = backStageFactory(back, back.width, back.height, front);
@@ -427,7 +448,9 @@ int main(int argc, char** argv) {
       const daemon::PanelActions actions{
           [&d] { d.forgetUser(); },
           [&d] { std::fprintf(stderr, "facelightd: snapshot: %s\n", d.statusJson().c_str()); },
-          [](const std::string& line) { std::fprintf(stderr, "facelightd: %s\n", line.c_str()); }};
+          [](const std::string& line) { std::fprintf(stderr, "facelightd: %s\n", line.c_str()); },
+          [&d] { std::fprintf(stderr, "facelightd: button record: %s\n", d.toggleRecording().c_str()); },
+          [&d](const GpioEvent& e) { d.noteGpio(e); }};
       while (!panelStop) panel.step(std::chrono::milliseconds(50), d.panelState(drivers::monotonicNow()), actions);
     });
   }
@@ -485,6 +508,10 @@ int main(int argc, char** argv) {
   if (panelThread.joinable()) panelThread.join();
   (*server)->stop();
   diagnostics.join();
+  if (auto rec = d.recording())
+    std::fprintf(stderr, "facelightd: recording %s: %s, %llu records, %llu bytes%s%s\n", rec->file.c_str(),
+                 rec->state.c_str(), static_cast<unsigned long long>(rec->records),
+                 static_cast<unsigned long long>(rec->bytes), rec->message.empty() ? "" : ": ", rec->message.c_str());
   std::fprintf(stderr, "facelightd: stopping (%s) after %llu estimates\n", why.c_str(),
                static_cast<unsigned long long>(d.estimates()));
   return rc;

@@ -25,6 +25,7 @@ void Panel::step(Duration timeout, const PanelState& state, const PanelActions& 
       clock_.sleepFor(timeout);  // a failing line must not spin the thread
     } else {
       for (const GpioEvent& e : *events) {
+        if (actions.event) actions.event(e);
         if (e.edge != GpioEdge::Rising) continue;  // act on the press
         ++presses_;
         if (e.line == "calibrate") {
@@ -32,8 +33,10 @@ void Panel::step(Duration timeout, const PanelState& state, const PanelActions& 
           if (actions.forgetUser) actions.forgetUser();
         } else if (e.line == "snapshot") {
           if (actions.snapshot) actions.snapshot();
+        } else if (e.line == "record") {
+          if (actions.record) actions.record();
         } else {
-          log("button " + e.line + ": not handled by facelightd (recording is facelight-record's)");
+          log("button " + e.line + ": not handled by facelightd");
         }
       }
     }

@@ -1,8 +1,8 @@
 #pragma once
 // The unit's buttons and status LED (board file [gpio]; drivers/gpio: libgpiod, debounced on the kernel's edge
 // stamps). Buttons: "calibrate" forgets the learnt user (a new person holds the unit), "snapshot" writes the full
-// status to the journal; "record" is facelight-record's (the daemon owns no recorder) and is logged as such. The
-// LED shows the daemon's state (ledPatternFor).
+// status to the journal, "record" starts a recording of the session or stops the open one (Daemon::toggleRecording;
+// every edge of every button goes into it too). The LED shows the daemon's state (ledPatternFor).
 //
 // Threads: one panel thread calls step(); the actions it runs must be thread-safe (they are: Daemon's).
 #include <functional>
@@ -38,6 +38,8 @@ struct PanelActions {
   std::function<void()> forgetUser;
   std::function<void()> snapshot;
   std::function<void(const std::string&)> log;  ///< one line for the journal
+  std::function<void()> record;                 ///< toggles the session's recording
+  std::function<void(const GpioEvent&)> event;  ///< every debounced edge, before it is acted on (the recording)
 };
 
 /// An LED wired active-low (the board's `active_low`): the pattern's "on" drives the line low.
