@@ -92,6 +92,7 @@ ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}, std::size_t o
   if (!recordInto.empty()) {
     const auto started = nlohmann::json::parse(d.handleRequest("record start " + recordInto.filename().string()));
     EXPECT_EQ(started.value("file", ""), recordInto.string()) << started.dump();
+    EXPECT_TRUE(d.panelState(drivers::monotonicNow()).recording);  // the LED says so
   }
   const Status st = d.start();
   EXPECT_TRUE(st.ok()) << st.error().message;
@@ -102,7 +103,10 @@ ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}, std::size_t o
   run.status = d.handleRequest("status");
   run.light = d.handleRequest("light");
   run.unknown = d.handleRequest("shutdown");
-  if (!recordInto.empty()) run.recorded = d.handleRequest("record stop");
+  if (!recordInto.empty()) {
+    run.recorded = d.handleRequest("record stop");
+    EXPECT_FALSE(d.panelState(drivers::monotonicNow()).recording);
+  }
   d.requestStop();
   d.join();
   return run;

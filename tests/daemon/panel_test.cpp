@@ -17,12 +17,17 @@ TEST(Panel, TheLedSaysWhatTheDaemonIsDoing) {
   EXPECT_EQ(ledPatternFor(s).pattern, LedPattern::Heartbeat);
   s.user = UserLearner::Stage::Face;
   EXPECT_EQ(ledPatternFor(s).pattern, LedPattern::FastBlink);
+  s.recording = true;  // the record button's answer outranks the learning
+  EXPECT_EQ(ledPatternFor(s).pattern, LedPattern::On);
+  s.recording = false;
   s.user = UserLearner::Stage::Learnt;
   s.imuFaulty = true;
   EXPECT_EQ(ledPatternFor(s).pattern, LedPattern::ErrorCode);
   EXPECT_EQ(ledPatternFor(s).code, 2);
   s.healthy = false;
   EXPECT_EQ(ledPatternFor(s).code, 1);  // a stale worker outranks the IMU
+  s.recording = true;
+  EXPECT_EQ(ledPatternFor(s).code, 1);  // and the recording
   s = {};
   s.fatal = true;
   EXPECT_EQ(ledPatternFor(s).code, 1);  // even before the first estimate

@@ -430,6 +430,7 @@ PanelState Daemon::panelState(Timestamp now) const {
   const HealthVerdict h = health(now);
   p.ready = ready();
   p.healthy = h.healthy;
+  p.recording = recorder_.recording();
   {
     Lock lock(orientationMutex_);
     p.imuFaulty = !sources_.imu || imuFaultLatest_;

@@ -9,6 +9,7 @@ LedChoice ledPatternFor(const PanelState& s) {
   if (s.fatal || (s.ready && !s.healthy)) return {LedPattern::ErrorCode, 1};
   if (!s.ready) return {LedPattern::SlowBlink, 0};
   if (s.imuFaulty) return {LedPattern::ErrorCode, 2};
+  if (s.recording) return {LedPattern::On, 0};
   if (s.user == UserLearner::Stage::Shape || s.user == UserLearner::Stage::Face) return {LedPattern::FastBlink, 0};
   return {LedPattern::Heartbeat, 0};
 }

@@ -69,7 +69,7 @@ enum class LedPattern : std::uint8_t {
   Off,
   On,
   SlowBlink,  ///< 1 Hz, 50 % (starting up, waiting for the first frame)
-  FastBlink,  ///< 4 Hz, 50 % (recording)
+  FastBlink,  ///< 4 Hz, 50 % (learning the user's face)
   Heartbeat,  ///< two 100 ms blips every 1.2 s (running, healthy)
   ErrorCode,  ///< `code` blinks of 200 ms on / 200 ms off, then 1.2 s dark (fault number `code`)
 };

@@ -23,10 +23,12 @@ struct PanelState {
   bool fatal = false;      ///< a worker failed for good
   bool imuFaulty = false;  ///< the IMU is missing or faulting
   UserLearner::Stage user = UserLearner::Stage::Off;
+  bool recording = false;  ///< a recording of the session is open
 };
 
 /// Pure: the LED's pattern for a state. Slow blink until the first estimate; error code 1 (one blink) when a worker
-/// failed or went stale, 2 when the IMU is missing or faulting; fast blink while the user's face is being learnt;
+/// failed or went stale, 2 when the IMU is missing or faulting; steady on while recording (the record button's answer);
+/// fast blink while the user's face is being learnt;
 /// the heartbeat when all is well.
 struct LedChoice {
   drivers::LedPattern pattern = drivers::LedPattern::Off;
