@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -445,9 +446,18 @@ int main(int argc, char** argv) {
   if (panelHardware.buttons || panelHardware.led) {
     panelThread = std::thread([&] {
       daemon::Panel panel(panelHardware.buttons.get(), panelHardware.led.get(), panelHardware.clock);
+      // The snapshot button's pictures wait up to 2 s for the next frames: off this thread (the LED keeps its
+      // steps), one at a time; the last one is waited for when the panel stops.
+      std::future<void> pictures;
       const daemon::PanelActions actions{
           [&d] { d.forgetUser(); },
-          [&d] { std::fprintf(stderr, "facelightd: snapshot: %s\n", d.statusJson().c_str()); },
+          [&d, &pictures] {
+            std::fprintf(stderr, "facelightd: snapshot: %s\n", d.statusJson().c_str());
+            if (pictures.valid() && pictures.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+            pictures = std::async(std::launch::async, [&d] {
+              std::fprintf(stderr, "facelightd: snapshot pictures: %s\n", d.handleRequest("snapshot").c_str());
+            });
+          },
           [](const std::string& line) { std::fprintf(stderr, "facelightd: %s\n", line.c_str()); },
           [&d] { std::fprintf(stderr, "facelightd: button record: %s\n", d.toggleRecording().c_str()); },
           [&d](const GpioEvent& e) { d.noteGpio(e); }};

@@ -1,7 +1,8 @@
 #pragma once
 // The unit's buttons and status LED (board file [gpio]; drivers/gpio: libgpiod, debounced on the kernel's edge
 // stamps). Buttons: "calibrate" forgets the learnt user (a new person holds the unit), "snapshot" writes the full
-// status to the journal, "record" starts a recording of the session or stops the open one (Daemon::toggleRecording;
+// status to the journal and the pictures of `facelightctl snapshot` to its folder (facelightd, off the panel
+// thread), "record" starts a recording of the session or stops the open one (Daemon::toggleRecording;
 // every edge of every button goes into it too). The LED shows the daemon's state (ledPatternFor).
 //
 // Threads: one panel thread calls step(); the actions it runs must be thread-safe (they are: Daemon's).
