@@ -25,6 +25,8 @@ std::string kindOf(const auto& item) {
                     item);
 }
 
+constexpr std::size_t kSpareBuffers = 8;
+
 std::optional<Timestamp> stampOf(const auto& item) {
   return std::visit(Overloaded{[](const auto& f) -> std::optional<Timestamp> { return f.info.stamp; },
                                [](const ImuSample& s) -> std::optional<Timestamp> { return s.stamp; },
@@ -118,9 +120,18 @@ void SessionRecorder::offer(const drivers::Frame& frame) {
   if (!recording() || !frame.valid()) return;
   // The copy is made here, on the capture thread, so that the pool's buffer is not held for the disk.
   OwnedFrame f{frame.info(), {}, {}};
+  {
+    Lock lock(m_);
+    for (std::size_t i = 0; i < frame.planes().size() && !spare_.empty(); ++i) {
+      f.planes.push_back(std::move(spare_.back()));
+      spare_.pop_back();
+    }
+  }
+  f.planes.resize(frame.planes().size());
   std::size_t bytes = 0;
-  for (const drivers::FramePlane& p : frame.planes()) {
-    f.planes.emplace_back(p.data, p.data + p.bytesUsed);
+  for (std::size_t i = 0; i < frame.planes().size(); ++i) {
+    const drivers::FramePlane& p = frame.planes()[i];
+    f.planes[i].assign(p.data, p.data + p.bytesUsed);  // within a recycled buffer's capacity: no allocation
     f.strides.push_back(p.stride);
     bytes += p.bytesUsed;
   }
@@ -145,12 +156,18 @@ void SessionRecorder::push(Item item, std::size_t bytes) {
     if (!summary_ || !summary_->open || closing_) return;  // stopped between recording() and here
     if (queuedBytes_ + bytes > settings_.queueBytes) {
       ++summary_->dropped[kindOf(item)];
+      if (auto* f = std::get_if<OwnedFrame>(&item)) recycle(*f);
       return;
     }
     queuedBytes_ += bytes;
     queue_.emplace_back(std::move(item), bytes);
   }
   cv_.notifyOne();
+}
+
+void SessionRecorder::recycle(OwnedFrame& f) {
+  for (auto& plane : f.planes)
+    if (spare_.size() < kSpareBuffers) spare_.push_back(std::move(plane));
 }
 
 void SessionRecorder::writeLoop(std::unique_ptr<RecordingWriter> writer) {
@@ -196,10 +213,13 @@ void SessionRecorder::writeLoop(std::unique_ptr<RecordingWriter> writer) {
       queuedBytes_ = 0;
       break;
     }
-    std::visit(
-        Overloaded{[&](const OwnedFrame& f) { ++s.frames[f.info.stream]; }, [&](const ImuSample&) { ++s.imuSamples; },
-                   [&](const GpioEvent&) { ++s.gpioEvents; }, [&](const StreamEvent&) { ++s.sourceEvents; }},
-        *item);
+    std::visit(Overloaded{[&](OwnedFrame& f) {
+                            ++s.frames[f.info.stream];
+                            recycle(f);
+                          },
+                          [&](const ImuSample&) { ++s.imuSamples; }, [&](const GpioEvent&) { ++s.gpioEvents; },
+                          [&](const StreamEvent&) { ++s.sourceEvents; }},
+               *item);
     if (const auto t = stampOf(*item)) {
       if (!firstStamp_ || *t < *firstStamp_) firstStamp_ = *t;
       if (!lastStamp_ || *t > *lastStamp_) lastStamp_ = *t;

@@ -93,6 +93,8 @@ class SessionRecorder {
   [[nodiscard]] Result<std::string> begin(std::unique_ptr<drivers::recording::ByteSink> sink,
                                           const std::string& metadata) FL_REQUIRES(control_);
   void push(Item item, std::size_t bytes);
+  /// Keeps a frame's plane buffers (up to a few) for the next copies.
+  void recycle(OwnedFrame& f) FL_REQUIRES(m_);
   /// The writer thread: owns the writer (and through it the file) until the recording ends.
   void writeLoop(std::unique_ptr<drivers::recording::RecordingWriter> writer);
 
@@ -105,6 +107,9 @@ class SessionRecorder {
   bool closing_ FL_GUARDED_BY(m_) = false;
   std::optional<RecordingSummary> summary_ FL_GUARDED_BY(m_);
   std::optional<Timestamp> firstStamp_ FL_GUARDED_BY(m_), lastStamp_ FL_GUARDED_BY(m_);
+  /// Plane buffers the writer is done with, for the next copies: a fresh 600 kB allocation per frame costs its
+  /// page faults on the capture thread every time.
+  std::vector<std::vector<std::uint8_t>> spare_ FL_GUARDED_BY(m_);
   Mutex control_;  ///< serialises start and stop (taken before m_, never inside it)
   std::thread thread_ FL_GUARDED_BY(control_);
 };
