@@ -84,6 +84,7 @@ ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}, std::size_t o
   ds.losslessFrames = true;
   ds.orientationCapacity = orientationCapacity;
   ds.recorder.dir = recordInto.parent_path();
+  ds.recorder.keepFreeBytes = std::uint64_t{1} << 20;  // whatever /tmp holds on the test machine
   std::mutex m;
   Daemon d(std::move(src), std::move(*path), ds, [&](const FrontResult& r) {
     std::lock_guard lock(m);

@@ -231,7 +231,7 @@ TEST(FacelightdTool, FacelightctlRecordsTheSessionAndTheRecordingReplays) {
   fs::create_directories(run);
   Child d;
   spawn(d, {FACELIGHTD, "--replay", rec.string(), "--replay-pace", "recorded", "--socket", sock.string(),
-            "--record-dir", dir.string()});
+            "--record-dir", dir.string(), "--record-keep-free-mib", "1"});
   const std::string ctl = std::string(FACELIGHTCTL) + " --socket " + sock.string() + " ";
   Output status;
   for (int i = 0; i < 300; ++i) {

@@ -319,7 +319,8 @@ TEST(SessionRecorder, BadRequestsAreRefusedByName) {
   const fs::path dir = fs::temp_directory_path() / ("facelight-rec-test-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   RecorderSettings s;
-  s.dir = dir / "recordings";  // made on the first start
+  s.dir = dir / "recordings";                // made on the first start
+  s.keepFreeBytes = std::uint64_t{1} << 20;  // whatever /tmp holds on the test machine
   SessionRecorder rec(s);
   EXPECT_FALSE(rec.stop().ok()) << "stop without a recording";
   for (const char* bad : {"", "..", "../escape.flrec", "sub/a.flrec"}) {
@@ -332,6 +333,10 @@ TEST(SessionRecorder, BadRequestsAreRefusedByName) {
   auto first = rec.start("a.flrec", "{}");
   ASSERT_TRUE(first.ok()) << first.error().message;
   EXPECT_EQ(*first, (dir / "recordings" / "a.flrec").string());
+  // No size limit set: the disk's free space above what a recording leaves is the limit.
+  const auto limit = rec.status()->limitBytes;
+  EXPECT_GT(limit, 0u);
+  EXPECT_LE(limit, fs::space(dir).capacity - s.keepFreeBytes);
   auto twice = rec.start("b.flrec", "{}");
   ASSERT_FALSE(twice.ok());
   EXPECT_NE(twice.error().message.find("already recording to"), std::string::npos) << twice.error().message;
@@ -343,5 +348,20 @@ TEST(SessionRecorder, BadRequestsAreRefusedByName) {
   auto reader = RecordingReader::open((dir / "recordings" / "a.flrec").string());
   ASSERT_TRUE(reader.ok()) << reader.error().message;
   EXPECT_EQ((*reader)->metadata().value_or(""), "{}");
+  // A disk without room for it (asked to leave more than it has) refuses, and makes no file.
+  RecorderSettings full = s;
+  full.keepFreeBytes = fs::space(dir).capacity;
+  SessionRecorder cramped(full);
+  auto none2 = cramped.start("c.flrec", "{}");
+  ASSERT_FALSE(none2.ok());
+  EXPECT_NE(none2.error().message.find("nothing to record into"), std::string::npos) << none2.error().message;
+  EXPECT_FALSE(fs::exists(dir / "recordings" / "c.flrec"));
+  // A size limit smaller than the room is kept.
+  RecorderSettings small = s;
+  small.limits.maxBytes = 1 << 20;
+  SessionRecorder bounded(small);
+  ASSERT_TRUE(bounded.start("d.flrec", "{}").ok());
+  EXPECT_EQ(bounded.status()->limitBytes, 1u << 20);
+  ASSERT_TRUE(bounded.stop().ok());
   fs::remove_all(dir);
 }

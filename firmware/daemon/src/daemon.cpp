@@ -114,6 +114,7 @@ json recordingJson(const RecordingSummary& r) {
          {"gpio_events", r.gpioEvents},
          {"source_events", r.sourceEvents}};
   if (!r.message.empty()) j["message"] = r.message;
+  if (r.limitBytes > 0) j["limit_bytes"] = r.limitBytes;
   return j;
 }
 

@@ -240,7 +240,7 @@ int main(int argc, char** argv) {
   std::string landmarkFile = face::kDefaultLandmarkModel, socketPath = defaultSocket(), logFile, snapshotDir = "-";
   std::string recordDir;
   double recordMaxSeconds = 900;
-  std::uint64_t recordMaxMiB = 4096;
+  std::uint64_t recordMaxMiB = 4096, recordKeepFreeMiB = 512;
   std::vector<double> siteArgs;
   std::uint64_t stopAfter = 0;
   double inputGamma = -1, replaySpeed = 1.0;
@@ -271,6 +271,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--record-max-mib", recordMaxMiB, "a recording ends by itself at this size (MiB)")
       ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 20))
+      ->capture_default_str();
+  app.add_option("--record-keep-free-mib", recordKeepFreeMiB,
+                 "free space a recording leaves on its disk (MiB): refused below it, its size capped above it")
       ->capture_default_str();
   app.add_option("--light-hold", lightHold_s,
                  "seconds the last face light stays on the find after the face was lost (then the overcast sky)")
@@ -410,6 +413,7 @@ int main(int argc, char** argv) {
   settings.lightHold.hold = std::chrono::duration_cast<Duration>(std::chrono::duration<double>(lightHold_s));
   settings.recorder.dir = recordDir;
   settings.recorder.limits.maxBytes = recordMaxMiB << 20;
+  settings.recorder.keepFreeBytes = recordKeepFreeMiB << 20;
   settings.recorder.limits.maxDuration =
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(recordMaxSeconds));
   recordingMeta["origin"] = origin;

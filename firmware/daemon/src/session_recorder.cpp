@@ -48,16 +48,26 @@ Result<std::string> SessionRecorder::start(const std::string& name, const std::s
   std::error_code ec;
   std::filesystem::create_directories(settings_.dir, ec);
   if (ec) return makeError("recording folder " + settings_.dir.string() + ": " + ec.message());
+  const std::filesystem::space_info space = std::filesystem::space(settings_.dir, ec);
+  if (ec) return makeError("recording folder " + settings_.dir.string() + ": " + ec.message());
+  constexpr std::uint64_t kMiB = std::uint64_t{1} << 20;
+  if (space.available <= settings_.keepFreeBytes)
+    return makeError("recording folder " + settings_.dir.string() + ": " + std::to_string(space.available / kMiB) +
+                     " MiB free, and a recording leaves " + std::to_string(settings_.keepFreeBytes / kMiB) +
+                     " MiB free: nothing to record into");
+  drivers::recording::WriterLimits limits = settings_.limits;
+  const std::uint64_t room = space.available - settings_.keepFreeBytes;
+  if (limits.maxBytes == 0 || limits.maxBytes > room) limits.maxBytes = room;
   auto sink = drivers::recording::openFileSink((settings_.dir / name).string());
   if (!sink) return sink.error();
-  return begin(std::move(*sink), metadata);
+  return begin(std::move(*sink), metadata, limits);
 }
 
 Result<std::string> SessionRecorder::start(std::unique_ptr<drivers::recording::ByteSink> sink,
                                            const std::string& metadata) {
   Lock control(control_);
   if (Status s = collectEnded(); !s) return s.error();
-  return begin(std::move(sink), metadata);
+  return begin(std::move(sink), metadata, settings_.limits);
 }
 
 Status SessionRecorder::collectEnded() {
@@ -71,10 +81,10 @@ Status SessionRecorder::collectEnded() {
 }
 
 Result<std::string> SessionRecorder::begin(std::unique_ptr<drivers::recording::ByteSink> sink,
-                                           const std::string& metadata) {
+                                           const std::string& metadata, drivers::recording::WriterLimits limits) {
   if (!sink) return makeError("recording: no file");
   const std::string file = sink->name();
-  auto writer = RecordingWriter::create(std::move(sink), settings_.limits);
+  auto writer = RecordingWriter::create(std::move(sink), limits);
   if (!writer) return writer.error();
   if (!metadata.empty())
     if (Status s = (*writer)->writeMetadata(metadata); !s) return s.error();
@@ -84,6 +94,7 @@ Result<std::string> SessionRecorder::begin(std::unique_ptr<drivers::recording::B
     summary_->file = file;
     summary_->open = true;
     summary_->state = "open";
+    summary_->limitBytes = limits.maxBytes;
     summary_->records = (*writer)->recordsWritten();
     summary_->bytes = (*writer)->bytesWritten();
     queue_.clear();

@@ -39,6 +39,9 @@ struct RecorderSettings {
   /// Per recording: 0 = no limit. The unit's defaults (facelightd) keep a forgotten recording from filling the disk.
   drivers::recording::WriterLimits limits;
   std::size_t queueBytes = std::size_t{64} << 20;  ///< frame bytes waiting for the disk; beyond, frames are left out
+  /// Free space a recording leaves on its disk (the journal, the system): refused to start below it, and its size
+  /// limit is lowered to what is free above it at the start.
+  std::uint64_t keepFreeBytes = std::uint64_t{512} << 20;
 };
 
 /// One recording as it stands (while open) or as it ended.
@@ -47,7 +50,8 @@ struct RecordingSummary {
   bool open = false;  ///< still being written
   /// "open", then how it ended: "stopped", or the writer's refusal ("limit-reached", "disk-full", "failed").
   std::string state;
-  std::string message;  ///< the writer's words for a refusal
+  std::string message;           ///< the writer's words for a refusal
+  std::uint64_t limitBytes = 0;  ///< the size it may reach (0: none): the setting, or less where the disk is fuller
   std::uint64_t records = 0, bytes = 0, imuSamples = 0, gpioEvents = 0, sourceEvents = 0;
   std::map<std::string, std::uint64_t> frames;   ///< written, per stream
   std::map<std::string, std::uint64_t> dropped;  ///< left out while the writer was behind, per stream
@@ -91,7 +95,8 @@ class SessionRecorder {
   /// Refuses while a recording is open; joins one that ended by itself.
   [[nodiscard]] Status collectEnded() FL_REQUIRES(control_);
   [[nodiscard]] Result<std::string> begin(std::unique_ptr<drivers::recording::ByteSink> sink,
-                                          const std::string& metadata) FL_REQUIRES(control_);
+                                          const std::string& metadata, drivers::recording::WriterLimits limits)
+      FL_REQUIRES(control_);
   void push(Item item, std::size_t bytes);
   /// Keeps a frame's plane buffers (up to a few) for the next copies.
   void recycle(OwnedFrame& f) FL_REQUIRES(m_);
