@@ -91,7 +91,8 @@ ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}, std::size_t o
     run.results.push_back(r);
   });
   if (!recordInto.empty()) {
-    const auto started = nlohmann::json::parse(d.handleRequest("record start " + recordInto.filename().string()));
+    const auto started = nlohmann::json::parse(
+        d.handleRequest("record start  " + recordInto.filename().string() + " "));  // spaces trimmed
     EXPECT_EQ(started.value("file", ""), recordInto.string()) << started.dump();
     EXPECT_TRUE(d.panelState(drivers::monotonicNow()).recording);  // the LED says so
   }

@@ -665,7 +665,9 @@ std::string Daemon::snapshot() {
 
 std::string Daemon::record(std::string_view args) {
   const auto word = args.substr(0, args.find(' '));
-  const auto rest = word.size() < args.size() ? args.substr(word.size() + 1) : std::string_view();
+  auto rest = word.size() < args.size() ? args.substr(word.size() + 1) : std::string_view();
+  while (!rest.empty() && rest.front() == ' ') rest.remove_prefix(1);
+  while (!rest.empty() && rest.back() == ' ') rest.remove_suffix(1);
   if (word.empty()) {
     auto rec = recorder_.status();
     if (!rec) return json{{"recording", false}, {"enabled", recorder_.enabled()}}.dump();

@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <future>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -232,6 +233,25 @@ Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFac
         return std::unique_ptr<daemon::BackStage>(std::move(*p));
       });
 }
+
+/// A button's slow answer (the snapshot waits up to 2 s for frames, a recording's stop for the disk to take what is
+/// queued) runs off the panel thread, so the LED keeps its steps. One at a time per button: a press while the last
+/// one runs is logged and ignored (a start cannot race the stop before it). The destructor waits for the last.
+class ButtonJob {
+ public:
+  void run(const char* button, std::function<std::string()> job) {
+    if (done_.valid() && done_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) {
+      std::fprintf(stderr, "facelightd: button %s: still busy with the last press\n", button);
+      return;
+    }
+    done_ = std::async(std::launch::async, [button, job = std::move(job)] {
+      std::fprintf(stderr, "facelightd: button %s: %s\n", button, job().c_str());
+    });
+  }
+
+ private:
+  std::future<void> done_;
+};
 
 }  // namespace
 
@@ -450,20 +470,15 @@ int main(int argc, char** argv) {
   if (panelHardware.buttons || panelHardware.led) {
     panelThread = std::thread([&] {
       daemon::Panel panel(panelHardware.buttons.get(), panelHardware.led.get(), panelHardware.clock);
-      // The snapshot button's pictures wait up to 2 s for the next frames: off this thread (the LED keeps its
-      // steps), one at a time; the last one is waited for when the panel stops.
-      std::future<void> pictures;
+      ButtonJob pictures, recording;  // declared before the actions that use them, so they outlive them
       const daemon::PanelActions actions{
           [&d] { d.forgetUser(); },
           [&d, &pictures] {
             std::fprintf(stderr, "facelightd: snapshot: %s\n", d.statusJson().c_str());
-            if (pictures.valid() && pictures.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
-            pictures = std::async(std::launch::async, [&d] {
-              std::fprintf(stderr, "facelightd: snapshot pictures: %s\n", d.handleRequest("snapshot").c_str());
-            });
+            pictures.run("snapshot", [&d] { return d.handleRequest("snapshot"); });
           },
           [](const std::string& line) { std::fprintf(stderr, "facelightd: %s\n", line.c_str()); },
-          [&d] { std::fprintf(stderr, "facelightd: button record: %s\n", d.toggleRecording().c_str()); },
+          [&d, &recording] { recording.run("record", [&d] { return d.toggleRecording(); }); },
           [&d](const GpioEvent& e) { d.noteGpio(e); }};
       while (!panelStop) panel.step(std::chrono::milliseconds(50), d.panelState(drivers::monotonicNow()), actions);
     });

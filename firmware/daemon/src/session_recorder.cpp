@@ -16,6 +16,8 @@ struct Overloaded : F... {
 template <class... F>
 Overloaded(F...) -> Overloaded<F...>;
 
+constexpr std::size_t kSpareBuffers = 8;  ///< plane buffers kept for the next copies
+
 /// What a queued item is counted under when it is left out: the frame's stream, or its kind.
 std::string kindOf(const auto& item) {
   return std::visit(Overloaded{[](const auto& f) -> std::string { return f.info.stream; },
@@ -24,8 +26,6 @@ std::string kindOf(const auto& item) {
                                [](const StreamEvent&) -> std::string { return "events"; }},
                     item);
 }
-
-constexpr std::size_t kSpareBuffers = 8;
 
 std::optional<Timestamp> stampOf(const auto& item) {
   return std::visit(Overloaded{[](const auto& f) -> std::optional<Timestamp> { return f.info.stamp; },
@@ -224,18 +224,16 @@ void SessionRecorder::writeLoop(std::unique_ptr<RecordingWriter> writer) {
       queuedBytes_ = 0;
       break;
     }
-    std::visit(Overloaded{[&](OwnedFrame& f) {
-                            ++s.frames[f.info.stream];
-                            recycle(f);
-                          },
-                          [&](const ImuSample&) { ++s.imuSamples; }, [&](const GpioEvent&) { ++s.gpioEvents; },
-                          [&](const StreamEvent&) { ++s.sourceEvents; }},
-               *item);
+    std::visit(
+        Overloaded{[&](const OwnedFrame& f) { ++s.frames[f.info.stream]; }, [&](const ImuSample&) { ++s.imuSamples; },
+                   [&](const GpioEvent&) { ++s.gpioEvents; }, [&](const StreamEvent&) { ++s.sourceEvents; }},
+        *item);
     if (const auto t = stampOf(*item)) {
       if (!firstStamp_ || *t < *firstStamp_) firstStamp_ = *t;
       if (!lastStamp_ || *t > *lastStamp_) lastStamp_ = *t;
       s.seconds = std::chrono::duration<double>(*lastStamp_ - *firstStamp_).count();
     }
+    if (auto* f = std::get_if<OwnedFrame>(&*item)) recycle(*f);  // here, where the analysis sees m_ held
   }
   const Status synced = writer->sync();
   const std::uint64_t bytes = writer->bytesWritten();
