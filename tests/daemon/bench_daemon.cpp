@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
+#include <thread>
 
 #include "../recording/null_sink.hpp"
 #include "facelight/daemon/daemon.hpp"
@@ -119,7 +120,9 @@ void BM_DrawFrontSnapshot(benchmark::State& state) {
 BENCHMARK(BM_DrawFrontSnapshot)->Unit(benchmark::kMillisecond);
 
 // What a recording costs each capture thread per frame: the copy of a 640x480 YUYV frame off the pool's buffer and
-// its hand-off to the writer thread (here into a sink that keeps nothing, so the disk is not what is measured).
+// its hand-off to the writer thread (here into a sink that keeps nothing, so the disk is not what is measured). Each
+// offer waits, untimed, for the writer to take the last one, as a camera's 33 ms between frames would: so every frame
+// is copied (a queue over its bound is a drop, which copies nothing).
 
 void BM_RecorderOffer(benchmark::State& state) {
   std::vector<std::uint8_t> pixels(640 * 480 * 2, 77);
@@ -132,7 +135,14 @@ void BM_RecorderOffer(benchmark::State& state) {
   settings.dir = "unused";
   SessionRecorder rec(settings);
   if (!rec.start(std::make_unique<drivers::recording::NullSink>(), "{}").ok()) state.SkipWithError("cannot start");
-  for (auto _ : state) rec.offer(frame);
+  std::uint64_t offered = 0;
+  for (auto _ : state) {
+    rec.offer(frame);
+    ++offered;
+    state.PauseTiming();
+    while (rec.status()->frames["front"] < offered) std::this_thread::yield();
+    state.ResumeTiming();
+  }
   auto summary = rec.stop();
   if (summary) {
     state.counters["written"] = static_cast<double>(summary->frames["front"]);

@@ -129,22 +129,28 @@ std::optional<RecordingSummary> SessionRecorder::status() const {
 
 void SessionRecorder::offer(const drivers::Frame& frame) {
   if (!recording() || !frame.valid()) return;
-  // The copy is made here, on the capture thread, so that the pool's buffer is not held for the disk.
+  std::size_t bytes = 0;
+  for (const drivers::FramePlane& p : frame.planes()) bytes += p.bytesUsed;
+  // The copy is made here, on the capture thread, so that the pool's buffer is not held for the disk — unless the
+  // writer is too far behind to take it (then nothing is copied; push() checks again after the copy).
   OwnedFrame f{frame.info(), {}, {}};
   {
     Lock lock(m_);
+    if (!summary_ || !summary_->open || closing_) return;
+    if (queuedBytes_ + bytes > settings_.queueBytes) {
+      ++summary_->dropped[frame.info().stream];
+      return;
+    }
     for (std::size_t i = 0; i < frame.planes().size() && !spare_.empty(); ++i) {
       f.planes.push_back(std::move(spare_.back()));
       spare_.pop_back();
     }
   }
   f.planes.resize(frame.planes().size());
-  std::size_t bytes = 0;
   for (std::size_t i = 0; i < frame.planes().size(); ++i) {
     const drivers::FramePlane& p = frame.planes()[i];
     f.planes[i].assign(p.data, p.data + p.bytesUsed);  // within a recycled buffer's capacity: no allocation
     f.strides.push_back(p.stride);
-    bytes += p.bytesUsed;
   }
   push(std::move(f), bytes);
 }
