@@ -188,6 +188,12 @@ int main(int argc, char** argv) {
   y->add_option("--report", report, "folder for report.md, sweep.csv, sweep.md, pareto.png");
   y->add_option("--folds", folds, "leave-subjects-out folds (0: one per subject)");
   y->add_flag("--no-sweep", noSweep, "skip the knob sweep");
+  std::string lightsOut = "none";
+  y->add_option("--lights-out", lightsOut,
+                "other: leave-lights-out, the flash directions split in two interleaved halves, each image read with "
+                "the face model built from the other half's photometric stereo (never a light its model was built "
+                "with); same: the control, read with its own half's; none (default): every light")
+      ->check(CLI::IsMember({"none", "other", "same"}));
   eval::UserShapeSettings userShape;
   y->add_option("--user-shape", userShape.frames,
                 "--align crop: read each face through this user's shape, the median landmarks of K other frames of "
@@ -294,7 +300,14 @@ int main(int argc, char** argv) {
   }
   std::string knobText = knobs.empty() ? "default" : "";
   for (const auto& kv : knobs) knobText += (knobText.empty() ? "" : ",") + kv;
-  auto ev = eval::YaleEvaluation::prepare(*ds, folds, build);
+  const eval::LightSplit split = lightsOut == "other"  ? eval::LightSplit::Other
+                                 : lightsOut == "same" ? eval::LightSplit::Same
+                                                       : eval::LightSplit::None;
+  if (split != eval::LightSplit::None && daemonStudy) {
+    std::fprintf(stderr, "facelight-eval: --lights-out is not measured with --daemon (one model per stream)\n");
+    return 2;
+  }
+  auto ev = eval::YaleEvaluation::prepare(*ds, folds, build, split);
   if (!ev) {
     std::fprintf(stderr, "facelight-eval: %s\n", ev.error().message.c_str());
     return 1;
@@ -356,8 +369,12 @@ int main(int argc, char** argv) {
                                 : detect.poseOnly ? "crop + head rotation from landmarks (the crop's alignment; " +
                                                         detectText + "; a missed face is read frontal)"
                                                   : "detect: " + detectText;
-  std::printf("%zu leave-subjects-out folds; align=%s; model %s\n", ev->foldDescriptions().size(), alignText.c_str(),
-              build.registerLandmarks ? "registered by the subjects' landmarks" : "unregistered");
+  std::printf(
+      "%zu leave-subjects-out folds%s; align=%s; model %s\n", ev->foldDescriptions().size(),
+      split == eval::LightSplit::Other  ? " x 2 halves of the lights (each image read with the other half's model)"
+      : split == eval::LightSplit::Same ? " x 2 halves of the lights (each image read with its own half's model)"
+                                        : "",
+      alignText.c_str(), build.registerLandmarks ? "registered by the subjects' landmarks" : "unregistered");
   if (userShape.frames > 0)
     std::printf("user shape: median landmarks of %d other frames of the same subject (thin-plate lambda %g)\n",
                 userShape.frames, userShape.lambda);
@@ -407,6 +424,11 @@ int main(int argc, char** argv) {
     const auto dir = std::filesystem::path(report);
     std::string md = "# Light estimation on " + data + "\n\n";
     for (const auto& f : ev->foldDescriptions()) md += "- " + f + "\n";
+    if (split != eval::LightSplit::None)
+      md += std::string(
+                "- leave-lights-out: each fold's model built twice, from each half of the flash directions; "
+                "an image is read with the half that ") +
+            (split == eval::LightSplit::Other ? "does not hold its light\n" : "holds its light (the control)\n");
     md += "\n" + tables;
     bool ok = writeFile(dir / "report.md", md) && writeFile(dir / "sweep.csv", eval::sweepCsv(all)) &&
               writeFile(dir / "sweep.md", "# Error against run time\n\n" + eval::markdownTables(all));

@@ -50,18 +50,39 @@ Summary summarise(const std::vector<ImageResult>& r, double minOff, double maxOf
 }
 
 Result<YaleEvaluation> YaleEvaluation::prepare(const datasets::YaleDataset& ds, int folds,
-                                               const datasets::FaceModelBuildSettings& build) {
+                                               const datasets::FaceModelBuildSettings& build, LightSplit split) {
   YaleEvaluation ev;
   ev.ds_ = ds;
   ev.build_ = build;
   const std::size_t ns = ds.subjects.size();
   if (ns < 2) return makeError(ds.root.string() + ": leave-subjects-out needs at least two subjects");
   const std::size_t k = folds <= 0 ? ns : std::min<std::size_t>(static_cast<std::size_t>(folds), ns);
-  datasets::ProgressBar bar("photometric stereo", ns);
+  ev.split_ = split;
+  const bool lightsOut = split != LightSplit::None;
+  const int halves = lightsOut ? 2 : 1;
+  if (lightsOut) {
+    // Every flash direction of the dataset, by elevation then azimuth, alternately in the two halves: each half
+    // spans the same range of directions, and its lights lie between the other's.
+    std::vector<std::pair<double, double>> dirs;  // (elevation, azimuth)
+    for (const auto& subj : ds.subjects)
+      for (const auto& yi : subj.images) dirs.emplace_back(yi.elevation_deg, yi.azimuth_deg);
+    std::sort(dirs.begin(), dirs.end());
+    dirs.erase(std::unique(dirs.begin(), dirs.end()), dirs.end());
+    for (std::size_t i = 0; i < dirs.size(); ++i)
+      ev.lightHalf_[{dirs[i].second, dirs[i].first}] = static_cast<int>(i % 2);
+  }
+  ev.surfaces_.resize(static_cast<std::size_t>(halves));
+  datasets::ProgressBar bar(lightsOut ? "photometric stereo, each half of the lights" : "photometric stereo", ns);
   for (std::size_t s = 0; s < ns; ++s) {
-    auto surf = datasets::subjectSurface(ds.subjects[s], build.stereo);
-    if (!surf) return surf.error();
-    ev.surfaces_.push_back(std::move(*surf));
+    for (int h = 0; h < halves; ++h) {
+      datasets::YaleSubject part = ds.subjects[s];
+      if (lightsOut) std::erase_if(part.images, [&](const datasets::YaleImage& yi) { return ev.lightHalf(yi) != h; });
+      auto surf = datasets::subjectSurface(part, build.stereo);
+      if (!surf)
+        return makeError(lightsOut ? surf.error().message + " (the lights' half " + std::to_string(h) + ")"
+                                   : surf.error().message);
+      ev.surfaces_[static_cast<std::size_t>(h)].push_back(std::move(*surf));
+    }
     ev.foldOf_.push_back(s % k);
     bar.update(s + 1);
   }
@@ -187,15 +208,21 @@ std::vector<Vec2> YaleEvaluation::userLandmarks(std::size_t s, std::size_t skip,
 
 std::size_t YaleEvaluation::imageCount() const { return ds_.imageCount(); }
 
-const light::FaceModel& YaleEvaluation::modelFor(std::size_t fold, double scale) const {
-  auto& slot = models_[{fold, scale}];
+int YaleEvaluation::lightHalf(const datasets::YaleImage& yi) const {
+  const auto it = lightHalf_.find({yi.azimuth_deg, yi.elevation_deg});
+  return it == lightHalf_.end() ? 0 : it->second;
+}
+
+const light::FaceModel& YaleEvaluation::modelFor(std::size_t fold, double scale, int half) const {
+  auto& slot = models_[{fold, scale, half}];
   if (!slot) {
+    const auto& surfaces = surfaces_[static_cast<std::size_t>(half)];
     std::vector<light::SubjectSurface> train;
     std::vector<std::string> names;
     datasets::SubjectLandmarks trainLandmarks;
-    for (std::size_t s = 0; s < surfaces_.size(); ++s) {
+    for (std::size_t s = 0; s < surfaces.size(); ++s) {
       if (foldOf_[s] == fold) continue;
-      train.push_back(surfaces_[s]);
+      train.push_back(surfaces[s]);
       names.push_back(ds_.subjects[s].name);
       if (s < landmarks_.size() && landmarks_[s].size() == 68) trainLandmarks[names.back()] = landmarks_[s];
     }
@@ -305,44 +332,62 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
   using Clock = std::chrono::steady_clock;
   for (std::size_t s = 0; s < ds_.subjects.size(); ++s) {
     const auto& subj = ds_.subjects[s];
-    const auto& model = modelFor(foldOf_[s], config.modelScale);
-    auto estimator = config.make(model);
-    auto* shading = dynamic_cast<light::ShadingEstimator*>(estimator.get());  // the user shape is the shading fit's
-    // --user-shape: per user-landmark set (a few per subject), its warp and (--user-pose-gain) its head rotation.
-    struct UserShapeOf {
+    // One reader per model (the subject's fold's; with leave-lights-out one per half of the lights, an image read
+    // by the other half's), made when its first image comes.
+    struct UserShapeOf {  // --user-shape: per user-landmark set (a few per subject), its warp and its head rotation
       light::ShapeWarp warp;
       std::optional<Quat> pose;
     };
-    std::map<std::vector<double>, UserShapeOf> userShapes;
-    face::LandmarkTemplate cropTemplate;  // --user-pose-gain: the fold's training subjects' frontal-crop landmarks
-    if (userShape && (userShape->yawGain > 0 || userShape->pitchGain > 0))
-      cropTemplate = datasets::landmarkTemplate(trainingLandmarks(s, landmarks_), model);
-    // --user-face: one estimator per (frame set, user shape, pose), holding its user face and the horizon map of its
-    // depth (images of the two halves interleave: switching one estimator's face would rebuild the map each time).
-    std::map<std::vector<double>, std::unique_ptr<light::LightEstimator>> userEstimators;
-    // --align detect: this fold's detectors, with the landmark template of its training subjects only.
-    std::vector<std::unique_ptr<face::DlibFaceDetector>> detectors;
-    if (detect && landmarkModel_) {
-      const auto& detected = detectedFrontalLandmarks(*detect);
-      const std::vector<std::vector<Vec2>> train = trainingLandmarks(
-          s, detect->templateSource == DetectSettings::Template::DetectedFrontal ? detected : landmarks_);
-      const DetectSettings::Template src = detect->templateSource;
-      face::LandmarkTemplate tpl;
-      if (src == DetectSettings::Template::Generic) {
-        // The generic (x, y) lifted with this fold's model depth, so that PnP sees the same depth as the others.
-        std::vector<Vec2> g = face::templateXY(face::genericLandmarkTemplate());
-        tpl = datasets::landmarkTemplate({g}, model);
-      } else if (!train.empty()) {
-        tpl = datasets::landmarkTemplate(train, model);
+    struct Reader {
+      const light::FaceModel* model = nullptr;
+      std::unique_ptr<light::LightEstimator> estimator;
+      light::ShadingEstimator* shading = nullptr;  // the user shape is the shading fit's
+      std::map<std::vector<double>, UserShapeOf> userShapes;
+      face::LandmarkTemplate cropTemplate;  // --user-pose-gain: the fold's training subjects' frontal-crop landmarks
+      // --user-face: one estimator per (frame set, user shape, pose), holding its user face and the horizon map of
+      // its depth (images of the two halves interleave: switching one estimator's face would rebuild the map).
+      std::map<std::vector<double>, std::unique_ptr<light::LightEstimator>> userEstimators;
+      // --align detect: this fold's detectors, with the landmark template of its training subjects only.
+      std::vector<std::unique_ptr<face::DlibFaceDetector>> detectors;
+    };
+    std::map<int, Reader> readers;
+    auto readerFor = [&](int half) -> Reader& {
+      auto [it, made] = readers.try_emplace(half);
+      Reader& rd = it->second;
+      if (!made) return rd;
+      rd.model = &modelFor(foldOf_[s], config.modelScale, half);
+      const light::FaceModel& model = *rd.model;
+      rd.estimator = config.make(model);
+      rd.shading = dynamic_cast<light::ShadingEstimator*>(rd.estimator.get());
+      if (userShape && (userShape->yawGain > 0 || userShape->pitchGain > 0))
+        rd.cropTemplate = datasets::landmarkTemplate(trainingLandmarks(s, landmarks_), model);
+      if (detect && landmarkModel_) {
+        const auto& detected = detectedFrontalLandmarks(*detect);
+        const std::vector<std::vector<Vec2>> train = trainingLandmarks(
+            s, detect->templateSource == DetectSettings::Template::DetectedFrontal ? detected : landmarks_);
+        const DetectSettings::Template src = detect->templateSource;
+        face::LandmarkTemplate tpl;
+        if (src == DetectSettings::Template::Generic) {
+          // The generic (x, y) lifted with this fold's model depth, so that PnP sees the same depth as the others.
+          std::vector<Vec2> g = face::templateXY(face::genericLandmarkTemplate());
+          tpl = datasets::landmarkTemplate({g}, model);
+        } else if (!train.empty()) {
+          tpl = datasets::landmarkTemplate(train, model);
+        }
+        for (const auto& stage : detect->stages) {
+          face::DlibOptions opt = detectOptions(*detect, stage);
+          opt.model = tpl;
+          auto d = face::DlibFaceDetector::create(landmarkModel_, opt);
+          if (d) rd.detectors.push_back(std::move(*d));
+        }
       }
-      for (const auto& stage : detect->stages) {
-        face::DlibOptions opt = detectOptions(*detect, stage);
-        opt.model = tpl;
-        auto d = face::DlibFaceDetector::create(landmarkModel_, opt);
-        if (d) detectors.push_back(std::move(*d));
-      }
-    }
+      return rd;
+    };
     for (const auto& yi : subj.images) {
+      const int half = split_ == LightSplit::Other ? 1 - lightHalf(yi) : split_ == LightSplit::Same ? lightHalf(yi) : 0;
+      Reader& rd = readerFor(half);
+      const light::FaceModel& model = *rd.model;
+      light::ShadingEstimator* const shading = rd.shading;
       ImageResult r;
       r.subject = subj.name;
       r.file = yi.file.filename().string();
@@ -373,7 +418,7 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
             ImageView{paddedFrame.data, paddedFrame.cols, paddedFrame.rows, paddedFrame.step[0], PixelFormat::Gray8};
         const auto td = Clock::now();
         r.detected = false;
-        for (auto& d : detectors) {
+        for (auto& d : rd.detectors) {
           auto faces = d->detect(frame);
           if (faces && !faces->empty()) {
             const FaceObservation& found = faces->front();
@@ -412,7 +457,7 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
           continue;
         }
       }
-      light::LightEstimator* active = estimator.get();  // the one that reads this image
+      light::LightEstimator* active = rd.estimator.get();  // the one that reads this image
       const auto k = static_cast<std::size_t>(&yi - subj.images.data());
       std::vector<double> shapeKey;  // the user shape's landmarks (empty: none)
       if (userShape && userShape->frames > 0 && shading) {
@@ -420,12 +465,12 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         light::ShapeWarp w;  // too few frames fitted: the model's own grid
         if (!user.empty()) {
           for (const Vec2& p : user) shapeKey.push_back(p.x()), shapeKey.push_back(p.y());
-          auto it = userShapes.find(shapeKey);
-          if (it == userShapes.end()) {
+          auto it = rd.userShapes.find(shapeKey);
+          if (it == rd.userShapes.end()) {
             UserShapeOf made;
             if (auto warp = light::makeShapeWarp(model, user, userShape->lambda)) made.warp = std::move(*warp);
-            if (!cropTemplate.points.empty()) {
-              auto pose = face::solveWeakPerspectivePose(user, cropTemplate, userShape->poseWeights.weights68());
+            if (!rd.cropTemplate.points.empty()) {
+              auto pose = face::solveWeakPerspectivePose(user, rd.cropTemplate, userShape->poseWeights.weights68());
               auto shrunk = pose ? face::shrinkHeadPose(pose->R_cam_head, userShape->yawGain, userShape->pitchGain)
                                  : Result<Quat>(pose.error());
               if (shrunk) {  // the crop is upright: its roll stays 0
@@ -433,7 +478,7 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
                 made.pose = face::rotationFromYawPitchRoll(a.yaw, a.pitch, 0);
               }
             }
-            it = userShapes.emplace(shapeKey, std::move(made)).first;
+            it = rd.userShapes.emplace(shapeKey, std::move(made)).first;
           }
           w = it->second.warp;
           if (it->second.pose) obs.R_cam_head = *it->second.pose;
@@ -447,8 +492,8 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         for (std::size_t i : userFaceFrames(s, k, userFace->frames)) key.push_back(static_cast<double>(i));
         key.insert(key.end(), shapeKey.begin(), shapeKey.end());
         for (double q : obs.R_cam_head.coeffs()) key.push_back(q);
-        auto it = userEstimators.find(key);
-        if (it == userEstimators.end()) {
+        auto it = rd.userEstimators.find(key);
+        if (it == rd.userEstimators.end()) {
           auto own = config.make(model);
           auto* learner = dynamic_cast<light::ShadingEstimator*>(own.get());
           learner->setUserShape(shading->userShape());
@@ -458,7 +503,7 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
                          learnt.error().message.c_str());
             (void)learner->setUserFace({});
           }
-          it = userEstimators.emplace(key, std::move(own)).first;
+          it = rd.userEstimators.emplace(key, std::move(own)).first;
         }
         active = it->second.get();
       }

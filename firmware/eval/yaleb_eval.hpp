@@ -5,6 +5,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "facelight/datasets/face_model_builder.hpp"
@@ -138,12 +139,25 @@ struct UserFaceSettings {
   light::UserFaceSettings solve;
 };
 
+/// How an image's light relates to the lights its face model was built from (YaleEvaluation::prepare).
+enum class LightSplit {
+  None,   ///< the model from every flash direction (the default protocol)
+  Other,  ///< leave-lights-out: the model from the half of the directions that does not hold the image's
+  Same,   ///< the control: the model from the half that holds it
+};
+
 class YaleEvaluation {
  public:
   /// Solves every subject's photometric stereo once (the slow part), with progress; with build.registerLandmarks,
   /// also every subject's frontal landmarks (prepareLandmarks).
+  /// With a light split (not None), also leave-lights-out: the dataset's flash directions are split in two
+  /// interleaved halves (sorted by elevation, then azimuth, alternately; the same for every subject) and each
+  /// subject's photometric stereo is solved twice, once per half; an image is then read with the model of the other
+  /// half (Other: no estimate comes from a face model that saw its light, as the unit's sun is not among Yale B's
+  /// flashes) or, the control, of its own half (Same: as few lights in the model, its own among them).
   static Result<YaleEvaluation> prepare(const datasets::YaleDataset& ds, int folds,
-                                        const datasets::FaceModelBuildSettings& build);
+                                        const datasets::FaceModelBuildSettings& build,
+                                        LightSplit split = LightSplit::None);
   /// Runs one estimator configuration over every image, each with its fold's model. Progress: (done, total).
   [[nodiscard]] ConfigResult run(const EstimatorConfig& config,
                                  const std::function<void(std::size_t, std::size_t)>& progress,
@@ -158,19 +172,26 @@ class YaleEvaluation {
   [[nodiscard]] const std::vector<std::string>& foldDescriptions() const { return foldText_; }
   [[nodiscard]] const datasets::YaleDataset& dataset() const { return ds_; }
   /// The face model subject s is read with (its fold's, built without it), at `scale` model pixels per crop pixel.
+  /// (With leave-lights-out, the model of all the lights' first half; run() reads each image with the other half's.)
   [[nodiscard]] const light::FaceModel& modelForSubject(std::size_t s, double scale) const {
-    return modelFor(foldOf_[s], scale);
+    return modelFor(foldOf_[s], scale, 0);
   }
+  [[nodiscard]] LightSplit lightSplit() const { return split_; }
+  /// Which half of the flash directions an image's light is in (0 without a light split).
+  [[nodiscard]] int lightHalf(const datasets::YaleImage& yi) const;
   /// Subject s's images in the fixed order the user's frames are taken from (--user-shape, --user-face, --daemon).
   [[nodiscard]] std::vector<std::size_t> userOrder(std::size_t s) const;
   /// An image of the dataset, read once (null with the reason in `error`).
   [[nodiscard]] const datasets::GrayImage* image(const std::filesystem::path& file, std::string* error) const;
 
  private:
-  const light::FaceModel& modelFor(std::size_t fold, double scale) const;
+  /// The model of a fold (without its subjects) from the photometric stereo of light half `half`.
+  const light::FaceModel& modelFor(std::size_t fold, double scale, int half) const;
   datasets::YaleDataset ds_;
   datasets::FaceModelBuildSettings build_;
-  std::vector<light::SubjectSurface> surfaces_;
+  std::vector<std::vector<light::SubjectSurface>> surfaces_;  ///< [light half][subject]; one half: all the lights
+  LightSplit split_ = LightSplit::None;
+  std::map<std::pair<double, double>, int> lightHalf_;  ///< (azimuth, elevation) → half, with a light split only
   std::shared_ptr<const face::DlibLandmarkModel> landmarkModel_;
   std::vector<std::vector<Vec2>> landmarks_;                        ///< per subject (empty where the predictor failed)
   std::unique_ptr<face::DlibFaceDetector> cropLandmarker_;          ///< fits the 68 points in a bare crop
@@ -195,7 +216,7 @@ class YaleEvaluation {
   [[nodiscard]] const std::vector<std::vector<Vec2>>& detectedFrontalLandmarks(const DetectSettings& detect) const;
   std::vector<std::size_t> foldOf_;  ///< subject → fold
   std::vector<std::string> foldText_;
-  mutable std::map<std::pair<std::size_t, double>, std::unique_ptr<light::FaceModel>> models_;
+  mutable std::map<std::tuple<std::size_t, double, int>, std::unique_ptr<light::FaceModel>> models_;
   mutable std::map<std::string, datasets::GrayImage> imageCache_;  ///< every image is read once
 };
 
