@@ -363,5 +363,16 @@ TEST(SessionRecorder, BadRequestsAreRefusedByName) {
   ASSERT_TRUE(bounded.start("d.flrec", "{}").ok());
   EXPECT_EQ(bounded.status()->limitBytes, 1u << 20);
   ASSERT_TRUE(bounded.stop().ok());
+  // A start whose metadata cannot be written (here: larger than the size limit) is refused, and leaves no file
+  // behind to take the name.
+  RecorderSettings tiny = s;
+  tiny.limits.maxBytes = 256;
+  SessionRecorder cannot(tiny);
+  auto refused = cannot.start("e.flrec", "{\"board_toml\": \"" + std::string(1000, 'x') + "\"}");
+  ASSERT_FALSE(refused.ok());
+  EXPECT_FALSE(fs::exists(dir / "recordings" / "e.flrec")) << refused.error().message;
+  EXPECT_FALSE(cannot.recording());
+  ASSERT_TRUE(cannot.start("e.flrec", "{}").ok()) << "the name is free again";
+  ASSERT_TRUE(cannot.stop().ok());
   fs::remove_all(dir);
 }

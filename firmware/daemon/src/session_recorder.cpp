@@ -58,9 +58,17 @@ Result<std::string> SessionRecorder::start(const std::string& name, const std::s
   drivers::recording::WriterLimits limits = settings_.limits;
   const std::uint64_t room = space.available - settings_.keepFreeBytes;
   if (limits.maxBytes == 0 || limits.maxBytes > room) limits.maxBytes = room;
-  auto sink = drivers::recording::openFileSink((settings_.dir / name).string());
+  const std::filesystem::path path = settings_.dir / name;
+  auto sink = drivers::recording::openFileSink(path.string());
   if (!sink) return sink.error();
-  return begin(std::move(*sink), metadata, limits);
+  auto begun = begin(std::move(*sink), metadata, limits);
+  if (!begun) {
+    // The file is ours (the sink made it, never over an existing one) and holds no session: a header, perhaps part
+    // of the metadata. Left, it would take the name and read as an empty recording.
+    std::filesystem::remove(path, ec);
+    if (ec) return makeError(begun.error().message + "; and the partial file " + path.string() + ": " + ec.message());
+  }
+  return begun;
 }
 
 Result<std::string> SessionRecorder::start(std::unique_ptr<drivers::recording::ByteSink> sink,
