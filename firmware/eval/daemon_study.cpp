@@ -155,8 +155,8 @@ int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, cons
   }
   bar.finish();
   std::string md =
-      "Each subject's images as one stream in the fixed user order, crops centred in 640x480 (mid gray), its fold's "
-      "model; dlib detection every " +
+      "Each subject's images as one stream in the fixed user order, crops centred in 640x480 (mid gray), a face model "
+      "without its subject; dlib detection every " +
       std::to_string(st.detectEvery) +
       " frames, landmark refit between, weak-perspective pose (gains 0.5 / 0.75); "
       "learning: " +

@@ -15,6 +15,7 @@
 
 #include "calibration_eval.hpp"
 #include "daemon_study.hpp"
+#include "facelight/daemon/front_path.hpp"
 #include "facelight/datasets/progress.hpp"
 #include "facelight/face/preprocess.hpp"
 #include "facelight/light/shading_estimator.hpp"
@@ -188,6 +189,11 @@ int main(int argc, char** argv) {
   y->add_option("--report", report, "folder for report.md, sweep.csv, sweep.md, pareto.png");
   y->add_option("--folds", folds, "leave-subjects-out folds (0: one per subject)");
   y->add_flag("--no-sweep", noSweep, "skip the knob sweep");
+  std::string modelFile;
+  y->add_option("--model", modelFile,
+                "read every image with this face model (e.g. assets/face_model.flfm) instead of leave-subjects-out "
+                "models built from the data: for faces the model does not hold (refused if its provenance names a "
+                "subject of the data); no photometric stereo of the data, so any lights and any number of images");
   std::string lightsOut = "none";
   y->add_option("--lights-out", lightsOut,
                 "other: leave-lights-out, the flash directions split in two interleaved halves, each image read with "
@@ -307,7 +313,24 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "facelight-eval: --lights-out is not measured with --daemon (one model per stream)\n");
     return 2;
   }
-  auto ev = eval::YaleEvaluation::prepare(*ds, folds, build, split);
+  if (!modelFile.empty()) {
+    std::string why;
+    if (split != eval::LightSplit::None) why = "--lights-out builds its models from the data";
+    if (y->count("--folds")) why = "--folds splits the data for models built from it";
+    for (const auto& kv : knobs)
+      if (kv.starts_with("model_") && !kv.starts_with("model_scale="))
+        why = "--set " + kv + " changes how a model is built";
+    if (!why.empty()) {
+      std::fprintf(stderr, "facelight-eval: --model reads with a model already built: %s\n", why.c_str());
+      return 2;
+    }
+  }
+  auto ev = [&]() -> Result<eval::YaleEvaluation> {
+    if (modelFile.empty()) return eval::YaleEvaluation::prepare(*ds, folds, build, split);
+    auto model = daemon::loadFaceModelFile(modelFile);
+    if (!model) return model.error();
+    return eval::YaleEvaluation::prepareWithModel(*ds, std::move(*model));
+  }();
   if (!ev) {
     std::fprintf(stderr, "facelight-eval: %s\n", ev.error().message.c_str());
     return 1;
@@ -369,12 +392,16 @@ int main(int argc, char** argv) {
                                 : detect.poseOnly ? "crop + head rotation from landmarks (the crop's alignment; " +
                                                         detectText + "; a missed face is read frontal)"
                                                   : "detect: " + detectText;
-  std::printf(
-      "%zu leave-subjects-out folds%s; align=%s; model %s\n", ev->foldDescriptions().size(),
-      split == eval::LightSplit::Other  ? " x 2 halves of the lights (each image read with the other half's model)"
-      : split == eval::LightSplit::Same ? " x 2 halves of the lights (each image read with its own half's model)"
-                                        : "",
-      alignText.c_str(), build.registerLandmarks ? "registered by the subjects' landmarks" : "unregistered");
+  if (!modelFile.empty())
+    std::printf("face model %s for every subject (none of them in it); align=%s\n", modelFile.c_str(),
+                alignText.c_str());
+  else
+    std::printf(
+        "%zu leave-subjects-out folds%s; align=%s; model %s\n", ev->foldDescriptions().size(),
+        split == eval::LightSplit::Other  ? " x 2 halves of the lights (each image read with the other half's model)"
+        : split == eval::LightSplit::Same ? " x 2 halves of the lights (each image read with its own half's model)"
+                                          : "",
+        alignText.c_str(), build.registerLandmarks ? "registered by the subjects' landmarks" : "unregistered");
   if (userShape.frames > 0)
     std::printf("user shape: median landmarks of %d other frames of the same subject (thin-plate lambda %g)\n",
                 userShape.frames, userShape.lambda);

@@ -1,6 +1,7 @@
 #include "yaleb_eval.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -101,6 +102,33 @@ Result<YaleEvaluation> YaleEvaluation::prepare(const datasets::YaleDataset& ds, 
   return ev;
 }
 
+Result<YaleEvaluation> YaleEvaluation::prepareWithModel(const datasets::YaleDataset& ds, light::FaceModel model) {
+  if (ds.subjects.empty()) return makeError(ds.root.string() + ": no subjects");
+  std::string shared;
+  for (const auto& subj : ds.subjects) {
+    // A whole name in the provenance's list ("... subjects (yaleB01,yaleB02,...)"), not a prefix of a longer one.
+    const std::string& p = model.provenance;
+    for (std::size_t at = p.find(subj.name); at != std::string::npos; at = p.find(subj.name, at + 1)) {
+      const auto edge = [](char c) { return !(std::isalnum(static_cast<unsigned char>(c)) || c == '_'); };
+      const std::size_t end = at + subj.name.size();
+      if ((at == 0 || edge(p[at - 1])) && (end == p.size() || edge(p[end]))) {
+        shared += (shared.empty() ? "" : ",") + subj.name;
+        break;
+      }
+    }
+  }
+  if (!shared.empty())
+    return makeError("the face model was built with " + shared + " of " + ds.root.string() +
+                     ": its own subjects are not held out (leave --model out: the default folds build a model without "
+                     "each subject)");
+  YaleEvaluation ev;
+  ev.ds_ = ds;
+  ev.foldOf_.assign(ds.subjects.size(), 0);
+  ev.foldText_.push_back("one model for every subject: " + model.provenance);
+  ev.external_ = std::make_unique<light::FaceModel>(std::move(model));
+  return ev;
+}
+
 Status YaleEvaluation::prepareLandmarks() {
   if (landmarkModel_) return {};
   auto lm = face::DlibLandmarkModel::load();
@@ -134,6 +162,17 @@ std::vector<std::vector<Vec2>> YaleEvaluation::trainingLandmarks(
   for (std::size_t o = 0; o < ds_.subjects.size() && o < perSubject.size(); ++o)
     if (foldOf_[o] != foldOf_[s] && perSubject[o].size() == 68) out.push_back(perSubject[o]);
   return out;
+}
+
+face::LandmarkTemplate YaleEvaluation::foldTemplate(std::size_t s, const std::vector<std::vector<Vec2>>& perSubject,
+                                                    const light::FaceModel& model) const {
+  if (external_) {
+    if (model.landmarks.size() != 68) return {};
+    return datasets::templateInCropFrame(model.landmarks, model);
+  }
+  const std::vector<std::vector<Vec2>> train = trainingLandmarks(s, perSubject);
+  if (train.empty()) return {};
+  return datasets::landmarkTemplate(train, model);
 }
 
 std::vector<std::size_t> YaleEvaluation::userOrder(std::size_t s) const {
@@ -214,7 +253,9 @@ int YaleEvaluation::lightHalf(const datasets::YaleImage& yi) const {
 }
 
 const light::FaceModel& YaleEvaluation::modelFor(std::size_t fold, double scale, int half) const {
+  if (external_ && scale == external_->scale) return *external_;
   auto& slot = models_[{fold, scale, half}];
+  if (!slot && external_) slot = std::make_unique<light::FaceModel>(light::resampleFaceModel(*external_, scale));
   if (!slot) {
     const auto& surfaces = surfaces_[static_cast<std::size_t>(half)];
     std::vector<light::SubjectSurface> train;
@@ -360,19 +401,18 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
       rd.estimator = config.make(model);
       rd.shading = dynamic_cast<light::ShadingEstimator*>(rd.estimator.get());
       if (userShape && (userShape->yawGain > 0 || userShape->pitchGain > 0))
-        rd.cropTemplate = datasets::landmarkTemplate(trainingLandmarks(s, landmarks_), model);
+        rd.cropTemplate = foldTemplate(s, landmarks_, model);
       if (detect && landmarkModel_) {
-        const auto& detected = detectedFrontalLandmarks(*detect);
-        const std::vector<std::vector<Vec2>> train = trainingLandmarks(
-            s, detect->templateSource == DetectSettings::Template::DetectedFrontal ? detected : landmarks_);
         const DetectSettings::Template src = detect->templateSource;
         face::LandmarkTemplate tpl;
         if (src == DetectSettings::Template::Generic) {
           // The generic (x, y) lifted with this fold's model depth, so that PnP sees the same depth as the others.
           std::vector<Vec2> g = face::templateXY(face::genericLandmarkTemplate());
           tpl = datasets::landmarkTemplate({g}, model);
-        } else if (!train.empty()) {
-          tpl = datasets::landmarkTemplate(train, model);
+        } else {
+          tpl = foldTemplate(
+              s, src == DetectSettings::Template::DetectedFrontal ? detectedFrontalLandmarks(*detect) : landmarks_,
+              model);
         }
         for (const auto& stage : detect->stages) {
           face::DlibOptions opt = detectOptions(*detect, stage);

@@ -158,6 +158,11 @@ class YaleEvaluation {
   static Result<YaleEvaluation> prepare(const datasets::YaleDataset& ds, int folds,
                                         const datasets::FaceModelBuildSettings& build,
                                         LightSplit split = LightSplit::None);
+  /// Every subject read with one face model built elsewhere (`--model`: faces the model does not hold, e.g. the
+  /// shipped assets/face_model.flfm on new faces): no photometric stereo of the data, one fold, the model's own
+  /// landmark template for the head pose and the detector. Refused when the model's provenance names a subject of
+  /// the data (that would not be held out).
+  static Result<YaleEvaluation> prepareWithModel(const datasets::YaleDataset& ds, light::FaceModel model);
   /// Runs one estimator configuration over every image, each with its fold's model. Progress: (done, total).
   [[nodiscard]] ConfigResult run(const EstimatorConfig& config,
                                  const std::function<void(std::size_t, std::size_t)>& progress,
@@ -191,6 +196,7 @@ class YaleEvaluation {
   datasets::FaceModelBuildSettings build_;
   std::vector<std::vector<light::SubjectSurface>> surfaces_;  ///< [light half][subject]; one half: all the lights
   LightSplit split_ = LightSplit::None;
+  std::unique_ptr<light::FaceModel> external_;          ///< prepareWithModel: the one model (surfaces_ is then empty)
   std::map<std::pair<double, double>, int> lightHalf_;  ///< (azimuth, elevation) → half, with a light split only
   std::shared_ptr<const face::DlibLandmarkModel> landmarkModel_;
   std::vector<std::vector<Vec2>> landmarks_;                        ///< per subject (empty where the predictor failed)
@@ -202,6 +208,10 @@ class YaleEvaluation {
   /// The 68-point sets of `perSubject` (indexed by subject) of the subjects outside subject s's fold.
   [[nodiscard]] std::vector<std::vector<Vec2>> trainingLandmarks(
       std::size_t s, const std::vector<std::vector<Vec2>>& perSubject) const;
+  /// The landmark template subject s is posed against, in the crop frame with `model`'s depth: the mean of
+  /// `perSubject`'s sets outside its fold, or an external model's own (empty when there are none).
+  [[nodiscard]] face::LandmarkTemplate foldTemplate(std::size_t s, const std::vector<std::vector<Vec2>>& perSubject,
+                                                    const light::FaceModel& model) const;
   /// The first `frames` of the half of subject s's fixed order that does not hold image `skip`.
   [[nodiscard]] std::vector<std::size_t> userFaceFrames(std::size_t s, std::size_t skip, int frames) const;
   /// The user's face learnt from `frames` frames of subject s other than image `skip` by `shading` (its user shape
