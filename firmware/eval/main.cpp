@@ -293,8 +293,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "facelight-eval: %s\n", ds.error().message.c_str());
     return 1;
   }
-  std::printf("dataset %s: %zu subjects, %zu flash images, %zu flagged .bad files skipped on purpose\n", data.c_str(),
-              ds->subjects.size(), ds->imageCount(), ds->badCount());
+  std::printf("dataset %s: %zu subjects, %zu flash images, %zu flagged bad files skipped on purpose; angles from %s\n",
+              data.c_str(), ds->subjects.size(), ds->imageCount(), ds->badCount(),
+              ds->fromManifest ? "MANIFEST.csv" : "the file names");
+  if (ds->unlisted > 0)
+    std::printf("dataset %s: %zu .pgm files in the subject folders are not in MANIFEST.csv: not read\n", data.c_str(),
+                ds->unlisted);
   light::ShadingSettings shadingDefaults;
   datasets::FaceModelBuildSettings build;
   double shadingScale = 0.5;

@@ -340,11 +340,8 @@ const std::vector<std::vector<Vec2>>& YaleEvaluation::detectedFrontalLandmarks(c
   }
   slot.assign(ds_.subjects.size(), {});
   for (std::size_t s = 0; s < ds_.subjects.size(); ++s) {
-    const auto& imgs = ds_.subjects[s].images;
-    const auto it = std::find_if(imgs.begin(), imgs.end(), [](const datasets::YaleImage& y) {
-      return y.azimuth_deg == 0 && y.elevation_deg == 0;
-    });
-    if (it == imgs.end()) continue;
+    const datasets::YaleImage* it = datasets::mostFrontalLit(ds_.subjects[s]);
+    if (it == nullptr) continue;
     const datasets::GrayImage* img = image(it->file, nullptr);
     if (!img) continue;
     auto frame = padded(*img, detect);

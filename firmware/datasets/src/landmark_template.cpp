@@ -8,9 +8,8 @@
 namespace facelight::datasets {
 
 Result<std::vector<Vec2>> subjectLandmarks(const YaleSubject& subject, face::DlibFaceDetector& dlib) {
-  const auto it = std::find_if(subject.images.begin(), subject.images.end(),
-                               [](const YaleImage& y) { return y.azimuth_deg == 0 && y.elevation_deg == 0; });
-  if (it == subject.images.end()) return makeError(subject.name + ": no frontal-lit (A+000E+00) image");
+  const YaleImage* it = mostFrontalLit(subject);
+  if (it == nullptr) return makeError(subject.name + ": no flash image to measure its landmarks on");
   auto img = readPgm(it->file);
   if (!img) return img.error();
   auto obs = dlib.fitLandmarks(img->view(), face::kDlibBoxInModel);

@@ -1,20 +1,135 @@
 #include "facelight/datasets/yaleb.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <string_view>
 #include <system_error>
 
 namespace facelight::datasets {
 namespace {
 
-// Parses a signed integer with explicit sign at s[pos..pos+len).
-std::optional<int> signedField(const std::string& s, std::size_t pos, std::size_t len) {
-  if (pos + len > s.size() || (s[pos] != '+' && s[pos] != '-')) return std::nullopt;
-  int v = 0;
+// A decimal with an explicit sign ("+050", "-7.25") filling s[pos, end) exactly.
+std::optional<double> signedDecimal(const std::string& s, std::size_t pos, std::size_t end) {
+  if (pos >= end || end > s.size() || (s[pos] != '+' && s[pos] != '-')) return std::nullopt;
   const char* b = s.data() + pos + 1;
-  const auto r = std::from_chars(b, s.data() + pos + len, v);
-  if (r.ec != std::errc() || r.ptr != s.data() + pos + len) return std::nullopt;
+  const char* e = s.data() + end;
+  // Digits at both ends: no "+.5", no "+-1", no "+5."
+  if (b == e || !std::isdigit(static_cast<unsigned char>(*b)) || !std::isdigit(static_cast<unsigned char>(e[-1])))
+    return std::nullopt;
+  double v = 0;
+  const auto r = std::from_chars(b, e, v, std::chars_format::fixed);
+  if (r.ec != std::errc() || r.ptr != e || !std::isfinite(v)) return std::nullopt;
   return s[pos] == '-' ? -v : v;
+}
+
+std::string trimmed(std::string_view t) {
+  const auto b = t.find_first_not_of(" \t\r");
+  if (b == std::string_view::npos) return {};
+  return std::string(t.substr(b, t.find_last_not_of(" \t\r") - b + 1));
+}
+
+std::vector<std::string> csvFields(const std::string& line) {
+  std::vector<std::string> out;
+  std::size_t from = 0;
+  for (;;) {
+    const auto comma = line.find(',', from);
+    out.push_back(trimmed(std::string_view(line).substr(from, comma == std::string::npos ? comma : comma - from)));
+    if (comma == std::string::npos) return out;
+    from = comma + 1;
+  }
+}
+
+bool validAngles(double azimuth, double elevation) {
+  return azimuth >= -180 && azimuth <= 180 && elevation >= -90 && elevation <= 90;
+}
+
+void sortSubject(YaleSubject& subj) {
+  std::sort(subj.images.begin(), subj.images.end(),
+            [](const YaleImage& a, const YaleImage& b) { return a.file < b.file; });
+  std::sort(subj.flaggedBad.begin(), subj.flaggedBad.end());
+}
+
+// The folder's MANIFEST.csv as the list of its images (scanYaleDataset's contract).
+Status readManifest(const std::filesystem::path& file, YaleDataset& ds) {
+  std::ifstream in(file);
+  if (!in) return makeError(file.string() + ": cannot open");
+  std::string line;
+  if (!std::getline(in, line)) return makeError(file.string() + ": empty (a header line is needed)");
+  const std::vector<std::string> header = csvFields(line);
+  auto column = [&](const char* name) -> std::optional<std::size_t> {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) return std::nullopt;
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const auto subjectCol = column("subject"), fileCol = column("file"), azCol = column("azimuth_deg"),
+             elCol = column("elevation_deg"), statusCol = column("status");
+  if (!subjectCol || !fileCol || !azCol || !elCol)
+    return makeError(file.string() + ": the header needs subject, file, azimuth_deg and elevation_deg columns");
+  std::map<std::string, YaleSubject> subjects;
+  std::set<std::filesystem::path> listed;
+  for (int n = 2; std::getline(in, line); ++n) {
+    if (trimmed(line).empty()) continue;
+    const std::string where = file.string() + " line " + std::to_string(n);
+    const std::vector<std::string> f = csvFields(line);
+    if (f.size() != header.size())
+      return makeError(where + ": " + std::to_string(f.size()) + " fields, the header has " +
+                       std::to_string(header.size()));
+    const std::string& name = f[*subjectCol];
+    const std::string& fileName = f[*fileCol];
+    if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos)
+      return makeError(where + ": subject '" + name + "' is not a folder name");
+    if (fileName.empty() || fileName.find('/') != std::string::npos)
+      return makeError(where + ": file '" + fileName + "' is not a file name");
+    const std::filesystem::path path = ds.root / name / fileName;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) return makeError(where + ": " + path.string() + " is missing");
+    YaleSubject& subj = subjects[name];
+    subj.name = name;
+    listed.insert(path);
+    const std::string status = statusCol ? f[*statusCol] : "ok";
+    if (status == "bad") {
+      subj.flaggedBad.push_back(path);
+    } else if (status == "ambient") {
+      subj.ambient = path;
+    } else if (status == "ok" || status.empty()) {
+      const auto num = [](const std::string& t) -> std::optional<double> {
+        double v = 0;
+        const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+        if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size() || !std::isfinite(v)) return std::nullopt;
+        return v;
+      };
+      const auto az = num(f[*azCol]), el = num(f[*elCol]);
+      if (!az || !el || !validAngles(*az, *el))
+        return makeError(where + ": azimuth '" + f[*azCol] + "', elevation '" + f[*elCol] +
+                         "' are not angles in [-180, 180] x [-90, 90] degrees");
+      if (const auto named = parseYaleName(path);
+          named && (std::abs(named->azimuth_deg - *az) > 0.01 || std::abs(named->elevation_deg - *el) > 0.01))
+        return makeError(where + ": " + fileName + " names other angles than the manifest's (" + f[*azCol] + ", " +
+                         f[*elCol] + ")");
+      YaleImage img;
+      img.subject = name;
+      img.file = path;
+      img.azimuth_deg = *az;
+      img.elevation_deg = *el;
+      subj.images.push_back(std::move(img));
+    } else {
+      return makeError(where + ": status '" + status + "' is none of ok, bad, ambient");
+    }
+  }
+  for (auto& [name, subj] : subjects) {
+    sortSubject(subj);
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(ds.root / name, ec))
+      if (e.path().extension() == ".pgm" && !listed.contains(e.path())) ++ds.unlisted;
+    ds.subjects.push_back(std::move(subj));
+  }
+  ds.fromManifest = true;
+  return {};
 }
 
 }  // namespace
@@ -30,15 +145,30 @@ std::size_t YaleDataset::badCount() const {
   return n;
 }
 
+const YaleImage* mostFrontalLit(const YaleSubject& subject) {
+  const YaleImage* best = nullptr;
+  double bestCos = -2;
+  for (const YaleImage& y : subject.images) {
+    const double c = -y.lightDirection().z();  // cos of the angle to the camera axis (towards the viewer: −z)
+    if (c > bestCos) best = &y, bestCos = c;
+  }
+  return best;
+}
+
 std::optional<YaleImage> parseYaleName(const std::filesystem::path& file) {
-  // yaleB01_P00A+050E-20.pgm
+  // yaleB01_P00A+050E-20.pgm; a light anywhere: yaleB01_P00A+012.5E-07.25.pgm
   const std::string n = file.filename().string();
-  const auto p = n.find("_P00A");
-  if (n.rfind("yaleB", 0) != 0 || p == std::string::npos || n.size() != p + 5 + 4 + 1 + 3 + 4) return std::nullopt;
-  if (n.substr(n.size() - 4) != ".pgm" || n[p + 9] != 'E') return std::nullopt;
-  const auto az = signedField(n, p + 5, 4);
-  const auto el = signedField(n, p + 10, 3);
-  if (!az || !el) return std::nullopt;
+  if (!n.ends_with(".pgm")) return std::nullopt;
+  const auto p = n.rfind("_P");
+  if (p == std::string::npos || p == 0 || p + 5 > n.size() || !std::isdigit(static_cast<unsigned char>(n[p + 2])) ||
+      !std::isdigit(static_cast<unsigned char>(n[p + 3])) || n[p + 4] != 'A')
+    return std::nullopt;
+  const std::size_t azAt = p + 5, end = n.size() - 4;
+  const auto e = n.find('E', azAt);
+  if (e == std::string::npos || e >= end) return std::nullopt;
+  const auto az = signedDecimal(n, azAt, e);
+  const auto el = signedDecimal(n, e + 1, end);
+  if (!az || !el || !validAngles(*az, *el)) return std::nullopt;
   YaleImage img;
   img.subject = n.substr(0, p);
   img.file = file;
@@ -53,6 +183,11 @@ Result<YaleDataset> scanYaleDataset(const std::filesystem::path& root) {
   if (!std::filesystem::is_directory(root, ec)) return makeError(root.string() + ": not a folder");
   YaleDataset ds;
   ds.root = root;
+  if (const auto manifest = root / "MANIFEST.csv"; std::filesystem::exists(manifest, ec)) {
+    if (Status s = readManifest(manifest, ds); !s) return s.error();
+    if (ds.subjects.empty()) return makeError(manifest.string() + ": lists no image");
+    return ds;
+  }
   for (const auto& entry : std::filesystem::directory_iterator(root, ec)) {
     if (!entry.is_directory() || entry.path().filename().string().rfind("yaleB", 0) != 0) continue;
     YaleSubject subj;
@@ -67,9 +202,7 @@ Result<YaleDataset> scanYaleDataset(const std::filesystem::path& root) {
         subj.images.push_back(*img);
       }
     }
-    std::sort(subj.images.begin(), subj.images.end(),
-              [](const YaleImage& a, const YaleImage& b) { return a.file < b.file; });
-    std::sort(subj.flaggedBad.begin(), subj.flaggedBad.end());
+    sortSubject(subj);
     ds.subjects.push_back(std::move(subj));
   }
   if (ec) return makeError(root.string() + ": cannot list: " + ec.message());

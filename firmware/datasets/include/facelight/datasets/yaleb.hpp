@@ -37,14 +37,28 @@ struct YaleSubject {
 struct YaleDataset {
   std::filesystem::path root;
   std::vector<YaleSubject> subjects;  ///< sorted by name
+  /// Where the angles came from: the folder's MANIFEST.csv, or the file names.
+  bool fromManifest = false;
+  /// With a manifest: .pgm files in the subject folders that it does not list (not read, counted).
+  std::size_t unlisted = 0;
   [[nodiscard]] std::size_t imageCount() const;
   [[nodiscard]] std::size_t badCount() const;
 };
 
-/// Parses "yaleB01_P00A+050E-20.pgm" into its angles; nullopt for any other name.
+/// The subject's image lit closest to the camera axis (Yale B's A+000E+00 flash; the first of equals); null if it
+/// has none. The landmarks of a subject are measured on it: the least shadow.
+[[nodiscard]] const YaleImage* mostFrontalLit(const YaleSubject& subject);
+
+/// Parses "yaleB01_P00A+050E-20.pgm" into its subject and angles: SUBJECT_PnnA±azE±el.pgm, the angles signed
+/// decimals (a light anywhere: "A+012.5E-07.25"); nullopt for any other name.
 [[nodiscard]] std::optional<YaleImage> parseYaleName(const std::filesystem::path& file);
 
-/// Scans a dataset folder. Errors: the folder is missing or not a folder, or holds no yaleB* subject folders.
+/// Scans a dataset folder: one sub-folder per subject. With a MANIFEST.csv at its root (header naming at least
+/// subject, file, azimuth_deg, elevation_deg; optional status: ok (default), bad, ambient), that is the list: the
+/// angles are the manifest's (any decimal), any subject folder name, each listed file must exist, and a name that also
+/// carries angles must agree with them (0.01°). Without one, every yaleB* folder's SUBJECT_PnnA±azE±el.pgm files
+/// (*.pgm.bad flagged, *_Ambient.pgm the ambient). Errors: the folder is missing or not a folder, holds no subject,
+/// or a manifest line is malformed, names a missing file, an angle out of range or one its file name contradicts.
 [[nodiscard]] Result<YaleDataset> scanYaleDataset(const std::filesystem::path& root);
 
 }  // namespace facelight::datasets
