@@ -56,6 +56,20 @@ std::string markdownTables(const std::vector<ConfigResult>& results) {
           fmt("%.2f", s.median) + " | " + fmt("%.2f", s.mean) + " | " + fmt("%.2f", s.p90) + " | " +
           fmt("%.3f", s.msPerFrame) + " |\n";
   }
+  // Why images failed, most frequent first (a failure is never dropped: it is counted above as 180°).
+  std::string why;
+  for (const auto& r : results) {
+    std::map<std::string, std::size_t> count;
+    for (const auto& i : r.images)
+      if (i.failed) ++count[i.failure.empty() ? "(no reason given)" : i.failure];
+    std::vector<std::pair<std::size_t, std::string>> ranked;
+    for (const auto& [reason, n] : count) ranked.emplace_back(n, reason);
+    std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (std::size_t k = 0; k < ranked.size() && k < 5; ++k)
+      why += "| " + label(r) + " | " + std::to_string(ranked[k].first) + " | " + ranked[k].second + " |\n";
+    if (ranked.size() > 5) why += "| " + label(r) + " | " + std::to_string(ranked.size() - 5) + " more reasons | |\n";
+  }
+  if (!why.empty()) md += "\n### Failures by reason\n\n| estimator | images | reason |\n|---|---|---|\n" + why;
   md += "\n### Median / p90 error by angle between the light and the camera axis\n\n| estimator |";
   for (const auto& [lo, hi] : kOffAxisBins)
     md += " " + fmt("%.0f", lo) + (hi > 180 ? "°+" : "–" + fmt("%.0f", hi) + "°") + " |";

@@ -302,10 +302,18 @@ face::DlibOptions detectOptions(const DetectSettings& detect, const DetectSettin
   return opt;
 }
 
+// The image centred in the detect frame; an image as large as the frame or larger (a whole camera frame rather
+// than a crop) is padded only where it is smaller.
 Result<cv::Mat> padded(const datasets::GrayImage& img, const DetectSettings& detect) {
   const cv::Mat crop(img.height, img.width, CV_8U, const_cast<std::uint8_t*>(img.pixels.data()));
-  return face::padIntoFrame(crop, detect.frameWidth, detect.frameHeight,
+  return face::padIntoFrame(crop, std::max(detect.frameWidth, img.width), std::max(detect.frameHeight, img.height),
                             detect.replicateBorder ? face::PadMode::Replicate : face::PadMode::MidGray);
+}
+
+// Where padded() put the image's top-left pixel.
+Vec2 paddedOrigin(const datasets::GrayImage& img, const DetectSettings& detect) {
+  return Vec2((std::max(detect.frameWidth, img.width) - img.width) / 2,
+              (std::max(detect.frameHeight, img.height) - img.height) / 2);
 }
 
 }  // namespace
@@ -346,7 +354,7 @@ const std::vector<std::vector<Vec2>>& YaleEvaluation::detectedFrontalLandmarks(c
     if (!img) continue;
     auto frame = padded(*img, detect);
     if (!frame) continue;
-    const Vec2 origin((detect.frameWidth - img->width) / 2, (detect.frameHeight - img->height) / 2);
+    const Vec2 origin = paddedOrigin(*img, detect);
     const ImageView view{frame->data, frame->cols, frame->rows, frame->step[0], PixelFormat::Gray8};
     for (auto& d : detectors) {
       auto faces = d->detect(view);
@@ -441,13 +449,24 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         continue;
       }
       const datasets::GrayImage& img = *cachedImage;
+      const bool readAsCrop = !detect || detect->poseOnly || detect->cropAlignment;
+      if (readAsCrop && (img.width != model.cropWidth || img.height != model.cropHeight)) {
+        // The crop's own alignment is the model's frame: another size is not an aligned crop of this model.
+        r.failed = true;
+        r.failure = std::to_string(img.width) + "x" + std::to_string(img.height) + " is not the model's " +
+                    std::to_string(model.cropWidth) + "x" + std::to_string(model.cropHeight) +
+                    " aligned crop (--align detect finds the face in any frame)";
+        out.images.push_back(std::move(r));
+        if (progress) progress(++done, total);
+        continue;
+      }
       FaceObservation obs = light::alignedCropObservation();
       cv::Mat paddedFrame;
       ImageView frame = img.view();
       if (detect) {
         auto p = padded(img, *detect);
         if (p) paddedFrame = *p;
-        r.cropOrigin = Vec2((detect->frameWidth - img.width) / 2, (detect->frameHeight - img.height) / 2);
+        r.cropOrigin = paddedOrigin(img, *detect);
         r.cropWidth = img.width;
         r.cropHeight = img.height;
         obs.offset = r.cropOrigin;  // the crop's own alignment in the padded frame (what poseOnly keeps)

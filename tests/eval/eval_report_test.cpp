@@ -48,6 +48,27 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
+TEST(EvalReport, TheTablesSayWhyImagesFailedMostFrequentFirst) {
+  ConfigResult r;
+  r.config.name = "shading";
+  r.config.knobs = "default";
+  r.images = {image(3, 10), image(0, 10, true), image(0, 10, true), image(0, 100, true)};
+  r.images[1].failure = "640x480 is not the model's 168x192 aligned crop";
+  r.images[2].failure = r.images[1].failure;
+  r.images[3].failure = "no face found";
+  const std::string md = markdownTables({r});
+  const auto table = md.find("### Failures by reason");
+  ASSERT_NE(table, std::string::npos) << md;
+  const auto crop = md.find("| shading | 2 | 640x480 is not the model's 168x192 aligned crop |", table);
+  const auto face = md.find("| shading | 1 | no face found |", table);
+  EXPECT_NE(crop, std::string::npos) << md;
+  EXPECT_NE(face, std::string::npos) << md;
+  EXPECT_LT(crop, face);
+  ConfigResult clean = r;
+  clean.images = {image(3, 10)};
+  EXPECT_EQ(markdownTables({clean}).find("Failures by reason"), std::string::npos);
+}
+
 TEST(EvalSummary, QuantilesInterpolateAndAFailureCountsAsTheWorstAnswer) {
   std::vector<ImageResult> r;
   for (int e = 1; e <= 9; ++e) r.push_back(image(e, 30));
