@@ -2,3 +2,5 @@ add_executable(facelight-eval main.cpp yaleb_eval.cpp report.cpp calibration_eva
   daemon_study.cpp)
 target_link_libraries(facelight-eval PRIVATE facelight_daemon facelight_datasets facelight_light facelight_face CLI11::CLI11 nlohmann_json::nlohmann_json
                                              ${OpenCV_LIBS})
+# --model auto: the shipped face model, read from the source tree (facelight-eval is a development tool).
+target_compile_definitions(facelight-eval PRIVATE FACELIGHT_SOURCE_FACE_MODEL="${CMAKE_SOURCE_DIR}/assets/face_model.flfm")

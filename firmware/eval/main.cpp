@@ -11,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <optional>
 #include <stdexcept>
 
 #include "calibration_eval.hpp"
@@ -189,11 +190,12 @@ int main(int argc, char** argv) {
   y->add_option("--report", report, "folder for report.md, sweep.csv, sweep.md, pareto.png");
   y->add_option("--folds", folds, "leave-subjects-out folds (0: one per subject)");
   y->add_flag("--no-sweep", noSweep, "skip the knob sweep");
-  std::string modelFile;
+  std::string modelFile = "auto";
   y->add_option("--model", modelFile,
-                "read every image with this face model (e.g. assets/face_model.flfm) instead of leave-subjects-out "
-                "models built from the data: for faces the model does not hold (refused if its provenance names a "
-                "subject of the data); no photometric stereo of the data, so any lights and any number of images");
+                "FILE: read every image with this face model, for faces it does not hold (refused if its provenance "
+                "names a subject of the data; no photometric stereo of the data, so any lights and any number of "
+                "images); folds: leave-subjects-out models built from the data; auto (default): the shipped model "
+                "(assets/face_model.flfm) where none of the data's subjects is in it, else folds");
   std::string lightsOut = "none";
   y->add_option("--lights-out", lightsOut,
                 "other: leave-lights-out, the flash directions split in two interleaved halves, each image read with "
@@ -317,24 +319,46 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "facelight-eval: --lights-out is not measured with --daemon (one model per stream)\n");
     return 2;
   }
-  if (!modelFile.empty()) {
-    std::string why;
-    if (split != eval::LightSplit::None) why = "--lights-out builds its models from the data";
-    if (y->count("--folds")) why = "--folds splits the data for models built from it";
-    for (const auto& kv : knobs)
-      if (kv.starts_with("model_") && !kv.starts_with("model_scale="))
-        why = "--set " + kv + " changes how a model is built";
-    if (!why.empty()) {
-      std::fprintf(stderr, "facelight-eval: --model reads with a model already built: %s\n", why.c_str());
+  // Which model reads the data: the rule — one model, never holding the subjects it reads; folds built
+  // from the data where it is the folder the model was built from.
+  std::string needsFolds;  // an option that builds its models from the data
+  if (split != eval::LightSplit::None) needsFolds = "--lights-out builds its models from the data";
+  if (y->count("--folds")) needsFolds = "--folds splits the data for models built from it";
+  for (const auto& kv : knobs)
+    if (kv.starts_with("model_") && !kv.starts_with("model_scale="))
+      needsFolds = "--set " + kv + " changes how a model is built";
+  std::optional<light::FaceModel> external;
+  std::string modelText;  // said with the folds' line
+  if (modelFile == "auto") {
+    const std::string shipped = FACELIGHT_SOURCE_FACE_MODEL;
+    if (!needsFolds.empty()) {
+      modelText = "leave-subjects-out models (" + needsFolds + ")";
+    } else if (auto m = daemon::loadFaceModelFile(shipped); !m) {
+      modelText = "leave-subjects-out models (the shipped model: " + m.error().message + ")";
+    } else if (const std::string in = eval::YaleEvaluation::subjectsInModel(*ds, *m); !in.empty()) {
+      modelText = "leave-subjects-out models (the shipped model holds " + in + ")";
+    } else {
+      modelText = "the shipped model " + shipped + " (none of the data's subjects in it)";
+      external = std::move(*m);
+    }
+  } else if (modelFile != "folds") {
+    if (!needsFolds.empty()) {
+      std::fprintf(stderr, "facelight-eval: --model reads with a model already built: %s\n", needsFolds.c_str());
       return 2;
     }
+    auto m = daemon::loadFaceModelFile(modelFile);
+    if (!m) {
+      std::fprintf(stderr, "facelight-eval: %s\n", m.error().message.c_str());
+      return 1;
+    }
+    modelText = "the face model " + modelFile + " (none of the data's subjects in it)";
+    external = std::move(*m);
+  } else {
+    modelText = "leave-subjects-out models (--model folds)";
   }
-  auto ev = [&]() -> Result<eval::YaleEvaluation> {
-    if (modelFile.empty()) return eval::YaleEvaluation::prepare(*ds, folds, build, split);
-    auto model = daemon::loadFaceModelFile(modelFile);
-    if (!model) return model.error();
-    return eval::YaleEvaluation::prepareWithModel(*ds, std::move(*model));
-  }();
+  std::printf("read with %s\n", modelText.c_str());
+  auto ev = external ? eval::YaleEvaluation::prepareWithModel(*ds, std::move(*external))
+                     : eval::YaleEvaluation::prepare(*ds, folds, build, split);
   if (!ev) {
     std::fprintf(stderr, "facelight-eval: %s\n", ev.error().message.c_str());
     return 1;
@@ -396,9 +420,8 @@ int main(int argc, char** argv) {
                                 : detect.poseOnly ? "crop + head rotation from landmarks (the crop's alignment; " +
                                                         detectText + "; a missed face is read frontal)"
                                                   : "detect: " + detectText;
-  if (!modelFile.empty())
-    std::printf("face model %s for every subject (none of them in it); align=%s\n", modelFile.c_str(),
-                alignText.c_str());
+  if (ev->external())
+    std::printf("one face model for every subject; align=%s\n", alignText.c_str());
   else
     std::printf(
         "%zu leave-subjects-out folds%s; align=%s; model %s\n", ev->foldDescriptions().size(),

@@ -102,14 +102,13 @@ Result<YaleEvaluation> YaleEvaluation::prepare(const datasets::YaleDataset& ds, 
   return ev;
 }
 
-Result<YaleEvaluation> YaleEvaluation::prepareWithModel(const datasets::YaleDataset& ds, light::FaceModel model) {
-  if (ds.subjects.empty()) return makeError(ds.root.string() + ": no subjects");
+std::string YaleEvaluation::subjectsInModel(const datasets::YaleDataset& ds, const light::FaceModel& model) {
   std::string shared;
+  const std::string& p = model.provenance;
+  const auto edge = [](char c) { return !(std::isalnum(static_cast<unsigned char>(c)) || c == '_'); };
   for (const auto& subj : ds.subjects) {
     // A whole name in the provenance's list ("... subjects (yaleB01,yaleB02,...)"), not a prefix of a longer one.
-    const std::string& p = model.provenance;
     for (std::size_t at = p.find(subj.name); at != std::string::npos; at = p.find(subj.name, at + 1)) {
-      const auto edge = [](char c) { return !(std::isalnum(static_cast<unsigned char>(c)) || c == '_'); };
       const std::size_t end = at + subj.name.size();
       if ((at == 0 || edge(p[at - 1])) && (end == p.size() || edge(p[end]))) {
         shared += (shared.empty() ? "" : ",") + subj.name;
@@ -117,10 +116,14 @@ Result<YaleEvaluation> YaleEvaluation::prepareWithModel(const datasets::YaleData
       }
     }
   }
-  if (!shared.empty())
+  return shared;
+}
+
+Result<YaleEvaluation> YaleEvaluation::prepareWithModel(const datasets::YaleDataset& ds, light::FaceModel model) {
+  if (ds.subjects.empty()) return makeError(ds.root.string() + ": no subjects");
+  if (const std::string shared = subjectsInModel(ds, model); !shared.empty())
     return makeError("the face model was built with " + shared + " of " + ds.root.string() +
-                     ": its own subjects are not held out (leave --model out: the default folds build a model without "
-                     "each subject)");
+                     ": its own subjects are not held out (--model folds builds a model without each subject)");
   YaleEvaluation ev;
   ev.ds_ = ds;
   ev.foldOf_.assign(ds.subjects.size(), 0);

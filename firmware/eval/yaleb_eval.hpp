@@ -163,6 +163,8 @@ class YaleEvaluation {
   /// landmark template for the head pose and the detector. Refused when the model's provenance names a subject of
   /// the data (that would not be held out).
   static Result<YaleEvaluation> prepareWithModel(const datasets::YaleDataset& ds, light::FaceModel model);
+  /// The data's subjects the model's provenance names, comma-separated (empty: none, the model holds them out).
+  [[nodiscard]] static std::string subjectsInModel(const datasets::YaleDataset& ds, const light::FaceModel& model);
   /// Runs one estimator configuration over every image, each with its fold's model. Progress: (done, total).
   [[nodiscard]] ConfigResult run(const EstimatorConfig& config,
                                  const std::function<void(std::size_t, std::size_t)>& progress,
@@ -182,6 +184,8 @@ class YaleEvaluation {
     return modelFor(foldOf_[s], scale, 0);
   }
   [[nodiscard]] LightSplit lightSplit() const { return split_; }
+  /// Whether one model built elsewhere reads every subject (prepareWithModel).
+  [[nodiscard]] bool external() const { return external_ != nullptr; }
   /// Which half of the flash directions an image's light is in (0 without a light split).
   [[nodiscard]] int lightHalf(const datasets::YaleImage& yi) const;
   /// Subject s's images in the fixed order the user's frames are taken from (--user-shape, --user-face, --daemon).

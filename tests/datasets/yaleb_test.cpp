@@ -102,6 +102,25 @@ TEST_F(ScratchDataset, AManifestGivesAnyAnglesAndAnySubjectNames) {
   EXPECT_EQ(mostFrontalLit(YaleSubject{}), nullptr);
 }
 
+TEST_F(ScratchDataset, WithoutAManifestTheNamesGiveTheAnglesInAnyFolder) {
+  touch("carol/carol_P00A+010.5E-05.pgm");
+  touch("carol/carol_P00A-020E+00.pgm");
+  touch("carol/carol_P00_Ambient.pgm");
+  touch("notes/readme.pgm");  // no angles in its name: not a subject's folder
+  auto ds = scanYaleDataset(root_);
+  ASSERT_TRUE(ds.ok()) << ds.error().message;
+  EXPECT_FALSE(ds->fromManifest);
+  ASSERT_EQ(ds->subjects.size(), 1u);
+  EXPECT_EQ(ds->subjects[0].name, "carol");
+  ASSERT_EQ(ds->subjects[0].images.size(), 2u);
+  EXPECT_DOUBLE_EQ(ds->subjects[0].images[0].azimuth_deg, 10.5);  // sorted by name: "+" before "-"
+  EXPECT_TRUE(ds->subjects[0].ambient);
+  std::filesystem::remove_all(root_ / "carol");
+  auto none = scanYaleDataset(root_);
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.error().message.find("no subject folders found"), std::string::npos) << none.error().message;
+}
+
 TEST_F(ScratchDataset, ABadManifestLineIsAClearErrorNamingIt) {
   touch("s/a.pgm");
   touch("s/s_P00A+020E+10.pgm");

@@ -1,8 +1,9 @@
 # facelight-eval yaleb --model on faces the model does not hold: a face model built by facelight-facemodel from the
 # dev data's first subjects (MODEL_SUBJECTS, comma-separated), every image of the others read with it — what a judge does with the
 # shipped model on new faces, whose folder need not hold enough lights for photometric stereo. Asserts MEDIAN_MAX /
-# P90_MAX there, and that the same model is refused on a folder holding one of its own subjects. Skips where
-# ../shared is absent ("SKIP: ...", the test's SKIP_REGULAR_EXPRESSION).
+# P90_MAX there, that the same model is refused on a folder holding one of its own subjects, and the default model
+# choice (--model auto): folds on a folder holding a subject of the shipped model, the shipped model on one that
+# holds none (a subject folder under a name the model does not list). Skips where ../shared is absent ("SKIP: ...", the test's SKIP_REGULAR_EXPRESSION).
 include(${CMAKE_CURRENT_LIST_DIR}/yaleb_eval_common.cmake)
 if(NOT EXISTS "${DATA}")
   return()
@@ -34,6 +35,7 @@ execute_process(COMMAND "${FACEMODEL}" --data "${DATA}" --exclude "${exclude_csv
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "facelight-facemodel failed (${rc})")
 endif()
+set(DEV "${DATA}")
 set(DATA "${OUT}/new-faces")
 run_eval("${OUT}/new-faces.json" --model "${OUT}/model.flfm")
 read_summary("${OUT}/new-faces.json" new)
@@ -49,3 +51,18 @@ if(rc EQUAL 0 OR NOT err MATCHES "built with ${own} of .*not held out")
   message(FATAL_ERROR "a model read on its own subject ${own} was not refused (rc ${rc}): ${err}")
 endif()
 message("refused on its own subject: ${err}")
+# --model auto: the folder of the nine is in the shipped model (all 18 dev subjects): folds, built from it.
+execute_process(COMMAND "${EVAL}" yaleb --data "${OUT}/new-faces" --estimator frontal --no-sweep RESULT_VARIABLE rc
+                OUTPUT_VARIABLE out)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "read with leave-subjects-out models \\(the shipped model holds ${other}")
+  message(FATAL_ERROR "--model auto on the shipped model's own subjects did not build folds (rc ${rc}): ${out}")
+endif()
+file(MAKE_DIRECTORY "${OUT}/renamed")
+file(CREATE_LINK "${DEV}/${other}" "${OUT}/renamed/newface01" SYMBOLIC)
+execute_process(COMMAND "${EVAL}" yaleb --data "${OUT}/renamed" --estimator frontal --no-sweep RESULT_VARIABLE rc
+                OUTPUT_VARIABLE out)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "read with the shipped model [^\n]*face_model.flfm \\(none of the data")
+  message(FATAL_ERROR "--model auto on a subject the shipped model does not name did not read with it (rc ${rc}): "
+                      "${out}")
+endif()
+message("--model auto: folds on the model's own subjects, the shipped model on another")

@@ -189,7 +189,7 @@ Result<YaleDataset> scanYaleDataset(const std::filesystem::path& root) {
     return ds;
   }
   for (const auto& entry : std::filesystem::directory_iterator(root, ec)) {
-    if (!entry.is_directory() || entry.path().filename().string().rfind("yaleB", 0) != 0) continue;
+    if (!entry.is_directory()) continue;
     YaleSubject subj;
     subj.name = entry.path().filename().string();
     for (const auto& f : std::filesystem::directory_iterator(entry.path(), ec)) {
@@ -202,11 +202,15 @@ Result<YaleDataset> scanYaleDataset(const std::filesystem::path& root) {
         subj.images.push_back(*img);
       }
     }
+    if (subj.images.empty() && !subj.ambient && subj.flaggedBad.empty()) continue;  // not a subject's folder
     sortSubject(subj);
     ds.subjects.push_back(std::move(subj));
   }
   if (ec) return makeError(root.string() + ": cannot list: " + ec.message());
-  if (ds.subjects.empty()) return makeError(root.string() + ": no yaleB* subject folders found");
+  if (ds.subjects.empty())
+    return makeError(
+        root.string() +
+        ": no subject folders found (no MANIFEST.csv, and no folder holds SUBJECT_PnnA±azE±el.pgm images)");
   std::sort(ds.subjects.begin(), ds.subjects.end(),
             [](const YaleSubject& a, const YaleSubject& b) { return a.name < b.name; });
   return ds;
