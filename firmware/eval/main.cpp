@@ -356,13 +356,13 @@ int main(int argc, char** argv) {
   } else {
     modelText = "leave-subjects-out models (--model folds)";
   }
-  std::printf("read with %s\n", modelText.c_str());
   auto ev = external ? eval::YaleEvaluation::prepareWithModel(*ds, std::move(*external))
                      : eval::YaleEvaluation::prepare(*ds, folds, build, split);
   if (!ev) {
     std::fprintf(stderr, "facelight-eval: %s\n", ev.error().message.c_str());
     return 1;
   }
+  std::printf("read with %s\n", modelText.c_str());  // once the model is known to hold none of the subjects
   if (daemonStudy) {
     eval::DaemonStudySettings study;
     study.modelScale = shadingScale;

@@ -70,7 +70,7 @@ TEST_F(ScratchDataset, AManifestGivesAnyAnglesAndAnySubjectNames) {
   touch("alice/stray.pgm");  // in the folder, not in the manifest: counted, not read
   touch("bob/x.pgm");
   manifest(
-      "subject,file,azimuth_deg,elevation_deg,status\n"
+      "\xEF\xBB\xBFsubject,file,azimuth_deg,elevation_deg,status\r\n"  // a spreadsheet's: byte-order mark, CRLF
       "alice,alice_2.pgm,-33.5,12.25,ok\n"
       "alice,alice_1.pgm,100,-40,\n"
       "alice,alice_P00A+010E+05.pgm,10.004,5,ok\n"

@@ -60,6 +60,7 @@ Status readManifest(const std::filesystem::path& file, YaleDataset& ds) {
   if (!in) return makeError(file.string() + ": cannot open");
   std::string line;
   if (!std::getline(in, line)) return makeError(file.string() + ": empty (a header line is needed)");
+  if (line.starts_with("\xEF\xBB\xBF")) line.erase(0, 3);  // a spreadsheet's UTF-8 byte-order mark
   const std::vector<std::string> header = csvFields(line);
   auto column = [&](const char* name) -> std::optional<std::size_t> {
     const auto it = std::find(header.begin(), header.end(), name);
