@@ -183,7 +183,6 @@ class YaleEvaluation {
   [[nodiscard]] const light::FaceModel& modelForSubject(std::size_t s, double scale) const {
     return modelFor(foldOf_[s], scale, 0);
   }
-  [[nodiscard]] LightSplit lightSplit() const { return split_; }
   /// Whether one model built elsewhere reads every subject (prepareWithModel).
   [[nodiscard]] bool external() const { return external_ != nullptr; }
   /// Which half of the flash directions an image's light is in (0 without a light split).

@@ -13,18 +13,23 @@
 namespace facelight::datasets {
 namespace {
 
-// A decimal with an explicit sign ("+050", "-7.25") filling s[pos, end) exactly.
+// A plain decimal ("50", "-7.25", "+12.5": an optional sign, digits at both ends, no exponent) filling t exactly.
+std::optional<double> decimal(std::string_view t) {
+  bool negative = false;
+  if (!t.empty() && (t.front() == '+' || t.front() == '-')) negative = t.front() == '-', t.remove_prefix(1);
+  if (t.empty() || !std::isdigit(static_cast<unsigned char>(t.front())) ||
+      !std::isdigit(static_cast<unsigned char>(t.back())))
+    return std::nullopt;  // no "+.5", no "+-1", no "+5."
+  double v = 0;
+  const auto r = std::from_chars(t.data(), t.data() + t.size(), v, std::chars_format::fixed);
+  if (r.ec != std::errc() || r.ptr != t.data() + t.size() || !std::isfinite(v)) return std::nullopt;
+  return negative ? -v : v;
+}
+
+// The same with its sign written ("+050", "-20"), filling s[pos, end) exactly: a file name's angle.
 std::optional<double> signedDecimal(const std::string& s, std::size_t pos, std::size_t end) {
   if (pos >= end || end > s.size() || (s[pos] != '+' && s[pos] != '-')) return std::nullopt;
-  const char* b = s.data() + pos + 1;
-  const char* e = s.data() + end;
-  // Digits at both ends: no "+.5", no "+-1", no "+5."
-  if (b == e || !std::isdigit(static_cast<unsigned char>(*b)) || !std::isdigit(static_cast<unsigned char>(e[-1])))
-    return std::nullopt;
-  double v = 0;
-  const auto r = std::from_chars(b, e, v, std::chars_format::fixed);
-  if (r.ec != std::errc() || r.ptr != e || !std::isfinite(v)) return std::nullopt;
-  return s[pos] == '-' ? -v : v;
+  return decimal(std::string_view(s).substr(pos, end - pos));
 }
 
 std::string trimmed(std::string_view t) {
@@ -98,13 +103,7 @@ Status readManifest(const std::filesystem::path& file, YaleDataset& ds) {
     } else if (status == "ambient") {
       subj.ambient = path;
     } else if (status == "ok" || status.empty()) {
-      const auto num = [](const std::string& t) -> std::optional<double> {
-        double v = 0;
-        const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
-        if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size() || !std::isfinite(v)) return std::nullopt;
-        return v;
-      };
-      const auto az = num(f[*azCol]), el = num(f[*elCol]);
+      const auto az = decimal(f[*azCol]), el = decimal(f[*elCol]);
       if (!az || !el || !validAngles(*az, *el))
         return makeError(where + ": azimuth '" + f[*azCol] + "', elevation '" + f[*elCol] +
                          "' are not angles in [-180, 180] x [-90, 90] degrees");

@@ -1,6 +1,7 @@
 #pragma once
 // The 68-point landmark template of the face model, measured: dlib's shape predictor on each subject's frontal-lit
-// aligned crop (A+000E+00, or the flash nearest the camera axis), averaged over subjects in the crop frame, lifted to 3-D with the model's depth.
+// aligned crop (A+000E+00, or the flash nearest the camera axis), averaged over subjects in the crop frame, lifted to
+// 3-D with the model's depth.
 #include <vector>
 
 #include "facelight/core/result.hpp"

@@ -55,8 +55,9 @@ struct YaleDataset {
 
 /// Scans a dataset folder: one sub-folder per subject. With a MANIFEST.csv at its root (header naming at least
 /// subject, file, azimuth_deg, elevation_deg; optional status: ok (default), bad, ambient), that is the list: the
-/// angles are the manifest's (any decimal), any subject folder name, each listed file must exist, and a name that also
-/// carries angles must agree with them (0.01°). Without one, every sub-folder's SUBJECT_PnnA±azE±el.pgm files
+/// angles are the manifest's (plain decimals, as in the names), any subject folder name, each listed file must exist,
+/// and a name that also carries angles must agree with them (0.01°). Without one, every sub-folder's
+/// SUBJECT_PnnA±azE±el.pgm files
 /// (*.pgm.bad flagged, *_Ambient.pgm the ambient; a folder with none of them is not a subject). Errors: the folder is
 /// missing or not a folder, holds no subject, or a manifest line is malformed, names a missing file, an angle out of
 /// range or one its file name contradicts.
