@@ -152,6 +152,7 @@ std::string applyKnob(light::ShadingSettings& s, datasets::FaceModelBuildSetting
       {"model_modes", [&] { b.mean.modes = i; }},
       {"model_register", [&] { b.registerLandmarks = i != 0; }},
       {"model_register_lambda", [&] { b.registerLambda = v; }},
+      {"model_align_rotation", [&] { b.alignRotation = i; }},
       {"model_min_agreement", [&] { b.mean.minNormalAgreement = v; }},
       {"model_min_valid", [&] { b.mean.minValidFraction = v; }},
   };

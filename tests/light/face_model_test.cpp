@@ -90,6 +90,46 @@ TEST(PhotometricStereo, RecoversNormalsWithShadowsAndSaturation) {
   EXPECT_LT(worst, 3.0);
 }
 
+// One surface turned by known rotations: the alignment must find them (up to the re-centring, which makes their mean
+// the identity) and leave every subject's normals on the same field; a single subject is left as it is.
+TEST(PhotometricStereo, AligningSubjectsUndoesTheirHeadRotations) {
+  const FaceModel base = testing::sphereFace(40, 48);
+  const std::vector<double> pitch_deg = {-8, -2, 3, 7};  // mean 0: the re-centring keeps them
+  const Vec3 yawAxis = Vec3::UnitY();
+  for (const bool pitchOnly : {true, false}) {
+    std::vector<SubjectSurface> subjects;
+    std::vector<Mat3> truth;
+    for (std::size_t k = 0; k < pitch_deg.size(); ++k) {
+      Mat3 r = Eigen::AngleAxisd(pitch_deg[k] * kPi / 180, Vec3::UnitX()).toRotationMatrix();
+      if (!pitchOnly) r = Eigen::AngleAxisd((k % 2 ? 3.0 : -3.0) * kPi / 180, yawAxis).toRotationMatrix() * r;
+      SubjectSurface s;
+      s.width = base.width, s.height = base.height, s.valid = base.valid;
+      s.albedo.assign(base.albedo.begin(), base.albedo.end());
+      for (const auto& n : base.normal) s.normal.push_back((r * n.cast<double>()).cast<float>());
+      subjects.push_back(s);
+      truth.push_back(r);
+    }
+    const auto found = alignSubjectRotations(subjects, pitchOnly, 3);
+    ASSERT_EQ(found.size(), truth.size());
+    // found[k]·truth[k] is one common turn (the gauge the re-centring fixes), near the identity: each subject's own
+    // turn undone.
+    const Mat3 common = found[0] * truth[0];
+    EXPECT_LT(Eigen::AngleAxisd(common).angle() * 180 / kPi, 0.5) << (pitchOnly ? "pitch" : "full");
+    for (std::size_t k = 1; k < truth.size(); ++k) {
+      const Eigen::AngleAxisd left(found[k] * truth[k] * common.transpose());
+      EXPECT_LT(left.angle() * 180 / kPi, 0.05) << (pitchOnly ? "pitch " : "full ") << k;
+    }
+    for (std::size_t i = 0; i < base.normal.size(); ++i)
+      if (base.valid[i]) {
+        ASSERT_NEAR((subjects[2].normal[i] - subjects[0].normal[i]).norm(), 0.0, 1e-4) << i;
+      }
+  }
+  std::vector<SubjectSurface> one(1);
+  one[0].normal = {Vec3f(0, 0, -1)}, one[0].valid = {1};
+  EXPECT_TRUE(alignSubjectRotations(one, true, 3)[0].isIdentity());
+  EXPECT_EQ(one[0].normal[0], Vec3f(0, 0, -1));
+}
+
 TEST(FaceModel, ResampleHalvesAndKeepsUnitNormals) {
   const FaceModel m = testing::sphereFace();
   const FaceModel h = resampleFaceModel(m, 0.5);

@@ -46,11 +46,16 @@ Result<light::FaceModel> meanFaceModel(const std::vector<light::SubjectSurface>&
     for (std::size_t s = 0; s < names.size() && s < per.size(); ++s)
       if (const auto it = landmarks.find(names[s]); it != landmarks.end()) per[s] = it->second, ++count;
     if (auto mean = light::registerSubjects(reg, per, settings.registerLambda); !mean) return mean.error();
+    if (settings.alignRotation > 0) {
+      (void)light::alignSubjectRotations(reg, settings.alignRotation == 1, 3);
+      registration = settings.alignRotation == 1 ? ", each subject's normals pitched onto the mean's"
+                                                 : ", each subject's normals turned onto the mean's";
+    }
     full = light::buildMeanFace(reg, settings.mean);
     char lam[32];
     std::snprintf(lam, sizeof lam, "%g", settings.registerLambda);
     registration = "; " + std::to_string(count) + " of them registered onto their mean 68 landmarks (thin-plate " +
-                   "spline, lambda " + lam + ")";
+                   "spline, lambda " + lam + ")" + registration;
   } else {
     full = light::buildMeanFace(surfaces, settings.mean);
   }

@@ -206,4 +206,68 @@ FaceModel buildMeanFace(const std::vector<SubjectSurface>& subjects, const MeanF
   return m;
 }
 
+namespace {
+
+// The rotation nearest a 3×3 in the Frobenius norm: U diag(1, 1, det UVᵀ) Vᵀ (Wahba's problem by SVD; Markley 1988).
+Mat3 nearestRotation(const Mat3& m) {
+  Eigen::JacobiSVD<Mat3> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 d = Mat3::Identity();
+  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
+  return svd.matrixU() * d * svd.matrixV().transpose();
+}
+
+}  // namespace
+
+std::vector<Mat3> alignSubjectRotations(std::vector<SubjectSurface>& subjects, bool pitchOnly, int iterations) {
+  std::vector<Mat3> total(subjects.size(), Mat3::Identity());
+  if (subjects.size() < 2) return total;
+  const std::size_t n = subjects[0].normal.size();
+  std::vector<Vec3> mean(n);
+  const auto updateMean = [&] {
+    for (std::size_t i = 0; i < n; ++i) {
+      Vec3 sum = Vec3::Zero();
+      for (const auto& s : subjects)
+        if (s.valid[i]) sum += s.normal[i].cast<double>();
+      mean[i] = sum.norm() > 1e-9 ? Vec3(sum.normalized()) : Vec3::Zero();
+    }
+  };
+  for (int it = 0; it < iterations; ++it) {
+    updateMean();
+    for (std::size_t k = 0; k < subjects.size(); ++k) {
+      auto& s = subjects[k];
+      Mat3 r = Mat3::Identity();
+      if (pitchOnly) {
+        // max Σ m·R_x(θ)n: θ = atan2(Σ m_z n_y − m_y n_z, Σ m_y n_y + m_z n_z)
+        double sn = 0, cs = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+          if (!s.valid[i] || mean[i].isZero()) continue;
+          const Vec3 v = s.normal[i].cast<double>();
+          sn += mean[i].z() * v.y() - mean[i].y() * v.z();
+          cs += mean[i].y() * v.y() + mean[i].z() * v.z();
+        }
+        const double t = std::atan2(sn, cs);
+        r = Eigen::AngleAxisd(t, Vec3::UnitX()).toRotationMatrix();
+      } else {
+        Mat3 b = Mat3::Zero();  // Σ m vᵀ
+        for (std::size_t i = 0; i < n; ++i)
+          if (s.valid[i] && !mean[i].isZero()) b += mean[i] * s.normal[i].cast<double>().transpose();
+        r = nearestRotation(b);
+      }
+      for (std::size_t i = 0; i < n; ++i)
+        if (s.valid[i]) s.normal[i] = (r * s.normal[i].cast<double>()).normalized().cast<float>();
+      total[k] = r * total[k];
+    }
+  }
+  // Re-centre: the chordal mean of the rotations becomes the identity.
+  Mat3 sum = Mat3::Zero();
+  for (const auto& r : total) sum += r;
+  const Mat3 inv = nearestRotation(sum).transpose();
+  for (std::size_t k = 0; k < subjects.size(); ++k) {
+    for (std::size_t i = 0; i < n; ++i)
+      if (subjects[k].valid[i]) subjects[k].normal[i] = (inv * subjects[k].normal[i].cast<double>()).cast<float>();
+    total[k] = inv * total[k];
+  }
+  return total;
+}
+
 }  // namespace facelight::light

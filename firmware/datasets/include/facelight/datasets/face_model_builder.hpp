@@ -21,6 +21,9 @@ struct FaceModelBuildSettings {
   /// face). Measured on yaleb-dev (18 leave-one-out folds, --align crop, shading): see docs/face-model.md.
   bool registerLandmarks = true;
   double registerLambda = 1000;  ///< the spline's smoothing (light::ThinPlateSpline)
+  /// Turn each subject's normals onto the subjects' mean before averaging (light::alignSubjectRotations): 0 off,
+  /// 1 pitch only, 2 any rotation.
+  int alignRotation = 0;
 };
 
 /// Per subject name: its 68 landmarks in crop pixels (subjectLandmarks). Subjects without an entry are averaged

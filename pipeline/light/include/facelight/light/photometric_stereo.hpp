@@ -51,6 +51,12 @@ struct MeanFaceSettings {
 /// the crop frame at scale 1.
 [[nodiscard]] FaceModel buildMeanFace(const std::vector<SubjectSurface>& subjects, const MeanFaceSettings& s);
 
+/// Turns each subject's normals (at fixed pixels, already registered) by the rotation that best aligns them to the
+/// subjects' mean normals (weighted Wahba over the pixels valid in both; `pitchOnly`: about the x axis only),
+/// iterated; the rotations are then re-centred so that their mean is the identity (the camera frame of the average
+/// subject). Returns each subject's rotation (applied).
+std::vector<Mat3> alignSubjectRotations(std::vector<SubjectSurface>& subjects, bool pitchOnly, int iterations);
+
 /// Depth from a normal field over a mask (exposed for tests: a sphere's normals must give back the sphere).
 [[nodiscard]] std::vector<float> integrateNormals(int width, int height, const std::vector<Vec3f>& normal,
                                                   const std::vector<std::uint8_t>& valid, double maxGradient);
