@@ -162,6 +162,8 @@ std::string applyKnob(light::ShadingSettings& s, datasets::FaceModelBuildSetting
     for (const auto& [n, f] : knobs) names += " " + n;
     return "--set: unknown knob '" + k + "'; knobs:" + names;
   }
+  if (k == "model_align_rotation" && (v != i || i < 0 || i > 2))
+    return "--set model_align_rotation: 0 (off), 1 (pitch only) or 2 (any rotation), got '" + kv.substr(eq + 1) + "'";
   it->second();
   return {};
 }

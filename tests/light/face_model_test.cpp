@@ -124,6 +124,15 @@ TEST(PhotometricStereo, AligningSubjectsUndoesTheirHeadRotations) {
         ASSERT_NEAR((subjects[2].normal[i] - subjects[0].normal[i]).norm(), 0.0, 1e-4) << i;
       }
   }
+  // A subject of another size is left alone and does not move the others.
+  std::vector<SubjectSurface> mixed(3);
+  mixed[0].normal = {Vec3f(0, 0, -1), Vec3f(0.6f, 0, -0.8f)}, mixed[0].valid = {1, 1};
+  mixed[1] = mixed[0];
+  mixed[2].normal = {Vec3f(0, 1, 0)}, mixed[2].valid = {1};
+  const auto kept = alignSubjectRotations(mixed, false, 3);
+  EXPECT_TRUE(kept[2].isIdentity());
+  EXPECT_EQ(mixed[2].normal[0], Vec3f(0, 1, 0));
+  EXPECT_LT((mixed[0].normal[1] - Vec3f(0.6f, 0, -0.8f)).norm(), 1e-5);
   std::vector<SubjectSurface> one(1);
   one[0].normal = {Vec3f(0, 0, -1)}, one[0].valid = {1};
   EXPECT_TRUE(alignSubjectRotations(one, true, 3)[0].isIdentity());

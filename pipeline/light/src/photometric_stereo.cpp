@@ -222,12 +222,13 @@ std::vector<Mat3> alignSubjectRotations(std::vector<SubjectSurface>& subjects, b
   std::vector<Mat3> total(subjects.size(), Mat3::Identity());
   if (subjects.size() < 2) return total;
   const std::size_t n = subjects[0].normal.size();
+  const auto fits = [n](const SubjectSurface& s) { return s.normal.size() == n && s.valid.size() == n; };
   std::vector<Vec3> mean(n);
   const auto updateMean = [&] {
     for (std::size_t i = 0; i < n; ++i) {
       Vec3 sum = Vec3::Zero();
       for (const auto& s : subjects)
-        if (s.valid[i]) sum += s.normal[i].cast<double>();
+        if (fits(s) && s.valid[i]) sum += s.normal[i].cast<double>();
       mean[i] = sum.norm() > 1e-9 ? Vec3(sum.normalized()) : Vec3::Zero();
     }
   };
@@ -235,6 +236,7 @@ std::vector<Mat3> alignSubjectRotations(std::vector<SubjectSurface>& subjects, b
     updateMean();
     for (std::size_t k = 0; k < subjects.size(); ++k) {
       auto& s = subjects[k];
+      if (!fits(s)) continue;
       Mat3 r = Mat3::Identity();
       if (pitchOnly) {
         // max Σ m·R_x(θ)n: θ = atan2(Σ m_z n_y − m_y n_z, Σ m_y n_y + m_z n_z)
@@ -260,9 +262,11 @@ std::vector<Mat3> alignSubjectRotations(std::vector<SubjectSurface>& subjects, b
   }
   // Re-centre: the chordal mean of the rotations becomes the identity.
   Mat3 sum = Mat3::Zero();
-  for (const auto& r : total) sum += r;
+  for (std::size_t k = 0; k < subjects.size(); ++k)
+    if (fits(subjects[k])) sum += total[k];
   const Mat3 inv = nearestRotation(sum).transpose();
   for (std::size_t k = 0; k < subjects.size(); ++k) {
+    if (!fits(subjects[k])) continue;
     for (std::size_t i = 0; i < n; ++i)
       if (subjects[k].valid[i]) subjects[k].normal[i] = (inv * subjects[k].normal[i].cast<double>()).cast<float>();
     total[k] = inv * total[k];

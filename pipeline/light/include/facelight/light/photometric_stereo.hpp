@@ -52,9 +52,10 @@ struct MeanFaceSettings {
 [[nodiscard]] FaceModel buildMeanFace(const std::vector<SubjectSurface>& subjects, const MeanFaceSettings& s);
 
 /// Turns each subject's normals (at fixed pixels, already registered) by the rotation that best aligns them to the
-/// subjects' mean normals (weighted Wahba over the pixels valid in both; `pitchOnly`: about the x axis only),
-/// iterated; the rotations are then re-centred so that their mean is the identity (the camera frame of the average
-/// subject). Returns each subject's rotation (applied).
+/// subjects' mean normals (Wahba over the pixels where both are valid, every pixel weighted alike; `pitchOnly`: about
+/// the x axis only), `iterations` rounds; the rotations are then re-centred so that their chordal mean is the
+/// identity (the camera frame of the average subject). Returns each subject's rotation (applied). Subjects whose
+/// fields differ in size from the first are not turned (their rotation is the identity, and they do not count).
 std::vector<Mat3> alignSubjectRotations(std::vector<SubjectSurface>& subjects, bool pitchOnly, int iterations);
 
 /// Depth from a normal field over a mask (exposed for tests: a sphere's normals must give back the sphere).
