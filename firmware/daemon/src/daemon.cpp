@@ -209,9 +209,12 @@ void Daemon::noteEvent(std::string text) {
 }
 
 void Daemon::finishIfDone() {
-  // Nothing left once the frames ended and were all read; the IMU alone keeps nothing alive.
-  if (captureEnded_ && !frames_.pending() && (!sources_.back || (backEnded_ && !backFrames_.pending())))
-    finished_ = true;
+  // Nothing left once the frames ended and were all read — none waiting in a mailbox and none in a worker's hands
+  // (read after the mailboxes: a take counts its frame in hand before the slot reads empty); the IMU alone keeps
+  // nothing alive.
+  if (!captureEnded_ || (sources_.back && !backEnded_)) return;
+  if (frames_.pending() || (sources_.back && backFrames_.pending())) return;
+  if (framesInHand_.load() == 0) finished_ = true;
 }
 
 void Daemon::captureLoop(drivers::FrameSource& src, drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
@@ -329,7 +332,8 @@ std::optional<Quat> Daemon::orientationHeld(Timestamp t) const {
 
 std::optional<Daemon::TakenFrame> Daemon::takeFrame(drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
                                                     const std::atomic<bool>& ended, cv::Mat& decoded, bool back) {
-  std::optional<drivers::Frame> frame = box.take(settings_.pollTimeout);
+  std::optional<drivers::Frame> frame = box.take(settings_.pollTimeout, &framesInHand_);
+  InHand hand(frame ? &framesInHand_ : nullptr);  // an invalid or unreadable frame is done with on return
   if (!frame || !frame->valid()) {
     beats_.setState(beat, ended ? "idle" : "waiting");
     beats_.beat(beat, drivers::monotonicNow());
@@ -345,7 +349,7 @@ std::optional<Daemon::TakenFrame> Daemon::takeFrame(drivers::LatestMailbox<drive
     beats_.beat(beat, drivers::monotonicNow());
     return std::nullopt;
   }
-  return TakenFrame{std::move(frame), view};
+  return TakenFrame{std::move(frame), view, std::move(hand)};
 }
 
 void Daemon::estimateLoop() {

@@ -1,6 +1,7 @@
 #pragma once
 // A depth-1 mailbox (DESIGN.md §4): the producer replaces what is there and the replaced value is counted as
 // dropped; the consumer takes the newest. Never an unbounded queue. Any thread may put/take.
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <optional>
@@ -21,13 +22,16 @@ class LatestMailbox {
     }
     cv_.notifyAll();
   }
-  /// Waits up to `timeout` for a value; takes it (the slot is empty afterwards).
-  [[nodiscard]] std::optional<T> take(std::chrono::milliseconds timeout) {
+  /// Waits up to `timeout` for a value; takes it (the slot is empty afterwards). `held`, when given, is incremented
+  /// in the same critical section as a value is taken, so a watcher that reads pending() and then `*held` never
+  /// finds a value in neither place; the taker decrements it when it is done with the value.
+  [[nodiscard]] std::optional<T> take(std::chrono::milliseconds timeout, std::atomic<int>* held = nullptr) {
     Lock lock(mutex_);
     if (!cv_.waitFor(lock, timeout, [&]() FL_REQUIRES(mutex_) { return slot_.has_value() || closed_; }))
       return std::nullopt;
     std::optional<T> out = std::move(slot_);
     slot_.reset();
+    if (out && held) held->fetch_add(1);
     lock.unlock();
     cv_.notifyAll();  // a producer may wait for the slot to empty (waitUntilEmpty)
     return out;

@@ -30,6 +30,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 
 #include "facelight/core/sync.hpp"
 #include "facelight/daemon/back_stage.hpp"
@@ -157,9 +158,26 @@ class Daemon {
   /// nothing this turn — none came (the loop beats; finished once its source ended and all was read) or it was
   /// unreadable (counted under stateMutex_, in backUnreadable_ when `back`, else unreadable_). `back` also decodes
   /// in colour (the renderer draws the picture), the front in gray (the face).
+  /// One frame taken from a mailbox and not yet done with (framesInHand_): finishIfDone waits until none is, so
+  /// "finished" means every frame taken was also counted. Adopts the count take() made; gives it back when it dies.
+  class InHand {
+   public:
+    explicit InHand(std::atomic<int>* count) : count_(count) {}
+    InHand(InHand&& other) noexcept : count_(std::exchange(other.count_, nullptr)) {}
+    InHand(const InHand&) = delete;
+    InHand& operator=(const InHand&) = delete;
+    InHand& operator=(InHand&&) = delete;
+    ~InHand() {
+      if (count_) count_->fetch_sub(1);
+    }
+
+   private:
+    std::atomic<int>* count_;
+  };
   struct TakenFrame {
     std::optional<drivers::Frame> frame;
     ImageView view;
+    InHand hand;  ///< the loop turn's: declared in the loop, it ends after the frame's results are counted
   };
   std::optional<TakenFrame> takeFrame(drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
                                       const std::atomic<bool>& ended, cv::Mat& decoded, bool back);
@@ -192,6 +210,7 @@ class Daemon {
   std::atomic<bool> finished_{false};
   std::atomic<bool> captureEnded_{false};
   std::atomic<bool> backEnded_{false};
+  std::atomic<int> framesInHand_{0};       ///< frames taken from frames_ or backFrames_ whose loop turn has not ended
   std::atomic<bool> frontDrained_{false};  ///< the front source ended and the estimator read all it gave
   std::atomic<std::uint64_t> shown_{0};
   std::atomic<bool> imuEnded_{false};
