@@ -333,8 +333,9 @@ std::optional<Quat> Daemon::orientationHeld(Timestamp t) const {
 std::optional<Daemon::TakenFrame> Daemon::takeFrame(drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
                                                     const std::atomic<bool>& ended, cv::Mat& decoded, bool back) {
   std::optional<drivers::Frame> frame = box.take(settings_.pollTimeout, &framesInHand_);
-  InHand hand(frame ? &framesInHand_ : nullptr);  // an invalid or unreadable frame is done with on return
+  InHand hand(frame ? &framesInHand_ : nullptr);  // an unreadable frame is done with on return
   if (!frame || !frame->valid()) {
+    hand.release();  // before finishIfDone: an invalid frame is done with
     beats_.setState(beat, ended ? "idle" : "waiting");
     beats_.beat(beat, drivers::monotonicNow());
     finishIfDone();

@@ -154,10 +154,6 @@ class Daemon {
   void imuLoop();
   void estimateLoop();
   void renderLoop();
-  /// A consumer loop's turn: the newest frame and its picture (MJPEG decoded into `decoded`, gray or colour), or
-  /// nothing this turn — none came (the loop beats; finished once its source ended and all was read) or it was
-  /// unreadable (counted under stateMutex_, in backUnreadable_ when `back`, else unreadable_). `back` also decodes
-  /// in colour (the renderer draws the picture), the front in gray (the face).
   /// One frame taken from a mailbox and not yet done with (framesInHand_): finishIfDone waits until none is, so
   /// "finished" means every frame taken was also counted. Adopts the count take() made; gives it back when it dies.
   class InHand {
@@ -167,8 +163,10 @@ class Daemon {
     InHand(const InHand&) = delete;
     InHand& operator=(const InHand&) = delete;
     InHand& operator=(InHand&&) = delete;
-    ~InHand() {
+    ~InHand() { release(); }
+    void release() {
       if (count_) count_->fetch_sub(1);
+      count_ = nullptr;
     }
 
    private:
@@ -179,6 +177,10 @@ class Daemon {
     ImageView view;
     InHand hand;  ///< the loop turn's: declared in the loop, it ends after the frame's results are counted
   };
+  /// A consumer loop's turn: the newest frame and its picture (MJPEG decoded into `decoded`, gray or colour), or
+  /// nothing this turn — none came (the loop beats; finished once its source ended and all was read) or it was
+  /// unreadable (counted under stateMutex_, in backUnreadable_ when `back`, else unreadable_). `back` also decodes
+  /// in colour (the renderer draws the picture), the front in gray (the face).
   std::optional<TakenFrame> takeFrame(drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
                                       const std::atomic<bool>& ended, cv::Mat& decoded, bool back);
   std::optional<geo::DeviceOrientation> orientationAt(Timestamp t);
