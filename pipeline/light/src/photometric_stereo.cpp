@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "facelight/light/median.hpp"
+#include "facelight/light/user_calibration.hpp"
 
 namespace facelight::light {
 
@@ -205,18 +206,6 @@ FaceModel buildMeanFace(const std::vector<SubjectSurface>& subjects, const MeanF
   }
   return m;
 }
-
-namespace {
-
-// The rotation nearest a 3×3 in the Frobenius norm: U diag(1, 1, det UVᵀ) Vᵀ (Wahba's problem by SVD; Markley 1988).
-Mat3 nearestRotation(const Mat3& m) {
-  Eigen::JacobiSVD<Mat3> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Mat3 d = Mat3::Identity();
-  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
-  return svd.matrixU() * d * svd.matrixV().transpose();
-}
-
-}  // namespace
 
 std::vector<Mat3> alignSubjectRotations(std::vector<SubjectSurface>& subjects, bool pitchOnly, int iterations) {
   std::vector<Mat3> total(subjects.size(), Mat3::Identity());

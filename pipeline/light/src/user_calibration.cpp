@@ -7,15 +7,19 @@
 
 namespace facelight::light {
 
+Mat3 nearestRotation(const Mat3& b) {
+  if (!(b.norm() > 0) || !b.allFinite()) return Mat3::Identity();
+  const Eigen::JacobiSVD<Mat3> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const double d = svd.matrixU().determinant() * svd.matrixV().determinant();
+  return svd.matrixU() * Vec3(1, 1, d < 0 ? -1 : 1).asDiagonal() * svd.matrixV().transpose();
+}
+
 Mat3 wahbaRotation(const std::vector<Vec3>& estimated, const std::vector<Vec3>& reference,
                    const std::vector<double>& weights, double prior) {
   Mat3 b = std::max(0.0, prior) * Mat3::Identity();
   for (std::size_t i = 0; i < estimated.size() && i < reference.size() && i < weights.size(); ++i)
     b += weights[i] * reference[i] * estimated[i].transpose();
-  if (!(b.norm() > 0) || !b.allFinite()) return Mat3::Identity();
-  const Eigen::JacobiSVD<Mat3> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const double d = svd.matrixU().determinant() * svd.matrixV().determinant();
-  return svd.matrixU() * Vec3(1, 1, d < 0 ? -1 : 1).asDiagonal() * svd.matrixV().transpose();
+  return nearestRotation(b);
 }
 
 bool UserCalibration::add(const Vec3& estimated, const Vec3& reference, double weight) {

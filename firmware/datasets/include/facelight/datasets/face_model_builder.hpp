@@ -21,8 +21,8 @@ struct FaceModelBuildSettings {
   /// face). Measured on yaleb-dev (18 leave-one-out folds, --align crop, shading): see docs/face-model.md.
   bool registerLandmarks = true;
   double registerLambda = 1000;  ///< the spline's smoothing (light::ThinPlateSpline)
-  /// Turn each subject's normals onto the subjects' mean before averaging (light::alignSubjectRotations): 0 off,
-  /// 1 pitch only, 2 any rotation.
+  /// Turn each registered subject's normals onto the subjects' mean before averaging (light::alignSubjectRotations;
+  /// only with registerLandmarks): 0 off, 1 pitch only, 2 any rotation.
   int alignRotation = 0;
 };
 

@@ -47,6 +47,10 @@ class UserCalibration {
   std::vector<Pair> pairs_;
 };
 
+/// The rotation nearest a 3×3 in the Frobenius norm, U diag(1, 1, det UVᵀ) Vᵀ (Wahba's problem by SVD; Markley
+/// 1988); the identity for a zero or non-finite matrix.
+[[nodiscard]] Mat3 nearestRotation(const Mat3& b);
+
 /// Wahba's rotation for weighted pairs plus λ·I (exposed for tests).
 [[nodiscard]] Mat3 wahbaRotation(const std::vector<Vec3>& estimated, const std::vector<Vec3>& reference,
                                  const std::vector<double>& weights, double prior);
