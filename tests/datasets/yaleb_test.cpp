@@ -121,6 +121,30 @@ TEST_F(ScratchDataset, WithoutAManifestTheNamesGiveTheAnglesInAnyFolder) {
   EXPECT_NE(none.error().message.find("no subject folders found"), std::string::npos) << none.error().message;
 }
 
+TEST_F(ScratchDataset, AManifestsQuotedFieldsReadAsASpreadsheetWroteThem) {
+  touch("dave/dave, lit \"left\".pgm");  // a comma and quotes in the file's name
+  touch("dave/plain.pgm");
+  manifest(
+      "\"subject\",\"file\",\"azimuth_deg\",\"elevation_deg\",\"status\"\r\n"
+      "\"dave\",\"dave, lit \"\"left\"\".pgm\",\"-12.5\",\"3\",\"ok\"\r\n"
+      " dave , \"plain.pgm\" ,7,\"\",\"\"\r\n");  // blanks around quotes; "" is an empty field
+  auto ds = scanYaleDataset(root_);
+  ASSERT_FALSE(ds.ok());  // plain.pgm's elevation is empty
+  EXPECT_NE(ds.error().message.find("line 3: azimuth '7', elevation ''"), std::string::npos) << ds.error().message;
+  manifest(
+      "\"subject\",\"file\",\"azimuth_deg\",\"elevation_deg\",\"status\"\r\n"
+      "\"dave\",\"dave, lit \"\"left\"\".pgm\",\"-12.5\",\"3\",\"ok\"\r\n"
+      " dave , \"plain.pgm\" ,7,\"-8\",\"\"\r\n");
+  ds = scanYaleDataset(root_);
+  ASSERT_TRUE(ds.ok()) << ds.error().message;
+  ASSERT_EQ(ds->subjects.size(), 1u);
+  ASSERT_EQ(ds->subjects[0].images.size(), 2u);
+  EXPECT_EQ(ds->subjects[0].images[0].file.filename(), "dave, lit \"left\".pgm");
+  EXPECT_DOUBLE_EQ(ds->subjects[0].images[0].azimuth_deg, -12.5);
+  EXPECT_EQ(ds->subjects[0].images[1].file.filename(), "plain.pgm");
+  EXPECT_DOUBLE_EQ(ds->subjects[0].images[1].elevation_deg, -8);
+}
+
 TEST_F(ScratchDataset, ABadManifestLineIsAClearErrorNamingIt) {
   touch("s/a.pgm");
   touch("s/s_P00A+020E+10.pgm");
@@ -135,6 +159,10 @@ TEST_F(ScratchDataset, ABadManifestLineIsAClearErrorNamingIt) {
       {head + "../s,a.pgm,0,0,ok\n", "is not a folder name"},
       {head + "s,../s/a.pgm,0,0,ok\n", "is not a file name"},
       {head + "s,a.pgm,0,0,ok\ns,s_P00A+020E+10.pgm,20,-10,ok\n", "line 3: s_P00A+020E+10.pgm names other angles"},
+      {head + "s,\"a.pgm,0,0,ok\n", "line 2: the quote opened at column 3 is not closed on its line"},
+      {head + "s,\"a.pgm\"x,0,0,ok\n", "line 2: text after the quoted field closed at column 9"},
+      {head + "s,a\".pgm,0,0,ok\n", "line 2: a quote inside the unquoted field 'a\".pgm'"},
+      {"subject,\"file,azimuth_deg\n", "line 1: the quote opened at column 9"},
       {"subject,file,azimuth\n", "needs subject, file, azimuth_deg and elevation_deg"},
       {"", "empty"},
       {head, "lists no image"},

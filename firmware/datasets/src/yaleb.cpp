@@ -38,14 +38,45 @@ std::string trimmed(std::string_view t) {
   return std::string(t.substr(b, t.find_last_not_of(" \t\r") - b + 1));
 }
 
-std::vector<std::string> csvFields(const std::string& line) {
+// One CSV record's fields (RFC 4180 as spreadsheets write it): a field may be quoted, "" inside quotes is one quote,
+// a comma inside quotes is text; blanks around a field (and around its quotes) are dropped. A quote left open at the
+// end of the line (a field spanning lines, which a manifest has no need of) or text after a closing quote is an error.
+Result<std::vector<std::string>> csvFields(std::string_view line) {
   std::vector<std::string> out;
-  std::size_t from = 0;
+  std::size_t i = 0;
   for (;;) {
-    const auto comma = line.find(',', from);
-    out.push_back(trimmed(std::string_view(line).substr(from, comma == std::string::npos ? comma : comma - from)));
-    if (comma == std::string::npos) return out;
-    from = comma + 1;
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    std::string field;
+    if (i < line.size() && line[i] == '"') {
+      const std::size_t open = i++;
+      for (;;) {
+        if (i >= line.size())
+          return makeError("the quote opened at column " + std::to_string(open + 1) + " is not closed on its line");
+        if (line[i] == '"') {
+          if (i + 1 < line.size() && line[i + 1] == '"') {
+            field += '"', i += 2;
+            continue;
+          }
+          ++i;
+          break;
+        }
+        field += line[i++];
+      }
+      const std::size_t closedAt = i;  // the closing quote's column, 1-based
+      while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+      if (i < line.size() && line[i] != ',')
+        return makeError("text after the quoted field closed at column " + std::to_string(closedAt));
+    } else {
+      const auto comma = line.find(',', i);
+      const std::string_view raw = line.substr(i, comma == std::string_view::npos ? comma : comma - i);
+      if (raw.find('"') != std::string_view::npos)
+        return makeError("a quote inside the unquoted field '" + trimmed(raw) + "'");
+      field = trimmed(raw);
+      i += raw.size();
+    }
+    out.push_back(std::move(field));
+    if (i >= line.size()) return out;
+    ++i;  // the comma
   }
 }
 
@@ -66,7 +97,9 @@ Status readManifest(const std::filesystem::path& file, YaleDataset& ds) {
   std::string line;
   if (!std::getline(in, line)) return makeError(file.string() + ": empty (a header line is needed)");
   if (line.starts_with("\xEF\xBB\xBF")) line.erase(0, 3);  // a spreadsheet's UTF-8 byte-order mark
-  const std::vector<std::string> header = csvFields(line);
+  const auto headerFields = csvFields(line);
+  if (!headerFields) return makeError(file.string() + " line 1: " + headerFields.error().message);
+  const std::vector<std::string>& header = *headerFields;
   auto column = [&](const char* name) -> std::optional<std::size_t> {
     const auto it = std::find(header.begin(), header.end(), name);
     if (it == header.end()) return std::nullopt;
@@ -81,7 +114,9 @@ Status readManifest(const std::filesystem::path& file, YaleDataset& ds) {
   for (int n = 2; std::getline(in, line); ++n) {
     if (trimmed(line).empty()) continue;
     const std::string where = file.string() + " line " + std::to_string(n);
-    const std::vector<std::string> f = csvFields(line);
+    const auto fields = csvFields(line);
+    if (!fields) return makeError(where + ": " + fields.error().message);
+    const std::vector<std::string>& f = *fields;
     if (f.size() != header.size())
       return makeError(where + ": " + std::to_string(f.size()) + " fields, the header has " +
                        std::to_string(header.size()));
