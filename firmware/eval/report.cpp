@@ -247,7 +247,7 @@ std::string perImageCsv(const ConfigResult& r) {
   std::string csv =
       "subject,file,true_az_deg,true_el_deg,est_az_deg,est_el_deg,error_deg,failed,ms,detected,found_scale,"
       "found_roll_deg,found_offset_x,found_offset_y,crop_origin_x,crop_origin_y,head_yaw_deg,head_pitch_deg,"
-      "read_yaw_deg,read_pitch_deg,intensity,residual_rms,failure\n";
+      "read_yaw_deg,read_pitch_deg,intensity,residual_rms,spread_deg,confidence,failure\n";
   for (const auto& i : r.images) {
     const auto t = azimuthElevationFromCamera(i.truth), e = azimuthElevationFromCamera(i.estimate);
     const face::YawPitchRoll ypr = face::yawPitchRoll(i.foundPose), read = face::yawPitchRoll(i.readPose);
@@ -259,7 +259,8 @@ std::string perImageCsv(const ConfigResult& r) {
            fmt("%.3f", i.foundOffset.y()) + "," + fmt("%.1f", i.cropOrigin.x()) + "," + fmt("%.1f", i.cropOrigin.y()) +
            "," + fmt("%.2f", radToDeg(ypr.yaw)) + "," + fmt("%.2f", radToDeg(ypr.pitch)) + "," +
            fmt("%.2f", radToDeg(read.yaw)) + "," + fmt("%.2f", radToDeg(read.pitch)) + "," + fmt("%.4f", i.intensity) +
-           "," + fmt("%.3f", i.residualRms) + "," + csvQuoted(i.failure) + "\n";
+           "," + fmt("%.3f", i.residualRms) + "," + fmt("%.3f", radToDeg(i.spread)) + "," + fmt("%.4f", i.confidence) +
+           "," + csvQuoted(i.failure) + "\n";
   }
   return csv;
 }

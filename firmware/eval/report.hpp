@@ -27,8 +27,8 @@ namespace facelight::eval {
                                       const std::vector<ConfigResult>& crop = {});
 /// One row per image: subject, file, true and estimated azimuth/elevation (Yale convention), error, ms; with
 /// --align detect also whether the face was found and the similarity found (scale, roll, offset, the crop's origin);
-/// the head rotation the image was read with (yaw, pitch), the light's intensity, the fit's RMS residual and, quoted
-/// (RFC 4180), why it failed.
+/// the head rotation the image was read with (yaw, pitch), the light's intensity, the fit's RMS residual, the light's
+/// claimed 1-σ spread and confidence and, quoted (RFC 4180), why it failed.
 [[nodiscard]] std::string perImageCsv(const ConfigResult& r);
 /// Median error against ms per frame for every configuration, the Pareto front joined, written as a PNG.
 [[nodiscard]] bool writeParetoPlot(const std::vector<ConfigResult>& results, const std::filesystem::path& png);

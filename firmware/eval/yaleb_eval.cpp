@@ -572,7 +572,11 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
       for (const auto& t : e.timings) r.stageMs[t.stage] += t.ms;
       r.readPose = obs.R_cam_head;
       r.residualRms = e.residualRms;
-      if (!e.lights.empty()) r.intensity = e.lights.front().intensity;
+      if (!e.lights.empty()) {
+        r.intensity = e.lights.front().intensity;
+        r.spread = e.lights.front().spread;
+        r.confidence = e.lights.front().confidence;
+      }
       if (!e.valid || e.lights.empty()) {
         r.failed = true;
         r.failure = e.valid ? "no light (overcast)" : e.failure;

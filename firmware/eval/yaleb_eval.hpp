@@ -92,6 +92,8 @@ struct ImageResult {
   Quat readPose = Quat::Identity();
   double intensity = 0;    ///< the estimate's strongest light, relative intensity (0 when failed)
   double residualRms = 0;  ///< the fit's RMS residual, 8-bit levels
+  double spread = 0;       ///< the strongest light's claimed 1-σ angular spread, radians (0 when failed)
+  double confidence = 0;   ///< and its confidence
 };
 
 struct ConfigResult {

@@ -114,6 +114,8 @@ TEST(EvalReport, PerImageCsvRowsMatchTheHeaderAndQuoteTheFailure) {
   ok.readPose = face::rotationFromYawPitchRoll(0, degToRad(4), 0);
   ok.intensity = 123.5;
   ok.residualRms = 4.25;
+  ok.spread = degToRad(1.5);
+  ok.confidence = 0.75;
   ImageResult bad = image(0, 20, true);
   bad.failure = "no face found, \"black\"";
   c.images = {ok, bad};
@@ -123,8 +125,8 @@ TEST(EvalReport, PerImageCsvRowsMatchTheHeaderAndQuoteTheFailure) {
   const std::vector<std::string> header = split(line);
   std::map<std::string, std::size_t> col;
   for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
-  for (const char* name :
-       {"subject", "est_az_deg", "error_deg", "failed", "read_pitch_deg", "intensity", "residual_rms", "failure"})
+  for (const char* name : {"subject", "est_az_deg", "error_deg", "failed", "read_pitch_deg", "intensity",
+                           "residual_rms", "spread_deg", "confidence", "failure"})
     ASSERT_TRUE(col.count(name)) << name;
   ASSERT_TRUE(std::getline(csv, line));
   const std::vector<std::string> a = split(line);
@@ -135,6 +137,8 @@ TEST(EvalReport, PerImageCsvRowsMatchTheHeaderAndQuoteTheFailure) {
   EXPECT_NEAR(std::stod(a[col["read_yaw_deg"]]), 0.0, 0.01);
   EXPECT_DOUBLE_EQ(std::stod(a[col["intensity"]]), 123.5);
   EXPECT_DOUBLE_EQ(std::stod(a[col["residual_rms"]]), 4.25);
+  EXPECT_DOUBLE_EQ(std::stod(a[col["spread_deg"]]), 1.5);
+  EXPECT_DOUBLE_EQ(std::stod(a[col["confidence"]]), 0.75);
   ASSERT_TRUE(std::getline(csv, line));
   const std::vector<std::string> b = split(line);
   ASSERT_EQ(b.size(), header.size());
