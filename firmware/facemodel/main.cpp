@@ -70,6 +70,10 @@ int main(int argc, char** argv) {
   app.add_option("--preview", preview, "folder for PNG previews of the model");
   bool noRegister = false;
   app.add_flag("--no-register", noRegister, "average the subjects unregistered (no landmark warp)");
+  app.add_option("--align-rotation", settings.alignRotation,
+                 "turn each registered subject's normals onto the mean's: 0 off, 1 pitch only, 2 any rotation")
+      ->check(CLI::Range(0, 2))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   settings.registerLandmarks = !noRegister;
 

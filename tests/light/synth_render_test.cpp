@@ -185,19 +185,27 @@ TEST(SynthRender, ShadingEstimatorRecoversTheLightOfARenderedMeanFace) {
   if (!model) GTEST_SKIP() << "assets/face_model.flfm absent or unreadable";
   // The mean face at the crop's resolution is the rendered face; the estimator sees it with the model itself.
   const TrueFace f = trueFaceFromModel(light::resampleFaceModel(*model, 1.0));
-  light::ShadingSettings lambert;  // the renderer is Lambertian: no terminator offset
-  lambert.terminatorOffset = 0;
-  light::ShadingEstimator est(*model, lambert);
-  for (const Vec3& l0 : {Vec3(0, 0, -1), Vec3(0.5, -0.4, -0.75), Vec3(-0.7, -0.2, -0.6), Vec3(0.2, 0.5, -0.8)}) {
-    const Vec3 l = l0.normalized();
-    RenderSettings rs;
-    const auto lin = shadeLinear(f, oneLight(l), Quat::Identity(), true);
-    rs.exposure = exposureFor(f, lin, 0.99, 230);
-    const auto img = renderFromLinear(f, lin, rs);
-    const ImageView view{img.data(), f.width, f.height, static_cast<std::size_t>(f.width), PixelFormat::Gray8};
-    const LightEstimate e = est.estimate(view, light::alignedCropObservation());
-    ASSERT_TRUE(e.valid) << e.failure;
-    ASSERT_FALSE(e.lights.empty());
-    EXPECT_LT(radToDeg(angleBetween(e.lights.front().direction, l)), 1.0) << l.transpose();
+  // Without cast shadows on either side the fit is the renderer's inverse: within 0.25° (measured ≤ 0.15°). With
+  // them, the renderer marches each pixel's ray over the crop-resolution depth while the estimator reads a horizon map
+  // of the model's half-resolution depth in 64 azimuth bins, so a shadow's edge differs by a pixel or a bin: within 2°
+  // (measured 1.61° for the light from the upper left, which the nose and brow shadow most; the others ≤ 0.13°).
+  for (const bool shadows : {false, true}) {
+    light::ShadingSettings lambert;  // the renderer is Lambertian: no terminator offset
+    lambert.terminatorOffset = 0;
+    lambert.castShadows = shadows;
+    light::ShadingEstimator est(*model, lambert);
+    for (const Vec3& l0 : {Vec3(0, 0, -1), Vec3(0.5, -0.4, -0.75), Vec3(-0.7, -0.2, -0.6), Vec3(0.2, 0.5, -0.8)}) {
+      const Vec3 l = l0.normalized();
+      RenderSettings rs;
+      const auto lin = shadeLinear(f, oneLight(l), Quat::Identity(), shadows);
+      rs.exposure = exposureFor(f, lin, 0.99, 230);
+      const auto img = renderFromLinear(f, lin, rs);
+      const ImageView view{img.data(), f.width, f.height, static_cast<std::size_t>(f.width), PixelFormat::Gray8};
+      const LightEstimate e = est.estimate(view, light::alignedCropObservation());
+      ASSERT_TRUE(e.valid) << e.failure;
+      ASSERT_FALSE(e.lights.empty());
+      EXPECT_LT(radToDeg(angleBetween(e.lights.front().direction, l)), shadows ? 2.0 : 0.25)
+          << l.transpose() << (shadows ? " with" : " without") << " cast shadows";
+    }
   }
 }

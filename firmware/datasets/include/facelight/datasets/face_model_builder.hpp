@@ -22,8 +22,8 @@ struct FaceModelBuildSettings {
   bool registerLandmarks = true;
   double registerLambda = 1000;  ///< the spline's smoothing (light::ThinPlateSpline)
   /// Turn each registered subject's normals onto the subjects' mean before averaging (light::alignSubjectRotations;
-  /// only with registerLandmarks): 0 off, 1 pitch only, 2 any rotation.
-  int alignRotation = 0;
+  /// only with registerLandmarks): 0 off, 1 pitch only (the default: see docs/face-model.md), 2 any rotation.
+  int alignRotation = 1;
 };
 
 /// Per subject name: its 68 landmarks in crop pixels (subjectLandmarks). Subjects without an entry are averaged
