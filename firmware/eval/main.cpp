@@ -146,6 +146,7 @@ std::string applyKnob(light::ShadingSettings& s, datasets::FaceModelBuildSetting
       {"max_lights", [&] { s.maxLights = i; }},
       {"lm", [&] { s.levenbergMarquardt = i != 0; }},
       {"register_px", [&] { s.registrationRadius_px = i; }},
+      {"model_spread", [&] { s.modelSpread_deg = v; }},
       {"lm_iterations", [&] { s.lmIterations = i; }},
       {"gamma", [&] { s.prepare.inputGamma = v; }},
       {"model_scale", [&] { scale = v; }},

@@ -783,7 +783,7 @@ TEST(DaemonReplay, WhenTheFaceLightIsTheSunTheStageGetsTheEphemerisElevation) {
   ASSERT_TRUE(run.started.ok()) << run.started.error().message;
   EXPECT_FALSE(run.fatal.has_value()) << *run.fatal;
   // The face's light is found to be the sun (the device is still, the estimate within its error of the ephemeris —
-  // 4–7° here, which the fusion's face-model σ admits and the fit's own spread of < 1° alone would not),
+  // 4–7° here, which the estimator's spread, its model's error, admits and its fit's own σ of < 1° would not),
   // so each back frame drawn under it gets the ephemeris's elevation — the 6 with the face and the 8 after it, held
   // (the hold keeps the elevation with the light; the tracker ends its track on the blank frames instead of reading
   // the mean shape there until the next detection, which gave them a light that was not the sun).

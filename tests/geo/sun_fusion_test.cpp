@@ -200,46 +200,6 @@ TEST(SunFusion, EndToEndCompassErrorAtTheReferenceSite) {
   EXPECT_FALSE(fuseEstimateWithSite(est, *believedChain, bad).ok());
 }
 
-TEST(SunFusion, TheFaceEstimatorsModelErrorWidensItsFitsSpread) {
-  // A face estimate claiming 0.5° (its fit's noise only) whose light reads 8° above the sun, as a mean face's
-  // estimate typically does: with the model's 6° added it agrees; taken at its word it would be another light.
-  SpaInput site;
-  site.utc = CivilTime{2003, 10, 17, 19, 30, 30};
-  site.latitude_deg = 39.742476;
-  site.longitude_deg = -105.1786;
-  Result<SunPosition> sun = solarPosition(site, SolarAlgorithm::Fast);
-  ASSERT_TRUE(sun.ok());
-  Result<FrameChain> chain =
-      FrameChain::create(Iso3::Identity(), Iso3::Identity(), DeviceOrientation{Quat::Identity(), Mat3::Zero()});
-  ASSERT_TRUE(chain.ok());
-  auto above = [&](double deg) {
-    const Vec3 a = sun->directionEnu;
-    const Vec3 axis = a.cross(Vec3(0, 0, 1)).normalized();  // turning about it raises the direction towards the zenith
-    LightEstimate est;
-    est.valid = true;
-    DirectionalLight light;
-    light.direction = chain->R_world_front().transpose() * (Eigen::AngleAxisd(degToRad(deg), axis) * a);
-    light.spread = degToRad(0.5);
-    light.confidence = 0.9;
-    est.lights = {light};
-    return est;
-  };
-  SunFusionSettings raw;
-  raw.faceModelSigma = 0;
-  const auto widened = fuseEstimateWithSite(above(8), *chain, site);
-  const auto taken = fuseEstimateWithSite(above(8), *chain, site, SolarAlgorithm::Fast, raw);
-  ASSERT_TRUE(widened.ok() && taken.ok());
-  EXPECT_EQ(widened->verdict, SunVerdict::Agrees) << widened->reason;
-  EXPECT_NEAR(radToDeg(widened->elevationResidual), 8.0, 1e-6);
-  // σ_el² = σ_face² cos² 8° (the face's tangent plane is tilted 8° from the sun's) + σ_astro².
-  EXPECT_NEAR(radToDeg(widened->elevationSigma), std::hypot(std::hypot(0.5, 6.0) * std::cos(degToRad(8)), 0.27), 1e-6);
-  EXPECT_EQ(taken->verdict, SunVerdict::OtherLight) << taken->reason;
-  // 20° above is still another light: beyond 2.576 σ of 6.03°.
-  const auto lamp = fuseEstimateWithSite(above(20), *chain, site);
-  ASSERT_TRUE(lamp.ok());
-  EXPECT_EQ(lamp->verdict, SunVerdict::OtherLight) << lamp->reason;
-}
-
 TEST(HeadingOffsetEstimator, CircularWeightedMeanWithForgetting) {
   HeadingOffsetEstimator est(1.0);
   EXPECT_FALSE(est.hasEstimate());

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 
 #include "facelight/light/shading_estimator.hpp"
@@ -129,6 +130,31 @@ TEST(Shading, HeadRotationIsApplied) {
   // Ignoring the rotation is wrong by about the rotation.
   const auto wrong = est.estimate(grayView(img, m.width, m.height), alignedCropObservation());
   EXPECT_GT(radToDeg(angleBetween(wrong.lights[0].direction, l)), 15);
+}
+
+TEST(Shading, TheSpreadCarriesTheModelsErrorAndTheConfidenceTheFits) {
+  // The same frame read with the model's error at 0 (the fit's noise σ alone), 6° (the default) and a bad value:
+  // the direction and the confidence do not move; the spread is the fit's σ and the model's in quadrature.
+  const FaceModel m = sphereFace();
+  const Vec3 l = cameraFromAzimuthElevation(degToRad(25), degToRad(10));
+  const auto img = render(m, l, 200, 20);
+  auto read = [&](double modelSpread_deg) {
+    ShadingSettings s;
+    s.modelSpread_deg = modelSpread_deg;
+    ShadingEstimator est(m, s);
+    const auto e = est.estimate(grayView(img, m.width, m.height), alignedCropObservation());
+    EXPECT_TRUE(e.valid && !e.lights.empty()) << e.failure;
+    return e.valid && !e.lights.empty() ? e.lights[0] : DirectionalLight{};
+  };
+  const DirectionalLight fit = read(0), dflt = read(ShadingSettings{}.modelSpread_deg), nan = read(std::nan(""));
+  EXPECT_EQ(ShadingSettings{}.modelSpread_deg, 6.0);
+  EXPECT_GT(fit.spread, 0);
+  EXPECT_LT(radToDeg(fit.spread), 2.0);  // a rendered face: little noise, the fit alone is sure
+  EXPECT_NEAR(dflt.spread, std::hypot(fit.spread, degToRad(6.0)), 1e-12);
+  EXPECT_DOUBLE_EQ(dflt.confidence, fit.confidence);
+  EXPECT_EQ(dflt.direction, fit.direction);
+  EXPECT_DOUBLE_EQ(nan.spread, fit.spread);                               // a non-finite model error is taken as none
+  EXPECT_NEAR(read(500).spread, std::hypot(fit.spread, kPi / 2), 1e-12);  // clamped to 90°
 }
 
 TEST(Shading, OvercastBlackAndSaturatedFrames) {

@@ -120,7 +120,7 @@ Result<SunFusionResult> fuseEstimateWithSite(const LightEstimate& front, const F
     const DirectionalLight& strongest = front.lights.front();
     UncertainDirection d;
     d.direction = strongest.direction.normalized();
-    d.covariance = isotropicTangentCovariance(d.direction, std::hypot(strongest.spread, settings.faceModelSigma));
+    d.covariance = isotropicTangentCovariance(d.direction, strongest.spread);
     in.faceSunWorld = chain.frontToWorld(d);
     in.faceConfidence = strongest.confidence;
   }

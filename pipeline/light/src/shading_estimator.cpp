@@ -351,6 +351,8 @@ ShadingEstimator::ShadingEstimator(const FaceModel& model, ShadingSettings setti
   settings_.maxLights = std::clamp(settings_.maxLights, 1, 4);
   settings_.stride = std::max(1, settings_.stride);
   settings_.terminatorOffset = std::clamp(settings_.terminatorOffset, -0.5, 0.5);
+  settings_.modelSpread_deg =
+      std::isfinite(settings_.modelSpread_deg) ? std::clamp(settings_.modelSpread_deg, 0.0, 90.0) : 0.0;
   settings_.coarseStride = std::max(settings_.stride, settings_.coarseStride);
   // Only the pixels both sample grids use are resampled from the frame.
   settings_.prepare.sampleStride = std::gcd(settings_.stride, settings_.coarseStride);
@@ -619,9 +621,10 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
     double wsum = 0;
     for (double w : fine.weight) wsum += w;
     const double sigma2 = fit.cost / std::max(1.0, wsum - (1 + fine.ambientTerms));
-    out.spread = std::min(kPi, std::sqrt(2 * sigma2 / (0.5 * curv)));  // ½·curvature: cost ≈ ½ H δ²
+    const double fitSpread = std::min(kPi, std::sqrt(2 * sigma2 / (0.5 * curv)));  // ½·curvature: cost ≈ ½ H δ²
+    out.spread = std::min(kPi, std::hypot(fitSpread, degToRad(settings_.modelSpread_deg)));
     out.confidence =
-        std::clamp(wsum / static_cast<double>(fine.weight.size()), 0.0, 1.0) * std::exp(-out.spread / degToRad(10.0));
+        std::clamp(wsum / static_cast<double>(fine.weight.size()), 0.0, 1.0) * std::exp(-fitSpread / degToRad(10.0));
     outs.push_back({l, out});
   }
   std::stable_sort(outs.begin(), outs.end(),

@@ -30,13 +30,6 @@ struct SunFusionSettings {
   double astronomicalSigma = degToRad(0.27);  ///< spread of the astronomical direction: the solar disc radius
   double maxHeadingElevation = degToRad(75);  ///< above it the azimuth offset is not reported as observable
   bool headingTrusted = false;  ///< true once the compass is calibrated: then azimuth disagreement counts too
-  /// fuseEstimateWithSite: the face estimator's error beyond its fit's own spread (DirectionalLight::spread, which
-  /// carries only the pixels' noise), added in quadrature per axis. The fit's spread is ~0.5° where the light's real
-  /// error is ~7°: a mean face is not the user's. On yaleb-dev (shading, --align crop, leave-subjects-out, `--report`'s
-  /// per-image CSV) the error is 7.17° median and 16× the claimed spread; the elevation error is 7.7° (MAD σ). With
-  /// 6° here 94 % of those estimates fall inside the 99 % elevation test, with 0 only 12 %: the sun would be taken
-  /// for another light on most frames.
-  double faceModelSigma = degToRad(6.0);
 };
 
 struct SunFusionInput {
@@ -74,10 +67,9 @@ struct SunFusionResult {
 
 [[nodiscard]] SunFusionResult fuseSun(const SunFusionInput& in, const SunFusionSettings& settings = {});
 
-/// The whole per-frame step for a site with a known clock: the estimate's strongest light (its spread widened by
-/// settings.faceModelSigma) into the world through `chain`, the astronomical sun for `site` (its utc is the frame's
-/// wall-clock time) with `algorithm`, then fuseSun. An estimate without lights is fused as "no face light" (overcast by
-/// day, night by night).
+/// The whole per-frame step for a site with a known clock: the estimate's strongest light into the world through
+/// `chain`, the astronomical sun for `site` (its utc is the frame's wall-clock time) with `algorithm`, then fuseSun.
+/// An estimate without lights is fused as "no face light" (overcast by day, night by night).
 [[nodiscard]] Result<SunFusionResult> fuseEstimateWithSite(const LightEstimate& front, const FrameChain& chain,
                                                            const SpaInput& site,
                                                            SolarAlgorithm algorithm = SolarAlgorithm::Fast,

@@ -56,6 +56,12 @@ struct ShadingSettings {
   double secondLightMinGain = 0.15;  ///< a further light must cut the residual by this fraction
   double overcastRatio = 0.35;       ///< direct/ambient irradiance below this → overcast
   int registrationRadius_px = 0;     ///< >0: also fit the face shifted by up to this many crop pixels, keep the best
+  /// The face model's own error (1-σ per axis, degrees), added in quadrature to the fit's noise σ in each light's
+  /// reported spread, so that the spread is the direction's uncertainty; the confidence stays the fit's. The fit's
+  /// σ alone (0 here) is 0.46° median on yaleb-dev's crops where the error is 7.17° (16×; `facelight-eval yaleb
+  /// --report DIR --set model_spread=0`, per_image_shading.csv): the sun fusion's 99 % test then admitted 12 % of
+  /// those estimates as the sun, 94 % with 6 (the Rayleigh σ of the 7.17° median is 6.1°). Clamped to [0, 90].
+  double modelSpread_deg = 6.0;
   PrepareSettings prepare;
 };
 
