@@ -40,7 +40,8 @@ std::string trimmed(std::string_view t) {
 
 // One CSV record's fields (RFC 4180 as spreadsheets write it): a field may be quoted, "" inside quotes is one quote,
 // a comma inside quotes is text; blanks around a field (and around its quotes) are dropped. A quote left open at the
-// end of the line (a field spanning lines, which a manifest has no need of) or text after a closing quote is an error.
+// end of the line (a field spanning lines, which a manifest has no need of), text after a closing quote, or a quote
+// inside an unquoted field is an error.
 Result<std::vector<std::string>> csvFields(std::string_view line) {
   std::vector<std::string> out;
   std::size_t i = 0;
