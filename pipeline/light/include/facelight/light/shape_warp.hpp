@@ -10,6 +10,9 @@
 //   - estimating: the model's grid is carried onto this user's landmarks (ShapeWarp), so each model pixel reads the
 //     image where this face has that feature.
 // Normals are moved, not re-oriented by the warp's Jacobian (the warps are a few pixels over a face ~100 px wide).
+// Measured (--user-shape 10 --user-pose-gain 0 1, yaleb-dev, pitch-aligned model): re-oriented with the depth kept,
+// ∇z' = J⁻ᵀ∇z, 5.79° / 12.88°; with the depth scaled as the face, √det J · J⁻ᵀ∇z, 5.67° / 12.74°; moved only 5.68° /
+// 12.58°.
 //
 // Measured on yaleb-dev (18 leave-one-out folds, --align crop): per-image landmarks are too noisy and too biased by
 // the light (dlib's jaw and nose points follow the shadow edges) to warp by — worse than no warp — while the median
