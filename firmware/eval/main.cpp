@@ -147,6 +147,7 @@ std::string applyKnob(light::ShadingSettings& s, datasets::FaceModelBuildSetting
       {"lm", [&] { s.levenbergMarquardt = i != 0; }},
       {"register_px", [&] { s.registrationRadius_px = i; }},
       {"model_spread", [&] { s.modelSpread_deg = v; }},
+      {"lateral_relief", [&] { s.lateralRelief = v; }},
       {"lm_iterations", [&] { s.lmIterations = i; }},
       {"gamma", [&] { s.prepare.inputGamma = v; }},
       {"model_scale", [&] { scale = v; }},

@@ -203,8 +203,9 @@ std::vector<SynthEstimator> estimators(const light::ShadingSettings& base) {
   two.maxLights = 2;
   light::ShadingSettings sh2 = base;
   sh2.ambientOrder = 2;
-  light::ShadingSettings lambert = base;  // the renderer's own profile: no terminator offset
+  light::ShadingSettings lambert = base;  // the renderer's own profile: no terminator offset, no lateral relief
   lambert.terminatorOffset = 0;
+  lambert.lateralRelief = 1;
   return {
       {"shading", all,
        [base](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, base, nowMs); }},
@@ -783,7 +784,8 @@ int runSynth(const SynthOptions& o) {
         "`head-rotation` `sun-sky` with yaw, pitch ±30°, roll ±20°; `head-turn-view` the same frames, but the "
         "estimators get the camera's view itself and register it from the pose (below).\n\n"
         "Estimators: `shading` (defaults), `shading-l2` (maxLights = 2), `shading-sh2` (ambientOrder = 2), "
-        "`shading-lambert` (terminatorOffset = 0: the renderer's own Lambertian profile; the default τ = 0.1 is "
+        "`shading-lambert` (terminatorOffset = 0, lateralRelief = 1: the renderer's own Lambertian profile of the "
+        "model; the defaults τ = 0.1 and k = 0.95 are "
         "what real faces measure, see shading_estimator.hpp), `shading-flat` (head-turn-view only: the view registered "
         "by the in-plane similarity, the pose rotating only "
         "the normals — the live path before the 3-D registration), `thesis` (defaults: up to 3 FCM lights), "

@@ -52,6 +52,7 @@ void BM_ShadingDefault(benchmark::State& state) { shading(state, {}); }
 void BM_ShadingLambert(benchmark::State& state) {  // terminatorOffset 0: the plain Lambertian profile
   light::ShadingSettings s;
   s.terminatorOffset = 0;
+  s.lateralRelief = 1;
   shading(state, s);
 }
 void BM_ShadingMeanFaceOnly(benchmark::State& state) {

@@ -157,6 +157,57 @@ TEST(Shading, TheSpreadCarriesTheModelsErrorAndTheConfidenceTheFits) {
   EXPECT_NEAR(read(500).spread, std::hypot(fit.spread, kPi / 2), 1e-12);  // clamped to 90°
 }
 
+TEST(Shading, TheLateralReliefScalesEachNormalsSlopeFromEarToEar) {
+  // normalise(k·n_x, n_y, n_z): the slope n_x/n_z scaled by k, n_y/n_z kept, unit length; k = 1 is the identity;
+  // a normal facing the camera or pointing along x stays; a zero normal stays zero (never NaN).
+  for (const Vec3& n0 : {Vec3(0.6, 0, -0.8), Vec3(-0.3, 0.4, -0.866), Vec3(0.1, -0.7, -0.2)}) {
+    const Vec3 n = n0.normalized();
+    EXPECT_LT((lateralRelief(n, 1.0) - n).norm(), 1e-15);
+    const Vec3 m = lateralRelief(n, 0.8);
+    EXPECT_NEAR(m.norm(), 1.0, 1e-15);
+    EXPECT_NEAR(m.x() / m.z(), 0.8 * n.x() / n.z(), 1e-12);
+    EXPECT_NEAR(m.y() / m.z(), n.y() / n.z(), 1e-12);
+  }
+  EXPECT_EQ(lateralRelief(Vec3(0, 0, -1), 0.7), Vec3(0, 0, -1));
+  EXPECT_EQ(lateralRelief(Vec3(1, 0, 0), 0.7), Vec3(1, 0, 0));
+  EXPECT_EQ(lateralRelief(Vec3::Zero(), 0.7), Vec3::Zero());
+  EXPECT_EQ(ShadingSettings{}.lateralRelief, 0.95);
+  // Out of range or not finite: clamped to [0.5, 1.5], NaN taken as 1.
+  const FaceModel m = sphereFace();
+  auto clamped = [&](double k) {
+    ShadingSettings s;
+    s.lateralRelief = k;
+    return ShadingEstimator(m, s).settings().lateralRelief;
+  };
+  EXPECT_EQ(clamped(0), 0.5);
+  EXPECT_EQ(clamped(9), 1.5);
+  EXPECT_EQ(clamped(std::nan("")), 1.0);
+}
+
+TEST(Shading, AFaceFlatterThanTheModelIsReadWithTheRelief) {
+  // A face flatter from ear to ear than the model (its normals the model's through lateralRelief 0.8): read with
+  // k = 0.8 the light comes back; read with k = 1 the model's steeper cheeks explain the face's side shading with a
+  // light nearer the camera — the distortion ShadingSettings::lateralRelief undoes on real faces.
+  const FaceModel m = sphereFace();
+  FaceModel flat = m;
+  for (auto& n : flat.normal) n = lateralRelief(n.cast<double>(), 0.8).cast<float>();
+  const Vec3 l = cameraFromAzimuthElevation(degToRad(40), degToRad(15));
+  const auto img = render(flat, l, 200, 20, Mat3::Identity(), 0.1);
+  auto read = [&](double k) {
+    ShadingSettings s;
+    s.horizonBins = 32;  // the renderer's
+    s.lateralRelief = k;
+    ShadingEstimator est(m, s);
+    const auto e = est.estimate(grayView(img, m.width, m.height), alignedCropObservation());
+    EXPECT_TRUE(e.valid && !e.lights.empty()) << e.failure;
+    return e.valid && !e.lights.empty() ? e.lights[0].direction : Vec3(0, 0, -1);
+  };
+  const Vec3 withRelief = read(0.8), without = read(1.0);
+  EXPECT_LT(radToDeg(angleBetween(withRelief, l)), 1.0);
+  EXPECT_GT(radToDeg(angleBetween(without, l)), 3.0);
+  EXPECT_LT(std::abs(without.x()), std::abs(l.x()));  // pulled towards the camera's axis
+}
+
 TEST(Shading, OvercastBlackAndSaturatedFrames) {
   const FaceModel m = sphereFace();
   ShadingEstimator est(m, {});

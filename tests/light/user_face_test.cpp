@@ -138,6 +138,7 @@ TEST(UserFace, AlternatingWithTheShadingFitFindsTheLightsBetter) {
   Faces f;
   ShadingSettings ss;
   ss.terminatorOffset = 0;
+  ss.lateralRelief = 1;  // renders of the model itself
   ss.shapeModes = 0;
   ss.stride = 1;
   ss.coarseStride = 2;
@@ -186,6 +187,7 @@ TEST(UserFace, TheEstimatorReadsTheUserFace) {
   Faces f;
   ShadingSettings ss;
   ss.terminatorOffset = 0;
+  ss.lateralRelief = 1;
   ss.shapeModes = 0;
   ShadingEstimator est(f.mean, ss);
   const Vec3 l = Vec3(0.5, -0.3, -1).normalized();

@@ -1,11 +1,12 @@
 # facelight-eval yaleb --daemon: facelightd's own front path (detect + track, landmark pose, the user face learnt
 # from the frames) per subject stream. Asserts the thresholds on the frames read with the learnt user face and that
 # they beat the same frames read with the mean face on median and p90, failing at most one more (measured at commit
-# time: 6.44 / 14.95, 17 lost, against 6.91 / 18.34, 16 lost); and that the user's pitch calibrated from the sun
-# (geo::SunPitchCalibration, the SPA reference case's sun) beats learning alone on the frames read after 10 pairs on
-# the median, its p90 within 0.5° (measured at commit time: 5.86 / 16.11 against 6.57 / 15.92, 31 lost both: since
-# the model's subjects are pitch-aligned, learning alone's p90 gained 0.67° and the sun's only 0.23°; the sun
-# corrects the user's pitch, which is the median's error, not the tail's). Skips where ../shared is absent.
+# time: 6.14 / 13.94, 16 lost, against 6.87 / 17.75, 16 lost; 6.44 / 14.95 against 6.91 / 18.34 with the lateral
+# relief 1); and that the user's pitch calibrated from the sun (geo::SunPitchCalibration, the SPA reference case's
+# sun) beats learning alone on the frames read after 10 pairs on the median, its p90 within 0.5° (measured at commit
+# time: 5.58 / 15.35 against 6.28 / 15.59, 30 lost both; with relief 1 5.86 / 16.11 against 6.57 / 15.92: since the
+# model's subjects are pitch-aligned, learning alone's p90 can come out lower; the sun corrects the user's pitch,
+# which is the median's error, not the tail's). Skips where ../shared is absent.
 include(${CMAKE_CURRENT_LIST_DIR}/yaleb_eval_common.cmake)
 if(NOT EXISTS "${DATA}")
   return()

@@ -22,6 +22,12 @@ std::vector<Vec3> fibonacciSphere(int n) {
   return out;
 }
 
+Vec3 lateralRelief(const Vec3& n, double k) {
+  const Vec3 m(k * n.x(), n.y(), n.z());
+  const double len = m.norm();
+  return len > 0 ? Vec3(m / len) : Vec3::Zero();
+}
+
 void shBasisUpTo2(const Vec3& n, int order, double* out) {
   // Closed forms (Sloan 2008, "Stupid SH tricks", appendix), CS phase included.
   out[0] = 0.28209479177387814;
@@ -353,6 +359,8 @@ ShadingEstimator::ShadingEstimator(const FaceModel& model, ShadingSettings setti
   settings_.terminatorOffset = std::clamp(settings_.terminatorOffset, -0.5, 0.5);
   settings_.modelSpread_deg =
       std::isfinite(settings_.modelSpread_deg) ? std::clamp(settings_.modelSpread_deg, 0.0, 90.0) : 0.0;
+  settings_.lateralRelief =
+      std::isfinite(settings_.lateralRelief) ? std::clamp(settings_.lateralRelief, 0.5, 1.5) : 1.0;
   settings_.coarseStride = std::max(settings_.stride, settings_.coarseStride);
   // Only the pixels both sample grids use are resampled from the frame.
   settings_.prepare.sampleStride = std::gcd(settings_.stride, settings_.coarseStride);
@@ -454,7 +462,8 @@ LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const Fa
         if (!model_.valid[i] || !std::isfinite(v) || v >= settings_.saturatedAt || !seen(i)) continue;
         p.modelIndex.push_back(i);
         const bool user = !userFace_.empty();
-        p.normal.push_back((user ? userFace_.normal[i] : model_.normal[i]).cast<double>());
+        p.normal.push_back(
+            lateralRelief((user ? userFace_.normal[i] : model_.normal[i]).cast<double>(), settings_.lateralRelief));
         p.albedo.push_back(user ? userFace_.albedo[i] : model_.albedo[i]);
         p.value.push_back(v);
         p.weight.push_back(settings_.useReliability ? model_.reliability[i] : 1.0);

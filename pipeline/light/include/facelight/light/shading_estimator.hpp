@@ -62,8 +62,19 @@ struct ShadingSettings {
   /// --report DIR --set model_spread=0`, per_image_shading.csv): the sun fusion's 99 % test then admitted 12 % of
   /// those estimates as the sun, 94 % with 6 (the Rayleigh σ of the 7.17° median is 6.1°). Clamped to [0, 90].
   double modelSpread_deg = 6.0;
+  /// Lateral relief k: every normal the fit reads (the mean face's or the learnt user face's) is taken as
+  /// normalise(k·n_x, n_y, n_z) — the face read a little flatter from ear to ear (lateralRelief(); the cast-shadow
+  /// map keeps the depth). Read with the mean face, the user run pulls lights at mid azimuths towards the camera;
+  /// k < 1 undoes it. Measured on yaleb-dev (18 leave-subjects-out folds, the user run of docs/face-model.md):
+  /// k = 1 5.40° / 11.36°, 0.97 5.22 / 11.02, 0.95 5.10 / 10.83, 0.93 5.16 / 10.50; the crop with the mean face
+  /// 7.17 / 15.33 → 7.11 / 15.12 at 0.95. Chosen on those subjects (one scalar, as τ above). Renders of the model
+  /// itself (tests, facelight-eval synth's `shading-lambert`) match k = 1. Clamped to [0.5, 1.5].
+  double lateralRelief = 0.95;
   PrepareSettings prepare;
 };
+
+/// normalise(k·n_x, n_y, n_z) (ShadingSettings::lateralRelief); a zero normal stays zero.
+[[nodiscard]] Vec3 lateralRelief(const Vec3& n, double k);
 
 class ShadingEstimator final : public LightEstimator {
  public:
