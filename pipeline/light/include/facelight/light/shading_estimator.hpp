@@ -68,7 +68,7 @@ struct ShadingSettings {
   /// k < 1 undoes it. Measured on yaleb-dev (18 leave-subjects-out folds, the user run of docs/face-model.md):
   /// k = 1 5.40° / 11.36°, 0.97 5.22 / 11.02, 0.95 5.10 / 10.83, 0.93 5.16 / 10.50; the crop with the mean face
   /// 7.17 / 15.33 → 7.11 / 15.12 at 0.95. Chosen on those subjects (one scalar, as τ above). Renders of the model
-  /// itself (tests, facelight-eval synth's `shading-lambert`) match k = 1. Clamped to [0.5, 1.5].
+  /// itself (tests, facelight-eval synth's `shading-lambert`) match k = 1. Clamped to [0.5, 1.5]; NaN: 1.
   double lateralRelief = 0.95;
   PrepareSettings prepare;
 };
