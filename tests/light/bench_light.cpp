@@ -3,6 +3,7 @@
 //   ./run bench BM_       or   build/tests/light/bench_light
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -49,6 +50,29 @@ void shading(benchmark::State& state, light::ShadingSettings s) {
   for (auto _ : state) benchmark::DoNotOptimize(est.estimate(face()->view(), light::alignedCropObservation()));
 }
 void BM_ShadingDefault(benchmark::State& state) { shading(state, {}); }
+// One subject's flash images (yaleB01, every light, in name order), one estimate per iteration in turn: the cost per
+// face averaged over the lights, where BM_ShadingDefault times one side light (one of the dearer: it casts shadows).
+void BM_ShadingOverASubjectsLights(benchmark::State& state) {
+  static const std::vector<datasets::GrayImage> imgs = [] {
+    std::vector<std::filesystem::path> files;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(
+             std::filesystem::path(FACELIGHT_SHARED_DIR) / "data/yaleb-dev/yaleB01", ec))
+      if (e.path().extension() == ".pgm" && e.path().filename().string().find("Ambient") == std::string::npos)
+        files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    std::vector<datasets::GrayImage> out;
+    for (const auto& f : files)
+      if (auto r = datasets::readPgm(f)) out.push_back(std::move(*r));
+    return out;
+  }();
+  if (imgs.empty()) return state.SkipWithError("../shared absent");
+  light::ShadingEstimator est(model(), {});
+  std::size_t i = 0;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(est.estimate(imgs[i++ % imgs.size()].view(), light::alignedCropObservation()));
+  state.counters["faces"] = static_cast<double>(imgs.size());
+}
 void BM_ShadingLambert(benchmark::State& state) {  // terminatorOffset 0: the plain Lambertian profile
   light::ShadingSettings s;
   s.terminatorOffset = 0;
@@ -169,6 +193,7 @@ void BM_FrontPath(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_ShadingDefault)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ShadingOverASubjectsLights)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingLambert)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingMeanFaceOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShadingNoCastShadows)->Unit(benchmark::kMillisecond);
