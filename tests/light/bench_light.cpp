@@ -3,13 +3,13 @@
 //   ./run bench BM_       or   build/tests/light/bench_light
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <opencv2/imgproc.hpp>
 
 #include "facelight/datasets/pgm.hpp"
+#include "facelight/datasets/yaleb.hpp"
 #include "facelight/face/detector.hpp"
 #include "facelight/face/image_convert.hpp"
 #include "facelight/face/tracker.hpp"
@@ -50,20 +50,18 @@ void shading(benchmark::State& state, light::ShadingSettings s) {
   for (auto _ : state) benchmark::DoNotOptimize(est.estimate(face()->view(), light::alignedCropObservation()));
 }
 void BM_ShadingDefault(benchmark::State& state) { shading(state, {}); }
-// One subject's flash images (yaleB01, every light, in name order), one estimate per iteration in turn: the cost per
-// face averaged over the lights, where BM_ShadingDefault times one side light (one of the dearer: it casts shadows).
+// One subject's flash images (yaleB01's usable ones as the dataset scan lists them, in name order), one estimate per
+// iteration in turn: the cost per face averaged over the lights, where BM_ShadingDefault times one side light (one of
+// the dearer: it casts shadows).
 void BM_ShadingOverASubjectsLights(benchmark::State& state) {
   static const std::vector<datasets::GrayImage> imgs = [] {
-    std::vector<std::filesystem::path> files;
-    std::error_code ec;
-    for (const auto& e : std::filesystem::directory_iterator(
-             std::filesystem::path(FACELIGHT_SHARED_DIR) / "data/yaleb-dev/yaleB01", ec))
-      if (e.path().extension() == ".pgm" && e.path().filename().string().find("Ambient") == std::string::npos)
-        files.push_back(e.path());
-    std::sort(files.begin(), files.end());
     std::vector<datasets::GrayImage> out;
-    for (const auto& f : files)
-      if (auto r = datasets::readPgm(f)) out.push_back(std::move(*r));
+    const auto ds = datasets::scanYaleDataset(std::filesystem::path(FACELIGHT_SHARED_DIR) / "data/yaleb-dev");
+    if (!ds) return out;
+    for (const auto& subject : ds->subjects)
+      if (subject.name == "yaleB01")
+        for (const auto& yi : subject.images)
+          if (auto r = datasets::readPgm(yi.file)) out.push_back(std::move(*r));
     return out;
   }();
   if (imgs.empty()) return state.SkipWithError("../shared absent");
