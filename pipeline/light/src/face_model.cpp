@@ -299,15 +299,4 @@ bool HorizonMap::visible(std::size_t pixel, const Vec3& l) const {
   return horizonSlope(*this, pixel, l) <= -l.z() / rho;
 }
 
-double HorizonMap::softVisible(std::size_t pixel, const Vec3& l, double margin) const {
-  const double rho = std::hypot(l.x(), l.y());
-  if (rho < 1e-9) return l.z() < 0 ? 1.0 : 0.0;
-  const double s = horizonSlope(*this, pixel, l);
-  if (!std::isfinite(s)) return 1.0;
-  // Compare elevation angles above the local horizon: light elevation atan(−l_z/ρ) vs horizon atan(s).
-  const double d = std::atan2(-l.z(), rho) - std::atan(s);
-  if (margin <= 0) return d >= 0 ? 1.0 : 0.0;
-  return std::clamp(0.5 + d / (2 * margin), 0.0, 1.0);
-}
-
 }  // namespace facelight::light

@@ -73,8 +73,6 @@ struct HorizonMap {
   std::vector<float> slope;  ///< (y*width + x)*bins + k
   /// Visibility of direction l (camera/model frame, unit) at pixel i, interpolating between azimuth bins.
   [[nodiscard]] bool visible(std::size_t pixel, const Vec3& l) const;
-  /// Smooth visibility in [0, 1] with a soft margin (radians of slope angle) for gradient-based fits.
-  [[nodiscard]] double softVisible(std::size_t pixel, const Vec3& l, double margin) const;
 };
 [[nodiscard]] HorizonMap computeHorizonMap(const FaceModel& model, int bins, int maxSteps);
 
