@@ -203,9 +203,7 @@ std::vector<SynthEstimator> estimators(const light::ShadingSettings& base) {
   two.maxLights = 2;
   light::ShadingSettings sh2 = base;
   sh2.ambientOrder = 2;
-  light::ShadingSettings lambert = base;  // the renderer's own profile: no terminator offset, no lateral relief
-  lambert.terminatorOffset = 0;
-  lambert.lateralRelief = 1;
+  const light::ShadingSettings lambert = light::lambertianRenderSettings(base);  // the renderer's own profile
   return {
       {"shading", all,
        [base](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, base, nowMs); }},

@@ -71,11 +71,8 @@ void BM_ShadingOverASubjectsLights(benchmark::State& state) {
     benchmark::DoNotOptimize(est.estimate(imgs[i++ % imgs.size()].view(), light::alignedCropObservation()));
   state.counters["faces"] = static_cast<double>(imgs.size());
 }
-void BM_ShadingLambert(benchmark::State& state) {  // terminatorOffset 0: the plain Lambertian profile
-  light::ShadingSettings s;
-  s.terminatorOffset = 0;
-  s.lateralRelief = 1;
-  shading(state, s);
+void BM_ShadingLambert(benchmark::State& state) {  // the plain Lambertian profile
+  shading(state, light::lambertianRenderSettings());
 }
 void BM_ShadingMeanFaceOnly(benchmark::State& state) {
   light::ShadingSettings s;

@@ -190,9 +190,7 @@ TEST(SynthRender, ShadingEstimatorRecoversTheLightOfARenderedMeanFace) {
   // of the model's half-resolution depth in 64 azimuth bins, so a shadow's edge differs by a pixel or a bin: within 2°
   // (measured 1.61° for the light from the upper left, which the nose and brow shadow most; the others ≤ 0.13°).
   for (const bool shadows : {false, true}) {
-    light::ShadingSettings lambert;  // the renderer is Lambertian and renders the model: no terminator, no relief
-    lambert.terminatorOffset = 0;
-    lambert.lateralRelief = 1;
+    light::ShadingSettings lambert = light::lambertianRenderSettings();  // the renderer renders the model
     lambert.castShadows = shadows;
     light::ShadingEstimator est(*model, lambert);
     for (const Vec3& l0 : {Vec3(0, 0, -1), Vec3(0.5, -0.4, -0.75), Vec3(-0.7, -0.2, -0.6), Vec3(0.2, 0.5, -0.8)}) {

@@ -136,9 +136,7 @@ TEST(UserFace, AlternatingWithTheShadingFitFindsTheLightsBetter) {
   // The loop the unit runs: estimate each frame's light with the mean face, solve the face, estimate again. On the
   // rendered user face the second round's lights are closer to the truth.
   Faces f;
-  ShadingSettings ss;
-  ss.terminatorOffset = 0;
-  ss.lateralRelief = 1;  // renders of the model itself
+  ShadingSettings ss = lambertianRenderSettings();  // renders of the model itself
   ss.shapeModes = 0;
   ss.stride = 1;
   ss.coarseStride = 2;
@@ -185,9 +183,7 @@ TEST(UserFace, TheEstimatorReadsTheUserFace) {
   // With the user's own face set (normals, albedo, depth), the shading fit of the user's renders is exact but for
   // 8-bit rounding; with the mean face it is not.
   Faces f;
-  ShadingSettings ss;
-  ss.terminatorOffset = 0;
-  ss.lateralRelief = 1;
+  ShadingSettings ss = lambertianRenderSettings();
   ss.shapeModes = 0;
   ShadingEstimator est(f.mean, ss);
   const Vec3 l = Vec3(0.5, -0.3, -1).normalized();

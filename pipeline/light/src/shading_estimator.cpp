@@ -22,6 +22,12 @@ std::vector<Vec3> fibonacciSphere(int n) {
   return out;
 }
 
+ShadingSettings lambertianRenderSettings(ShadingSettings base) {
+  base.terminatorOffset = 0;
+  base.lateralRelief = 1;
+  return base;
+}
+
 Vec3 lateralRelief(const Vec3& n, double k) {
   const Vec3 m(k * n.x(), n.y(), n.z());
   const double len = m.norm();

@@ -73,6 +73,11 @@ struct ShadingSettings {
   PrepareSettings prepare;
 };
 
+/// `base` set to read a plain Lambertian render of the model itself (the tests' renders, facelight-eval synth's
+/// `shading-lambert`): without the two corrections real faces need and such a render lacks, the terminator offset
+/// (τ = 0) and the lateral relief (k = 1).
+[[nodiscard]] ShadingSettings lambertianRenderSettings(ShadingSettings base = {});
+
 /// normalise(k·n_x, n_y, n_z) (ShadingSettings::lateralRelief); a zero normal stays zero.
 [[nodiscard]] Vec3 lateralRelief(const Vec3& n, double k);
 
