@@ -2,6 +2,7 @@
 # photometric stereo, and the circular statistics and fuzzy c-means they share. Pure code: no I/O, threads or clocks.
 add_library(facelight_light STATIC
   src/circular.cpp
+  src/direction_map.cpp
   src/estimator.cpp
   src/face_model.cpp
   src/fcm.cpp
