@@ -12,10 +12,13 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
+#include <sstream>
 #include <stdexcept>
 
 #include "calibration_eval.hpp"
 #include "daemon_study.hpp"
+#include "direction_map_study.hpp"
 #include "facelight/daemon/front_path.hpp"
 #include "facelight/datasets/progress.hpp"
 #include "facelight/face/preprocess.hpp"
@@ -40,14 +43,21 @@ double nowMs() {
 
 eval::EstimatorConfig shading(const std::string& knobs, light::ShadingSettings s, double scale = 0.5) {
   return {"shading", knobs,
-          [s](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, s, nowMs); }, scale};
+          [s](const light::FaceModel& m) { return std::make_unique<light::ShadingEstimator>(m, s, nowMs); }, scale,
+          nullptr};
+}
+eval::EstimatorConfig shadingWithMap(eval::EstimatorConfig c, const light::DirectionMap& map) {
+  if (!map.empty()) c.directionMap = std::make_shared<const light::DirectionMap>(map);
+  return c;
 }
 eval::EstimatorConfig thesis(const std::string& knobs, light::ThesisSettings s, double scale = 0.5) {
   return {"thesis", knobs,
-          [s](const light::FaceModel& m) { return std::make_unique<light::ThesisEstimator>(m, s, nowMs); }, scale};
+          [s](const light::FaceModel& m) { return std::make_unique<light::ThesisEstimator>(m, s, nowMs); }, scale,
+          nullptr};
 }
 eval::EstimatorConfig frontal() {
-  return {"frontal", "default", [](const light::FaceModel&) { return std::make_unique<light::FrontalGuess>(); }, 0.5};
+  return {"frontal", "default", [](const light::FaceModel&) { return std::make_unique<light::FrontalGuess>(); }, 0.5,
+          nullptr};
 }
 
 // The knob sweep: each point changes one knob from the default.
@@ -176,6 +186,72 @@ bool writeFile(const std::filesystem::path& p, const std::string& text) {
   return static_cast<bool>(f);
 }
 
+// The reading a direction map is learnt for and applied to (DirectionMap::learntFor): the shading fit's knobs and scale
+// and the user's frames.
+std::string readingKey(const std::string& knobs, double scale, const eval::UserShapeSettings& shape,
+                       const eval::UserFaceSettings& face, bool faceDepth) {
+  char b[512];
+  std::snprintf(b, sizeof b,
+                "shading knobs=%s scale=%g user_shape=%d lambda=%g pose_gain=%g,%g pose_weights=%g,%g,%g,%g,%g "
+                "user_face=%d iterations=%d prior=%g depth=%d",
+                knobs.c_str(), scale, shape.frames, shape.lambda, shape.yawGain, shape.pitchGain, shape.poseWeights.jaw,
+                shape.poseWeights.brows, shape.poseWeights.nose, shape.poseWeights.eyes, shape.poseWeights.mouth,
+                face.frames, face.iterations, face.solve.prior, faceDepth ? 1 : 0);
+  return b;
+}
+
+// --direction-map nested: the row of the shading fit through each subject's nested map (direction_map_study.hpp),
+// appended to `main`; --direction-map-out FILE: the map for a model of all the subjects, from `shadingRun`.
+Status writeDirectionMaps(eval::YaleEvaluation& ev, const eval::ConfigResult& shadingRun,
+                          std::vector<eval::ConfigResult>& main, bool nested, const std::string& out,
+                          const std::string& data, const std::string& reading, const eval::UserShapeSettings& userShape,
+                          const eval::UserFaceSettings& userFace) {
+  const light::DirectionMapSettings settings;
+  if (!out.empty()) {
+    std::vector<const eval::ImageResult*> images;
+    std::string names;
+    for (const auto& r : shadingRun.images) images.push_back(&r);
+    for (const auto& subj : ev.dataset().subjects) names += (names.empty() ? "" : ",") + subj.name;
+    const std::vector<std::size_t>& folds = ev.folds();
+    if (std::set<std::size_t>(folds.begin(), folds.end()).size() != folds.size())
+      return makeError("--direction-map-out learns from each subject read by the model without it alone (--folds 0)");
+    auto map = eval::learnDirectionMap(images, settings);
+    if (!map) return map.error();
+    char prov[512];
+    std::snprintf(prov, sizeof prov,
+                  "facelight-eval yaleb --direction-map-out: the shading fit's estimates of %s's subjects (%s), each "
+                  "read by the model without it (user shape %d, user pitch gain %.2f, user face %d frames), for the "
+                  "model of all of them; ridge %g",
+                  std::filesystem::path(data).filename().string().c_str(), names.c_str(), userShape.frames,
+                  userShape.pitchGain, userFace.frames, settings.ridge);
+    map->provenance = prov;
+    map->learntFor = reading;
+    if (!writeFile(out, map->toText())) return makeError("cannot write " + out);
+    std::printf("direction map: %s (%zu support directions)\n", out.c_str(), map->support().size());
+  }
+  if (nested) {
+    const std::size_t rounds = eval::roundRobinRounds(ev.dataset().subjects.size());
+    std::printf("direction map: %zu rounds of pair models (each subject's map from the others read without both)\n",
+                rounds);
+    std::fflush(stdout);
+    datasets::ProgressBar bar("direction map, pair models", rounds);
+    auto study = eval::nestedDirectionMap(ev, shadingRun.config, shadingRun, settings, &userShape, &userFace,
+                                          [&](std::size_t d, std::size_t) { bar.update(d); });
+    bar.finish();
+    if (!study) return study.error();
+    std::vector<double> c = study->correction_deg;
+    std::sort(c.begin(), c.end());
+    const std::size_t minPairs = *std::min_element(study->pairsLearnt.begin(), study->pairsLearnt.end());
+    std::printf(
+        "direction map: %zu pair models; each map from >= %zu estimates; corrections median %.2f°, p90 %.2f°, max "
+        "%.2f° (clamp %.0f°)\n",
+        study->pairModels, minPairs, c.empty() ? 0.0 : c[c.size() / 2], c.empty() ? 0.0 : c[c.size() * 9 / 10],
+        c.empty() ? 0.0 : c.back(), settings.maxCorrection_deg);
+    main.push_back(std::move(study->mapped));  // last: shadingRun may be an element of main
+  }
+  return {};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -275,6 +351,16 @@ int main(int argc, char** argv) {
                 "--pose pnp|wp: yaw and pitch gains towards frontal (face::shrinkHeadPose; default 0.5 0.75)")
       ->expected(2)
       ->check(CLI::Range(0.0, 1.0));
+  std::string directionMap = "auto", directionMapOut;
+  y->add_option("--direction-map", directionMap,
+                "nested: also the shading fit's directions through the direction map, each subject's learnt from the "
+                "other subjects' estimates by the models holding neither (a round-robin of pair models: n - 1 more "
+                "runs; docs/face-model.md); FILE: the shading fit reads through this map (with --model, the map "
+                "learnt for that model); auto (default): the shipped assets/direction_map.fldm where the shipped "
+                "model reads and the reading is the one it was learnt for; none");
+  y->add_option("--direction-map-out", directionMapOut,
+                "write the direction map for a model of all the data's subjects (assets/face_model.flfm), learnt "
+                "from this run's shading estimates (one fold per subject)");
   // facelight-eval synth (synth_eval.hpp): rendered faces with continuous, multiple and ambient light, rotated heads.
   eval::SynthOptions synthOptions;
   auto* synthCommand = eval::addSynthCommand(app, synthOptions);
@@ -333,7 +419,8 @@ int main(int argc, char** argv) {
     if (kv.starts_with("model_") && !kv.starts_with("model_scale="))
       needsFolds = "--set " + kv + " changes how a model is built";
   std::optional<light::FaceModel> external;
-  std::string modelText;  // said with the folds' line
+  bool shippedModel = false;  // --model auto chose assets/face_model.flfm
+  std::string modelText;      // said with the folds' line
   if (modelFile == "auto") {
     const std::string shipped = FACELIGHT_SOURCE_FACE_MODEL;
     if (!needsFolds.empty()) {
@@ -345,6 +432,7 @@ int main(int argc, char** argv) {
     } else {
       modelText = "the shipped model " + shipped + " (none of the data's subjects in it)";
       external = std::move(*m);
+      shippedModel = true;
     }
   } else if (modelFile != "folds") {
     if (!needsFolds.empty()) {
@@ -441,9 +529,54 @@ int main(int argc, char** argv) {
     std::printf("user face: normals and albedo from %d other frames of the same subject (%d alternations, prior %g)\n",
                 userFace.frames, userFace.iterations, userFace.solve.prior);
   if (names.empty()) names = {"shading", "thesis", "frontal"};
+  const bool nestedMap = directionMap == "nested";
+  if ((nestedMap || !directionMapOut.empty()) && (detecting || split != eval::LightSplit::None || ev->external() ||
+                                                  std::find(names.begin(), names.end(), "shading") == names.end())) {
+    std::fprintf(stderr,
+                 "facelight-eval: --direction-map nested and --direction-map-out learn from the shading fit's "
+                 "leave-subjects-out estimates: --estimator shading, --align crop without --pose, no --lights-out, "
+                 "the models built from the data (--model folds)\n");
+    return 2;
+  }
+  light::DirectionMap fileMap;
+  const std::string reading = readingKey(knobText, shadingScale, userShape, userFace, userFace.solve.integrateDepth);
+  if (directionMap == "auto") {
+    directionMap = "none";
+    if (shippedModel) {
+      std::ifstream in(FACELIGHT_SOURCE_DIRECTION_MAP);
+      std::stringstream text;
+      text << in.rdbuf();
+      auto map = light::DirectionMap::fromText(text.str());
+      if (map && map->learntFor == reading) {
+        directionMap = FACELIGHT_SOURCE_DIRECTION_MAP;
+      } else {
+        std::printf("direction map: none (%s)\n",
+                    !map ? map.error().message.c_str() : "the shipped map is learnt for another reading");
+      }
+    }
+  }
+  if (directionMap != "none" && !nestedMap) {
+    if (!ev->external()) {
+      std::fprintf(stderr,
+                   "facelight-eval: --direction-map %s: a map is its model's, and these models are built from the "
+                   "data (read with --model FLFM, the model the map was learnt for)\n",
+                   directionMap.c_str());
+      return 2;
+    }
+    std::ifstream in(directionMap);
+    std::stringstream text;
+    text << in.rdbuf();
+    auto map = in ? light::DirectionMap::fromText(text.str()) : Result<light::DirectionMap>(makeError("unreadable"));
+    if (!map) {
+      std::fprintf(stderr, "facelight-eval: %s: %s\n", directionMap.c_str(), map.error().message.c_str());
+      return 2;
+    }
+    fileMap = std::move(*map);
+    std::printf("direction map: %s (%s)\n", directionMap.c_str(), fileMap.provenance.c_str());
+  }
   std::vector<eval::EstimatorConfig> defaults;
   for (const auto& n : names)
-    defaults.push_back(n == "shading"  ? shading(knobText, shadingDefaults, shadingScale)
+    defaults.push_back(n == "shading"  ? shadingWithMap(shading(knobText, shadingDefaults, shadingScale), fileMap)
                        : n == "thesis" ? thesis("default", {})
                                        : frontal());
 
@@ -452,6 +585,16 @@ int main(int argc, char** argv) {
     datasets::ProgressBar bar(c.name, ev->imageCount());
     main.push_back(ev->run(
         c, [&](std::size_t d, std::size_t) { bar.update(d); }, detecting ? &detect : nullptr, &userShape, &userFace));
+  }
+  if (nestedMap || !directionMapOut.empty()) {
+    const auto shadingRun =
+        std::find_if(main.begin(), main.end(), [](const auto& r) { return r.config.name == "shading"; });
+    if (Status ok =
+            writeDirectionMaps(*ev, *shadingRun, main, nestedMap, directionMapOut, data, reading, userShape, userFace);
+        !ok) {
+      std::fprintf(stderr, "facelight-eval: %s\n", ok.error().message.c_str());
+      return 1;
+    }
   }
   std::string tables = eval::markdownTables(main);
   if (detecting) {

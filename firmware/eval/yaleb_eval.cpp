@@ -93,13 +93,35 @@ Result<YaleEvaluation> YaleEvaluation::prepare(const datasets::YaleDataset& ds, 
       return makeError("the model's landmark registration: " + st.error().message +
                        " (--set model_register=0 builds it unregistered)");
   }
+  ev.describeFolds();
+  return ev;
+}
+
+void YaleEvaluation::describeFolds() {
+  foldText_.clear();
+  const std::size_t k = foldOf_.empty() ? 0 : *std::max_element(foldOf_.begin(), foldOf_.end()) + 1;
   for (std::size_t f = 0; f < k; ++f) {
     std::string held;
-    for (std::size_t s = 0; s < ns; ++s)
-      if (ev.foldOf_[s] == f) held += (held.empty() ? "" : ",") + ds.subjects[s].name;
-    ev.foldText_.push_back("fold " + std::to_string(f) + ": model without {" + held + "}");
+    for (std::size_t s = 0; s < foldOf_.size(); ++s)
+      if (foldOf_[s] == f) held += (held.empty() ? "" : ",") + ds_.subjects[s].name;
+    foldText_.push_back("fold " + std::to_string(f) + ": model without {" + held + "}");
   }
-  return ev;
+}
+
+Status YaleEvaluation::setFolds(std::vector<std::size_t> foldOf) {
+  if (external_) return makeError("one model built elsewhere reads every subject: there are no folds to set");
+  if (foldOf.size() != ds_.subjects.size())
+    return makeError("folds: " + std::to_string(foldOf.size()) + " entries for " + std::to_string(ds_.subjects.size()) +
+                     " subjects");
+  const std::size_t k = foldOf.empty() ? 0 : *std::max_element(foldOf.begin(), foldOf.end()) + 1;
+  for (std::size_t f = 0; f < k; ++f)
+    if (std::find(foldOf.begin(), foldOf.end(), f) == foldOf.end())
+      return makeError("folds: fold " + std::to_string(f) + " holds no subject");
+  if (k < 2) return makeError("folds: leave-subjects-out needs at least two folds");
+  foldOf_ = std::move(foldOf);
+  models_.clear();
+  describeFolds();
+  return {};
 }
 
 std::string YaleEvaluation::subjectsInModel(const datasets::YaleDataset& ds, const light::FaceModel& model) {
@@ -567,7 +589,12 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         active = it->second.get();
       }
       const auto t0 = Clock::now();
-      const LightEstimate e = active->estimate(frame, obs);
+      LightEstimate e = active->estimate(frame, obs);
+      if (config.directionMap && e.valid) {
+        const auto tm = Clock::now();
+        light::applyDirectionMap(e, *config.directionMap, obs.R_cam_head);
+        e.timings.push_back({"map", std::chrono::duration<double, std::milli>(Clock::now() - tm).count()});
+      }
       r.ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       for (const auto& t : e.timings) r.stageMs[t.stage] += t.ms;
       r.readPose = obs.R_cam_head;

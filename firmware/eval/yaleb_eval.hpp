@@ -11,6 +11,7 @@
 #include "facelight/datasets/face_model_builder.hpp"
 #include "facelight/datasets/pgm.hpp"
 #include "facelight/face/detector.hpp"
+#include "facelight/light/direction_map.hpp"
 #include "facelight/light/estimator.hpp"
 #include "facelight/light/shading_estimator.hpp"
 #include "facelight/light/user_face.hpp"
@@ -25,6 +26,8 @@ struct EstimatorConfig {
   std::string knobs;  ///< "default" or the sweep point, e.g. "stride=4"
   EstimatorFactory make;
   double modelScale = 0.5;
+  /// The reported directions mapped by this (light::applyDirectionMap, timed as the stage "map"); null: none.
+  std::shared_ptr<const light::DirectionMap> directionMap;
 };
 
 /// --align detect: the crop is centred in a padded frame and the project's detector finds and aligns the face.
@@ -179,6 +182,12 @@ class YaleEvaluation {
   [[nodiscard]] Status prepareDetection() { return prepareLandmarks(); }
   [[nodiscard]] std::size_t imageCount() const;
   [[nodiscard]] const std::vector<std::string>& foldDescriptions() const { return foldText_; }
+  /// Subject → fold (a subject is read by the model built without every subject of its fold).
+  [[nodiscard]] const std::vector<std::size_t>& folds() const { return foldOf_; }
+  /// Replaces the folds (one entry per subject, fold numbers 0 … K−1, each used): e.g. the pairs of a round-robin
+  /// round (direction_map_study.hpp). The models already built are dropped; images and landmarks stay read. Error
+  /// (the folds unchanged) for the wrong length, a gap in the numbers, or an external model (one fold only).
+  [[nodiscard]] Status setFolds(std::vector<std::size_t> foldOf);
   [[nodiscard]] const datasets::YaleDataset& dataset() const { return ds_; }
   /// The face model subject s is read with (its fold's, built without it), at `scale` model pixels per crop pixel.
   /// (With leave-lights-out, the model of all the lights' first half; run() reads each image with the other half's.)
@@ -231,6 +240,7 @@ class YaleEvaluation {
   [[nodiscard]] const std::vector<std::vector<Vec2>>& detectedFrontalLandmarks(const DetectSettings& detect) const;
   std::vector<std::size_t> foldOf_;  ///< subject → fold
   std::vector<std::string> foldText_;
+  void describeFolds();  ///< foldText_ from foldOf_
   mutable std::map<std::tuple<std::size_t, double, int>, std::unique_ptr<light::FaceModel>> models_;
   mutable std::map<std::string, datasets::GrayImage> imageCache_;  ///< every image is read once
 };

@@ -3,7 +3,7 @@
 # shipped model on new faces, whose folder need not hold enough lights for photometric stereo. Asserts MEDIAN_MAX /
 # P90_MAX there, that the same model is refused on a folder holding one of its own subjects, and the default model
 # choice (--model auto): folds on a folder holding a subject of the shipped model, the shipped model on one that
-# holds none (a subject folder under a name the model does not list). Skips where ../shared is absent ("SKIP: ...", the test's SKIP_REGULAR_EXPRESSION).
+# holds none (a subject folder under a name the model does not list), and the shipped direction map's choice there. Skips where ../shared is absent ("SKIP: ...", the test's SKIP_REGULAR_EXPRESSION).
 include(${CMAKE_CURRENT_LIST_DIR}/yaleb_eval_common.cmake)
 if(NOT EXISTS "${DATA}")
   return()
@@ -66,3 +66,16 @@ if(NOT rc EQUAL 0 OR NOT out MATCHES "read with the shipped model [^\n]*face_mod
                       "${out}")
 endif()
 message("--model auto: folds on the model's own subjects, the shipped model on another")
+# --direction-map auto: the shipped map where the shipped model reads the way the map was learnt (the user run), not
+# on another reading (the mean face alone).
+execute_process(COMMAND "${EVAL}" yaleb --data "${OUT}/renamed" --estimator shading --no-sweep --user-shape 10
+                        --user-pose-gain 0 1 --user-face 30 RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "direction map: [^\n]*direction_map.fldm \\(")
+  message(FATAL_ERROR "the user run with the shipped model did not read through the shipped map (rc ${rc}): ${out}")
+endif()
+execute_process(COMMAND "${EVAL}" yaleb --data "${OUT}/renamed" --estimator shading --no-sweep RESULT_VARIABLE rc
+                OUTPUT_VARIABLE out)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "direction map: none \\(the shipped map is learnt for another reading\\)")
+  message(FATAL_ERROR "the mean-face run with the shipped model did not leave the map out (rc ${rc}): ${out}")
+endif()
+message("--direction-map auto: the shipped map on the user run it was learnt for, none on the mean face")
