@@ -151,6 +151,20 @@ TEST(DirectionMap, BadInputIsAnErrorOrPassesThrough) {
   EXPECT_LT(deg(good->apply(3 * d), good->apply(d)), 1e-9);
 }
 
+TEST(DirectionMap, AMapThatReversesADirectionLeavesItAsItIs) {
+  // W = −[I | 0]: every direction mapped to its opposite, with no great circle to turn along; the clamp would forbid
+  // the flip anyway. Read from the text form, as no fit of real pairs gives it.
+  const std::string text =
+      "facelight-direction-map 1\nprovenance reversed\nlearnt_for test\nridge 0\nmax_correction_deg 10\n"
+      "coverage_deg 90\nfade_deg 15\nsupport_points 400\nw -1 0 0 0 0 0 0 0 0\nw 0 -1 0 0 0 0 0 0 0\n"
+      "w 0 0 -1 0 0 0 0 0 0\nsupport 1\n0 0 -1\n";
+  auto m = DirectionMap::fromText(text);
+  ASSERT_TRUE(m) << m.error().message;
+  const Vec3 d = cameraFromAzimuthElevation(degToRad(30), degToRad(10));
+  EXPECT_GT(deg(m->raw(d), d), 179.9);
+  EXPECT_LT(deg(m->apply(d), d), 1e-12);
+}
+
 TEST(DirectionMap, TheTextFormRoundTripsAndNamesTheBadLine) {
   auto m = DirectionMap::fit(pairsOf(frontDirections(400)));
   ASSERT_TRUE(m);

@@ -105,7 +105,7 @@ Vec3 DirectionMap::apply(const Vec3& d) const {
   const Vec3 axis = u.cross(target);
   const double s = axis.norm();
   const double angle = std::atan2(s, u.dot(target));  // 0 … π
-  if (s < 1e-12) return angle < 1 ? u : target;       // no correction (or exactly reversed: taken as it is)
+  if (s < 1e-12) return u;  // no correction, or exactly reversed (no great circle to turn along): none
   const double turn = w * std::min(angle, degToRad(s_.maxCorrection_deg));
   const Vec3 k = axis / s;  // Rodrigues about k, by turn (k ⟂ u)
   return (std::cos(turn) * u + std::sin(turn) * k.cross(u)).normalized();
