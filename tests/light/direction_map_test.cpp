@@ -191,6 +191,12 @@ TEST(DirectionMap, TheTextFormRoundTripsAndNamesTheBadLine) {
   ASSERT_FALSE(b);
   EXPECT_NE(b.error().message.find("line 9"), std::string::npos) << b.error().message;
   EXPECT_FALSE(DirectionMap::fromText(text + "trailing\n"));
+  std::string huge = text;
+  const auto at = huge.find("support_points ");
+  huge.replace(at, huge.find('\n', at) - at, "support_points 1e300");
+  auto h = DirectionMap::fromText(huge);
+  ASSERT_FALSE(h);
+  EXPECT_NE(h.error().message.find("support_points"), std::string::npos) << h.error().message;
 }
 
 TEST(DirectionMap, AnEstimatesLightsAreMappedInTheHeadFrameTheRestKept) {

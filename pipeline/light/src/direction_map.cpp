@@ -171,6 +171,7 @@ Result<DirectionMap> DirectionMap::fromText(const std::string& text) {
                           {"fade_deg", &m.s_.fade_deg},
                           {"support_points", &pts}})
     if (Status ok = number(key, *dst); !ok) return ok.error();
+  if (!(pts >= 8 && pts <= 100000)) return bad("support_points must be in [8, 100000]");  // before the cast
   m.s_.supportPoints = static_cast<int>(pts);
   if (Status ok = checkSettings(m.s_); !ok) return bad(ok.error().message);
   for (int r = 0; r < 3; ++r) {
