@@ -42,8 +42,7 @@ ImageResult mapImage(const ImageResult& r, const light::DirectionMap& map) {
   ImageResult out = r;
   if (r.failed) return out;
   const auto t0 = std::chrono::steady_clock::now();
-  const Quat q = r.readPose.normalized();
-  out.estimate = (q * map.apply(q.inverse() * r.estimate)).normalized();
+  out.estimate = light::mapCameraDirection(map, r.estimate, r.readPose);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   out.stageMs["map"] += ms;
   out.ms += ms;
@@ -58,11 +57,10 @@ Result<DirectionMapStudy> nestedDirectionMap(YaleEvaluation& ev, const Estimator
   const auto& subjects = ev.dataset().subjects;
   const std::size_t n = subjects.size();
   const std::vector<std::size_t> original = ev.folds();
-  for (std::size_t s = 0; s < n; ++s)
-    for (std::size_t t = s + 1; t < n; ++t)
-      if (original[s] == original[t])
-        return makeError("the nested direction map reads each subject with the model without it alone: " +
-                         subjects[s].name + " and " + subjects[t].name + " share a fold (use one fold per subject)");
+  if (!ev.leaveOneOut())
+    return makeError(
+        "the nested direction map reads each subject with the model without it alone: use one fold "
+        "per subject");
   std::map<std::string, std::size_t> index;
   for (std::size_t s = 0; s < n; ++s) index[subjects[s].name] = s;
   // (t, p): subject t's images as read by the model without t and its partner p.

@@ -12,7 +12,6 @@
 #include <functional>
 #include <map>
 #include <optional>
-#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -212,8 +211,7 @@ Status writeDirectionMaps(eval::YaleEvaluation& ev, const eval::ConfigResult& sh
     std::string names;
     for (const auto& r : shadingRun.images) images.push_back(&r);
     for (const auto& subj : ev.dataset().subjects) names += (names.empty() ? "" : ",") + subj.name;
-    const std::vector<std::size_t>& folds = ev.folds();
-    if (std::set<std::size_t>(folds.begin(), folds.end()).size() != folds.size())
+    if (!ev.leaveOneOut())
       return makeError("--direction-map-out learns from each subject read by the model without it alone (--folds 0)");
     auto map = eval::learnDirectionMap(images, settings);
     if (!map) return map.error();

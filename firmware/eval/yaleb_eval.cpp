@@ -8,6 +8,7 @@
 #include <numeric>
 #include <optional>
 #include <random>
+#include <set>
 
 #include "facelight/datasets/landmark_template.hpp"
 #include "facelight/datasets/pgm.hpp"
@@ -106,6 +107,10 @@ void YaleEvaluation::describeFolds() {
       if (foldOf_[s] == f) held += (held.empty() ? "" : ",") + ds_.subjects[s].name;
     foldText_.push_back("fold " + std::to_string(f) + ": model without {" + held + "}");
   }
+}
+
+bool YaleEvaluation::leaveOneOut() const {
+  return std::set<std::size_t>(foldOf_.begin(), foldOf_.end()).size() == foldOf_.size();
 }
 
 Status YaleEvaluation::setFolds(std::vector<std::size_t> foldOf) {

@@ -184,6 +184,8 @@ class YaleEvaluation {
   [[nodiscard]] const std::vector<std::string>& foldDescriptions() const { return foldText_; }
   /// Subject → fold (a subject is read by the model built without every subject of its fold).
   [[nodiscard]] const std::vector<std::size_t>& folds() const { return foldOf_; }
+  /// Every subject alone in its fold (each read by the model without it alone).
+  [[nodiscard]] bool leaveOneOut() const;
   /// Replaces the folds (one entry per subject, fold numbers 0 … K−1, each used): e.g. the pairs of a round-robin
   /// round (direction_map_study.hpp). The models already built are dropped; images and landmarks stay read. Error
   /// (the folds unchanged) for the wrong length, a gap in the numbers, or an external model (one fold only).

@@ -111,10 +111,14 @@ Vec3 DirectionMap::apply(const Vec3& d) const {
   return (std::cos(turn) * u + std::sin(turn) * k.cross(u)).normalized();
 }
 
+Vec3 mapCameraDirection(const DirectionMap& map, const Vec3& d, const Quat& R_cam_head) {
+  const Quat q = R_cam_head.normalized();
+  return (q * map.apply(q.inverse() * d)).normalized();
+}
+
 void applyDirectionMap(LightEstimate& e, const DirectionMap& map, const Quat& R_cam_head) {
   if (map.empty()) return;
-  const Quat q = R_cam_head.normalized();
-  for (DirectionalLight& l : e.lights) l.direction = (q * map.apply(q.inverse() * l.direction)).normalized();
+  for (DirectionalLight& l : e.lights) l.direction = mapCameraDirection(map, l.direction, R_cam_head);
 }
 
 std::string DirectionMap::toText() const {

@@ -84,5 +84,7 @@ class DirectionMap {
 /// nothing changes. Applied after the estimator, to what is reported: whatever learns from the fit's own lights (the
 /// user's face, its calibration) reads them unmapped, as the map was learnt.
 void applyDirectionMap(LightEstimate& e, const DirectionMap& map, const Quat& R_cam_head);
+/// One camera-frame direction read with head rotation R_cam_head through `map` in the head frame: R · map(Rᵀ · d).
+[[nodiscard]] Vec3 mapCameraDirection(const DirectionMap& map, const Vec3& d, const Quat& R_cam_head);
 
 }  // namespace facelight::light
