@@ -87,7 +87,6 @@ void BM_DaemonReplay(benchmark::State& state) {
     src.imu = std::make_unique<drivers::recording::ImuReplaySource>(*reader);
     DaemonSettings ds;
     ds.losslessFrames = true;
-    ds.orientationWait = std::chrono::seconds(5);
     Daemon d(std::move(src), makePath(10), ds);
     state.ResumeTiming();
     if (!d.start().ok()) return state.SkipWithError("daemon did not start");

@@ -79,8 +79,6 @@ ReplayRun replay(const fs::path& file, FrontPathSettings fs_ = {}, std::size_t o
   EXPECT_TRUE(path.ok()) << path.error().message;
   DaemonSources src = replaySources(file, true, false);
   DaemonSettings ds;
-  // As fast as possible, the IMU thread may lag a frame by more than a live IMU would: wait for it longer.
-  ds.orientationWait = std::chrono::seconds(5);
   ds.losslessFrames = true;
   ds.orientationCapacity = orientationCapacity;
   ds.recorder.dir = recordInto.parent_path();
@@ -196,7 +194,6 @@ TEST(DaemonReplay, ASnapshotDrawsTheNextFrontFrameIntoAPng) {
   ASSERT_TRUE(path.ok()) << path.error().message;
   DaemonSettings ds;
   ds.losslessFrames = true;
-  ds.orientationWait = std::chrono::seconds(5);
   ds.snapshotDir = dir;
   ds.snapshotWait = std::chrono::seconds(30);  // the first frame, even under the sanitizers on a busy machine
   Daemon d(replaySources(file, true, false), std::move(*path), ds);

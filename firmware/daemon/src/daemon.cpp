@@ -298,8 +298,9 @@ void Daemon::imuLoop() {
       ++imuSamples_;
       imuFaultLatest_ = false;
       if (Status s = motion::update(ahrs_, settings_.ahrs, r.sample); !s) ++ahrsRefused_;
-      if (ahrs_.aligned && history_.push(r.sample.stamp, ahrs_.q_world_device, ahrs_.omega_radps).ok())
-        newestImu_ = r.sample.stamp;
+      if (ahrs_.aligned) (void)history_.push(r.sample.stamp, ahrs_.q_world_device, ahrs_.omega_radps);
+      // Passed, whether or not it gave an orientation: a frame waiting for this stamp has all the IMU will say.
+      if (!newestImu_ || r.sample.stamp > *newestImu_) newestImu_ = r.sample.stamp;
       beats_.setState(imuId_, ahrs_.diag.initialising ? "aligning" : "tracking");
     }
     if (got) orientationCv_.notifyAll();
@@ -313,7 +314,8 @@ std::optional<geo::DeviceOrientation> Daemon::orientationAt(Timestamp t) {
   if (!newestFrame_ || t > *newestFrame_) newestFrame_ = t;
   orientationCv_.notifyAll();  // a lossless replay's IMU thread may be waiting for the frames
   // Pair by stamp, never by "latest": wait (bounded) until the IMU has passed the frame's stamp.
-  (void)orientationCv_.waitFor(lock, settings_.orientationWait, [&]() FL_REQUIRES(orientationMutex_) {
+  const Duration wait = settings_.losslessFrames ? settings_.losslessWait : settings_.orientationWait;
+  (void)orientationCv_.waitFor(lock, wait, [&]() FL_REQUIRES(orientationMutex_) {
     return stop_.load() || imuEnded_.load() || (newestImu_ && *newestImu_ >= t);
   });
   auto q = history_.at(t, settings_.maxExtrapolation);
@@ -482,7 +484,7 @@ void Daemon::renderLoop() {
     {
       Lock lock(stateMutex_);
       if (settings_.losslessFrames)
-        (void)lightCv_.waitFor(lock, settings_.lightWait, [&]() FL_REQUIRES(stateMutex_) {
+        (void)lightCv_.waitFor(lock, settings_.losslessWait, [&]() FL_REQUIRES(stateMutex_) {
           return stop_.load() || frontDrained_.load() || lights_.covers(frame->stamp());
         });
       const LightHold::Pick pick = lights_.at(frame->stamp());

@@ -81,9 +81,11 @@ struct DaemonSettings {
   bool losslessFrames = false;
   /// Which front estimate lights a back frame (paired by stamp, held while the face is missed for a moment).
   LightHoldSettings lightHold;
-  /// With losslessFrames: how long a back frame waits for the front to read past its stamp (so a replay's picture
-  /// does not depend on which thread ran ahead).
-  Duration lightWait = std::chrono::seconds(2);
+  /// With losslessFrames, every wait that makes the replay's result independent of thread speed (a back frame for
+  /// the front to read past its stamp, a front frame for the IMU to pass its stamp) is bounded by this, not by the
+  /// live bounds (orientationWait): the waits end as soon as what they wait for happens or its stream ends, so the
+  /// bound only guards against a hung thread. A first frame under the sanitizers on a busy CI machine took > 2 s.
+  Duration losslessWait = std::chrono::seconds(60);
   std::string imuUnavailable;  ///< why there is no IMU source (reported in the status), if there is none
   /// Where a `snapshot` request writes front.png (empty: snapshots are refused), and how long the request waits for
   /// the estimation thread to draw its next frame.
@@ -231,6 +233,7 @@ class Daemon {
   CondVar orientationCv_;
   motion::AhrsState ahrs_ FL_GUARDED_BY(orientationMutex_);
   motion::OrientationHistory history_ FL_GUARDED_BY(orientationMutex_);
+  /// The newest IMU sample read (the history holds it only once the AHRS is aligned).
   std::optional<Timestamp> newestImu_ FL_GUARDED_BY(orientationMutex_);
   /// The newest frame stamp the estimator asked about (lossless pacing).
   std::optional<Timestamp> newestFrame_ FL_GUARDED_BY(orientationMutex_);
