@@ -1,88 +1,20 @@
 // The GLSL ES 3.00 twin of the Reinhard operator, compiled and run on Mesa llvmpipe through EGL surfaceless
-// (EGL_MESA_platform_surfaceless), against the CPU twin tonemap::applyPixel, pixel by pixel. Skips when no
+// (render/output's SurfacelessOutput), against the CPU twin tonemap::applyPixel, pixel by pixel. Skips when no
 // surfaceless GLES 3 context can be created (no Mesa), and says why.
-#include <EGL/egl.h>
-#include <EGL/eglext.h>
 #include <GLES3/gl3.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "facelight/render/output.hpp"
 #include "facelight/render/tonemap.hpp"
 #include "facelight/render/tonemap_glsl.hpp"
 
-// Mesa/LLVM, loaded by EGL, leaves two 56-byte allocations made through libubsan at exit: not ours, and not
-// fixable here. LeakSanitizer reads this hook in the sanitizer build (it is inert elsewhere).
-extern "C" const char* __lsan_default_suppressions() { return "leak:libubsan.so\n"; }
-
 namespace facelight::tonemap {
 namespace {
-
-// RAII for the EGL display + context (DESIGN.md §5.1).
-class EglContext {
- public:
-  static std::unique_ptr<EglContext> create(std::string& why) {
-    auto getPlatformDisplay =
-        reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
-    if (getPlatformDisplay == nullptr) {
-      why = "eglGetPlatformDisplayEXT is not available";
-      return nullptr;
-    }
-    EGLDisplay dpy = getPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-    if (dpy == EGL_NO_DISPLAY) {
-      why = "no EGL_PLATFORM_SURFACELESS_MESA display";
-      return nullptr;
-    }
-    auto ctx = std::unique_ptr<EglContext>(new EglContext(dpy));
-    EGLint major = 0, minor = 0;
-    if (eglInitialize(dpy, &major, &minor) != EGL_TRUE) {
-      why = "eglInitialize failed: 0x" + std::to_string(eglGetError());
-      return nullptr;
-    }
-    ctx->initialised_ = true;
-    if (eglBindAPI(EGL_OPENGL_ES_API) != EGL_TRUE) {
-      why = "eglBindAPI(EGL_OPENGL_ES_API) failed";
-      return nullptr;
-    }
-    const EGLint cfgAttribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_ES3_BIT, EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_NONE};
-    EGLConfig cfg = nullptr;
-    EGLint n = 0;
-    if (eglChooseConfig(dpy, cfgAttribs, &cfg, 1, &n) != EGL_TRUE || n < 1) {
-      why = "no EGL config with EGL_OPENGL_ES3_BIT";
-      return nullptr;
-    }
-    const EGLint ctxAttribs[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 0, EGL_NONE};
-    ctx->context_ = eglCreateContext(dpy, cfg, EGL_NO_CONTEXT, ctxAttribs);
-    if (ctx->context_ == EGL_NO_CONTEXT) {
-      why = "eglCreateContext(GLES 3.0) failed: 0x" + std::to_string(eglGetError());
-      return nullptr;
-    }
-    if (eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx->context_) != EGL_TRUE) {
-      why = "eglMakeCurrent without a surface failed (EGL_KHR_surfaceless_context missing?)";
-      return nullptr;
-    }
-    return ctx;
-  }
-  ~EglContext() {
-    if (context_ != EGL_NO_CONTEXT) {
-      eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-      eglDestroyContext(display_, context_);
-    }
-    if (initialised_) eglTerminate(display_);
-  }
-  EglContext(const EglContext&) = delete;
-  EglContext& operator=(const EglContext&) = delete;
-
- private:
-  explicit EglContext(EGLDisplay d) : display_(d) {}
-  EGLDisplay display_;
-  EGLContext context_ = EGL_NO_CONTEXT;
-  bool initialised_ = false;
-};
 
 // RAII for GL object names.
 struct GlName {
@@ -119,9 +51,10 @@ GLuint compile(GLenum type, const std::string& src, std::string& log) {
 }
 
 TEST(ReinhardGles, ShaderMatchesCpuTwinOnLlvmpipe) {
-  std::string why;
-  auto egl = EglContext::create(why);
-  if (!egl) GTEST_SKIP() << "no surfaceless GLES 3 context: " << why;
+  // The project's own surfaceless output owns the display and the current context (and keeps Mesa's driver
+  // resident, so LeakSanitizer can still see what the driver holds at exit); the test draws into its own FBO.
+  auto surface = output::SurfacelessOutput::create({8, 8, std::nullopt, false});
+  if (!surface) GTEST_SKIP() << "no surfaceless GLES 3 context: " << surface.error().message;
   const std::string ext = reinterpret_cast<const char*>(glGetString(GL_EXTENSIONS));
   const bool floatTarget = ext.find("GL_EXT_color_buffer_float") != std::string::npos;
   std::printf("GL_RENDERER %s, float render target %s\n", reinterpret_cast<const char*>(glGetString(GL_RENDERER)),
