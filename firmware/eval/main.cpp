@@ -259,6 +259,7 @@ int main(int argc, char** argv) {
   std::string data, align = "crop", json, report;
   std::vector<std::string> names;
   int folds = 0;
+  int threads = 1;
   bool noSweep = false;
   y->add_option("--data", data, "dataset folder")->required();
   y->add_option("--align", align, "crop: the aligned crops; detect: the project's detector aligns the face")
@@ -269,6 +270,10 @@ int main(int argc, char** argv) {
   y->add_option("--report", report, "folder for report.md, sweep.csv, sweep.md, pareto.png");
   y->add_option("--folds", folds, "leave-subjects-out folds (0: one per subject)");
   y->add_flag("--no-sweep", noSweep, "skip the knob sweep");
+  y->add_option("--threads", threads,
+                "subjects read at once, each on its own thread (default 1, every ms one core's; the errors are the "
+                "same for any count)")
+      ->check(CLI::Range(1, 64));
   std::string modelFile = "auto";
   y->add_option("--model", modelFile,
                 "FILE: read every image with this face model, for faces it does not hold (refused if its provenance "
@@ -454,6 +459,10 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::printf("read with %s\n", modelText.c_str());  // once the model is known to hold none of the subjects
+  ev->setThreads(threads);
+  if (threads > 1)
+    std::printf("%d subjects read at once (each frame's ms measured on its own thread while the others ran)\n",
+                threads);
   if (daemonStudy) {
     eval::DaemonStudySettings study;
     study.modelScale = shadingScale;

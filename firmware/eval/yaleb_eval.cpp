@@ -1,6 +1,7 @@
 #include "yaleb_eval.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -9,6 +10,7 @@
 #include <optional>
 #include <random>
 #include <set>
+#include <thread>
 
 #include "facelight/datasets/landmark_template.hpp"
 #include "facelight/datasets/pgm.hpp"
@@ -124,7 +126,10 @@ Status YaleEvaluation::setFolds(std::vector<std::size_t> foldOf) {
       return makeError("folds: fold " + std::to_string(f) + " holds no subject");
   if (k < 2) return makeError("folds: leave-subjects-out needs at least two folds");
   foldOf_ = std::move(foldOf);
-  models_.clear();
+  {
+    Lock lock(locks_->models);
+    models_.clear();
+  }
   describeFolds();
   return {};
 }
@@ -177,6 +182,7 @@ Status YaleEvaluation::prepareLandmarks() {
 
 const std::vector<Vec2>& YaleEvaluation::cropLandmarks(const datasets::YaleImage& yi) const {
   const std::string key = yi.file.string();
+  Lock lock(locks_->landmarks);  // held while fitting: one landmarker, and the fit is cached for every later run
   if (auto it = cropLandmarks_.find(key); it != cropLandmarks_.end()) return it->second;
   std::vector<Vec2> pts;
   if (const datasets::GrayImage* img = image(yi.file, nullptr); img && cropLandmarker_) {
@@ -284,8 +290,45 @@ int YaleEvaluation::lightHalf(const datasets::YaleImage& yi) const {
 
 const light::FaceModel& YaleEvaluation::modelFor(std::size_t fold, double scale, int half) const {
   if (external_ && scale == external_->scale) return *external_;
-  auto& slot = models_[{fold, scale, half}];
-  if (!slot && external_) slot = std::make_unique<light::FaceModel>(light::resampleFaceModel(*external_, scale));
+  Lock lock(locks_->models);
+  auto it = models_.find({fold, scale, half});
+  if (it == models_.end()) it = models_.emplace(ModelKey{fold, scale, half}, buildModel(fold, scale, half)).first;
+  return *it->second;
+}
+
+namespace {
+/// f(0) … f(n − 1), `threads` at once (the calling thread among them), each index once.
+template <class F>
+void parallelFor(std::size_t n, int threads, F&& f) {
+  std::atomic<std::size_t> next{0};
+  auto work = [&]() {
+    for (std::size_t i = next++; i < n; i = next++) f(i);
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < std::min(n, static_cast<std::size_t>(std::max(1, threads))); ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+}
+}  // namespace
+
+void YaleEvaluation::buildModels(const std::vector<ModelKey>& keys) const {
+  std::vector<ModelKey> missing;
+  {
+    Lock lock(locks_->models);
+    for (const ModelKey& k : keys)
+      if (!models_.count(k) && std::find(missing.begin(), missing.end(), k) == missing.end()) missing.push_back(k);
+  }
+  std::vector<std::unique_ptr<light::FaceModel>> built(missing.size());
+  parallelFor(missing.size(), threads_, [&](std::size_t i) {
+    built[i] = buildModel(std::get<0>(missing[i]), std::get<1>(missing[i]), std::get<2>(missing[i]));
+  });
+  Lock lock(locks_->models);
+  for (std::size_t i = 0; i < missing.size(); ++i) models_.try_emplace(missing[i], std::move(built[i]));
+}
+
+std::unique_ptr<light::FaceModel> YaleEvaluation::buildModel(std::size_t fold, double scale, int half) const {
+  std::unique_ptr<light::FaceModel> slot;
+  if (external_) slot = std::make_unique<light::FaceModel>(light::resampleFaceModel(*external_, scale));
   if (!slot) {
     const auto& surfaces = surfaces_[static_cast<std::size_t>(half)];
     std::vector<light::SubjectSurface> train;
@@ -314,7 +357,7 @@ const light::FaceModel& YaleEvaluation::modelFor(std::size_t fold, double scale,
     for (const auto& [name, pts] : trainLandmarks) per.push_back(pts);
     if (!per.empty()) slot->landmarks = datasets::templateInModelFrame(datasets::landmarkTemplate(per, *slot), *slot);
   }
-  return *slot;
+  return slot;
 }
 
 namespace {
@@ -349,6 +392,7 @@ Vec2 paddedOrigin(const datasets::GrayImage& img, const DetectSettings& detect) 
 }  // namespace
 
 const datasets::GrayImage* YaleEvaluation::image(const std::filesystem::path& file, std::string* error) const {
+  Lock lock(locks_->images);
   auto cached = imageCache_.find(file.string());
   if (cached == imageCache_.end()) {
     auto read = datasets::readPgm(file);
@@ -368,6 +412,7 @@ const std::vector<std::vector<Vec2>>& YaleEvaluation::detectedFrontalLandmarks(c
                     (detect.replicateBorder ? "r" : "g") + (detect.refineLandmarks ? "+refine" : "") + "+jitter" +
                     std::to_string(detect.jitterBoxes) + "@" + std::to_string(detect.jitterFraction);
   for (const auto& st : detect.stages) key += "|" + st.preprocess.name() + "@" + std::to_string(st.adjustThreshold);
+  Lock lock(locks_->detected);
   auto& slot = detectedFrontal_[key];
   if (!slot.empty() || !landmarkModel_) return slot;
   std::vector<std::unique_ptr<face::DlibFaceDetector>> detectors;
@@ -404,9 +449,28 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
   ConfigResult out;
   out.config = config;
   const std::size_t total = imageCount();
-  std::size_t done = 0;
   using Clock = std::chrono::steady_clock;
-  for (std::size_t s = 0; s < ds_.subjects.size(); ++s) {
+  std::size_t done = 0;
+  Mutex progressMutex;
+  auto tick = [&]() {
+    Lock lock(progressMutex);
+    ++done;
+    if (progress) progress(done, total);
+  };
+  // The folds' models first, as many at once as there are threads (the nested direction map builds 9 a run).
+  if (!(external_ && config.modelScale == external_->scale)) {
+    std::vector<ModelKey> keys;
+    for (std::size_t s = 0; s < ds_.subjects.size(); ++s) {
+      keys.push_back({foldOf_[s], config.modelScale, 0});
+      if (split_ != LightSplit::None) keys.push_back({foldOf_[s], config.modelScale, 1});
+    }
+    buildModels(keys);
+  }
+  // Then the subjects, threads_ at once: each subject's readers, shapes and user faces are its own; the caches the
+  // subjects share (images, crop landmarks, models) are locked. Its results go to its own slot, read in order.
+  std::vector<std::vector<ImageResult>> perSubject(ds_.subjects.size());
+  parallelFor(ds_.subjects.size(), threads_, [&](std::size_t s) {
+    std::vector<ImageResult>& mine = perSubject[s];
     const auto& subj = ds_.subjects[s];
     // One reader per model (the subject's fold's; with leave-lights-out one per half of the lights, an image read
     // by the other half's), made when its first image comes.
@@ -474,8 +538,8 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
       if (!cachedImage) {
         r.failed = true;
         r.failure = readError;
-        out.images.push_back(r);
-        if (progress) progress(++done, total);
+        mine.push_back(r);
+        tick();
         continue;
       }
       const datasets::GrayImage& img = *cachedImage;
@@ -486,8 +550,8 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         r.failure = std::to_string(img.width) + "x" + std::to_string(img.height) + " is not the model's " +
                     std::to_string(model.cropWidth) + "x" + std::to_string(model.cropHeight) +
                     " aligned crop (--align detect finds the face in any frame)";
-        out.images.push_back(std::move(r));
-        if (progress) progress(++done, total);
+        mine.push_back(std::move(r));
+        tick();
         continue;
       }
       FaceObservation obs = light::alignedCropObservation();
@@ -538,8 +602,8 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         if (!r.detected && !detect->poseOnly) {
           r.failed = true;
           r.failure = "no face found";
-          out.images.push_back(std::move(r));
-          if (progress) progress(++done, total);
+          mine.push_back(std::move(r));
+          tick();
           continue;
         }
       }
@@ -616,10 +680,12 @@ ConfigResult YaleEvaluation::run(const EstimatorConfig& config,
         r.estimate = e.lights.front().direction;
         r.error_deg = radToDeg(angleBetween(r.estimate, truth));
       }
-      out.images.push_back(std::move(r));
-      if (progress) progress(++done, total);
+      mine.push_back(std::move(r));
+      tick();
     }
-  }
+  });
+  for (std::vector<ImageResult>& rs : perSubject)
+    for (ImageResult& r : rs) out.images.push_back(std::move(r));
   return out;
 }
 

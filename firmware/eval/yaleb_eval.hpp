@@ -1,6 +1,7 @@
 #pragma once
 // The Yale B evaluation of the light estimators: leave-subjects-out folds (the face model used for a subject never
 // contains that subject), per-image angular error, per-stage time.
+#include <algorithm>
 #include <functional>
 #include <map>
 #include <memory>
@@ -8,6 +9,7 @@
 #include <tuple>
 #include <vector>
 
+#include "facelight/core/sync.hpp"
 #include "facelight/datasets/face_model_builder.hpp"
 #include "facelight/datasets/pgm.hpp"
 #include "facelight/face/detector.hpp"
@@ -170,7 +172,13 @@ class YaleEvaluation {
   static Result<YaleEvaluation> prepareWithModel(const datasets::YaleDataset& ds, light::FaceModel model);
   /// The data's subjects the model's provenance names, comma-separated (empty: none, the model holds them out).
   [[nodiscard]] static std::string subjectsInModel(const datasets::YaleDataset& ds, const light::FaceModel& model);
-  /// Runs one estimator configuration over every image, each with its fold's model. Progress: (done, total).
+  /// How many subjects run() reads at once, each on its own thread (default 1). The results are the same for any
+  /// count and in the same order (subject by subject); only the timings differ: each image's ms is measured on its
+  /// own thread while the others run. The folds' models missing when run() starts are built as many at once.
+  void setThreads(int n) { threads_ = std::max(1, n); }
+  [[nodiscard]] int threads() const { return threads_; }
+  /// Runs one estimator configuration over every image, each with its fold's model. Progress: (done, total), called
+  /// from one thread at a time.
   [[nodiscard]] ConfigResult run(const EstimatorConfig& config,
                                  const std::function<void(std::size_t, std::size_t)>& progress,
                                  const DetectSettings* detect = nullptr, const UserShapeSettings* userShape = nullptr,
@@ -206,8 +214,20 @@ class YaleEvaluation {
   [[nodiscard]] const datasets::GrayImage* image(const std::filesystem::path& file, std::string* error) const;
 
  private:
-  /// The model of a fold (without its subjects) from the photometric stereo of light half `half`.
+  /// The model of a fold (without its subjects) from the photometric stereo of light half `half`, built once.
   const light::FaceModel& modelFor(std::size_t fold, double scale, int half) const;
+  /// Builds that model (reads only what prepare() set: safe on several threads at once).
+  [[nodiscard]] std::unique_ptr<light::FaceModel> buildModel(std::size_t fold, double scale, int half) const;
+  using ModelKey = std::tuple<std::size_t, double, int>;  ///< (fold, scale, light half)
+  /// Builds the models of `keys` not built yet, threads_ at once (run(): before the subjects start).
+  void buildModels(const std::vector<ModelKey>& keys) const;
+  /// The caches below are filled on first use from run()'s threads; each has its lock (nested only as landmarks or
+  /// detected → images, never the other way). Behind a pointer so that the evaluation stays movable.
+  struct CacheLocks {
+    Mutex images, landmarks, detected, models;
+  };
+  std::unique_ptr<CacheLocks> locks_ = std::make_unique<CacheLocks>();
+  int threads_ = 1;
   datasets::YaleDataset ds_;
   datasets::FaceModelBuildSettings build_;
   std::vector<std::vector<light::SubjectSurface>> surfaces_;  ///< [light half][subject]; one half: all the lights
@@ -215,9 +235,10 @@ class YaleEvaluation {
   std::unique_ptr<light::FaceModel> external_;          ///< prepareWithModel: the one model (surfaces_ is then empty)
   std::map<std::pair<double, double>, int> lightHalf_;  ///< (azimuth, elevation) → half, with a light split only
   std::shared_ptr<const face::DlibLandmarkModel> landmarkModel_;
-  std::vector<std::vector<Vec2>> landmarks_;                        ///< per subject (empty where the predictor failed)
-  std::unique_ptr<face::DlibFaceDetector> cropLandmarker_;          ///< fits the 68 points in a bare crop
-  mutable std::map<std::string, std::vector<Vec2>> cropLandmarks_;  ///< per image file (empty: the fit failed)
+  std::vector<std::vector<Vec2>> landmarks_;                ///< per subject (empty where the predictor failed)
+  std::unique_ptr<face::DlibFaceDetector> cropLandmarker_;  ///< fits the 68 points in a bare crop
+  mutable std::map<std::string, std::vector<Vec2>> cropLandmarks_
+      FL_GUARDED_BY(locks_->landmarks);  ///< per image file (empty: the fit failed)
   [[nodiscard]] const std::vector<Vec2>& cropLandmarks(const datasets::YaleImage& yi) const;
   /// The median landmarks of `frames` frames of subject s other than image `skip` (empty if too few fitted).
   [[nodiscard]] std::vector<Vec2> userLandmarks(std::size_t s, std::size_t skip, int frames) const;
@@ -238,13 +259,14 @@ class YaleEvaluation {
                                                       const FaceObservation& obs) const;
   /// Per subject: the landmarks of its frontal-lit crop found through a detect path (crop pixels; empty if missed),
   /// keyed by the settings that produce them.
-  mutable std::map<std::string, std::vector<std::vector<Vec2>>> detectedFrontal_;
+  mutable std::map<std::string, std::vector<std::vector<Vec2>>> detectedFrontal_ FL_GUARDED_BY(locks_->detected);
   [[nodiscard]] const std::vector<std::vector<Vec2>>& detectedFrontalLandmarks(const DetectSettings& detect) const;
   std::vector<std::size_t> foldOf_;  ///< subject → fold
   std::vector<std::string> foldText_;
   void describeFolds();  ///< foldText_ from foldOf_
-  mutable std::map<std::tuple<std::size_t, double, int>, std::unique_ptr<light::FaceModel>> models_;
-  mutable std::map<std::string, datasets::GrayImage> imageCache_;  ///< every image is read once
+  mutable std::map<ModelKey, std::unique_ptr<light::FaceModel>> models_ FL_GUARDED_BY(locks_->models);
+  mutable std::map<std::string, datasets::GrayImage> imageCache_
+      FL_GUARDED_BY(locks_->images);  ///< every image is read once
 };
 
 }  // namespace facelight::eval

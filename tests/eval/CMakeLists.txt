@@ -1,6 +1,7 @@
 # facelight-eval's summaries and report files (firmware/eval/report.cpp): what the regression scripts and the issue's
-# JSON schema rely on, checked on hand-made results; and the nested direction map's schedule and mapping.
-facelight_add_test(eval_report_test SOURCES eval_report_test.cpp direction_map_study_test.cpp
+# JSON schema rely on, checked on hand-made results; the nested direction map's schedule and mapping; and the
+# evaluation on several threads against one (three dev subjects, when ../shared is there).
+facelight_add_test(eval_report_test SOURCES eval_report_test.cpp direction_map_study_test.cpp yaleb_threads_test.cpp
                    ${PROJECT_SOURCE_DIR}/firmware/eval/report.cpp ${PROJECT_SOURCE_DIR}/firmware/eval/yaleb_eval.cpp
                    ${PROJECT_SOURCE_DIR}/firmware/eval/direction_map_study.cpp
                    LIBS facelight_datasets facelight_light facelight_face nlohmann_json::nlohmann_json ${OpenCV_LIBS})
