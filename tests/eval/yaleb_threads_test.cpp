@@ -1,5 +1,6 @@
 // YaleEvaluation::run on several threads (firmware/eval/yaleb_eval.cpp): the same estimates, failures and order as on
-// one, from the same dev data (three subjects, leave-one-out), and the folds' models built once for both runs.
+// one, from the same dev data (three subjects, every third image, leave-one-out), and the folds' models built once for
+// both runs.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -13,10 +14,21 @@ namespace {
 const std::filesystem::path kDev = std::filesystem::path(FACELIGHT_SHARED_DIR) / "data/yaleb-dev";
 
 TEST(YaleEvaluationThreads, ThreeThreadsGiveOneThreadsResultsInOneThreadsOrder) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "~3.5 min under the sanitizers (the models' photometric stereo unoptimised): the RelWithDebInfo "
+                  "run checks it in ~2 s";
+#endif
   if (!std::filesystem::exists(kDev)) GTEST_SKIP() << "../shared absent: " << kDev.string();
   auto ds = datasets::scanYaleDataset(kDev);
   ASSERT_TRUE(ds.ok()) << ds.error().message;
   ds->subjects.resize(3);
+  // Every third image (~22 a subject, lights all round): the photometric stereo and the runs stay short under the
+  // sanitizers (all 64 took ~7 min there).
+  for (datasets::YaleSubject& subject : ds->subjects) {
+    std::vector<datasets::YaleImage> kept;
+    for (std::size_t i = 0; i < subject.images.size(); i += 3) kept.push_back(subject.images[i]);
+    subject.images = std::move(kept);
+  }
   datasets::FaceModelBuildSettings build;
   build.registerLandmarks = false;  // no dlib here: the plain mean of the other two
   auto ev = YaleEvaluation::prepare(*ds, 0, build);
