@@ -273,7 +273,7 @@ int main(int argc, char** argv) {
   y->add_option("--threads", threads,
                 "subjects read at once, each on its own thread (default 1, every ms one core's; the errors are the "
                 "same for any count)")
-      ->check(CLI::Range(1, 64));
+      ->check(CLI::Range(1, 1024));
   std::string modelFile = "auto";
   y->add_option("--model", modelFile,
                 "FILE: read every image with this face model, for faces it does not hold (refused if its provenance "
