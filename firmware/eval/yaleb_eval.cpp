@@ -327,36 +327,33 @@ void YaleEvaluation::buildModels(const std::vector<ModelKey>& keys) const {
 }
 
 std::unique_ptr<light::FaceModel> YaleEvaluation::buildModel(std::size_t fold, double scale, int half) const {
-  std::unique_ptr<light::FaceModel> slot;
-  if (external_) slot = std::make_unique<light::FaceModel>(light::resampleFaceModel(*external_, scale));
-  if (!slot) {
-    const auto& surfaces = surfaces_[static_cast<std::size_t>(half)];
-    std::vector<light::SubjectSurface> train;
-    std::vector<std::string> names;
-    datasets::SubjectLandmarks trainLandmarks;
-    for (std::size_t s = 0; s < surfaces.size(); ++s) {
-      if (foldOf_[s] == fold) continue;
-      train.push_back(surfaces[s]);
-      names.push_back(ds_.subjects[s].name);
-      if (s < landmarks_.size() && landmarks_[s].size() == 68) trainLandmarks[names.back()] = landmarks_[s];
-    }
-    auto b = build_;
-    b.scale = scale;
-    auto built = datasets::meanFaceModel(train, names, ds_.root.filename().string(), b, trainLandmarks);
-    // prepare() measured the landmarks (68 points each) before any model is built: registration cannot fail here
-    // but for a singular spline, which dlib's 68 points never give; fall back to the unregistered mean then.
-    if (!built) {
-      std::fprintf(stderr, "facelight-eval: fold %zu: %s; its model is averaged unregistered\n", fold,
-                   built.error().message.c_str());
-      b.registerLandmarks = false;
-      built = datasets::meanFaceModel(train, names, ds_.root.filename().string(), b);
-    }
-    slot = std::make_unique<light::FaceModel>(std::move(*built));
-    // The landmark template in the model's frame (the user shape warps from it), as facelight-facemodel stores it.
-    std::vector<std::vector<Vec2>> per;
-    for (const auto& [name, pts] : trainLandmarks) per.push_back(pts);
-    if (!per.empty()) slot->landmarks = datasets::templateInModelFrame(datasets::landmarkTemplate(per, *slot), *slot);
+  if (external_) return std::make_unique<light::FaceModel>(light::resampleFaceModel(*external_, scale));
+  const auto& surfaces = surfaces_[static_cast<std::size_t>(half)];
+  std::vector<light::SubjectSurface> train;
+  std::vector<std::string> names;
+  datasets::SubjectLandmarks trainLandmarks;
+  for (std::size_t s = 0; s < surfaces.size(); ++s) {
+    if (foldOf_[s] == fold) continue;
+    train.push_back(surfaces[s]);
+    names.push_back(ds_.subjects[s].name);
+    if (s < landmarks_.size() && landmarks_[s].size() == 68) trainLandmarks[names.back()] = landmarks_[s];
   }
+  auto b = build_;
+  b.scale = scale;
+  auto built = datasets::meanFaceModel(train, names, ds_.root.filename().string(), b, trainLandmarks);
+  // prepare() measured the landmarks (68 points each) before any model is built: registration cannot fail here
+  // but for a singular spline, which dlib's 68 points never give; fall back to the unregistered mean then.
+  if (!built) {
+    std::fprintf(stderr, "facelight-eval: fold %zu: %s; its model is averaged unregistered\n", fold,
+                 built.error().message.c_str());
+    b.registerLandmarks = false;
+    built = datasets::meanFaceModel(train, names, ds_.root.filename().string(), b);
+  }
+  auto slot = std::make_unique<light::FaceModel>(std::move(*built));
+  // The landmark template in the model's frame (the user shape warps from it), as facelight-facemodel stores it.
+  std::vector<std::vector<Vec2>> per;
+  for (const auto& [name, pts] : trainLandmarks) per.push_back(pts);
+  if (!per.empty()) slot->landmarks = datasets::templateInModelFrame(datasets::landmarkTemplate(per, *slot), *slot);
   return slot;
 }
 
