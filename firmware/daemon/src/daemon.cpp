@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "facelight/daemon/json_text.hpp"
 #include "facelight/daemon/snapshot.hpp"
 
 namespace facelight::daemon {
@@ -607,7 +608,7 @@ std::string Daemon::statusJson() const {
   j["events"] = json(std::vector<std::string>(events_.begin(), events_.end()));
   if (latest_) j["estimate"] = estimateJson(*latest_);
   if (auto rec = recorder_.status()) j["recording"] = recordingJson(*rec);
-  return j.dump();
+  return dumpJson(j);
 }
 
 namespace {
@@ -636,12 +637,12 @@ json writeSnapshot(const std::filesystem::path& dir, const std::string& camera, 
 }  // namespace
 
 std::string Daemon::snapshot() {
-  if (settings_.snapshotDir.empty()) return json{{"error", "snapshots are off (facelightd --snapshot-dir)"}}.dump();
+  if (settings_.snapshotDir.empty()) return dumpJson(json{{"error", "snapshots are off (facelightd --snapshot-dir)"}});
   const bool withBack = sources_.back != nullptr;
   std::optional<Snapshot> front, back;
   {
     Lock lock(stateMutex_);
-    if (stop_) return json{{"error", "facelightd is stopping"}}.dump();
+    if (stop_) return dumpJson(json{{"error", "facelightd is stopping"}});
     const std::uint64_t frontBefore = snapshotSerial_, backBefore = backSnapshotSerial_;
     snapshotWanted_ = true;
     if (withBack) backSnapshotWanted_ = true;
@@ -666,8 +667,8 @@ std::string Daemon::snapshot() {
   if (withBack) put("back", back);
   bool any = false;
   for (const auto& [camera, v] : reply.items()) any = any || v.contains("file");
-  if (!any) return json{{"error", "no snapshot written"}, {"cameras", reply}}.dump();
-  return reply.dump();
+  if (!any) return dumpJson(json{{"error", "no snapshot written"}, {"cameras", reply}});
+  return dumpJson(reply);
 }
 
 std::string Daemon::record(std::string_view args) {
@@ -677,15 +678,15 @@ std::string Daemon::record(std::string_view args) {
   while (!rest.empty() && rest.back() == ' ') rest.remove_suffix(1);
   if (word.empty()) {
     auto rec = recorder_.status();
-    if (!rec) return json{{"recording", false}, {"enabled", recorder_.enabled()}}.dump();
-    return recordingJson(*rec).dump();
+    if (!rec) return dumpJson(json{{"recording", false}, {"enabled", recorder_.enabled()}});
+    return dumpJson(recordingJson(*rec));
   }
   if (word == "stop") {
     auto done = recorder_.stop();
-    return done ? recordingJson(*done).dump() : json{{"error", done.error().message}}.dump();
+    return dumpJson(done ? recordingJson(*done) : json{{"error", done.error().message}});
   }
-  if (word != "start") return json{{"error", "record: start [NAME] | stop | (nothing: the state)"}}.dump();
-  if (stop_) return json{{"error", "facelightd is stopping"}}.dump();
+  if (word != "start") return dumpJson(json{{"error", "record: start [NAME] | stop | (nothing: the state)"}});
+  if (stop_) return dumpJson(json{{"error", "facelightd is stopping"}});
   const Timestamp now = drivers::monotonicNow();
   std::string name(rest);
   json meta = settings_.recordingMetadata.is_object() ? settings_.recordingMetadata : json::object();
@@ -707,10 +708,10 @@ std::string Daemon::record(std::string_view args) {
     meta["site"] = {{"latitude_deg", settings_.site->latitude_deg},
                     {"longitude_deg", settings_.site->longitude_deg},
                     {"elevation_m", settings_.site->elevation_m}};
-  auto file = recorder_.start(name, meta.dump());
-  if (!file) return json{{"error", file.error().message}}.dump();
+  auto file = recorder_.start(name, dumpJson(meta));
+  if (!file) return dumpJson(json{{"error", file.error().message}});
   noteEvent("recording to " + *file);
-  return json{{"recording", true}, {"file", *file}}.dump();
+  return dumpJson(json{{"recording", true}, {"file", *file}});
 }
 
 std::string Daemon::toggleRecording() {
@@ -723,14 +724,13 @@ std::string Daemon::handleRequest(std::string_view request) {
   if (request == "snapshot") return snapshot();
   if (request == "record" || request.starts_with("record "))
     return record(request.substr(std::min<std::size_t>(7, request.size())));
-  if (request == "ping") return json{{"pong", true}}.dump();
+  if (request == "ping") return dumpJson(json{{"pong", true}});
   if (request == "light") {
     auto l = latest();
-    return l ? estimateJson(*l).dump() : json{{"error", "no estimate yet"}}.dump();
+    return dumpJson(l ? estimateJson(*l) : json{{"error", "no estimate yet"}});
   }
-  return json{{"error", "unknown request '" + std::string(request.substr(0, 64)) +
-                            "'; requests: status, light, ping, snapshot, record [start [NAME] | stop]"}}
-      .dump();
+  return dumpJson(json{{"error", "unknown request '" + std::string(request.substr(0, 64)) +
+                                     "'; requests: status, light, ping, snapshot, record [start [NAME] | stop]"}});
 }
 
 }  // namespace facelight::daemon
