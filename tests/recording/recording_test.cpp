@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 
 #include "facelight/drivers/recording/imu_replay_source.hpp"
@@ -534,4 +535,113 @@ TEST(Replay, ImuReplayImplementsImuSourceAndRejectsReorderedSamples) {
   EXPECT_EQ(st[3], ImuReadStatus::Fault);
   EXPECT_EQ(st[5], ImuReadStatus::EndOfStream);
   EXPECT_NE(imu.describe().find("5 IMU samples"), std::string::npos) << imu.describe();
+}
+
+// ---- stamps from a crafted file (issue 26, break 1) ----------------------------------------------------------
+
+namespace {
+constexpr std::int64_t kLowest = std::numeric_limits<std::int64_t>::min();
+constexpr std::int64_t kHighest = std::numeric_limits<std::int64_t>::max();
+constexpr std::int64_t kEdge = (std::int64_t{1} << 62) - 1;  ///< the largest stamp the format allows (±)
+
+Timestamp ns(std::int64_t v) { return Timestamp{Duration{v}}; }
+
+/// A recording (CRC valid: the project's writer) of GREY frames with these stamps, sequence 0, 1, ...
+std::vector<std::uint8_t> framesStamped(std::initializer_list<std::int64_t> stamps) {
+  std::vector<std::uint8_t> bytes;
+  auto w = RecordingWriter::create(std::make_unique<MemorySink>(&bytes));
+  EXPECT_TRUE(w.ok());
+  std::uint32_t seq = 0;
+  for (std::int64_t t : stamps) {
+    auto f = makeSyntheticFrame(rawFormat(fourcc::kGrey, 8, 4), "front", seq++, ns(t));
+    EXPECT_TRUE((*w)->writeFrame(f.info, f.planes()).ok());
+  }
+  return bytes;
+}
+}  // namespace
+
+TEST(Recording, AStampOutsideTheFormatsRangeIsRefusedAtDecodeNamingIt) {
+  // CRC-valid records (the fuzzer's random mutations never get this far) whose stamps no CLOCK_MONOTONIC gives.
+  const auto bytes = framesStamped({0, kLowest, kEdge, -kEdge, kHighest, kEdge + 1});
+  std::vector<std::uint8_t> more;
+  {
+    auto w = RecordingWriter::create(std::make_unique<MemorySink>(&more));
+    ASSERT_TRUE(w.ok());
+    ImuSample s;
+    s.stamp = ns(kLowest);
+    ASSERT_TRUE((*w)->writeImu(s).ok());
+    ASSERT_TRUE((*w)->writeGpio({ns(kHighest), "snapshot", GpioEdge::Rising}).ok());
+    ASSERT_TRUE((*w)->writeEvent({"front", {SourceEventKind::Stall, ns(kLowest), 1, "x"}}).ok());
+  }
+  auto r = RecordingReader::fromBytes(bytes, "mem", {.strict = true});
+  ASSERT_TRUE(r.ok()) << r.error().message;  // every checksum is right
+  ASSERT_EQ((*r)->records().size(), 6u);
+  const bool decodes[] = {true, false, true, true, false, false};
+  for (std::size_t i = 0; i < 6; ++i) {
+    auto f = (*r)->frame((*r)->records()[i]);
+    EXPECT_EQ(f.ok(), decodes[i]) << "record " << i;
+    if (!f.ok()) {
+      EXPECT_NE(f.error().message.find("stamp_ns"), std::string::npos) << f.error().message;
+      EXPECT_NE(f.error().message.find("record #" + std::to_string(i)), std::string::npos) << f.error().message;
+    }
+  }
+  auto m = RecordingReader::fromBytes(more, "mem");
+  ASSERT_TRUE(m.ok());
+  ASSERT_EQ((*m)->records().size(), 3u);
+  EXPECT_FALSE((*m)->imu((*m)->records()[0]).ok());
+  EXPECT_FALSE((*m)->gpio((*m)->records()[1]).ok());
+  EXPECT_FALSE((*m)->event((*m)->records()[2]).ok());
+}
+
+TEST(Replay, CraftedStampsAreRefusedOrPlayWithoutOverflow) {
+  // INT64_MIN after a frame at kEdge: the sequence tracker's "stamped N ns before its predecessor" was a signed
+  // overflow (the daemon's SIGSEGV). Now that frame does not decode and its neighbours play; −kEdge after kEdge,
+  // 2^63 − 2 ns back, plays too, paced or not, without overflow in the tracker or in the pacing (due at once: its
+  // stamp is long before the first frame's).
+  const auto bytes = framesStamped({kEdge, kLowest, -kEdge, 2'000'000'000});
+  auto r = RecordingReader::fromBytes(bytes, "mem");
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE((*r)->frame((*r)->records()[1]).ok());
+  for (ReplayPace pace : {ReplayPace::AsFastAsPossible, ReplayPace::Recorded}) {
+    auto src = ReplayFrameSource::create(*r, {.stream = "", .pace = pace, .speed = 1.0});
+    ASSERT_TRUE(src.ok()) << src.error().message;
+    ASSERT_TRUE((*src)->start().ok());
+    std::vector<std::int64_t> played;
+    for (int i = 0; i < 3; ++i) {
+      NextFrame n = (*src)->next(std::chrono::milliseconds(50));
+      ASSERT_EQ(n.status, NextStatus::Frame) << i;
+      played.push_back(n.frame.info().stamp.sinceEpoch.count());
+    }
+    EXPECT_EQ(played, (std::vector<std::int64_t>{kEdge, -kEdge, 2'000'000'000}));
+    EXPECT_EQ((*src)->next(std::chrono::milliseconds(10)).status, NextStatus::EndOfStream);
+    EXPECT_EQ((*src)->stats().reordered, 1u);  // −kEdge after kEdge
+  }
+  // A speed whose waits no clock can hold is refused when the source is made, NaN too.
+  for (double speed : {1e-300, 1e300, std::nan("")})
+    EXPECT_FALSE(ReplayFrameSource::create(*r, {.stream = "", .pace = ReplayPace::Recorded, .speed = speed}).ok());
+}
+
+TEST(Replay, TheSequenceTrackerTakesAnyStampsALiveDeviceGives) {
+  // A live device's stamps are not checked by a decoder: the tracker's own difference must not overflow.
+  EventLog log;
+  SequenceTracker t;
+  EXPECT_EQ(t.observe(0, ns(kHighest), "dev", log), 0u);
+  EXPECT_EQ(t.observe(1, ns(kLowest), "dev", log), 0u);
+  EXPECT_EQ(t.observe(2, ns(kHighest), "dev", log), 0u);
+  const auto events = log.take();
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].kind, SourceEventKind::TimestampReordered);
+  EXPECT_NE(events[0].detail.find(std::to_string(kHighest) + " ns before"), std::string::npos) << events[0].detail;
+}
+
+TEST(Recording, TheDurationLimitTakesStampsFarApart) {
+  // maxDuration compares a stamp's distance from the first: INT64_MIN first, INT64_MAX next would overflow.
+  std::vector<std::uint8_t> bytes;
+  auto w = RecordingWriter::create(std::make_unique<MemorySink>(&bytes), {.maxDuration = std::chrono::seconds(1)});
+  ASSERT_TRUE(w.ok());
+  auto a = makeSyntheticFrame(rawFormat(fourcc::kGrey, 8, 4), "front", 0, ns(kLowest));
+  auto b = makeSyntheticFrame(rawFormat(fourcc::kGrey, 8, 4), "front", 1, ns(kHighest));
+  ASSERT_TRUE((*w)->writeFrame(a.info, a.planes()).ok());
+  EXPECT_FALSE((*w)->writeFrame(b.info, b.planes()).ok()) << "far past the limit";
+  EXPECT_EQ((*w)->state(), WriterState::LimitReached);
 }

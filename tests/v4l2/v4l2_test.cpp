@@ -187,6 +187,41 @@ TEST(V4l2, RecordToFakeDeviceToRecordIsBitExact) {
   std::filesystem::remove(b);
 }
 
+TEST(V4l2, ACraftedRecordingThroughTheFakeDeviceNeitherCrashesNorOverflows) {
+  // `facelight-record --fake-from` on a CRC-valid recording with a frame stamped INT64_MIN (issue 26, break 1): the
+  // frame does not decode and is not fed; the stamps at the format's edge (±(2^62 − 1) ns) are, paced and looped,
+  // through the loop's stamp offsets, the pacing and the capture's sequence tracker without a signed overflow.
+  constexpr std::int64_t edge = recording::kMaxStampNs;
+  const FrameFormat fmt = rawFormat(fourcc::kGrey, 16, 4);
+  const auto file = std::filesystem::temp_directory_path() / ("fl-crafted-" + std::to_string(::getpid()) + ".flrec");
+  std::filesystem::remove(file);
+  {
+    auto w = RecordingWriter::create(std::move(openFileSink(file.string()).value()));
+    ASSERT_TRUE(w.ok());
+    std::uint32_t seq = 0;
+    for (std::int64_t t : {edge, std::numeric_limits<std::int64_t>::min(), -edge, std::int64_t{2'000'000'000}}) {
+      auto f = makeSyntheticFrame(fmt, "front", seq++, Timestamp{Duration{t}});
+      ASSERT_TRUE((*w)->writeFrame(f.info, f.planes()).ok());
+    }
+  }
+  auto r = RecordingReader::open(file.string(), {.strict = true});  // every checksum is right
+  std::filesystem::remove(file);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  FakeDeviceConfig dc = device(false, true);
+  dc.paced = true;
+  auto io = FakeV4l2Io::fromRecording(*r, "front", dc);
+  ASSERT_TRUE(io.ok()) << io.error().message;
+  V4l2Capture cap(*io, configFor(fmt));
+  ASSERT_TRUE(cap.start().ok());
+  std::vector<std::int64_t> us;
+  for (int i = 0; i < 9; ++i) us.push_back(nextFrame(cap).stamp().sinceEpoch.count() / 1000);
+  // The first lap as recorded (to the microsecond a V4L2 timeval holds), then laps that keep within the range.
+  EXPECT_EQ(std::vector<std::int64_t>(us.begin(), us.begin() + 3),
+            (std::vector<std::int64_t>{edge / 1000, -edge / 1000, 2'000'000}));
+  EXPECT_GE(cap.stats().reordered, 1u);
+  EXPECT_TRUE((*io)->stats().rejected.empty()) << (*io)->stats().rejected.front();
+}
+
 TEST(V4l2, ReleasingTheLastHandleRequeuesAndThePoolIsTheBackPressure) {
   const FrameFormat fmt = rawFormat(fourcc::kGrey, 16, 4);
   auto io = FakeV4l2Io::fromFrames(frames(fmt, 3), device(false, true));

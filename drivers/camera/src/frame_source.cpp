@@ -4,6 +4,8 @@
 
 #include <cstring>
 
+#include "facelight/core/checked.hpp"
+
 namespace facelight::drivers {
 
 std::string fourccToString(std::uint32_t code) {
@@ -189,9 +191,10 @@ std::uint64_t SequenceTracker::observe(std::uint32_t sequence, Timestamp stamp, 
                   who + ": sequence jumped from " + std::to_string(lastSeq_) + " to " + std::to_string(sequence)});
     }
     if (stamp < lastStamp_) {
+      // Saturating: a stamp is whatever the device or the file says (INT64_MIN after a positive one overflowed).
       log.record({SourceEventKind::TimestampReordered, stamp, 1,
                   who + ": frame #" + std::to_string(sequence) + " stamped " +
-                      std::to_string((lastStamp_ - stamp).count()) + " ns before its predecessor"});
+                      std::to_string(checked::diffSat(lastStamp_, stamp).count()) + " ns before its predecessor"});
     }
   }
   have_ = true;

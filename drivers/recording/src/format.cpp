@@ -5,6 +5,7 @@
 #include <bit>
 #include <cstring>
 #include <limits>
+#include <optional>
 
 namespace facelight::drivers::recording {
 
@@ -134,6 +135,13 @@ constexpr std::uint8_t kHasExposure = 1, kHasGain = 2, kHasWb = 4, kHasAe = 8, k
 constexpr std::uint8_t kMaxPlanes = 3;
 
 Error fieldError(const char* what, const ByteReader& r) { return makeError(std::string(what) + ": " + r.error()); }
+
+std::optional<Error> stampError(const char* record, std::int64_t stamp, std::uint64_t fileOffset) {
+  if (stamp >= -kMaxStampNs && stamp <= kMaxStampNs) return std::nullopt;
+  return makeError(std::string(record) + ": stamp_ns " + std::to_string(stamp) + " at byte offset " +
+                   std::to_string(fileOffset) + " is outside ±" + std::to_string(kMaxStampNs) +
+                   " (no CLOCK_MONOTONIC gives it)");
+}
 }  // namespace
 
 void encodeFrameHeader(const FrameInfo& info, std::span<const FramePlane> planes, ByteWriter& w) {
@@ -180,6 +188,7 @@ Result<FrameRecordView> decodeFrame(std::span<const std::uint8_t> payload, std::
       !r.u32(height, "height") || !r.i64(stamp, "stamp_ns") || !r.u32(info.sequence, "sequence") ||
       !r.u32(info.flags, "flags"))
     return fieldError("frame record", r);
+  if (auto e = stampError("frame record", stamp, fileOffset + 2 + info.stream.size() + 12)) return *e;
   if (width == 0 || height == 0 || width > 16384 || height > 16384)
     return makeError("frame record: size " + std::to_string(width) + "x" + std::to_string(height) +
                      " out of range 1..16384 (record at byte offset " + std::to_string(fileOffset) + ")");
@@ -267,6 +276,7 @@ Result<ImuSample> decodeImu(std::span<const std::uint8_t> payload, std::uint64_t
   if (!r.i64(stamp, "stamp_ns") || !r.u8(f, "flags") || !vec(r, s.accel_mps2, "accel_mps2") ||
       !vec(r, s.gyro_radps, "gyro_radps") || !vec(r, s.mag_uT, "mag_uT") || !r.f64(s.temperature_C, "temperature_C"))
     return fieldError("imu record", r);
+  if (auto e = stampError("imu record", stamp, fileOffset)) return *e;
   s.stamp = Timestamp{Duration{stamp}};
   s.hasAccel = (f & kImuAccel) != 0;
   s.hasGyro = (f & kImuGyro) != 0;
@@ -288,6 +298,7 @@ Result<GpioEvent> decodeGpio(std::span<const std::uint8_t> payload, std::uint64_
   std::int64_t stamp = 0;
   std::uint8_t edge = 0;
   if (!r.i64(stamp, "stamp_ns") || !r.u8(edge, "edge") || !r.str16(e.line, "line")) return fieldError("gpio record", r);
+  if (auto err = stampError("gpio record", stamp, fileOffset)) return *err;
   if (edge > 1)
     return makeError("gpio record: edge " + std::to_string(edge) +
                      " is neither 0 (rising) nor 1 (falling) at byte offset " + std::to_string(fileOffset + 8));
@@ -312,6 +323,7 @@ Result<StreamEvent> decodeEvent(std::span<const std::uint8_t> payload, std::uint
   if (!r.str16(e.stream, "stream") || !r.u8(kind, "kind") || !r.i64(stamp, "stamp_ns") || !r.i64(count, "count") ||
       !r.str32(e.event.detail, "detail"))
     return fieldError("event record", r);
+  if (auto err = stampError("event record", stamp, fileOffset + 2 + e.stream.size() + 1)) return *err;
   if (kind > static_cast<std::uint8_t>(SourceEventKind::EndOfStream))
     return makeError("event record: unknown kind " + std::to_string(kind) + " at byte offset " +
                      std::to_string(fileOffset));

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <thread>
 
+#include "facelight/core/checked.hpp"
+
 namespace facelight::drivers::recording {
 
 std::pair<Timestamp, Timestamp> ReplayEpoch::anchor(Timestamp stamp, Timestamp wallNow) {
@@ -29,10 +31,12 @@ Duration ReplayClock::untilDue(Timestamp stamp) {
     wallStart_ = now;
     return Duration{0};
   }
-  const auto offset = std::chrono::duration_cast<Duration>(
-      std::chrono::duration<double, std::nano>(static_cast<double>((stamp - firstStamp_).count()) / speed_));
-  const Timestamp due = wallStart_ + offset;
-  return due > now ? due - now : Duration{0};
+  // Saturating throughout: the stamps are the file's and the speed the caller's (a record years away is due in
+  // years, never at an overflowed instant; a double beyond the i64 range is clamped, not undefined behaviour).
+  const Duration offset =
+      checked::durationSat(static_cast<double>(checked::diffSat(stamp, firstStamp_).count()) / speed_);
+  const Timestamp due = checked::plusSat(wallStart_, offset);
+  return due > now ? checked::diffSat(due, now) : Duration{0};
 }
 
 ReplayFrameSource::ReplayFrameSource(std::shared_ptr<const RecordingReader> reader, ReplayOptions options)
@@ -42,8 +46,9 @@ Result<std::unique_ptr<ReplayFrameSource>> ReplayFrameSource::create(std::shared
                                                                      ReplayOptions options) {
   if (!reader) return makeError("replay: no recording");
   if (options.poolSize == 0) return makeError("replay " + reader->name() + ": pool size must be at least 1");
-  if (options.speed <= 0 || !std::isfinite(options.speed))
-    return makeError("replay " + reader->name() + ": speed " + std::to_string(options.speed) + " is not positive");
+  if (!(options.speed >= kMinReplaySpeed && options.speed <= kMaxReplaySpeed))  // NaN too
+    return makeError("replay " + reader->name() + ": speed " + std::to_string(options.speed) + " is outside " +
+                     std::to_string(kMinReplaySpeed) + ".." + std::to_string(kMaxReplaySpeed));
   if (options.stream.empty()) {
     const auto s = reader->streams();
     if (s.empty()) return makeError("replay " + reader->name() + ": the recording holds no frames");

@@ -8,6 +8,8 @@
 #include <cstring>
 #include <vector>
 
+#include "facelight/core/checked.hpp"
+
 namespace facelight::drivers::recording {
 
 namespace {
@@ -119,7 +121,7 @@ Status RecordingWriter::append(RecordType type, std::span<const std::uint8_t> he
   }
   if (stamp && limits_.maxDuration.count() > 0) {
     if (!firstStamp_) firstStamp_ = stamp;
-    if (*stamp - *firstStamp_ > limits_.maxDuration) {
+    if (checked::diffSat(*stamp, *firstStamp_) > limits_.maxDuration) {  // stamps are what the device said
       state_ = WriterState::LimitReached;
       stateMessage_ = "duration limit of " +
                       std::to_string(std::chrono::duration<double>(limits_.maxDuration).count()) + " s reached after " +

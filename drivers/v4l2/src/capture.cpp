@@ -1,7 +1,5 @@
 #include "facelight/drivers/v4l2/capture.hpp"
 
-#include "facelight/core/sync.hpp"
-
 #include <fcntl.h>
 #include <linux/videodev2.h>
 #include <sys/mman.h>
@@ -10,6 +8,9 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+
+#include "facelight/core/checked.hpp"
+#include "facelight/core/sync.hpp"
 
 namespace facelight::drivers::v4l2 {
 
@@ -34,7 +35,9 @@ struct Mapping {
 enum class BufState : std::uint8_t { Free, Queued, Held };
 
 Timestamp toStamp(const timeval& tv) {
-  return Timestamp{Duration{std::int64_t{tv.tv_sec} * 1'000'000'000 + std::int64_t{tv.tv_usec} * 1000}};
+  // Saturating: the kernel's seconds are not ours to trust (a fake device replays a file's stamps).
+  return Timestamp{Duration{checked::addSat(checked::mulSat(std::int64_t{tv.tv_sec}, 1'000'000'000),
+                                            checked::mulSat(std::int64_t{tv.tv_usec}, 1000))}};
 }
 
 }  // namespace

@@ -1,7 +1,5 @@
 #include "facelight/drivers/v4l2/fake_device.hpp"
 
-#include "facelight/core/sync.hpp"
-
 #include <fcntl.h>
 #include <linux/videodev2.h>
 #include <sys/mman.h>
@@ -12,6 +10,10 @@
 #include <cstring>
 #include <deque>
 #include <map>
+#include <type_traits>
+
+#include "facelight/core/checked.hpp"
+#include "facelight/core/sync.hpp"
 
 namespace facelight::drivers::v4l2 {
 
@@ -121,14 +123,15 @@ struct FakeV4l2Io::Impl {
     owner = -1;
   }
 
-  // Feed frame for absolute index `abs`, with the loop's stamp/sequence offsets.
+  // Feed frame for absolute index `abs`, with the loop's stamp/sequence offsets (saturating: the stamps are a
+  // recording's, the lap count grows without bound).
   const FeedFrame& feedAt(std::size_t abs, Timestamp* stamp, std::uint32_t* seq) const FL_REQUIRES(m) {
     const auto& f = self.feed_;
     const std::size_t n = f.size();
     const std::size_t lap = abs / n, k = abs % n;
-    const Duration span = f.back().info.stamp - f.front().info.stamp + interval;
+    const Duration span = checked::plusSat(checked::diffSat(f.back().info.stamp, f.front().info.stamp), interval);
     const std::uint32_t seqSpan = f.back().info.sequence - f.front().info.sequence + 1;
-    *stamp = f[k].info.stamp + span * static_cast<std::int64_t>(lap);
+    *stamp = checked::plusSat(f[k].info.stamp, checked::timesSat(span, static_cast<std::int64_t>(lap)));
     *seq = f[k].info.sequence + seqSpan * static_cast<std::uint32_t>(lap);
     return f[k];
   }
@@ -159,7 +162,9 @@ struct FakeV4l2Io::Impl {
         continue;
       }
       if (cfg.paced) {
-        const auto due = paceWall + std::chrono::duration_cast<std::chrono::steady_clock::duration>(stamp - paceStamp);
+        static_assert(std::is_same_v<std::chrono::steady_clock::duration, Duration>);
+        const auto due = std::chrono::steady_clock::time_point{
+            checked::plusSat(paceWall.time_since_epoch(), checked::diffSat(stamp, paceStamp))};
         if (std::chrono::steady_clock::now() < due) return due;
       }
       const std::uint32_t idx = queued.front();
@@ -179,7 +184,8 @@ struct FakeV4l2Io::Impl {
           b.flags |= V4L2_BUF_FLAG_ERROR;
         }
       }
-      if (cfg.faults.reorder.count(feedPos) && stats.delivered > 0) stamp = lastDelivered + Duration{-1'000'000};
+      if (cfg.faults.reorder.count(feedPos) && stats.delivered > 0)
+        stamp = checked::plusSat(lastDelivered, Duration{-1'000'000});
       b.stamp.tv_sec = static_cast<time_t>(stamp.sinceEpoch.count() / 1'000'000'000);
       b.stamp.tv_usec = static_cast<suseconds_t>((stamp.sinceEpoch.count() % 1'000'000'000) / 1000);
       b.sequence = seq;
@@ -278,7 +284,8 @@ Status FakeV4l2Io::init(FakeDeviceConfig config) {
   impl_ = std::make_unique<Impl>(*this, std::move(config));
   if (feed_.size() > 1) {
     std::vector<std::int64_t> d;
-    for (std::size_t i = 1; i < feed_.size(); ++i) d.push_back((feed_[i].info.stamp - feed_[i - 1].info.stamp).count());
+    for (std::size_t i = 1; i < feed_.size(); ++i)
+      d.push_back(checked::diffSat(feed_[i].info.stamp, feed_[i - 1].info.stamp).count());
     std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
     if (d[d.size() / 2] > 0) {
       Lock lock(impl_->m);  // no other thread has the device yet; taken so its state is only touched under it

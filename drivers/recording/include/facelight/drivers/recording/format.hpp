@@ -28,6 +28,9 @@ inline constexpr std::size_t kFileHeaderSize = 16;
 inline constexpr std::uint32_t kRecordSync = 0x31524c46u;  ///< "FLR1" as bytes F L R 1
 inline constexpr std::size_t kRecordHeaderSize = 16;
 inline constexpr std::uint32_t kMaxRecordPayload = 256u << 20;  ///< 256 MiB; a larger length is corruption
+/// A record stamped beyond ±kMaxStampNs (±146 years) does not decode: no CLOCK_MONOTONIC gives such a stamp, and
+/// within the range the difference of any two stamps fits in an i64 (INT64_MIN from a crafted file overflowed).
+inline constexpr std::int64_t kMaxStampNs = (std::int64_t{1} << 62) - 1;
 
 enum class RecordType : std::uint16_t {
   Metadata = 1,  ///< session metadata, UTF-8 JSON text (board, intrinsics, extrinsics, site)

@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "facelight/core/checked.hpp"
 #include "facelight/drivers/imu_source.hpp"
 #include "facelight/drivers/recording/replay.hpp"
 
@@ -23,10 +24,10 @@ class ImuReplaySource final : public ImuSource {
     if (s) {
       if (s->stamp < last_) {
         // ImuSource promises non-decreasing stamps: a reordered sample is reported, not passed on.
-        ImuRead r{
-            ImuReadStatus::Fault, *s,
-            makeError("replay " + name_ + ": IMU sample " + std::to_string(replay_.position() - 1) + " is stamped " +
-                      std::to_string((last_ - s->stamp).count()) + " ns before its predecessor; skipped")};
+        ImuRead r{ImuReadStatus::Fault, *s,
+                  makeError("replay " + name_ + ": IMU sample " + std::to_string(replay_.position() - 1) +
+                            " is stamped " + std::to_string(checked::diffSat(last_, s->stamp).count()) +
+                            " ns before its predecessor; skipped")};
         return r;
       }
       last_ = s->stamp;

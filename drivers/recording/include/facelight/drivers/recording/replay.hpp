@@ -17,6 +17,9 @@
 
 namespace facelight::drivers::recording {
 
+/// The speeds a replay source accepts: beyond them a wait is years or nothing (1e-300 overflowed the time conversion).
+inline constexpr double kMinReplaySpeed = 1e-6, kMaxReplaySpeed = 1e6;
+
 enum class ReplayPace : std::uint8_t {
   AsFastAsPossible,  ///< no waiting between records
   Recorded,          ///< records come out spaced as their stamps were (divided by `speed`)
@@ -62,7 +65,7 @@ class ReplayClock {
 struct ReplayOptions {
   std::string stream;  ///< which frame stream ("front"); empty = the first in the file
   ReplayPace pace = ReplayPace::AsFastAsPossible;
-  double speed = 1.0;        ///< for Recorded pace
+  double speed = 1.0;        ///< for Recorded pace: kMinReplaySpeed..kMaxReplaySpeed
   bool loop = false;         ///< start again after the last frame (sequence/stamps then restart: a reorder event)
   std::size_t poolSize = 4;  ///< frames that may be held at once (like REQBUFS count)
   std::shared_ptr<ReplayEpoch> epoch = nullptr;  ///< shared with the recording's other paced sources (see ReplayEpoch)
