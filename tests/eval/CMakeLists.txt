@@ -6,3 +6,8 @@ facelight_add_test(eval_report_test SOURCES eval_report_test.cpp direction_map_s
                    ${PROJECT_SOURCE_DIR}/firmware/eval/direction_map_study.cpp
                    LIBS facelight_datasets facelight_light facelight_face nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 target_include_directories(eval_report_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware/eval)
+# facelight-eval session (firmware/eval/session_eval.cpp): a hand-made field session's truth and log, the errors,
+# change latencies, counts and costs against the values worked out by hand; malformed input named by file:line.
+facelight_add_test(session_eval_test SOURCES session_eval_test.cpp ${PROJECT_SOURCE_DIR}/firmware/eval/session_eval.cpp
+                   LIBS facelight_core CLI11::CLI11 nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+target_include_directories(session_eval_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware/eval)

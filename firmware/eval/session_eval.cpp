@@ -1,0 +1,1023 @@
+#include "session_eval.hpp"
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <numeric>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+namespace facelight::eval {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kTruthHeader = "# facelight-session-truth 1";
+
+std::string fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+// A table cell: "–" for not defined.
+std::string cell(double v, const char* f = "%.2f") { return std::isfinite(v) ? fmt(f, v) : "–"; }
+// A JSON number, null for not defined (NaN is never written).
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+double quantile(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double pos = p * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const auto hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+ErrorStats errorStats(const std::vector<double>& v) {
+  ErrorStats s;
+  s.n = v.size();
+  if (v.empty()) return s;
+  s.median = quantile(v, 0.5);
+  s.p90 = quantile(v, 0.9);
+  s.max = *std::max_element(v.begin(), v.end());
+  return s;
+}
+CostStats costStats(const std::vector<double>& v) {
+  CostStats s;
+  s.n = v.size();
+  if (v.empty()) return s;
+  s.median = quantile(v, 0.5);
+  s.p95 = quantile(v, 0.95);
+  s.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  return s;
+}
+
+std::string trim(std::string s) {
+  while (!s.empty() && (s.back() == '\r' || s.back() == ' ' || s.back() == '\t')) s.pop_back();
+  std::size_t b = 0;
+  while (b < s.size() && (s[b] == ' ' || s[b] == '\t')) ++b;
+  return s.substr(b);
+}
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string field;
+  for (char c : line) {
+    if (c == ',') {
+      out.push_back(trim(field));
+      field.clear();
+    } else {
+      field += c;
+    }
+  }
+  out.push_back(trim(field));
+  return out;
+}
+
+bool parseInt(const std::string& s, std::int64_t& v) {
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  return ec == std::errc() && p == s.data() + s.size() && !s.empty();
+}
+bool parseDouble(const std::string& s, double& v) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  v = std::strtod(s.c_str(), &end);
+  return end == s.c_str() + s.size() && std::isfinite(v);
+}
+
+// A JSON array of 3 numbers → a vector; anything else → nullopt.
+std::optional<Vec3> vec3(const json& j) {
+  if (!j.is_array() || j.size() != 3) return std::nullopt;
+  for (const auto& x : j)
+    if (!x.is_number()) return std::nullopt;
+  const Vec3 v(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+  if (!v.allFinite() || v.norm() == 0) return std::nullopt;
+  return v;
+}
+// A quaternion as [w, x, y, z] or {"w", "x", "y", "z"}.
+std::optional<Quat> quat(const json& j) {
+  double w = 0, x = 0, y = 0, z = 0;
+  if (j.is_array() && j.size() == 4 && std::all_of(j.begin(), j.end(), [](const json& e) { return e.is_number(); })) {
+    w = j[0].get<double>(), x = j[1].get<double>(), y = j[2].get<double>(), z = j[3].get<double>();
+  } else if (j.is_object() && j.contains("w") && j["w"].is_number() && j.contains("x") && j["x"].is_number() &&
+             j.contains("y") && j["y"].is_number() && j.contains("z") && j["z"].is_number()) {
+    w = j["w"].get<double>(), x = j["x"].get<double>(), y = j["y"].get<double>(), z = j["z"].get<double>();
+  } else {
+    return std::nullopt;
+  }
+  const Quat q(w, x, y, z);
+  if (!q.coeffs().allFinite() || q.norm() == 0) return std::nullopt;
+  return q.normalized();
+}
+
+double deg(const Vec3& a, const Vec3& b) { return radToDeg(angleBetween(a, b)); }
+double wrap180(double d) {
+  d = std::fmod(d, 360.0);
+  if (d > 180) d -= 360;
+  if (d <= -180) d += 360;
+  return d;
+}
+double azimuthDeg(const Vec3& enu) { return radToDeg(std::atan2(enu.x(), enu.y())); }
+
+// ---- truth.csv ------------------------------------------------------------------------------------------------------
+
+Result<std::vector<TruthRow>> parseTruthCsv(const std::string& text, const std::string& name) {
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line) || trim(line) != kTruthHeader)
+    return makeError(name + ":1: the first line is not '" + std::string(kTruthHeader) + "'");
+  if (!std::getline(in, line)) return makeError(name + ":2: no column names");
+  const std::vector<std::string> columns = splitCsv(line);
+  std::map<std::string, std::size_t> col;
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    if (columns[i].empty()) return makeError(name + ":2: column " + std::to_string(i + 1) + " has no name");
+    if (!col.emplace(columns[i], i).second) return makeError(name + ":2: column '" + columns[i] + "' twice");
+  }
+  for (const char* c : {"stream", "sequence", "stamp_ns", "t_s", "motion", "face_in_view", "weather", "sun_visible",
+                        "qwd_w", "qwd_x", "qwd_y", "qwd_z", "sun_enu_x", "sun_enu_y", "sun_enu_z"})
+    if (!col.count(c)) return makeError(name + ":2: no column '" + std::string(c) + "'");
+  auto has = [&](const char* c) { return col.count(c) > 0; };
+  const bool hasMarker = has("marker_cam_x") && has("marker_cam_y") && has("marker_cam_z");
+  const bool hasQmc = has("qmc_w") && has("qmc_x") && has("qmc_y") && has("qmc_z");
+
+  std::vector<TruthRow> rows;
+  int lineNo = 2;
+  while (std::getline(in, line)) {
+    ++lineNo;
+    if (trim(line).empty()) continue;
+    const std::string at = name + ":" + std::to_string(lineNo) + ": ";
+    const std::vector<std::string> f = splitCsv(line);
+    if (f.size() != columns.size())
+      return makeError(at + std::to_string(f.size()) + " fields, the header names " + std::to_string(columns.size()));
+    auto field = [&](const char* c) -> const std::string& { return f[col.at(c)]; };
+    std::string bad;  // the first column that does not parse
+    auto number = [&](const char* c) {
+      double v = 0;
+      if (!parseDouble(field(c), v) && bad.empty()) bad = c;
+      return v;
+    };
+    auto integer = [&](const char* c) {
+      std::int64_t v = 0;
+      if (!parseInt(field(c), v) && bad.empty()) bad = c;
+      return v;
+    };
+    auto flag = [&](const char* c) {
+      const std::string& s = field(c);
+      if (s != "0" && s != "1" && bad.empty()) bad = c;
+      return s == "1";
+    };
+    // Three (four) optional columns: all empty (not defined) or all numbers.
+    auto optional = [&](std::initializer_list<const char*> cs) -> std::optional<std::vector<double>> {
+      bool anyEmpty = false, anyFull = false;
+      for (const char* c : cs) (field(c).empty() ? anyEmpty : anyFull) = true;
+      if (!anyFull) return std::nullopt;
+      if (anyEmpty && bad.empty()) bad = *cs.begin();
+      std::vector<double> v;
+      for (const char* c : cs) v.push_back(number(c));
+      return v;
+    };
+    TruthRow r;
+    const std::string& stream = field("stream");
+    if (stream != "front" && stream != "back")
+      return makeError(at + "stream '" + stream + "' is neither front nor back");
+    r.stream = stream == "front" ? Stream::Front : Stream::Back;
+    r.sequence = integer("sequence");
+    r.stamp_ns = integer("stamp_ns");
+    r.t_s = number("t_s");
+    r.motion = field("motion");
+    r.weather = field("weather");
+    r.faceInView = flag("face_in_view");
+    r.sunVisible = flag("sun_visible");
+    const Quat q(number("qwd_w"), number("qwd_x"), number("qwd_y"), number("qwd_z"));
+    r.sun_enu = Vec3(number("sun_enu_x"), number("sun_enu_y"), number("sun_enu_z"));
+    if (hasMarker)
+      if (auto m = optional({"marker_cam_x", "marker_cam_y", "marker_cam_z"}))
+        r.marker_cam = Vec3((*m)[0], (*m)[1], (*m)[2]);
+    std::optional<std::vector<double>> qmc;
+    if (hasQmc) qmc = optional({"qmc_w", "qmc_x", "qmc_y", "qmc_z"});
+    if (!bad.empty()) return makeError(at + "column '" + bad + "': '" + field(bad.c_str()) + "' is not valid");
+    if (r.motion.empty()) return makeError(at + "no motion");
+    if (r.weather.empty()) return makeError(at + "no weather");
+    if (q.norm() < 1e-9) return makeError(at + "q_world_device is zero");
+    if (r.sun_enu.norm() < 1e-9) return makeError(at + "sun_enu is zero");
+    r.q_world_device = q.normalized();
+    r.sun_enu.normalize();
+    if (qmc) {
+      const Quat m((*qmc)[0], (*qmc)[1], (*qmc)[2], (*qmc)[3]);
+      if (m.norm() < 1e-9) return makeError(at + "qmc is zero");
+      r.q_marker_cam = m.normalized();
+    }
+    rows.push_back(std::move(r));
+  }
+  if (rows.empty()) return makeError(name + ": no frames");
+  // The format promises stamp order; the latencies rely on it, so a file that mixes it up is read in order anyway.
+  std::stable_sort(rows.begin(), rows.end(),
+                   [](const TruthRow& a, const TruthRow& b) { return a.stamp_ns < b.stamp_ns; });
+  return rows;
+}
+
+// ---- truth.json -----------------------------------------------------------------------------------------------------
+
+Result<std::vector<TimeSegment>> segmentsFrom(const json& a, const std::string& where) {
+  std::vector<TimeSegment> out;
+  if (!a.is_array()) return makeError(where + " is not an array");
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const json& s = a[i];
+    const std::string at = where + "[" + std::to_string(i) + "]";
+    if (!s.is_object() || !s.contains("name") || !s["name"].is_string() || !s.contains("start_s") ||
+        !s["start_s"].is_number() || !s.contains("end_s") || !s["end_s"].is_number())
+      return makeError(at + ": wants {\"name\": text, \"start_s\": number, \"end_s\": number}");
+    out.push_back({s["name"].get<std::string>(), s["start_s"].get<double>(), s["end_s"].get<double>()});
+  }
+  return out;
+}
+
+Status parseTruthJson(const std::string& text, const std::string& name, SessionTruth& t) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::exception& e) {
+    return makeError(name + ": not JSON: " + e.what());
+  }
+  if (!j.is_object()) return makeError(name + ": not a JSON object");
+  if (j.contains("scenario") && j["scenario"].is_string()) t.scenario = j["scenario"].get<std::string>();
+  if (j.contains("utc") && j["utc"].is_string()) t.utc = j["utc"].get<std::string>();
+  if (j.contains("site")) t.site = j["site"];
+  // The segments: {"segments": {"motion": [...], "weather": [...]}}, or "motion"/"weather" (or "*_segments") at the
+  // top level.
+  for (const char* kind : {"motion", "weather"}) {
+    const json* a = nullptr;
+    std::string where;
+    if (j.contains("segments") && j["segments"].is_object() && j["segments"].contains(kind)) {
+      a = &j["segments"][kind];
+      where = name + ": segments." + kind;
+    } else if (j.contains(std::string(kind) + "_segments")) {
+      a = &j[std::string(kind) + "_segments"];
+      where = name + ": " + kind + "_segments";
+    } else if (j.contains(kind) && j[kind].is_array()) {
+      a = &j[kind];
+      where = name + ": " + kind;
+    }
+    if (!a) continue;
+    auto s = segmentsFrom(*a, where);
+    if (!s) return s.error();
+    (std::string(kind) == "motion" ? t.motion : t.weather) = std::move(*s);
+  }
+  if (j.contains("events")) {
+    const json& a = j["events"];
+    if (!a.is_array()) return makeError(name + ": events is not an array");
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const json& e = a[i];
+      if (!e.is_object() || !e.contains("event") || !e["event"].is_string() || !e.contains("t_s") ||
+          !e["t_s"].is_number())
+        return makeError(name + ": events[" + std::to_string(i) + "]: wants {\"event\": text, \"t_s\": number}");
+      t.events.push_back({e["event"].get<std::string>(), e["t_s"].get<double>()});
+    }
+    std::stable_sort(t.events.begin(), t.events.end(), [](const auto& a1, const auto& b1) { return a1.t_s < b1.t_s; });
+  }
+  if (j.contains("mounts") && j["mounts"].is_object() && j["mounts"].contains("front") &&
+      j["mounts"]["front"].is_object() && j["mounts"]["front"].contains("R")) {
+    const json& r = j["mounts"]["front"]["R"];
+    std::vector<double> v;
+    auto take = [&](const json& x) {
+      if (x.is_number())
+        v.push_back(x.get<double>());
+      else
+        v.push_back(NAN);
+    };
+    if (r.is_array())
+      for (const auto& row : r) {
+        if (row.is_array())
+          for (const auto& x : row) take(x);
+        else
+          take(row);
+      }
+    if (v.size() != 9 || !std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); }))
+      return makeError(name + ": mounts.front.R is not a 3x3 array of numbers (row-major)");
+    Mat3 R;
+    for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = v[static_cast<std::size_t>(i)];
+    if (!(R * R.transpose()).isApprox(Mat3::Identity(), 1e-6) || R.determinant() < 0)
+      return makeError(name + ": mounts.front.R is not a rotation");
+    t.R_device_front = R;
+  }
+  return {};
+}
+
+Result<std::string> readText(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) return makeError(p.string() + ": cannot be read");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// ---- the measurements -----------------------------------------------------------------------------------------------
+
+const json* member(const json& j, const char* key) {
+  if (!j.is_object()) return nullptr;
+  const auto it = j.find(key);
+  return it == j.end() || it->is_null() ? nullptr : &*it;
+}
+bool boolOf(const json& j, const char* key) {
+  const json* m = member(j, key);
+  return m && m->is_boolean() && m->get<bool>();
+}
+double numberOf(const json& j, const char* key) {
+  const json* m = member(j, key);
+  return m && m->is_number() ? m->get<double>() : NAN;
+}
+std::string unitState(const json& j) {
+  const json* u = member(j, "unit_sun");
+  const json* s = u ? member(*u, "state") : nullptr;
+  return s && s->is_string() ? s->get<std::string>() : "none";
+}
+// The sun the unit reports in the device frame, when it says "sun".
+std::optional<Vec3> reportedDevice(const json& j) {
+  const json* u = member(j, "unit_sun");
+  if (!u || unitState(j) != "sun") return std::nullopt;
+  const json* d = member(*u, "device");
+  return d ? vec3(*d) : std::nullopt;
+}
+bool lightDrawn(const json& back) { return boolOf(back, "sun_lit") && !boolOf(back, "light_missing"); }
+
+void measureFront(FrameResult& f, const SessionTruth& t) {
+  const json& j = f.log->j;
+  const TruthRow& r = *f.truth;
+  const Mat3 R_world_device = r.q_world_device.toRotationMatrix();
+  f.face = boolOf(j, "face");
+  f.state = unitState(j);
+  if (const json* u = member(j, "unit_sun"); u)
+    if (const json* s = member(*u, "source"); s && s->is_string()) f.source = s->get<std::string>();
+  if (auto d = reportedDevice(j)) {
+    const Vec3 w = (R_world_device * d->normalized()).normalized();
+    f.world_deg = deg(w, r.sun_enu);
+    f.azimuth_deg = wrap180(azimuthDeg(w) - azimuthDeg(r.sun_enu));
+    f.elevation_deg = radToDeg(elevationFromEnu(w) - elevationFromEnu(r.sun_enu));
+  }
+  if (f.state == "sun")
+    if (const json* u = member(j, "unit_sun"); u)
+      if (const json* e = member(*u, "enu"))
+        if (auto v = vec3(*e)) f.daemonEnu_deg = deg(*v, r.sun_enu);
+  // The strongest light the face path found, through the front mount and the true orientation.
+  if (const json* lights = member(j, "lights"); lights && lights->is_array()) {
+    double best = -INFINITY;
+    std::optional<Vec3> strongest;
+    for (const auto& l : *lights) {
+      const json* c = member(l, "camera");
+      const auto v = c ? vec3(*c) : std::nullopt;
+      const double intensity = numberOf(l, "intensity");
+      const double key = std::isfinite(intensity) ? intensity : -1e300;
+      if (v && key > best) best = key, strongest = v;
+    }
+    if (strongest) f.faceOnly_deg = deg(R_world_device * t.R_device_front * strongest->normalized(), r.sun_enu);
+  }
+  if (const json* tm = member(j, "timings_ms"); tm && tm->is_object()) {
+    double sum = 0;
+    for (const auto& [stage, v] : tm->items())
+      if (v.is_number()) sum += v.get<double>();
+    f.cpu_ms = sum;
+  }
+}
+
+void measureBack(FrameResult& f, const FrameResult* front) {
+  const json& j = f.log->j;
+  const TruthRow& r = *f.truth;
+  f.markerFound = boolOf(j, "marker");
+  f.sunLit = lightDrawn(j);
+  f.ms = numberOf(j, "ms");
+  f.latency_ms = numberOf(j, "latency_ms");
+  if (f.sunLit)
+    if (const json* s = member(j, "sun_device"))
+      if (auto d = vec3(*s)) {
+        const Vec3 drawn = r.q_world_device * d->normalized();
+        f.drawnVsTruth_deg = deg(drawn, r.sun_enu);
+        if (front && front->log)
+          if (auto rep = reportedDevice(front->log->j))
+            f.drawnVsReported_deg = deg(drawn, front->truth->q_world_device * rep->normalized());
+      }
+  if (r.marker_cam)
+    if (const json* m = member(j, "marker_cam"))
+      if (auto mc = vec3(*m); mc && r.marker_cam->norm() > 0)
+        f.markerPos_pct = 100.0 * (*mc - *r.marker_cam).norm() / r.marker_cam->norm();
+  if (r.q_marker_cam)
+    if (const json* m = member(j, "marker_q"))
+      if (auto q = quat(*m)) f.markerRot_deg = radToDeg(q->angularDistance(*r.q_marker_cam));
+}
+
+SegmentResult segmentOf(const std::string& name, const std::vector<const FrameResult*>& frames) {
+  SegmentResult s;
+  s.name = name;
+  std::vector<double> world, az, el, face, enu;
+  for (const FrameResult* f : frames) {
+    if (!f->log) continue;
+    ++s.frames;
+    if (std::isfinite(f->world_deg)) {
+      world.push_back(f->world_deg);
+      az.push_back(f->azimuth_deg);
+      el.push_back(f->elevation_deg);
+    }
+    if (std::isfinite(f->faceOnly_deg)) face.push_back(f->faceOnly_deg);
+    if (std::isfinite(f->daemonEnu_deg)) enu.push_back(f->daemonEnu_deg);
+  }
+  s.world = errorStats(world);
+  s.azimuthMedian_deg = quantile(az, 0.5);
+  s.elevationMedian_deg = quantile(el, 0.5);
+  s.faceOnly = errorStats(face);
+  s.daemonEnu = errorStats(enu);
+  return s;
+}
+
+std::vector<ChangeResult> changes(const SessionTruth& t, const std::vector<FrameResult>& frames) {
+  std::vector<ChangeResult> out;
+  const std::int64_t first_ns = t.rows.front().stamp_ns;
+  const double first_s = t.rows.front().t_s;
+  auto stampOf = [&](double t_s) { return first_ns + static_cast<std::int64_t>(std::llround((t_s - first_s) * 1e9)); };
+  const std::int64_t end_ns = std::numeric_limits<std::int64_t>::max();
+  for (std::size_t k = 0; k < t.events.size(); ++k) {
+    const TruthEvent& ev = t.events[k];
+    ChangeResult c;
+    c.event = ev.event;
+    c.t_s = ev.t_s;
+    const std::int64_t at_ns = stampOf(ev.t_s);
+    // The window: to the next event later than this one (events at the same time share it) or the end.
+    std::int64_t until_ns = end_ns;
+    for (std::size_t n = k + 1; n < t.events.size(); ++n)
+      if (t.events[n].t_s > ev.t_s) {
+        until_ns = stampOf(t.events[n].t_s);
+        break;
+      }
+    auto inWindow = [&](const FrameResult& f) {
+      return f.log && f.log->stamp_ns >= at_ns && f.log->stamp_ns < until_ns;
+    };
+    std::function<bool(const FrameResult&)> changed;
+    if (ev.event == "cloud-start" || ev.event == "shade-start")
+      changed = [](const FrameResult& f) { return f.state != "sun"; };
+    else if (ev.event == "cloud-end" || ev.event == "shade-end")
+      changed = [](const FrameResult& f) { return f.state == "sun"; };
+    else if (ev.event == "face-lost")
+      changed = [](const FrameResult& f) { return !f.face; };
+    else if (ev.event == "face-back")
+      changed = [](const FrameResult& f) { return f.face; };
+    if (!changed) {
+      c.note = "unknown event";
+      out.push_back(std::move(c));
+      continue;
+    }
+    for (const FrameResult& f : frames)
+      if (f.truth->stream == Stream::Front && inWindow(f) && changed(f)) {
+        c.latency_s = static_cast<double>(f.log->stamp_ns - at_ns) * 1e-9;
+        break;
+      }
+    if (ev.event == "face-lost") {
+      // The hold: the unbroken run of back lines drawing a light from the event on.
+      std::vector<double> errors;
+      std::int64_t last_ns = at_ns;
+      bool broken = false;
+      for (const FrameResult& f : frames) {
+        if (f.truth->stream != Stream::Back || !inWindow(f)) continue;
+        if (!f.sunLit) {
+          broken = true;
+          break;
+        }
+        ++c.heldFrames;
+        last_ns = f.log->stamp_ns;
+        if (std::isfinite(f.drawnVsTruth_deg)) errors.push_back(f.drawnVsTruth_deg);
+      }
+      c.held_s = static_cast<double>(last_ns - at_ns) * 1e-9;
+      c.heldToWindowEnd = !broken && c.heldFrames > 0;
+      c.heldError_deg = quantile(errors, 0.5);
+    }
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+// ---- the report -----------------------------------------------------------------------------------------------------
+
+std::string latencyText(const ChangeResult& c) {
+  if (!c.note.empty()) return c.note;
+  return c.latency_s ? fmt("%.3f s", *c.latency_s) : "never";
+}
+
+std::string segmentRow(const SegmentResult& s) {
+  return "| " + s.name + " | " + std::to_string(s.frames) + " | " + std::to_string(s.world.n) + " | " +
+         cell(s.world.median) + " | " + cell(s.world.p90) + " | " + cell(s.azimuthMedian_deg, "%+.2f") + " | " +
+         cell(s.elevationMedian_deg, "%+.2f") + " | " + cell(s.faceOnly.median) + " | " + cell(s.daemonEnu.median) +
+         " |\n";
+}
+
+std::string pct(double fraction) { return std::isfinite(fraction) ? fmt("%.1f %%", 100 * fraction) : "–"; }
+
+bool isImage(const std::filesystem::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return e == ".png" || e == ".ppm" || e == ".pgm" || e == ".jpg" || e == ".jpeg" || e == ".bmp" || e == ".raw";
+}
+
+bool writeFile(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream f(p);
+  f << text;
+  return static_cast<bool>(f);
+}
+
+std::string quoteArg(const std::string& s) {
+  if (s.find_first_of(" \t'\"$") == std::string::npos) return s;
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+}  // namespace
+
+// ---- parsing --------------------------------------------------------------------------------------------------------
+
+Result<SessionTruth> parseSessionTruth(const std::string& csv, const std::string& jsonText, const std::string& csvName,
+                                       const std::string& jsonName) {
+  SessionTruth t;
+  auto rows = parseTruthCsv(csv, csvName);
+  if (!rows) return rows.error();
+  t.rows = std::move(*rows);
+  if (Status s = parseTruthJson(jsonText, jsonName, t); !s) return s.error();
+  return t;
+}
+
+Result<SessionTruth> readSessionTruth(const std::filesystem::path& dir) {
+  auto csv = readText(dir / "truth.csv");
+  if (!csv) return csv.error();
+  auto js = readText(dir / "truth.json");
+  if (!js) return js.error();
+  return parseSessionTruth(*csv, *js, (dir / "truth.csv").string(), (dir / "truth.json").string());
+}
+
+Result<SessionLog> parseSessionLog(const std::string& text, const std::string& name) {
+  SessionLog log;
+  std::istringstream in(text);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (trim(line).empty()) continue;
+    const std::string at = name + ":" + std::to_string(n) + ": ";
+    LogLine l;
+    l.line = n;
+    try {
+      l.j = json::parse(line);
+    } catch (const json::exception& e) {
+      return makeError(at + "not JSON (" + e.what() + ")");
+    }
+    if (!l.j.is_object()) return makeError(at + "not a JSON object");
+    const json* kind = member(l.j, "kind");
+    if (kind && !kind->is_string()) return makeError(at + "\"kind\" is not text");
+    const std::string k = kind ? kind->get<std::string>() : "front";  // an older daemon: front lines only, no kind
+    if (k != "front" && k != "back") {
+      ++log.skipped;
+      continue;
+    }
+    l.stream = k == "front" ? Stream::Front : Stream::Back;
+    const json* stamp = member(l.j, "stamp_ns");
+    if (!stamp || !stamp->is_number_integer()) return makeError(at + "a " + k + " line without an integer stamp_ns");
+    l.stamp_ns = stamp->get<std::int64_t>();
+    log.lines.push_back(std::move(l));
+  }
+  return log;
+}
+
+Result<SessionLog> readSessionLog(const std::filesystem::path& file) {
+  auto text = readText(file);
+  if (!text) return text.error();
+  return parseSessionLog(*text, file.string());
+}
+
+// ---- the evaluation -------------------------------------------------------------------------------------------------
+
+SessionEvaluation evaluateSession(const SessionTruth& t, const SessionLog& log) {
+  SessionEvaluation e;
+  e.scenario = t.scenario;
+  e.utc = t.utc;
+  e.site = t.site;
+  e.skippedLines = static_cast<std::size_t>(log.skipped);
+  e.frames.resize(t.rows.size());
+  std::map<std::pair<int, std::int64_t>, std::size_t> index;
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    e.frames[i].truth = &t.rows[i];
+    index.emplace(std::make_pair(static_cast<int>(t.rows[i].stream), t.rows[i].stamp_ns), i);
+    (t.rows[i].stream == Stream::Front ? e.frontRows : e.backRows)++;
+  }
+  for (const LogLine& l : log.lines) {
+    (l.stream == Stream::Front ? e.frontLines : e.backLines)++;
+    const auto it = index.find({static_cast<int>(l.stream), l.stamp_ns});
+    if (it == index.end()) {
+      (l.stream == Stream::Front ? e.unmatchedFront : e.unmatchedBack)++;
+      continue;
+    }
+    FrameResult& f = e.frames[it->second];
+    if (f.log) {
+      ++e.duplicates;  // the first line of a frame is the one measured
+      continue;
+    }
+    f.log = &l;
+  }
+  // Front first: a back frame compares with the latest front line at or before it (by stamp).
+  for (FrameResult& f : e.frames)
+    if (f.log && f.truth->stream == Stream::Front) measureFront(f, t);
+  std::vector<const FrameResult*> fronts;  // the logged front frames, by log stamp
+  for (const FrameResult& f : e.frames)
+    if (f.log && f.truth->stream == Stream::Front) fronts.push_back(&f);
+  std::stable_sort(fronts.begin(), fronts.end(),
+                   [](const auto* a, const auto* b) { return a->log->stamp_ns < b->log->stamp_ns; });
+  for (FrameResult& f : e.frames) {
+    if (!f.log || f.truth->stream != Stream::Back) continue;
+    const auto after = std::upper_bound(fronts.begin(), fronts.end(), f.log->stamp_ns,
+                                        [](std::int64_t s, const FrameResult* x) { return s < x->log->stamp_ns; });
+    measureBack(f, after == fronts.begin() ? nullptr : *(after - 1));
+  }
+
+  // Segments: the motion segments in order of appearance, then face-lost and the weather that is not clear.
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<const FrameResult*>> groups;
+  std::vector<const FrameResult*> clear;
+  auto add = [&](const std::string& name, const FrameResult* f) {
+    if (!groups.count(name)) order.push_back(name);
+    groups[name].push_back(f);
+  };
+  for (const FrameResult& f : e.frames)
+    if (f.truth->stream == Stream::Front) add(f.truth->motion, &f);
+  for (const FrameResult& f : e.frames)
+    if (f.truth->stream == Stream::Front && !f.truth->faceInView) add("face-lost", &f);
+  for (const char* w : {"cloud", "shade", "night"})
+    for (const FrameResult& f : e.frames)
+      if (f.truth->stream == Stream::Front && f.truth->weather == w) add(w, &f);
+  for (const FrameResult& f : e.frames)
+    if (f.truth->stream == Stream::Front && f.truth->sunVisible && f.truth->faceInView) clear.push_back(&f);
+  for (const auto& name : order) e.segments.push_back(segmentOf(name, groups[name]));
+  e.clear = segmentOf("clear", clear);
+  std::size_t found = 0, sun = 0;
+  for (const FrameResult* f : clear)
+    if (f->log) found += f->face ? 1 : 0, sun += f->state == "sun" ? 1 : 0;
+  if (e.clear.frames > 0) {
+    e.clearFaceFound = static_cast<double>(found) / static_cast<double>(e.clear.frames);
+    e.clearSunReported = static_cast<double>(sun) / static_cast<double>(e.clear.frames);
+  }
+
+  e.changes = changes(t, e.frames);
+
+  std::vector<double> vsTruth, vsReported, pos, rot, frontCpu, backCpu, latency;
+  std::map<std::string, std::vector<double>> stages;
+  for (const FrameResult& f : e.frames) {
+    if (f.truth->stream == Stream::Back && f.truth->marker_cam) ++e.markerInView;
+    if (!f.log) {
+      (f.truth->stream == Stream::Front ? e.droppedFront : e.droppedBack)++;
+      continue;
+    }
+    if (f.truth->stream == Stream::Front) {
+      if (std::isfinite(f.cpu_ms)) frontCpu.push_back(f.cpu_ms);
+      if (const json* tm = member(f.log->j, "timings_ms"); tm && tm->is_object())
+        for (const auto& [stage, v] : tm->items())
+          if (v.is_number()) stages[stage].push_back(v.get<double>());
+      continue;
+    }
+    if (f.markerFound) ++e.markerFound;
+    if (f.markerFound && f.truth->marker_cam) ++e.markerFoundInView;
+    if (boolOf(f.log->j, "presented")) ++e.presented;
+    for (auto [v, out] : {std::pair{f.drawnVsTruth_deg, &vsTruth}, std::pair{f.drawnVsReported_deg, &vsReported},
+                          std::pair{f.markerPos_pct, &pos}, std::pair{f.markerRot_deg, &rot}, std::pair{f.ms, &backCpu},
+                          std::pair{f.latency_ms, &latency}})
+      if (std::isfinite(v)) out->push_back(v);
+  }
+  e.drawnVsTruth = errorStats(vsTruth);
+  e.drawnVsReported = errorStats(vsReported);
+  e.markerPos_pct = errorStats(pos);
+  e.markerRot_deg = errorStats(rot);
+  e.frontCpu = costStats(frontCpu);
+  e.backCpu = costStats(backCpu);
+  e.latency = costStats(latency);
+  for (const auto& [stage, v] : stages) e.stageMedian_ms[stage] = quantile(v, 0.5);
+  return e;
+}
+
+std::string sessionMarkdown(const SessionEvaluation& e, const std::string& command) {
+  const std::string by = "\n_made by `" + command + "`_\n\n";
+  std::string md;
+  md += "## Session " + (e.scenario.empty() ? std::string("(no scenario)") : e.scenario) +
+        (e.utc.empty() ? "" : ", first frame " + e.utc) + "\n\n";
+  md += "Frames: front " + std::to_string(e.frontLines - e.unmatchedFront) + " logged of " +
+        std::to_string(e.frontRows) + " (" + std::to_string(e.droppedFront) + " dropped), back " +
+        std::to_string(e.backLines - e.unmatchedBack) + " of " + std::to_string(e.backRows) + " (" +
+        std::to_string(e.droppedBack) + " dropped); log lines without a truth frame: front " +
+        std::to_string(e.unmatchedFront) + ", back " + std::to_string(e.unmatchedBack) +
+        (e.duplicates ? "; " + std::to_string(e.duplicates) + " repeated lines (the first read)" : "") +
+        (e.skippedLines ? "; lines of another kind skipped: " + std::to_string(e.skippedLines) : "") + "\n";
+
+  md += "\n### The unit's light in the world (true orientation), degrees\n\n";
+  md +=
+      "| segment | frames | n | median | p90 | azimuth median | elevation median | face only median | daemon ENU "
+      "median |\n|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& s : e.segments) md += segmentRow(s);
+  md += segmentRow(e.clear);
+  md += "\nclear = sun visible and face in view: the face found on " + pct(e.clearFaceFound) +
+        " of the logged frames, the unit reporting a sun on " + pct(e.clearSunReported) +
+        ". n = frames with unit_sun.state \"sun\"; azimuth clockwise positive, estimate − truth. face only = the "
+        "strongest face light through the front mount; daemon ENU = unit_sun.enu (the AHRS heading included).\n" +
+        by;
+
+  md +=
+      "### Change latencies\n\n| event | t (s) | latency | held (s) | held light error (deg) "
+      "|\n|---|---|---|---|---|\n";
+  for (const auto& c : e.changes)
+    md += "| " + c.event + " | " + fmt("%.3f", c.t_s) + " | " + latencyText(c) + " | " +
+          (c.held_s ? fmt("%.3f", *c.held_s) + (c.heldToWindowEnd ? " (to the next event)" : "") : "") + " | " +
+          (c.held_s ? cell(c.heldError_deg) : "") + " |\n";
+  if (e.changes.empty()) md += "| (no events) | | | | |\n";
+  md +=
+      "\nlatency = first front line at or after the event showing the change (sky: unit_sun.state; face: `face`); "
+      "never = not before the next event.\n" +
+      by;
+
+  md += "### The drawn sun and the marker\n\n| measure | n | median | p90 | max |\n|---|---|---|---|---|\n";
+  auto row = [&](const char* name, const ErrorStats& s) {
+    md += std::string("| ") + name + " | " + std::to_string(s.n) + " | " + cell(s.median) + " | " + cell(s.p90) +
+          " | " + cell(s.max) + " |\n";
+  };
+  row("drawn vs true sun (deg)", e.drawnVsTruth);
+  row("drawn vs reported sun (deg)", e.drawnVsReported);
+  row("marker position error (% of distance)", e.markerPos_pct);
+  row("marker rotation error (deg)", e.markerRot_deg);
+  md += "\nmarker found on " + std::to_string(e.markerFound) + " back frames; in view on " +
+        std::to_string(e.markerInView) + " (found on " + std::to_string(e.markerFoundInView) + " of those); " +
+        std::to_string(e.presented) + " back frames presented" +
+        (e.drawnFiles ? ", " + std::to_string(*e.drawnFiles) + " drawn images in --drawn" : "") + ".\n" + by;
+
+  md += "### Cost\n\n| measure | n | median | p95 | mean |\n|---|---|---|---|---|\n";
+  auto cost = [&](const std::string& name, const CostStats& s) {
+    md += "| " + name + " | " + std::to_string(s.n) + " | " + cell(s.median) + " | " + cell(s.p95) + " | " +
+          cell(s.mean) + " |\n";
+  };
+  cost("front CPU per frame (ms, sum of timings_ms)", e.frontCpu);
+  cost("back per frame (ms)", e.backCpu);
+  cost("back latency, stamp to presented (ms)", e.latency);
+  if (!e.stageMedian_ms.empty()) {
+    md += "\nfront stages (median ms):";
+    for (const auto& [stage, v] : e.stageMedian_ms) md += " " + stage + " " + cell(v) + ";";
+    md.back() = '\n';
+  }
+  md += by;
+  return md;
+}
+
+nlohmann::json sessionJson(const SessionEvaluation& e) {
+  json j;
+  j["scenario"] = e.scenario;
+  j["utc"] = e.utc;
+  j["site"] = e.site;
+  auto seg = [](const SegmentResult& s) {
+    return json{{"name", s.name},
+                {"frames", s.frames},
+                {"n", s.world.n},
+                {"median_deg", num(s.world.median)},
+                {"p90_deg", num(s.world.p90)},
+                {"azimuth_median_deg", num(s.azimuthMedian_deg)},
+                {"elevation_median_deg", num(s.elevationMedian_deg)},
+                {"face_only_median_deg", num(s.faceOnly.median)},
+                {"daemon_enu_median_deg", num(s.daemonEnu.median)}};
+  };
+  j["segments"] = json::array();
+  for (const auto& s : e.segments) j["segments"].push_back(seg(s));
+  j["clear"] = seg(e.clear);
+  j["clear"].erase("name");
+  j["clear"]["face_found"] = num(e.clearFaceFound);
+  j["clear"]["sun_reported"] = num(e.clearSunReported);
+  j["changes"] = json::array();
+  for (const auto& c : e.changes) {
+    json cj{{"event", c.event}, {"t_s", c.t_s}, {"latency_s", c.latency_s ? json(*c.latency_s) : json(nullptr)}};
+    if (!c.note.empty()) cj["note"] = c.note;
+    if (c.held_s) {
+      cj["held_s"] = *c.held_s;
+      cj["held_to_window_end"] = c.heldToWindowEnd;
+      cj["held_frames"] = c.heldFrames;
+      cj["held_error_deg"] = num(c.heldError_deg);
+    }
+    j["changes"].push_back(std::move(cj));
+  }
+  j["drawn_vs_reported_deg"] = {
+      {"n", e.drawnVsReported.n}, {"median", num(e.drawnVsReported.median)}, {"max", num(e.drawnVsReported.max)}};
+  j["drawn_vs_truth_deg"] = {{"n", e.drawnVsTruth.n},
+                             {"median", num(e.drawnVsTruth.median)},
+                             {"p90", num(e.drawnVsTruth.p90)},
+                             {"max", num(e.drawnVsTruth.max)}};
+  j["marker"] = {{"position_err_pct_median", num(e.markerPos_pct.median)},
+                 {"position_err_pct_p90", num(e.markerPos_pct.p90)},
+                 {"rotation_err_deg_median", num(e.markerRot_deg.median)},
+                 {"rotation_err_deg_p90", num(e.markerRot_deg.p90)},
+                 {"found", e.markerFound},
+                 {"in_view", e.markerInView},
+                 {"found_in_view", e.markerFoundInView}};
+  j["latency_ms"] = {{"n", e.latency.n}, {"p50", num(e.latency.median)}, {"p95", num(e.latency.p95)}};
+  j["dropped"] = {{"front", e.droppedFront}, {"back", e.droppedBack}};
+  j["unmatched"] = {{"front", e.unmatchedFront}, {"back", e.unmatchedBack}};
+  j["frames"] = {{"front", e.frontRows}, {"back", e.backRows}};
+  j["cpu_ms_per_frame"] = {{"front", num(e.frontCpu.mean)}, {"back", num(e.backCpu.mean)}};
+  json stages = json::object();
+  for (const auto& [stage, v] : e.stageMedian_ms) stages[stage] = num(v);
+  j["cpu_ms"] = {{"front", {{"median", num(e.frontCpu.median)}, {"p95", num(e.frontCpu.p95)}, {"stages", stages}}},
+                 {"back", {{"median", num(e.backCpu.median)}, {"p95", num(e.backCpu.p95)}}}};
+  if (e.drawnFiles) j["drawn_files"] = *e.drawnFiles;
+  return j;
+}
+
+std::string sessionPerFrameCsv(const SessionEvaluation& e) {
+  std::string out =
+      "stream,sequence,stamp_ns,t_s,motion,weather,face_in_view,sun_visible,logged,face,state,source,world_err_deg,"
+      "azimuth_err_deg,elevation_err_deg,face_only_err_deg,daemon_enu_err_deg,cpu_ms,marker_found,marker_pos_err_pct,"
+      "marker_rot_err_deg,sun_lit,drawn_vs_truth_deg,drawn_vs_reported_deg,ms,latency_ms\n";
+  auto v = [](double x) { return std::isfinite(x) ? fmt("%.4f", x) : std::string(); };
+  for (const FrameResult& f : e.frames) {
+    const TruthRow& r = *f.truth;
+    const bool front = r.stream == Stream::Front, logged = f.log != nullptr;
+    out += std::string(front ? "front" : "back") + "," + std::to_string(r.sequence) + "," + std::to_string(r.stamp_ns) +
+           "," + fmt("%.6f", r.t_s) + "," + r.motion + "," + r.weather + "," + (r.faceInView ? "1" : "0") + "," +
+           (r.sunVisible ? "1" : "0") + "," + (logged ? "1" : "0") + ",";
+    if (front && logged)
+      out += std::string(f.face ? "1" : "0") + "," + f.state + "," + f.source + ",";
+    else
+      out += ",,,";
+    out += v(f.world_deg) + "," + v(f.azimuth_deg) + "," + v(f.elevation_deg) + "," + v(f.faceOnly_deg) + "," +
+           v(f.daemonEnu_deg) + "," + v(f.cpu_ms) + ",";
+    out += !front && logged ? std::string(f.markerFound ? "1" : "0") : std::string();
+    out += "," + v(f.markerPos_pct) + "," + v(f.markerRot_deg) + ",";
+    out += !front && logged ? std::string(f.sunLit ? "1" : "0") : std::string();
+    out += "," + v(f.drawnVsTruth_deg) + "," + v(f.drawnVsReported_deg) + "," + v(f.ms) + "," + v(f.latency_ms) + "\n";
+  }
+  return out;
+}
+
+bool writeWorldErrorPlot(const SessionEvaluation& e, const SessionTruth& truth, const std::filesystem::path& png) {
+  const int W = 1100, H = 520, L = 60, R = 170, T = 40, B = 50;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  double t0 = truth.rows.front().t_s, t1 = truth.rows.back().t_s;
+  if (t1 <= t0) t1 = t0 + 1;
+  // The y range: the world error's p98 and the signed errors' (clipped at the edges), at least ±5°.
+  std::vector<double> mags;
+  for (const auto& f : e.frames)
+    for (double v : {f.world_deg, f.azimuth_deg, f.elevation_deg})
+      if (std::isfinite(v)) mags.push_back(std::abs(v));
+  const double ymax = std::max(5.0, std::ceil(quantile(mags, 0.98) / 5.0) * 5.0);
+  const double ymin = -ymax;
+  auto X = [&](double t) {
+    return L + static_cast<int>(std::lround(std::clamp((t - t0) / (t1 - t0), 0.0, 1.0) * (W - L - R)));
+  };
+  auto Y = [&](double v) {
+    v = std::clamp(v, ymin, ymax);
+    return H - B - static_cast<int>(std::lround((v - ymin) / (ymax - ymin) * (H - T - B)));
+  };
+  // Shading: the weather (truth.json's segments, else the rows' runs) and face-lost (the rows' runs).
+  const cv::Scalar cloudColour(225, 215, 205), shadeColour(205, 230, 205), nightColour(200, 200, 200),
+      lostColour(215, 215, 250);
+  auto colourOf = [&](const std::string& w) {
+    return w == "cloud" ? cloudColour : w == "shade" ? shadeColour : nightColour;
+  };
+  std::vector<TimeSegment> weather = truth.weather;
+  std::vector<TimeSegment> lost;
+  auto runs = [&](auto inside, auto nameOf, std::vector<TimeSegment>& out) {
+    const TruthRow* start = nullptr;
+    const TruthRow* last = nullptr;
+    for (const auto& r : truth.rows) {
+      if (r.stream != Stream::Front) continue;
+      if (start && (!inside(r) || nameOf(r) != nameOf(*start))) {
+        out.push_back({nameOf(*start), start->t_s, r.t_s});
+        start = nullptr;
+      }
+      if (!start && inside(r)) start = &r;
+      last = &r;
+    }
+    if (start && last) out.push_back({nameOf(*start), start->t_s, last->t_s});
+  };
+  if (weather.empty())
+    runs([](const TruthRow& r) { return r.weather != "clear"; }, [](const TruthRow& r) { return r.weather; }, weather);
+  runs([](const TruthRow& r) { return !r.faceInView; }, [](const TruthRow&) { return std::string("face-lost"); }, lost);
+  for (const auto& s : weather)
+    if (s.name != "clear") cv::rectangle(img, {X(s.start_s), T}, {X(s.end_s), H - B}, colourOf(s.name), cv::FILLED);
+  // face-lost: a hatched band along the top and bottom thirds, so it shows over the weather.
+  for (const auto& s : lost) {
+    cv::Mat band = img(cv::Rect(cv::Point(X(s.start_s), T), cv::Point(std::max(X(s.end_s), X(s.start_s) + 1), H - B)));
+    for (int x = -band.rows; x < band.cols; x += 8) cv::line(band, {x, band.rows}, {x + band.rows, 0}, lostColour, 2);
+  }
+  cv::rectangle(img, {L, T}, {W - R, H - B}, cv::Scalar(0, 0, 0), 1);
+  const double step = ymax > 40 ? 20 : ymax > 20 ? 10 : ymax > 10 ? 5 : 1;
+  for (double v = ymin; v <= ymax + 1e-9; v += step) {
+    cv::line(img, {L, Y(v)}, {W - R, Y(v)}, v == 0 ? cv::Scalar(120, 120, 120) : cv::Scalar(235, 235, 235), 1);
+    cv::putText(img, fmt("%.0f", v), {L - 40, Y(v) + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0});
+  }
+  const double tstep = (t1 - t0) > 120 ? 30 : (t1 - t0) > 30 ? 10 : (t1 - t0) > 10 ? 2 : 1;
+  for (double t = std::ceil(t0 / tstep) * tstep; t <= t1 + 1e-9; t += tstep)
+    cv::putText(img, fmt("%.0f s", t), {X(t) - 12, H - B + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0});
+  cv::putText(img, "unit's sun vs truth (deg) against time" + (e.scenario.empty() ? std::string() : " - " + e.scenario),
+              {L, T - 14}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0});
+  struct Curve {
+    const char* name;
+    double FrameResult::*value;
+    cv::Scalar colour;
+  };
+  const Curve curves[] = {{"world error", &FrameResult::world_deg, {0, 0, 0}},
+                          {"azimuth error", &FrameResult::azimuth_deg, {200, 80, 0}},
+                          {"elevation error", &FrameResult::elevation_deg, {0, 120, 230}}};
+  for (const Curve& c : curves) {
+    std::optional<cv::Point> prev;
+    for (const auto& f : e.frames) {
+      if (f.truth->stream != Stream::Front) continue;
+      const double v = f.*c.value;
+      if (!std::isfinite(v)) {
+        prev.reset();  // a gap: the unit reported no sun
+        continue;
+      }
+      const cv::Point p(X(f.truth->t_s), Y(v));
+      if (prev)
+        cv::line(img, *prev, p, c.colour, 1, cv::LINE_AA);
+      else
+        cv::circle(img, p, 1, c.colour, cv::FILLED);
+      prev = p;
+    }
+  }
+  int ly = T + 16;
+  for (const Curve& c : curves) {
+    cv::line(img, {W - R + 10, ly - 4}, {W - R + 30, ly - 4}, c.colour, 2);
+    cv::putText(img, c.name, {W - R + 36, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.45, c.colour);
+    ly += 20;
+  }
+  for (const auto& [name, colour] : {std::pair{"cloud", cloudColour}, std::pair{"shade", shadeColour},
+                                     std::pair{"night", nightColour}, std::pair{"face lost", lostColour}}) {
+    cv::rectangle(img, {W - R + 10, ly - 10}, {W - R + 30, ly}, colour, cv::FILLED);
+    cv::putText(img, name, {W - R + 36, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0});
+    ly += 20;
+  }
+  return cv::imwrite(png.string(), img);
+}
+
+// ---- the command ----------------------------------------------------------------------------------------------------
+
+CLI::App* addSessionCommand(CLI::App& app, SessionOptions& o) {
+  auto* s = app.add_subcommand("session",
+                               "a simulated field session (facelight-sim session) against facelightd's --log-json: "
+                               "the unit's light, the drawn sun and the marker against the truth, change latencies, "
+                               "cost (docs/field-session.md)");
+  s->add_option("--session", o.session, "the session folder (truth.csv, truth.json)")->required();
+  s->add_option("--log", o.log, "facelightd --log-json of its replay")->required();
+  s->add_option("--report", o.report, "folder for report.md, per_frame.csv, world_error.png");
+  s->add_option("--json", o.json, "write the summary as JSON");
+  s->add_option("--drawn", o.drawn, "facelightd's --output surfaceless folder: its images counted");
+  return s;
+}
+
+int runSession(const SessionOptions& o) {
+  auto truth = readSessionTruth(o.session);
+  if (!truth) {
+    std::fprintf(stderr, "facelight-eval session: %s\n", truth.error().message.c_str());
+    return 2;
+  }
+  auto log = readSessionLog(o.log);
+  if (!log) {
+    std::fprintf(stderr, "facelight-eval session: %s\n", log.error().message.c_str());
+    return 2;
+  }
+  SessionEvaluation e = evaluateSession(*truth, *log);
+  if (!o.drawn.empty()) {
+    std::error_code ec;
+    std::size_t n = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(o.drawn, ec))
+      if (entry.is_regular_file() && isImage(entry.path())) ++n;
+    if (ec) {
+      std::fprintf(stderr, "facelight-eval session: --drawn %s: %s\n", o.drawn.c_str(), ec.message().c_str());
+      return 2;
+    }
+    e.drawnFiles = n;
+  }
+  std::string command = "facelight-eval session --session " + quoteArg(o.session) + " --log " + quoteArg(o.log);
+  if (!o.drawn.empty()) command += " --drawn " + quoteArg(o.drawn);
+  const std::string md = sessionMarkdown(e, command);
+  std::printf("%s", md.c_str());
+  if (!o.json.empty() && !writeFile(o.json, sessionJson(e).dump(2) + "\n")) {
+    std::fprintf(stderr, "facelight-eval session: cannot write %s\n", o.json.c_str());
+    return 1;
+  }
+  if (!o.report.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(o.report, ec);
+    const std::filesystem::path dir(o.report);
+    const bool ok = !ec && writeFile(dir / "report.md", "# Field session against its truth\n\n" + md) &&
+                    writeFile(dir / "per_frame.csv", sessionPerFrameCsv(e)) &&
+                    writeWorldErrorPlot(e, *truth, dir / "world_error.png");
+    if (!ok) {
+      std::fprintf(stderr, "facelight-eval session: cannot write the report in %s\n", o.report.c_str());
+      return 1;
+    }
+    std::printf("report: %s/{report.md,per_frame.csv,world_error.png}\n", o.report.c_str());
+  }
+  return 0;
+}
+
+}  // namespace facelight::eval

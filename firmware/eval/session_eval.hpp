@@ -1,0 +1,212 @@
+#pragma once
+// facelight-eval session: a simulated field session (facelight-sim session, docs/field-session.md) against what
+// facelightd logged while replaying it (--log-json): how far the unit's light, the drawn sun and the marker pose are
+// from the truth, how fast the unit notices a change of sky or of the face, and what it costs.
+//
+//   facelight-eval session --session DIR --log FILE [--report DIR] [--json FILE] [--drawn DIR]
+//
+// Reads DIR/truth.csv (version 1) and DIR/truth.json, and the log (one JSON object per line: "kind" "front" or
+// "back"; a line without "kind" is a front line of an older daemon; other kinds are skipped). Each log line is joined
+// to its truth row by (stream, stamp_ns) exactly; lines without a row are counted as unmatched, truth rows without a
+// line as dropped. A malformed truth row or log line is an error naming file:line (exit 2).
+//
+// What is measured (angles in degrees, between unit vectors towards the light):
+//   world error      per front line with unit_sun.state "sun" and unit_sun.device: the device-frame sun turned into
+//                    ENU by the TRUE q_world_device of the frame, against the true sun_enu; with the signed azimuth
+//                    error (estimate − truth, clockwise positive, wrapped to ±180) and elevation error (estimate −
+//                    truth). What the user sees on the find, whatever the IMU believed.
+//   face only        the strongest (highest intensity) light's `camera` direction turned by R_device_front
+//                    (truth.json mounts.front.R, row-major; default the devkit's diag(−1, −1, 1)) and the true
+//                    orientation, against the true sun: the face estimate alone (diagnostic).
+//   daemon ENU       unit_sun.enu (the daemon's own orientation, its AHRS heading error included) against the sun.
+//   segments         every front truth row is in its motion segment (the rows' `motion`, in order of appearance);
+//                    also in `face-lost` when face_in_view is 0 and in its weather (`cloud`, `shade`, `night`) when
+//                    not clear. n counts the frames with a world error; `frames` the front rows with a log line.
+//   clear            front rows with sun_visible 1 and face_in_view 1; face_found = the fraction of those with a
+//                    front line whose `face` is true (dropped frames are not in the denominator).
+//   quantiles        linear between order statistics: q(p) = v[⌊p(n−1)⌋] + frac · (v[⌈p(n−1)⌉] − v[⌊p(n−1)⌋]).
+//
+// Change latencies. An event at t_s happens at stamp first_stamp + (t_s − first_t_s) · 1e9 (first_*: the first truth
+// row). Its window runs to the next event (any kind) or the end of the session. latency_s = the stamp of the first
+// front line at or after the event (in the window) showing the change − the event's stamp; null ("never") when no
+// line in the window shows it:
+//   cloud-start, shade-start   unit_sun.state != "sun" (a line without unit_sun has no sun to draw: counts)
+//   cloud-end, shade-end       unit_sun.state == "sun"
+//   face-lost                  the front line's `face` false (the daemon notices the face is gone); and the hold:
+//                              held_s = the last back line of the unbroken run from the event with the light drawn
+//                              (sun_lit true, light_missing not true) − the event (0 when the first back line after
+//                              it draws none), held_to_window_end when the run reaches the window's end, and
+//                              held_error_deg = the median drawn-vs-truth error over that run
+//   face-back                  the front line's `face` true
+//   any other name             latency_s null, note "unknown event"
+//
+// Back lines: drawn_vs_truth = sun_device (sun_lit) turned by the true orientation of the back frame against the true
+// sun; drawn_vs_reported = the same against the unit's reported sun (unit_sun.device at the latest front line at or
+// before the back line, state "sun") turned by the true orientation of THAT front frame: the back path's own
+// propagation and drawing error, the device's motion between the two frames taken out. Marker: |marker_cam −
+// truth| / |truth| in percent and the rotation between marker_q and the true qmc (degrees), where both exist; found =
+// back lines with `marker` true, in_view = back truth rows with a marker_cam.
+//
+// Cost: per front line the sum of timings_ms (median, p95, mean, per-stage medians); per back line `ms`; latency_ms of
+// the back lines (where present) p50/p95. cpu_ms_per_frame in the JSON is the MEAN per logged frame (the budget).
+// --drawn DIR: the daemon's --output surfaceless folder; its image files are counted against the back lines that say
+// they were presented.
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "facelight/core/conventions.hpp"
+#include "facelight/core/result.hpp"
+
+namespace CLI {
+class App;
+}
+
+namespace facelight::eval {
+
+struct SessionOptions {
+  std::string session;  ///< the session folder (truth.csv, truth.json)
+  std::string log;      ///< facelightd --log-json
+  std::string report;   ///< folder for report.md, per_frame.csv, world_error.png (empty: none)
+  std::string json;     ///< the summary JSON (empty: none)
+  std::string drawn;    ///< facelightd's --output surfaceless folder (empty: not counted)
+};
+
+/// Adds the `session` subcommand and its options to the tool's CLI.
+CLI::App* addSessionCommand(CLI::App& app, SessionOptions& options);
+/// Runs the evaluation; returns the process exit code (2: malformed input, 1: an output not written).
+int runSession(const SessionOptions& options);
+
+// ---- the pieces, for tests ----------------------------------------------------------------------------------------
+
+enum class Stream { Front, Back };
+
+struct TruthRow {
+  Stream stream = Stream::Front;
+  std::int64_t sequence = 0;
+  std::int64_t stamp_ns = 0;
+  double t_s = 0;
+  std::string motion, weather;
+  bool faceInView = false, sunVisible = false;
+  Quat q_world_device = Quat::Identity();
+  Vec3 sun_enu = Vec3::UnitZ();
+  std::optional<Vec3> marker_cam;    ///< the back camera's position in the marker frame (m), marker in view
+  std::optional<Quat> q_marker_cam;  ///< R_marker_backcam
+};
+
+struct TimeSegment {
+  std::string name;
+  double start_s = 0, end_s = 0;
+};
+struct TruthEvent {
+  std::string event;
+  double t_s = 0;
+};
+
+struct SessionTruth {
+  std::vector<TruthRow> rows;  ///< in stamp order (the file's, as the format promises)
+  std::vector<TimeSegment> motion, weather;
+  std::vector<TruthEvent> events;
+  std::string scenario, utc;
+  nlohmann::json site;  ///< as truth.json has it (null when absent)
+  Mat3 R_device_front = (Mat3() << -1, 0, 0, 0, -1, 0, 0, 0, 1).finished();
+};
+
+/// DIR/truth.csv and DIR/truth.json. Errors name the file and line (or key).
+[[nodiscard]] Result<SessionTruth> readSessionTruth(const std::filesystem::path& dir);
+/// The truth from texts (the file names used in the messages).
+[[nodiscard]] Result<SessionTruth> parseSessionTruth(const std::string& csv, const std::string& json,
+                                                     const std::string& csvName = "truth.csv",
+                                                     const std::string& jsonName = "truth.json");
+
+struct LogLine {
+  Stream stream = Stream::Front;
+  std::int64_t stamp_ns = 0;
+  int line = 0;  ///< 1-based line in the log
+  nlohmann::json j;
+};
+struct SessionLog {
+  std::vector<LogLine> lines;  ///< front and back lines, in file order
+  int skipped = 0;             ///< lines of another kind
+};
+/// One JSON object per line; blank lines are skipped. Errors name file:line.
+[[nodiscard]] Result<SessionLog> parseSessionLog(const std::string& text, const std::string& name = "log");
+[[nodiscard]] Result<SessionLog> readSessionLog(const std::filesystem::path& file);
+
+/// One truth frame with its log line (if any) and what was measured on it. NaN: not defined.
+struct FrameResult {
+  const TruthRow* truth = nullptr;
+  const LogLine* log = nullptr;
+  // front
+  bool face = false;
+  std::string state = "none", source;  ///< unit_sun's, "none" without unit_sun
+  double world_deg = NAN, azimuth_deg = NAN, elevation_deg = NAN, faceOnly_deg = NAN, daemonEnu_deg = NAN;
+  double cpu_ms = NAN;
+  // back
+  bool markerFound = false, sunLit = false;
+  double drawnVsTruth_deg = NAN, drawnVsReported_deg = NAN, markerPos_pct = NAN, markerRot_deg = NAN;
+  double ms = NAN, latency_ms = NAN;
+};
+
+struct ErrorStats {
+  std::size_t n = 0;
+  double median = NAN, p90 = NAN, max = NAN;
+};
+struct SegmentResult {
+  std::string name;
+  std::size_t frames = 0;  ///< front rows of the segment with a log line
+  ErrorStats world;
+  double azimuthMedian_deg = NAN, elevationMedian_deg = NAN;
+  ErrorStats faceOnly, daemonEnu;
+};
+struct ChangeResult {
+  std::string event;
+  double t_s = 0;
+  std::optional<double> latency_s;
+  std::string note;
+  // face-lost only
+  std::optional<double> held_s;
+  bool heldToWindowEnd = false;
+  std::size_t heldFrames = 0;
+  double heldError_deg = NAN;
+};
+struct CostStats {
+  std::size_t n = 0;
+  double median = NAN, p95 = NAN, mean = NAN;
+};
+
+struct SessionEvaluation {
+  std::string scenario, utc;
+  nlohmann::json site;
+  std::vector<FrameResult> frames;  ///< one per truth row, in its order
+  std::vector<SegmentResult> segments;
+  SegmentResult clear;
+  double clearFaceFound = NAN, clearSunReported = NAN;  ///< fractions of the clear frames with a front line
+  std::vector<ChangeResult> changes;
+  ErrorStats drawnVsTruth, drawnVsReported, markerPos_pct, markerRot_deg;
+  std::size_t markerFound = 0, markerInView = 0, markerFoundInView = 0;
+  CostStats frontCpu, backCpu, latency;
+  std::map<std::string, double> stageMedian_ms;
+  std::size_t frontRows = 0, backRows = 0, frontLines = 0, backLines = 0;
+  std::size_t droppedFront = 0, droppedBack = 0, unmatchedFront = 0, unmatchedBack = 0, duplicates = 0;
+  std::size_t skippedLines = 0, presented = 0;
+  std::optional<std::size_t> drawnFiles;  ///< --drawn: image files found
+};
+
+/// Joins and measures. `truth` and `log` must outlive the result (frames point into them).
+[[nodiscard]] SessionEvaluation evaluateSession(const SessionTruth& truth, const SessionLog& log);
+/// The compact summary (stdout) and the report's tables; `command` is said under each table.
+[[nodiscard]] std::string sessionMarkdown(const SessionEvaluation& e, const std::string& command);
+/// The JSON of docs/field-session.md (NaN written as null).
+[[nodiscard]] nlohmann::json sessionJson(const SessionEvaluation& e);
+/// One row per truth frame: the joined fields and the errors (empty: not defined).
+[[nodiscard]] std::string sessionPerFrameCsv(const SessionEvaluation& e);
+/// World error, azimuth and elevation error against time, weather and face-lost shaded, as a PNG.
+[[nodiscard]] bool writeWorldErrorPlot(const SessionEvaluation& e, const SessionTruth& truth,
+                                       const std::filesystem::path& png);
+
+}  // namespace facelight::eval

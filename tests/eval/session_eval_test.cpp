@@ -1,0 +1,434 @@
+// facelight-eval session (firmware/eval/session_eval.cpp) on a hand-made field session: 60 front and 60 back frames
+// 0.1 s apart, the sun due south at 40° elevation, the device turning about its own x axis (pointing east). The unit's
+// device-frame sun is the truth on some frames and the truth turned by exactly 2° about the device's x axis on the
+// others: in the world that is the sun turned 2° about east, so 2° of error, all of it elevation (−2°). The statistics,
+// latencies and counts below are worked out by hand from that construction.
+#include "session_eval.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace facelight::eval {
+namespace {
+
+using nlohmann::json;
+
+constexpr int kFrames = 60;
+constexpr std::int64_t kBase_ns = 1'000'000'000'000;
+constexpr std::int64_t kStep_ns = 100'000'000;  // 0.1 s
+constexpr std::int64_t kBackOffset_ns = 50'000'000;
+
+const Vec3 kSun = Vec3(0, -std::cos(degToRad(40)), std::sin(degToRad(40)));  // due south, 40° up
+// R_device_front of the test's board (a −90° turn about z, not the devkit's default: the mount must be read).
+const Mat3 kDeviceFront = (Mat3() << 0, 1, 0, -1, 0, 0, 0, 0, 1).finished();
+
+double tOf(int k, bool back) { return 0.1 * k + (back ? 0.05 : 0.0); }
+std::int64_t stampOf(int k, bool back) { return kBase_ns + k * kStep_ns + (back ? kBackOffset_ns : 0); }
+// Still for 2 s, then turning at 30°/s about the device's x axis (world east).
+Quat qWorldDevice(double t_s) {
+  return Quat(Eigen::AngleAxisd(degToRad(10 + 30 * std::max(0.0, t_s - 2.0)), Vec3::UnitX()));
+}
+const char* motionOf(int k) { return k < 20 ? "still" : k < 50 ? "turning" : "shake"; }
+const char* weatherOf(int k) { return k >= 10 && k < 15 ? "cloud" : k >= 52 ? "shade" : "clear"; }
+bool faceInView(int k) { return k < 40 || k >= 45; }
+// The front frames whose unit sun is 2° off: the odd ones before the shake, and only k = 55 in it.
+bool offset(int k) { return k < 50 ? k % 2 == 1 : k == 55; }
+std::string unitState(int k) { return k >= 14 && k < 17 ? "overcast" : "sun"; }  // the cloud seen 4 frames late
+bool daemonFace(int k) { return k < 41 || k >= 46; }
+bool sunLit(int k) { return k < 43 || k >= 48; }
+bool markerInView(int k) { return k < 50; }
+bool markerFound(int k) { return markerInView(k) && k != 5; }
+const Vec3 kMarkerCam(0.1, -0.2, 1.5);
+const Quat kMarkerQ = Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()));
+
+std::string g(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+json vec(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+std::string truthCsv() {
+  std::string s =
+      "# facelight-session-truth 1\n"
+      "stream,sequence,stamp_ns,t_s,motion,face_in_view,weather,sun_visible,qwd_w,qwd_x,qwd_y,qwd_z,sun_enu_x,"
+      "sun_enu_y,sun_enu_z,sun_elevation_deg,sun_azimuth_deg,sun_front_x,sun_front_y,sun_front_z,sun_head_x,"
+      "sun_head_y,sun_head_z,lamp_enu_x,lamp_enu_y,lamp_enu_z,lamp_front_x,lamp_front_y,lamp_front_z,qch_w,qch_x,"
+      "qch_y,qch_z,marker_cam_x,marker_cam_y,marker_cam_z,qmc_w,qmc_x,qmc_y,qmc_z\n";
+  for (int k = 0; k < kFrames; ++k)
+    for (bool back : {false, true}) {
+      const Quat q = qWorldDevice(tOf(k, back));
+      const bool visible = std::string(weatherOf(k)) == "clear";
+      s += std::string(back ? "back" : "front") + "," + std::to_string(k) + "," + std::to_string(stampOf(k, back)) +
+           "," + g(tOf(k, back)) + "," + motionOf(k) + "," + (faceInView(k) ? "1" : "0") + "," + weatherOf(k) + "," +
+           (visible ? "1" : "0") + "," + g(q.w()) + "," + g(q.x()) + "," + g(q.y()) + "," + g(q.z()) + "," +
+           g(kSun.x()) + "," + g(kSun.y()) + "," + g(kSun.z()) + ",40,180,,,,,,,,,,,,,,,,,";
+      if (back && markerInView(k))
+        s += g(kMarkerCam.x()) + "," + g(kMarkerCam.y()) + "," + g(kMarkerCam.z()) + "," + g(kMarkerQ.w()) + "," +
+             g(kMarkerQ.x()) + "," + g(kMarkerQ.y()) + "," + g(kMarkerQ.z()) + "\n";
+      else
+        s += ",,,,,,\n";
+    }
+  return s;
+}
+
+std::string truthJson() {
+  json j{{"scenario", "hand-made"},
+         {"site", {{"latitude_deg", 52.0}, {"longitude_deg", 13.0}, {"elevation_m", 40.0}}},
+         {"utc", "2024-06-21T10:00:00Z"},
+         {"segments",
+          {{"motion", json::array({{{"name", "still"}, {"start_s", 0.0}, {"end_s", 2.0}},
+                                   {{"name", "turning"}, {"start_s", 2.0}, {"end_s", 5.0}},
+                                   {{"name", "shake"}, {"start_s", 5.0}, {"end_s", 6.0}}})},
+           {"weather", json::array({{{"name", "clear"}, {"start_s", 0.0}, {"end_s", 1.0}},
+                                    {{"name", "cloud"}, {"start_s", 1.0}, {"end_s", 1.5}},
+                                    {{"name", "clear"}, {"start_s", 1.5}, {"end_s", 5.2}},
+                                    {{"name", "shade"}, {"start_s", 5.2}, {"end_s", 6.0}}})}}},
+         {"events", json::array({{{"event", "cloud-start"}, {"t_s", 1.0}},
+                                 {{"event", "cloud-end"}, {"t_s", 1.5}},
+                                 {{"event", "face-lost"}, {"t_s", 4.0}},
+                                 {{"event", "face-back"}, {"t_s", 4.5}},
+                                 {{"event", "shade-start"}, {"t_s", 5.2}}})},
+         {"mounts", {{"front", {{"R", json::array({{0, 1, 0}, {-1, 0, 0}, {0, 0, 1}})}}}}}};
+  return j.dump();
+}
+
+std::string logText() {
+  std::string s;
+  for (int k = 0; k < kFrames; ++k) {
+    if (k != 30 && k != 31) {  // two front frames dropped
+      const Mat3 R_device_world = qWorldDevice(tOf(k, false)).toRotationMatrix().transpose();
+      const Vec3 trueDevice = R_device_world * kSun;
+      const Vec3 device = offset(k) ? Vec3(Eigen::AngleAxisd(degToRad(2), Vec3::UnitX()) * trueDevice) : trueDevice;
+      // The daemon's own ENU: 5° of heading error.
+      const Vec3 enu = Eigen::AngleAxisd(degToRad(5), Vec3::UnitZ()) * kSun;
+      const Vec3 camera = kDeviceFront.transpose() * trueDevice;  // the face light: the sun exactly
+      json j{{"stamp_ns", stampOf(k, false)},
+             {"sequence", k},
+             {"face", daemonFace(k)},
+             {"lights", json::array({{{"camera", vec(-camera)}, {"intensity", 0.2}},
+                                     {{"camera", vec(camera)}, {"intensity", 0.9}}})},
+             {"timings_ms", {{"detect", k % 2 == 1 ? 2.0 : 1.0}, {"fit", 3.0}}},
+             {"unit_sun", {{"state", unitState(k)}, {"device", vec(device)}, {"enu", vec(enu)}, {"source", "face"}}}};
+      if (k != 0) j["kind"] = "front";  // the first as an older daemon wrote it: no kind
+      s += j.dump() + "\n";
+    }
+    if (k == 20) continue;  // a back frame dropped
+    const Mat3 R_device_world = qWorldDevice(tOf(k, true)).toRotationMatrix().transpose();
+    json b{{"kind", "back"},
+           {"stamp_ns", stampOf(k, true)},
+           {"sequence", k},
+           {"marker", markerFound(k)},
+           {"sun_lit", sunLit(k)},
+           {"presented", true},
+           {"ms", 2.0},
+           {"latency_ms", 10.0 + k}};
+    if (sunLit(k)) b["sun_device"] = vec(R_device_world * kSun);
+    if (markerFound(k)) {
+      b["marker_cam"] = vec(1.01 * kMarkerCam);  // 1 % of the distance off
+      const Quat q = kMarkerQ * Quat(Eigen::AngleAxisd(degToRad(3), Vec3(0, 1, 1).normalized()));
+      b["marker_q"] = json::array({q.w(), q.x(), q.y(), q.z()});
+    }
+    s += b.dump() + "\n";
+  }
+  // A line for no truth frame, which must not count, and a line of another kind.
+  s += json{{"kind", "front"}, {"stamp_ns", 7}, {"face", true}, {"timings_ms", {{"detect", 100.0}}}}.dump() + "\n";
+  s += "{\"kind\":\"status\",\"uptime_s\":3}\n";
+  return s;
+}
+
+struct Fixture {
+  SessionTruth truth;
+  SessionLog log;
+};
+Fixture parsed() {
+  auto t = parseSessionTruth(truthCsv(), truthJson());
+  EXPECT_TRUE(t) << (t ? "" : t.error().message);
+  auto l = parseSessionLog(logText(), "log.jsonl");
+  EXPECT_TRUE(l) << (l ? "" : l.error().message);
+  return {std::move(*t), std::move(*l)};
+}
+
+const SegmentResult& segment(const SessionEvaluation& e, const std::string& name) {
+  for (const auto& s : e.segments)
+    if (s.name == name) return s;
+  ADD_FAILURE() << "no segment " << name;
+  static const SegmentResult none;
+  return none;
+}
+const ChangeResult& change(const SessionEvaluation& e, const std::string& name) {
+  for (const auto& c : e.changes)
+    if (c.event == name) return c;
+  ADD_FAILURE() << "no change " << name;
+  static const ChangeResult none;
+  return none;
+}
+const FrameResult& frame(const SessionEvaluation& e, Stream s, int k) {
+  for (const auto& f : e.frames)
+    if (f.truth->stream == s && f.truth->sequence == k) return f;
+  ADD_FAILURE() << "no frame " << k;
+  static const FrameResult none;
+  return none;
+}
+
+constexpr double kTol = 1e-9;
+
+TEST(SessionEval, WorldErrorPerSegmentMatchesTheHandCount) {
+  const Fixture fx = parsed();
+  const SessionEvaluation e = evaluateSession(fx.truth, fx.log);
+  // still, k 0..19: state sun but k 14..16 → 17 errors, 9 odd (2°) and 8 even (0°): median v[8] = 2.
+  const auto& still = segment(e, "still");
+  EXPECT_EQ(still.frames, 20u);
+  EXPECT_EQ(still.world.n, 17u);
+  EXPECT_NEAR(still.world.median, 2.0, kTol);
+  EXPECT_NEAR(still.world.p90, 2.0, kTol);
+  EXPECT_NEAR(still.elevationMedian_deg, -2.0, kTol);
+  EXPECT_NEAR(still.azimuthMedian_deg, 0.0, kTol);
+  // turning, k 20..49 without the dropped 30 and 31: 14 odd, 14 even → median (0 + 2) / 2 = 1.
+  const auto& turning = segment(e, "turning");
+  EXPECT_EQ(turning.frames, 28u);
+  EXPECT_EQ(turning.world.n, 28u);
+  EXPECT_NEAR(turning.world.median, 1.0, kTol);
+  EXPECT_NEAR(turning.world.p90, 2.0, kTol);
+  EXPECT_NEAR(turning.elevationMedian_deg, -1.0, kTol);
+  // shake, k 50..59: only k = 55 off → nine 0° and one 2°: median 0, p90 at 8.1 → 0.1 · 2 = 0.2.
+  const auto& shake = segment(e, "shake");
+  EXPECT_EQ(shake.world.n, 10u);
+  EXPECT_NEAR(shake.world.median, 0.0, kTol);
+  EXPECT_NEAR(shake.world.p90, 0.2, kTol);
+  // shade, k 52..59: seven 0°, one 2° → p90 at 6.3 → 0.6.
+  const auto& shade = segment(e, "shade");
+  EXPECT_EQ(shade.world.n, 8u);
+  EXPECT_NEAR(shade.world.p90, 0.6, kTol);
+  // cloud, k 10..14: k 14 overcast → 0, 2, 0, 2: median 1.
+  const auto& cloud = segment(e, "cloud");
+  EXPECT_EQ(cloud.frames, 5u);
+  EXPECT_EQ(cloud.world.n, 4u);
+  EXPECT_NEAR(cloud.world.median, 1.0, kTol);
+  // face-lost, k 40..44: 0, 2, 0, 2, 0 → median 0, p90 at 3.6 → 2.
+  const auto& lost = segment(e, "face-lost");
+  EXPECT_EQ(lost.world.n, 5u);
+  EXPECT_NEAR(lost.world.median, 0.0, kTol);
+  EXPECT_NEAR(lost.world.p90, 2.0, kTol);
+  // The segments in order: motion as it appears, then face-lost, then the weather.
+  ASSERT_EQ(e.segments.size(), 6u);
+  EXPECT_EQ(e.segments[0].name, "still");
+  EXPECT_EQ(e.segments[3].name, "face-lost");
+  // clear: 38 frames with an error (k 0..9, 17..29, 32..39, 45..51), 19 of them off → median 1, p90 2.
+  EXPECT_EQ(e.clear.frames, 40u);
+  EXPECT_EQ(e.clear.world.n, 38u);
+  EXPECT_NEAR(e.clear.world.median, 1.0, kTol);
+  EXPECT_NEAR(e.clear.world.p90, 2.0, kTol);
+  // The face found on 39 of the 40 logged clear frames (k = 45: the daemon still without it).
+  EXPECT_NEAR(e.clearFaceFound, 39.0 / 40.0, kTol);
+  // Diagnostics: the strongest face light through the board's mount is the sun exactly; the daemon's ENU 5° off.
+  EXPECT_NEAR(e.clear.faceOnly.median, 0.0, 1e-6);
+  EXPECT_NEAR(e.clear.faceOnly.max, 0.0, 1e-6);
+  EXPECT_NEAR(e.clear.daemonEnu.median, 5.0 * std::cos(degToRad(40)), 0.05);  // 5° of azimuth at 40° up
+  // Per frame: the offset frame 2° in the world with the TRUE orientation (the turning device's).
+  EXPECT_NEAR(frame(e, Stream::Front, 33).world_deg, 2.0, kTol);
+  EXPECT_NEAR(frame(e, Stream::Front, 34).world_deg, 0.0, kTol);
+  EXPECT_TRUE(std::isnan(frame(e, Stream::Front, 15).world_deg));  // overcast: no sun to measure
+}
+
+TEST(SessionEval, ChangeLatenciesAreStampDifferences) {
+  const Fixture fx = parsed();
+  const SessionEvaluation e = evaluateSession(fx.truth, fx.log);
+  ASSERT_EQ(e.changes.size(), 5u);
+  // cloud-start at 1.0 s = frame 10; the state leaves "sun" at frame 14.
+  ASSERT_TRUE(change(e, "cloud-start").latency_s);
+  EXPECT_NEAR(*change(e, "cloud-start").latency_s, static_cast<double>(4 * kStep_ns) * 1e-9, 1e-12);
+  // cloud-end at 1.5 s = frame 15; "sun" again at frame 17.
+  ASSERT_TRUE(change(e, "cloud-end").latency_s);
+  EXPECT_NEAR(*change(e, "cloud-end").latency_s, 0.2, 1e-12);
+  // face-lost at 4.0 s: the daemon says no face from frame 41; the light held on back frames 40..42 (to 4.25 s).
+  const ChangeResult& lost = change(e, "face-lost");
+  ASSERT_TRUE(lost.latency_s);
+  EXPECT_NEAR(*lost.latency_s, 0.1, 1e-12);
+  ASSERT_TRUE(lost.held_s);
+  EXPECT_NEAR(*lost.held_s, 0.25, 1e-12);
+  EXPECT_EQ(lost.heldFrames, 3u);
+  EXPECT_FALSE(lost.heldToWindowEnd);
+  EXPECT_NEAR(lost.heldError_deg, 0.0, 1e-9);
+  // face-back at 4.5 s = frame 45; the face found at frame 46.
+  ASSERT_TRUE(change(e, "face-back").latency_s);
+  EXPECT_NEAR(*change(e, "face-back").latency_s, 0.1, 1e-12);
+  // shade-start at 5.2 s: the unit keeps "sun" to the end → never.
+  EXPECT_FALSE(change(e, "shade-start").latency_s);
+  const json j = sessionJson(e);
+  EXPECT_TRUE(j["changes"][4]["latency_s"].is_null());
+  EXPECT_EQ(j["changes"][4]["event"], "shade-start");
+}
+
+TEST(SessionEval, BackPathMarkerCostAndDrops) {
+  const Fixture fx = parsed();
+  const SessionEvaluation e = evaluateSession(fx.truth, fx.log);
+  // The drawn sun is the truth at its back frame; against the unit's report at the latest front line at or before
+  // it: 2° after an offset front frame (back 30 and 31 follow front 29: 30 and 31 were dropped), 0° otherwise.
+  EXPECT_NEAR(e.drawnVsTruth.median, 0.0, 1e-9);
+  EXPECT_NEAR(e.drawnVsTruth.max, 0.0, 1e-6);
+  EXPECT_NEAR(frame(e, Stream::Back, 29).drawnVsReported_deg, 2.0, 1e-9);
+  EXPECT_NEAR(frame(e, Stream::Back, 30).drawnVsReported_deg, 2.0, 1e-9);
+  EXPECT_NEAR(frame(e, Stream::Back, 31).drawnVsReported_deg, 2.0, 1e-9);
+  EXPECT_NEAR(frame(e, Stream::Back, 32).drawnVsReported_deg, 0.0, 1e-9);
+  EXPECT_TRUE(std::isnan(frame(e, Stream::Back, 15).drawnVsReported_deg));  // the unit reported overcast
+  // 51 back frames compared (60 − the dropped 20 − unlit 43..47 − overcast 14..16), 23 of them 2° off.
+  EXPECT_EQ(e.drawnVsReported.n, 51u);
+  EXPECT_NEAR(e.drawnVsReported.median, 0.0, 1e-9);
+  EXPECT_NEAR(e.drawnVsReported.max, 2.0, 1e-9);
+  // The marker: 1 % of the distance, 3° of rotation, found on 48 of the 50 frames in view (5 missed, 20 dropped).
+  EXPECT_EQ(e.markerPos_pct.n, 48u);
+  EXPECT_NEAR(e.markerPos_pct.median, 1.0, 1e-9);
+  EXPECT_NEAR(e.markerPos_pct.p90, 1.0, 1e-9);
+  EXPECT_NEAR(e.markerRot_deg.median, 3.0, 1e-6);
+  EXPECT_EQ(e.markerFound, 48u);
+  EXPECT_EQ(e.markerInView, 50u);
+  // Cost: front sums 4 (even) or 5 (odd) ms, 29 of each → median 4.5, p95 5; the unmatched line's 100 ms not in it.
+  EXPECT_EQ(e.frontCpu.n, 58u);
+  EXPECT_NEAR(e.frontCpu.median, 4.5, kTol);
+  EXPECT_NEAR(e.frontCpu.p95, 5.0, kTol);
+  EXPECT_NEAR(e.frontCpu.mean, 4.5, kTol);
+  EXPECT_NEAR(e.stageMedian_ms.at("detect"), 1.5, kTol);
+  EXPECT_NEAR(e.stageMedian_ms.at("fit"), 3.0, kTol);
+  EXPECT_NEAR(e.backCpu.mean, 2.0, kTol);
+  // latency_ms 10 + k over k ≠ 20: 59 values; median v[29] = 40, p95 at 55.1 → 66 + 0.1 = 66.1.
+  EXPECT_NEAR(e.latency.median, 40.0, kTol);
+  EXPECT_NEAR(e.latency.p95, 66.1, 1e-9);
+  EXPECT_EQ(e.droppedFront, 2u);
+  EXPECT_EQ(e.droppedBack, 1u);
+  EXPECT_EQ(e.unmatchedFront, 1u);
+  EXPECT_EQ(e.unmatchedBack, 0u);
+  EXPECT_EQ(e.skippedLines, 1u);
+}
+
+TEST(SessionEval, JsonHasTheDocumentedShapeAndNoNaN) {
+  const Fixture fx = parsed();
+  const json j = sessionJson(evaluateSession(fx.truth, fx.log));
+  EXPECT_EQ(j["scenario"], "hand-made");
+  ASSERT_TRUE(j["segments"].is_array());
+  for (const auto& s : j["segments"])
+    for (const char* k : {"name", "n", "median_deg", "p90_deg"}) EXPECT_TRUE(s.contains(k)) << k;
+  for (const char* k : {"n", "median_deg", "p90_deg", "face_found"}) EXPECT_TRUE(j["clear"].contains(k)) << k;
+  EXPECT_NEAR(j["clear"]["face_found"].get<double>(), 0.975, 1e-12);
+  for (const char* k : {"event", "t_s", "latency_s"}) EXPECT_TRUE(j["changes"][0].contains(k)) << k;
+  EXPECT_TRUE(j["drawn_vs_reported_deg"].contains("median") && j["drawn_vs_reported_deg"].contains("max"));
+  EXPECT_TRUE(j["drawn_vs_truth_deg"].contains("median") && j["drawn_vs_truth_deg"].contains("p90"));
+  for (const char* k : {"position_err_pct_median", "position_err_pct_p90", "found", "in_view"})
+    EXPECT_TRUE(j["marker"].contains(k)) << k;
+  EXPECT_EQ(j["marker"]["found"], 48);
+  EXPECT_NEAR(j["latency_ms"]["p50"].get<double>(), 40.0, 1e-9);
+  EXPECT_EQ(j["dropped"]["front"], 2);
+  EXPECT_EQ(j["dropped"]["back"], 1);
+  EXPECT_NEAR(j["cpu_ms_per_frame"]["front"].get<double>(), 4.5, 1e-9);
+  EXPECT_NEAR(j["cpu_ms_per_frame"]["back"].get<double>(), 2.0, 1e-9);
+  // A session without back lines: the back statistics are null, never NaN.
+  SessionLog frontOnly = fx.log;
+  std::erase_if(frontOnly.lines, [](const LogLine& l) { return l.stream == Stream::Back; });
+  const std::string text = sessionJson(evaluateSession(fx.truth, frontOnly)).dump();
+  EXPECT_EQ(text.find("NaN"), std::string::npos);
+  EXPECT_EQ(text.find("nan"), std::string::npos);
+  const json empty = json::parse(text);
+  EXPECT_TRUE(empty["drawn_vs_truth_deg"]["median"].is_null());
+  EXPECT_TRUE(empty["latency_ms"]["p50"].is_null());
+  EXPECT_TRUE(empty["cpu_ms_per_frame"]["back"].is_null());
+}
+
+TEST(SessionEval, MalformedInputNamesTheLine) {
+  // Line 5 (the third frame): a stamp that is not a number.
+  std::string csv = truthCsv();
+  std::size_t at = 0;
+  for (int line = 1; line < 5; ++line) at = csv.find('\n', at) + 1;
+  const std::size_t c1 = csv.find(',', at), c2 = csv.find(',', c1 + 1), c3 = csv.find(',', c2 + 1);
+  csv.replace(c2 + 1, c3 - c2 - 1, "12x");
+  auto t = parseSessionTruth(csv, truthJson(), "s/truth.csv");
+  ASSERT_FALSE(t);
+  EXPECT_NE(t.error().message.find("s/truth.csv:5:"), std::string::npos) << t.error().message;
+  EXPECT_NE(t.error().message.find("stamp_ns"), std::string::npos) << t.error().message;
+  // A row with a field missing.
+  std::string shortRow = truthCsv() + "front,99,1,0.1,still\n";
+  auto t2 = parseSessionTruth(shortRow, truthJson(), "truth.csv");
+  ASSERT_FALSE(t2);
+  EXPECT_NE(t2.error().message.find("truth.csv:" + std::to_string(2 + 2 * kFrames + 1) + ":"), std::string::npos)
+      << t2.error().message;
+  // The wrong version line; a missing column.
+  EXPECT_FALSE(
+      parseSessionTruth("# facelight-session-truth 2\n" + truthCsv().substr(truthCsv().find('\n') + 1), truthJson()));
+  auto t3 = parseSessionTruth("# facelight-session-truth 1\nstream,sequence\n", truthJson());
+  ASSERT_FALSE(t3);
+  EXPECT_NE(t3.error().message.find("truth.csv:2:"), std::string::npos) << t3.error().message;
+  // A log line that is not JSON.
+  auto l = parseSessionLog("{\"kind\":\"front\",\"stamp_ns\":1}\n\n{\"kind\":\"back\",\"stamp_ns\":\n", "log.jsonl");
+  ASSERT_FALSE(l);
+  EXPECT_NE(l.error().message.find("log.jsonl:3:"), std::string::npos) << l.error().message;
+  // A front line without its stamp.
+  EXPECT_FALSE(parseSessionLog("{\"kind\":\"front\"}\n"));
+}
+
+TEST(SessionEval, TheCommandWritesTheReportAndFailsOnABadLog) {
+  const std::filesystem::path dir =
+      std::filesystem::path(::testing::TempDir()) / ("session_eval_test_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "session");
+  std::ofstream(dir / "session" / "truth.csv") << truthCsv();
+  std::ofstream(dir / "session" / "truth.json") << truthJson();
+  std::ofstream(dir / "log.jsonl") << logText();
+  SessionOptions o;
+  o.session = (dir / "session").string();
+  o.log = (dir / "log.jsonl").string();
+  o.report = (dir / "report").string();
+  o.json = (dir / "session.json").string();
+  o.drawn = (dir / "drawn").string();  // two drawn frames and a file that is not one
+  std::filesystem::create_directories(dir / "drawn");
+  for (const char* f : {"000001.png", "000002.png", "notes.txt"}) std::ofstream(dir / "drawn" / f) << "x";
+  testing::internal::CaptureStdout();
+  const int rc = runSession(o);
+  const std::string out = testing::internal::GetCapturedStdout();
+  ASSERT_EQ(rc, 0);
+  EXPECT_NE(out.find("| turning | 28 | 28 | 1.00 | 2.00 |"), std::string::npos) << out;
+  for (const char* f : {"report.md", "per_frame.csv", "world_error.png"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "report" / f)) << f;
+  std::ifstream csv(dir / "report" / "per_frame.csv");
+  std::string line;
+  int rows = -1;  // the header
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 2 * kFrames);
+  std::ifstream js(dir / "session.json");
+  const json j = json::parse(js);
+  EXPECT_EQ(j["dropped"]["front"], 2);
+  EXPECT_EQ(j["drawn_files"], 2);
+  // A broken log: exit 2.
+  std::ofstream(dir / "log.jsonl") << "{\"kind\":\"front\",\"stamp_ns\":1}\nnot json\n";
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(runSession(o), 2);
+  EXPECT_NE(testing::internal::GetCapturedStderr().find("log.jsonl:2:"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SessionEval, TheSubcommandTakesItsOptions) {
+  CLI::App app;
+  SessionOptions o;
+  auto* session = addSessionCommand(app, o);
+  app.parse(std::vector<std::string>{"d/drawn", "--drawn", "d/s.json", "--json", "d/r", "--report", "d/log.jsonl",
+                                     "--log", "d/s", "--session", "session"});  // CLI11 reads the vector backwards
+  EXPECT_TRUE(session->parsed());
+  EXPECT_EQ(o.session, "d/s");
+  EXPECT_EQ(o.log, "d/log.jsonl");
+  EXPECT_EQ(o.report, "d/r");
+  EXPECT_EQ(o.json, "d/s.json");
+  EXPECT_EQ(o.drawn, "d/drawn");
+  CLI::App app2;
+  SessionOptions o2;
+  addSessionCommand(app2, o2);
+  EXPECT_THROW(app2.parse(std::vector<std::string>{"d/s", "--session", "session"}), CLI::RequiredError);  // no --log
+}
+
+}  // namespace
+}  // namespace facelight::eval
