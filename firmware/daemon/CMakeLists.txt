@@ -33,10 +33,11 @@ target_include_directories(facelight_daemon_back PUBLIC include)
 target_link_libraries(facelight_daemon_back PUBLIC facelight_core facelight_tracking facelight_gl facelight_output)
 
 add_executable(facelightd src/facelightd.cpp)
-target_link_libraries(facelightd PRIVATE facelight_daemon facelight_daemon_back facelight_recording CLI11::CLI11)
+target_link_libraries(facelightd PRIVATE facelight_daemon facelight_daemon_back facelight_recording CLI11::CLI11
+                                         facelight_build_paths)
 target_compile_definitions(facelightd PRIVATE
   FACELIGHT_INSTALLED_FACE_MODEL="${CMAKE_INSTALL_FULL_DATADIR}/facelight/face_model.flfm"
-  FACELIGHT_SOURCE_FACE_MODEL="${CMAKE_SOURCE_DIR}/assets/face_model.flfm")
+  FACELIGHT_SOURCE_FACE_MODEL=${FACELIGHT_SOURCE_FACE_MODEL_CALL})
 
 add_executable(facelightctl src/facelightctl.cpp)
 target_link_libraries(facelightctl PRIVATE facelight_daemon CLI11::CLI11)

@@ -9,8 +9,7 @@ facelight_add_test(daemon_replay_test SOURCES daemon_replay_test.cpp
 if(NOT FACELIGHT_UNIT_TESTS_ONLY)
   facelight_add_test(facelightd_tool_test SOURCES facelightd_tool_test.cpp
     LIBS facelight_recording facelight_tracking opencv_core opencv_imgcodecs)
-  target_compile_definitions(facelightd_tool_test PRIVATE FACELIGHTD="$<TARGET_FILE:facelightd>"
-                                                          FACELIGHTCTL="$<TARGET_FILE:facelightctl>")
+  facelight_program_paths(facelightd_tool_test FACELIGHTD facelightd FACELIGHTCTL facelightctl)
   target_include_directories(facelightd_tool_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(facelightd_tool_test facelightd facelightctl)
   # The back path on EGL surfaceless (llvmpipe): marker → renderer → output.

@@ -280,7 +280,7 @@ TEST(Haar, MissingCascadeIsAClearError) {
     EXPECT_NE(d2.error().message.find("eye cascade"), std::string::npos);
   }
   HaarOptions notCascade;
-  notCascade.faceCascade = FACELIGHT_SOURCE_DIR "/CMakeLists.txt";
+  notCascade.faceCascade = std::string(FACELIGHT_SOURCE_DIR) + "/CMakeLists.txt";
   EXPECT_FALSE(HaarFaceDetector::create(notCascade).ok());
 }
 
