@@ -1,7 +1,7 @@
 // The diagnostics socket on real AF_UNIX sockets: a request answered, an unknown request and a throwing handler
 // answered with an error (the server lives on), an oversized request refused, a silent client dropped at its
-// deadline without holding up the next, a stale socket replaced, a regular file in the way refused and kept, and
-// stop() waking serve().
+// deadline without holding up the next, a stale socket replaced, a regular file in the way refused and kept, a live
+// socket refused to a second server, only the server's own socket unlinked at its close, and stop() waking serve().
 #include "facelight/daemon/diagnostics.hpp"
 
 #include <gtest/gtest.h>
@@ -118,6 +118,43 @@ TEST(Diagnostics, AStaleSocketIsReplacedAndAFileIsNot) {
   EXPECT_NE(refused.error().message.find("not a socket is in the way"), std::string::npos);
   EXPECT_TRUE(fs::is_regular_file(file));
   fs::remove(file);
+}
+
+TEST(Diagnostics, ASecondServerOnALiveSocketIsRefusedAndTakesNothing) {
+  // Issue 26, break 4: a second daemon on the same path took the live one's socket and deleted it on exit.
+  const std::string path = tempPath("two");
+  Served first;
+  serve(first, path, echo);
+  {
+    auto second = DiagnosticsServer::open(path, [](std::string_view) { return std::string("{\"second\":true}"); });
+    ASSERT_FALSE(second.ok());
+    EXPECT_NE(second.error().message.find("another facelightd is listening on " + path), std::string::npos)
+        << second.error().message;
+  }
+  ASSERT_TRUE(fs::is_socket(path)) << "the refused server left the live socket where it was";
+  auto r = diagnosticsRequest(path, "still");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(*r, "{\"echo\":\"still\"}");
+}
+
+TEST(Diagnostics, AServerUnlinksOnlyTheSocketItMade) {
+  // The first server's socket file is removed and a second server binds the path anew: the first, closing, must
+  // leave the second's socket alone (it compares st_dev/st_ino with what its bind made).
+  const std::string path = tempPath("mine");
+  auto first = DiagnosticsServer::open(path, echo);
+  ASSERT_TRUE(first.ok()) << first.error().message;
+  ASSERT_EQ(::unlink(path.c_str()), 0);
+  Served second;
+  serve(second, path, [](std::string_view) { return std::string("{\"second\":true}"); });
+  first = makeError("closed");  // the first server's destructor
+  ASSERT_TRUE(fs::is_socket(path)) << "the first server deleted the second's socket";
+  auto r = diagnosticsRequest(path, "who");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(*r, "{\"second\":true}");
+  second.server->stop();
+  second.thread.join();
+  second.server.reset();
+  EXPECT_FALSE(fs::exists(path)) << "its own socket it removes";
 }
 
 TEST(Diagnostics, ClearErrors) {

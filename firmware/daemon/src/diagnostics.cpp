@@ -11,6 +11,7 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
+#include "facelight/daemon/json_text.hpp"
 #include "facelight/drivers/frame_source.hpp"  // monotonicNow
 
 namespace facelight::daemon {
@@ -48,7 +49,7 @@ bool writeAll(int fd, std::string_view text, Timestamp deadline) {
   return true;
 }
 
-std::string errorJson(const std::string& message) { return nlohmann::json{{"error", message}}.dump(); }
+std::string errorJson(const std::string& message) { return dumpJson(nlohmann::json{{"error", message}}); }
 
 }  // namespace
 
@@ -61,12 +62,30 @@ Result<std::unique_ptr<DiagnosticsServer>> DiagnosticsServer::open(const std::st
   if (::lstat(path.c_str(), &st) == 0) {
     if (!S_ISSOCK(st.st_mode))
       return makeError("diagnostics socket '" + path + "': a file that is not a socket is in the way (not removed)");
-    ::unlink(path.c_str());  // a socket left by a daemon that did not shut down cleanly
+    // Only a socket nobody listens on is stale (left by a daemon that did not shut down cleanly). A live one is
+    // another daemon's: taking it would cut that daemon's clients off, and unlinking it at our exit would leave the
+    // path empty. A non-blocking connect answers at once: 0 or EAGAIN (its backlog is full) is a listener,
+    // ECONNREFUSED a stale socket, ENOENT one removed meanwhile; anything else we cannot judge, so it stays.
+    drivers::UniqueFd probe(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
+    if (!probe.valid()) return makeError(errnoText("diagnostics socket '" + path + "': socket"));
+    const bool answered = ::connect(probe.get(), reinterpret_cast<const sockaddr*>(&*addr), sizeof(sockaddr_un)) == 0;
+    const int err = errno;
+    if (answered || err == EAGAIN || err == EINPROGRESS)
+      return makeError("diagnostics socket '" + path + "': another facelightd is listening on " + path +
+                       " (not taken; give this one another --socket)");
+    if (err == ECONNREFUSED)
+      ::unlink(path.c_str());
+    else if (err != ENOENT)
+      return makeError("diagnostics socket '" + path + "': cannot tell whether anyone listens on it (connect: " +
+                       std::strerror(err) + "; not removed)");
   }
   drivers::UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
   if (!fd.valid()) return makeError(errnoText("diagnostics socket '" + path + "': socket"));
   if (::bind(fd.get(), reinterpret_cast<const sockaddr*>(&*addr), sizeof(sockaddr_un)) != 0)
     return makeError(errnoText("diagnostics socket '" + path + "': bind"));
+  // What we created, so that the destructor unlinks the path only while it still is this socket.
+  struct stat made {};
+  if (::lstat(path.c_str(), &made) != 0) return makeError(errnoText("diagnostics socket '" + path + "': stat"));
   if (::chmod(path.c_str(), 0660) != 0) {
     const std::string e = errnoText("diagnostics socket '" + path + "': chmod");
     ::unlink(path.c_str());
@@ -83,11 +102,17 @@ Result<std::unique_ptr<DiagnosticsServer>> DiagnosticsServer::open(const std::st
     ::unlink(path.c_str());
     return makeError(e);
   }
-  return std::unique_ptr<DiagnosticsServer>(
-      new DiagnosticsServer(path, std::move(handler), requestDeadline, std::move(fd), std::move(wake)));
+  return std::unique_ptr<DiagnosticsServer>(new DiagnosticsServer(path, std::move(handler), requestDeadline,
+                                                                  std::move(fd), std::move(wake),
+                                                                  SocketIdentity{made.st_dev, made.st_ino}));
 }
 
-DiagnosticsServer::~DiagnosticsServer() { ::unlink(path_.c_str()); }
+DiagnosticsServer::~DiagnosticsServer() {
+  // Unlinked only if the path is still our socket: another daemon may have replaced it after ours was removed.
+  struct stat st {};
+  if (::lstat(path_.c_str(), &st) == 0 && S_ISSOCK(st.st_mode) && st.st_dev == made_.dev && st.st_ino == made_.ino)
+    ::unlink(path_.c_str());
+}
 
 void DiagnosticsServer::stop() {
   const std::uint64_t one = 1;

@@ -6,6 +6,8 @@
 //
 // Threads: serve() runs on the one diagnostics thread; stop() may be called from any thread (it writes an eventfd
 // the serving poll() watches). The handler runs on the diagnostics thread.
+#include <sys/types.h>
+
 #include <functional>
 #include <memory>
 #include <string>
@@ -24,11 +26,12 @@ class DiagnosticsServer {
   /// Answers one request line (without its '\n'); returns the JSON text to send.
   using Handler = std::function<std::string(std::string_view request)>;
 
-  /// Binds and listens at `path`. A stale socket left there by a crashed daemon is replaced; any other kind of
-  /// file is an error (never deleted). The socket's mode is 0660: the unit's group may ask.
+  /// Binds and listens at `path`. A stale socket left there by a crashed daemon (nobody answers a connect) is
+  /// replaced; a socket someone listens on is another daemon's and an error ("another facelightd is listening on
+  /// P"), as is any other kind of file (neither is ever deleted). The socket's mode is 0660: the unit's group may ask.
   [[nodiscard]] static Result<std::unique_ptr<DiagnosticsServer>> open(
       const std::string& path, Handler handler, Duration requestDeadline = std::chrono::seconds(1));
-  ~DiagnosticsServer();  ///< closes and unlinks the socket
+  ~DiagnosticsServer();  ///< closes the socket; unlinks the path if it still is the socket this server made
   DiagnosticsServer(const DiagnosticsServer&) = delete;
   DiagnosticsServer& operator=(const DiagnosticsServer&) = delete;
 
@@ -38,19 +41,25 @@ class DiagnosticsServer {
   [[nodiscard]] const std::string& path() const { return path_; }
 
  private:
+  struct SocketIdentity {
+    dev_t dev;
+    ino_t ino;
+  };
   DiagnosticsServer(std::string path, Handler handler, Duration deadline, drivers::UniqueFd listen,
-                    drivers::UniqueFd wake)
+                    drivers::UniqueFd wake, SocketIdentity made)
       : path_(std::move(path)),
         handler_(std::move(handler)),
         deadline_(deadline),
         listen_(std::move(listen)),
-        wake_(std::move(wake)) {}
+        wake_(std::move(wake)),
+        made_(made) {}
   void answer(int client);
   std::string path_;
   Handler handler_;
   Duration deadline_;
   drivers::UniqueFd listen_;
   drivers::UniqueFd wake_;  ///< eventfd: stop() makes it readable
+  SocketIdentity made_;     ///< the socket file bind() made (st_dev, st_ino)
 };
 
 /// The client side (facelightctl, tests): sends `request` + '\n', returns the answer without its '\n'.
