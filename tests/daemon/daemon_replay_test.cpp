@@ -238,6 +238,40 @@ TEST(DaemonReplay, SnapshotsAreRefusedWithoutAFolder) {
   fs::remove(file);
 }
 
+TEST(DaemonReplay, ARecordingNameThatIsNotUtf8IsRefusedAndStatusStaysJson) {
+  // Issue 26, break 2: `record start \xff\xfe` went into the event list unescaped, and every JSON dump after it
+  // threw ("internal error"), the panel's status dump without a catch. Refused now, in an answer that is JSON, and
+  // `status` answers JSON after it.
+  if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  auto model = loadFaceModelFile(kFaceModel.string());
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  auto path = FrontPath::create(landmarks(), std::move(*model), {});
+  ASSERT_TRUE(path.ok()) << path.error().message;
+  hil::ReplaySpec spec;
+  spec.gray = cv::Mat(120, 160, CV_8UC1, cv::Scalar(90));
+  spec.frames = 2;
+  const fs::path file = tempFile("badname");
+  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  const fs::path dir = fs::temp_directory_path() / ("facelight-hil-badname-" + std::to_string(::getpid()));
+  DaemonSettings ds;
+  ds.recorder.dir = dir;
+  ds.recorder.keepFreeBytes = std::uint64_t{1} << 20;  // whatever /tmp holds on the test machine
+  Daemon d(replaySources(file, false, false), std::move(*path), ds);
+  const std::string answer = d.handleRequest("record start \xff\xfe");
+  nlohmann::json started;
+  ASSERT_NO_THROW(started = nlohmann::json::parse(answer)) << answer;
+  ASSERT_TRUE(started.contains("error")) << answer;
+  EXPECT_NE(started["error"].get<std::string>().find("UTF-8"), std::string::npos) << answer;
+  nlohmann::json status;
+  const std::string text = d.handleRequest("status");
+  ASSERT_NO_THROW(status = nlohmann::json::parse(text)) << text;
+  EXPECT_TRUE(status.contains("workers")) << text;
+  EXPECT_FALSE(status.contains("recording")) << text;
+  EXPECT_FALSE(fs::exists(dir) && !fs::is_empty(dir)) << "no file was made";
+  fs::remove_all(dir);
+  fs::remove(file);
+}
+
 TEST(DaemonReplay, AFastReplayKeepsItsImuWithinReachOfTheFrames) {
   if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
   // 30 s of IMU after the last frame and a history of 2.5 s: unpaced, the IMU thread would be at the end of the

@@ -323,13 +323,24 @@ TEST(SessionRecorder, BadRequestsAreRefusedByName) {
   s.keepFreeBytes = std::uint64_t{1} << 20;  // whatever /tmp holds on the test machine
   SessionRecorder rec(s);
   EXPECT_FALSE(rec.stop().ok()) << "stop without a recording";
-  for (const char* bad : {"", "..", "../escape.flrec", "sub/a.flrec"}) {
+  // Names from a request become a file name and JSON text: not UTF-8, control characters or too long are refused
+  // (issue 26, break 2), and the refusal shows the bytes escaped.
+  const std::string tooLong(256, 'n');
+  for (const char* bad : {"", "..", "../escape.flrec", "sub/a.flrec", "\xff\xfe", "a\xc0\xaf.flrec",
+                          "\xed\xa0\x80.flrec", "line\nbreak.flrec", "tab\t.flrec", "del\x7f", tooLong.c_str()}) {
     auto b = rec.start(bad, "");
     EXPECT_FALSE(b.ok()) << bad;
     if (!b.ok()) {
       EXPECT_NE(b.error().message.find("file name"), std::string::npos) << b.error().message;
     }
   }
+  {
+    auto b = rec.start("\xff\xfe", "");
+    ASSERT_FALSE(b.ok());
+    EXPECT_NE(b.error().message.find("'\\xff\\xfe'"), std::string::npos) << b.error().message;
+  }
+  EXPECT_FALSE(SessionRecorder::badName("caf\xc3\xa9-\xe2\x98\x80.flrec")) << "UTF-8 names are names";
+  EXPECT_FALSE(SessionRecorder::badName(std::string(255, 'n')));
   auto first = rec.start("a.flrec", "{}");
   ASSERT_TRUE(first.ok()) << first.error().message;
   EXPECT_EQ(*first, (dir / "recordings" / "a.flrec").string());

@@ -35,14 +35,78 @@ std::optional<Timestamp> stampOf(const auto& item) {
                     item);
 }
 
+/// The name as text safe to show anywhere: printable ASCII as it is, every other byte as \xNN.
+std::string shown(std::string_view name) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (const char ch : name) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c >= 0x20 && c < 0x7f) {
+      out += ch;
+    } else {
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    }
+  }
+  return out;
+}
+
+/// Whether `s` is well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates, nothing past U+10FFFF).
+bool validUtf8(std::string_view s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    std::size_t n = 0;
+    unsigned char lo = 0x80, hi = 0xbf;  // the second byte's range
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    if (c >= 0xc2 && c <= 0xdf) {
+      n = 1;
+    } else if (c >= 0xe0 && c <= 0xef) {
+      n = 2;
+      if (c == 0xe0) lo = 0xa0;
+      if (c == 0xed) hi = 0x9f;
+    } else if (c >= 0xf0 && c <= 0xf4) {
+      n = 3;
+      if (c == 0xf0) lo = 0x90;
+      if (c == 0xf4) hi = 0x8f;
+    } else {
+      return false;
+    }
+    if (s.size() - i <= n) return false;
+    for (std::size_t k = 1; k <= n; ++k) {
+      const auto b = static_cast<unsigned char>(s[i + k]);
+      if (b < (k == 1 ? lo : 0x80) || b > (k == 1 ? hi : 0xbf)) return false;
+    }
+    i += n + 1;
+  }
+  return true;
+}
+
 }  // namespace
+
+std::optional<std::string> SessionRecorder::badName(std::string_view name) {
+  // The name comes from a request (`record start NAME`) and becomes a file name, the answer's JSON and an event:
+  // a bare file name of printable text, so it is safe in all three (invalid UTF-8 made every later JSON dump throw).
+  const std::string quoted = "recording name '" + shown(name) + "': ";
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string_view::npos)
+    return quoted + "a file name, without folders";
+  if (name.size() > 255) return quoted + "a file name of at most 255 bytes, it has " + std::to_string(name.size());
+  for (const char ch : name)
+    if (const auto c = static_cast<unsigned char>(ch); c < 0x20 || c == 0x7f)
+      return quoted + "a file name of printable characters (it holds control characters)";
+  if (!validUtf8(name)) return quoted + "a file name in UTF-8 (it holds bytes that are not)";
+  return std::nullopt;
+}
 
 SessionRecorder::~SessionRecorder() { (void)stop(); }
 
 Result<std::string> SessionRecorder::start(const std::string& name, const std::string& metadata) {
   if (!enabled()) return makeError("recording is off (facelightd --record-dir)");
-  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos)
-    return makeError("recording name '" + name + "': a file name, without folders");
+  if (auto bad = badName(name)) return makeError(*bad);
   Lock control(control_);
   if (Status s = collectEnded(); !s) return s.error();  // before a file is made
   std::error_code ec;

@@ -21,6 +21,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <variant>
 #include <vector>
@@ -68,6 +69,9 @@ class SessionRecorder {
   /// Creates `name` in the folder (never over an existing file; a bare file name, no folders) and starts writing,
   /// the session's `metadata` (a JSON object) first. Returns the file's path. Refused while one is open.
   [[nodiscard]] Result<std::string> start(const std::string& name, const std::string& metadata);
+  /// Why `name` is no recording name (a bare file name of printable UTF-8 text, 1..255 bytes, no '/', not "." or
+  /// ".."), with the name shown escaped; nothing if it is one.
+  [[nodiscard]] static std::optional<std::string> badName(std::string_view name);
   /// The same into a given sink (tests: a slow or a full disk).
   [[nodiscard]] Result<std::string> start(std::unique_ptr<drivers::recording::ByteSink> sink,
                                           const std::string& metadata);
