@@ -1,7 +1,8 @@
 // facelightd and facelightctl as programs, on recordings: a fast replay logging every estimate and exiting 0; a
 // paced replay asked over the diagnostics socket by facelightctl while it runs, then stopped by SIGTERM; the
 // systemd protocol seen on a real notify socket (READY after the first estimate, WATCHDOG while healthy, STOPPING);
-// clear errors for bad command lines and absent hardware; and the shipped unit, sysusers and tmpfiles files checked
+// clear errors for bad command lines and absent hardware; SIGUSR1/2 ignored, a second daemon on the live socket
+// refused, facelightctl's exit status on every error answer; and the shipped unit, sysusers and tmpfiles files checked
 // by systemd's own tools where they are installed.
 #include <gtest/gtest.h>
 #include <poll.h>
@@ -14,6 +15,7 @@
 #include <array>
 #include <atomic>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -211,6 +213,15 @@ TEST(FacelightdTool, FacelightctlAsksARunningDaemonAndSigtermStopsIt) {
   const Output bad = runCommand(std::string(FACELIGHTCTL) + " reboot --socket " + sock.string());
   EXPECT_EQ(bad.rc, 1);
   EXPECT_NE(bad.text.find("unknown request"), std::string::npos);
+  // SIGUSR1 and SIGUSR2 are ignored (their default action ended the daemon).
+  ASSERT_EQ(::kill(d.pid, SIGUSR1), 0);
+  ASSERT_EQ(::kill(d.pid, SIGUSR2), 0);
+  // A second daemon on the same socket is refused and leaves the live one's socket alone (issue 26, break 4).
+  const Output second = runCommand(std::string(FACELIGHTD) + " --replay " + rec.string() +
+                                   " --replay-pace fast --socket " + sock.string());
+  EXPECT_NE(second.rc, 0) << second.text;
+  EXPECT_NE(second.text.find("another facelightd is listening on " + sock.string()), std::string::npos) << second.text;
+  EXPECT_EQ(runCommand(std::string(FACELIGHTCTL) + " ping --socket " + sock.string()).rc, 0) << d.text();
   // The snapshot lands beside the socket (the default --snapshot-dir), over the same protocol.
   const Output shot = runCommand(std::string(FACELIGHTCTL) + " snapshot --socket " + sock.string());
   ASSERT_EQ(shot.rc, 0) << shot.text;
@@ -222,6 +233,40 @@ TEST(FacelightdTool, FacelightctlAsksARunningDaemonAndSigtermStopsIt) {
   EXPECT_NE(d.text().find("stopping (SIGTERM)"), std::string::npos) << d.text();
   fs::remove(rec);
   fs::remove_all(run);
+}
+
+TEST(FacelightdTool, FacelightctlExitsNonZeroOnEveryErrorAnswer) {
+  // snapshot's refusal is {"cameras": {...}, "error": ...}: its first key is not "error", and facelightctl exited 0.
+  // A socket that answers like the daemon, one connection per answer.
+  const fs::path sock = temp("ctl-answers") / "diag.sock";
+  fs::create_directories(sock.parent_path());
+  const int fd = hil::bindUnixSocket(sock.string(), SOCK_STREAM);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::listen(fd, 4), 0);
+  const std::vector<std::pair<std::string, int>> answers = {
+      {R"({"cameras":{"front":{"error":"no front frame within 2000 ms"}},"error":"no snapshot written"})", 1},
+      {R"({"error":"snapshots are off"})", 1},
+      {R"({"front":{"file":"/run/facelight/front.png"}})", 0},
+      {R"(not json)", 1}};
+  std::thread server([&] {
+    for (const auto& [text, rc] : answers) {
+      const int c = ::accept(fd, nullptr, nullptr);
+      if (c < 0) return;
+      char buf[256];
+      for (ssize_t n; (n = ::recv(c, buf, sizeof buf, 0)) > 0;)  // the request, to its '\n'
+        if (std::memchr(buf, '\n', static_cast<std::size_t>(n))) break;
+      const std::string line = text + "\n";
+      (void)::send(c, line.data(), line.size(), MSG_NOSIGNAL);
+      ::close(c);
+    }
+  });
+  for (const auto& [text, rc] : answers) {
+    const Output o = runCommand(std::string(FACELIGHTCTL) + " snapshot --socket " + sock.string());
+    EXPECT_EQ(o.rc, rc) << text << "\n" << o.text;
+  }
+  server.join();
+  ::close(fd);
+  fs::remove_all(sock.parent_path());
 }
 
 TEST(FacelightdTool, FacelightctlRecordsTheSessionAndTheRecordingReplays) {

@@ -6,12 +6,15 @@
 //                              shown, written to front.png / back.png beside the socket
 //   facelightctl record start [NAME] | record stop | record
 //                              the session (frames, IMU, buttons) into facelightd's --record-dir, for --replay
+//   Exit status: 0 for an answer, 1 for an error answer ({"error": ...}) or none, 2 for a usage error.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "facelight/core/checked.hpp"
 #include "facelight/daemon/diagnostics.hpp"
 
 int main(int argc, char** argv) {
@@ -30,12 +33,19 @@ int main(int argc, char** argv) {
   }
   std::string request;
   for (const std::string& w : words) request += (request.empty() ? "" : " ") + w;
-  auto reply = facelight::daemon::diagnosticsRequest(
-      socket, request, std::chrono::duration_cast<facelight::Duration>(std::chrono::duration<double>(timeout_s)));
+  // Saturating: --timeout 1e300 is "as long as it takes", not a double that overflows the conversion.
+  auto reply = facelight::daemon::diagnosticsRequest(socket, request, *facelight::checked::secondsSat(timeout_s));
   if (!reply) {
     std::fprintf(stderr, "facelightctl: %s\n", reply.error().message.c_str());
     return 1;
   }
   std::printf("%s\n", reply->c_str());
-  return reply->rfind("{\"error\"", 0) == 0 ? 1 : 0;
+  // An "error" at the answer's top level is a refusal. Not a test of the text's first key: the daemon's JSON has its
+  // keys in order, so snapshot's {"cameras": {...}, "error": "no snapshot written"} exited 0.
+  const auto answer = nlohmann::json::parse(*reply, nullptr, false);
+  if (answer.is_discarded()) {
+    std::fprintf(stderr, "facelightctl: the answer is not JSON\n");
+    return 1;
+  }
+  return answer.is_object() && answer.contains("error") ? 1 : 0;
 }

@@ -334,6 +334,9 @@ int main(int argc, char** argv) {
   drivers::UniqueFd sigfd(::signalfd(-1, &signals, SFD_CLOEXEC | SFD_NONBLOCK));
   if (!sigfd.valid()) return fail("signalfd failed");
   std::signal(SIGPIPE, SIG_IGN);
+  // SIGUSR1 and SIGUSR2 mean nothing to facelightd (docs/daemon.md): ignored, as their default action would end it.
+  std::signal(SIGUSR1, SIG_IGN);
+  std::signal(SIGUSR2, SIG_IGN);
 
   daemon::DaemonSettings settings;
   daemon::FrontPathSettings front;
