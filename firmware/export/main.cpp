@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "facelight/core/checked.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 
 using namespace facelight;
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
   }
   const RecordingReader& rec = **r;
   if (rec.truncation()) std::fprintf(stderr, "facelight-export: note: %s\n", rec.truncation()->c_str());
+  if (rec.versionNote()) std::fprintf(stderr, "facelight-export: note: %s\n", rec.versionNote()->c_str());
   for (const auto& p : rec.problems()) std::fprintf(stderr, "facelight-export: note: %s\n", p.message.c_str());
   if (stream.empty()) {
     const auto s = rec.streams();
@@ -103,7 +105,8 @@ int main(int argc, char** argv) {
     return 4;
   }
   if (fps <= 0) {
-    const double span = (frames.back().info.stamp - frames.front().info.stamp).count() * 1e-9;
+    const double span =
+        static_cast<double>(checked::diffSat(frames.back().info.stamp, frames.front().info.stamp).count()) * 1e-9;
     fps = frames.size() > 1 && span > 0 ? (static_cast<double>(frames.size()) - 1) / span : 30.0;
     fps /= every;
   }

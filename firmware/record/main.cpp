@@ -17,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "facelight/core/checked.hpp"
 #include "facelight/core/sync.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 #include "facelight/drivers/recording/synthetic.hpp"
@@ -56,7 +57,10 @@ Result<std::uint64_t> parseBytes(const std::string& s) {
   else if (!unit.empty())
     return makeError("--max-bytes: unknown unit '" + unit + "' (K, M, G)");
   if (!(v > 0)) return makeError("--max-bytes: '" + s + "' is not positive");
-  return static_cast<std::uint64_t>(v * mult);
+  // Checked: a double beyond 2^64 converted to an integer is undefined behaviour (it wrapped to a tiny limit).
+  const auto bytes = checked::toU64(v * mult);
+  if (!bytes) return makeError("--max-bytes: '" + s + "' does not fit in 64 bits");
+  return *bytes;
 }
 
 Result<std::uint32_t> parseFourcc(const std::string& s) {
@@ -133,11 +137,13 @@ int recordReplay(RecordingWriter& w, const std::string& in, double from_s, doubl
   }
   const auto& rec = **r;
   if (rec.truncation()) std::fprintf(stderr, "facelight-record: note: %s\n", rec.truncation()->c_str());
+  // A newer minor's file is re-cut into this version: what this reader does not know is not copied (said here).
+  if (rec.versionNote()) std::fprintf(stderr, "facelight-record: note: %s\n", rec.versionNote()->c_str());
   for (const auto& p : rec.problems()) std::fprintf(stderr, "facelight-record: note: %s\n", p.message.c_str());
   std::optional<Timestamp> first;
   auto inRange = [&](Timestamp t) {
     if (!first) first = t;
-    const double rel = (t - *first).count() * 1e-9;
+    const double rel = static_cast<double>(checked::diffSat(t, *first).count()) * 1e-9;  // the file's stamps
     return rel >= from_s && (to_s <= 0 || rel <= to_s);
   };
   std::uint64_t skipped = 0;
@@ -250,11 +256,11 @@ int main(int argc, char** argv) {
     }
     limits.maxBytes = *b;
   }
-  if (maxSeconds < 0) {
+  if (!(maxSeconds >= 0)) {  // NaN too
     std::fprintf(stderr, "facelight-record: --max-seconds must not be negative\n");
     return kExitUsage;
   }
-  limits.maxDuration = std::chrono::nanoseconds(static_cast<std::int64_t>(maxSeconds * 1e9));
+  limits.maxDuration = *checked::secondsSat(maxSeconds);  // 1e300 s: no limit in practice, not an overflow
   limits.syncEveryRecords = syncEvery;
 
   std::string metadata;
@@ -315,7 +321,7 @@ int main(int argc, char** argv) {
     const Timestamp t0 = monotonicNow();
     const auto period = std::chrono::nanoseconds(1'000'000'000 / std::max<std::uint32_t>(fps, 1));
     for (std::uint32_t i = 0; i < synthetic; ++i)
-      feed.push_back(makeSyntheticFrame(ff, "front", i, t0 + period * static_cast<std::int64_t>(i)));
+      feed.push_back(makeSyntheticFrame(ff, "front", i, checked::plusSat(t0, period * static_cast<std::int64_t>(i))));
     FakeDeviceConfig dc;
     dc.multiplanar = ff.planes.size() > 1;
     auto io = FakeV4l2Io::fromFrames(std::move(feed), dc);
@@ -338,6 +344,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "facelight-record: %s\n", r.error().message.c_str());
       return kExitFailed;
     }
+    if ((*r)->versionNote()) std::fprintf(stderr, "facelight-record: note: %s\n", (*r)->versionNote()->c_str());
     if (metadata.empty())
       if (auto m = (*r)->metadata()) (void)w.writeMetadata(*m);
     FakeDeviceConfig dc;

@@ -645,3 +645,58 @@ TEST(Recording, TheDurationLimitTakesStampsFarApart) {
   EXPECT_FALSE((*w)->writeFrame(b.info, b.planes()).ok()) << "far past the limit";
   EXPECT_EQ((*w)->state(), WriterState::LimitReached);
 }
+
+namespace {
+/// `bytes` with one more record, of `type` and `flags`, whose checksum is right.
+std::vector<std::uint8_t> withRecord(std::vector<std::uint8_t> bytes, std::uint16_t type, std::uint16_t flags) {
+  const std::vector<std::uint8_t> payload = {1, 2, 3};
+  ByteWriter h;
+  h.u32(kRecordSync);
+  h.u16(type);
+  h.u16(flags);
+  h.u32(static_cast<std::uint32_t>(payload.size()));
+  std::uint32_t c = crc32({h.data().data() + 4, 8});
+  c = crc32(payload, c);
+  h.u32(c);
+  h.bytes(payload);
+  bytes.insert(bytes.end(), h.data().begin(), h.data().end());
+  return bytes;
+}
+/// `bytes` with the header's minor version set (and its checksum made right again).
+std::vector<std::uint8_t> withMinor(std::vector<std::uint8_t> bytes, std::uint16_t minor) {
+  bytes[10] = static_cast<std::uint8_t>(minor);
+  bytes[11] = static_cast<std::uint8_t>(minor >> 8);
+  const std::uint32_t c = crc32({bytes.data(), 12});
+  for (int i = 0; i < 4; ++i) bytes[12 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(c >> (8 * i));
+  return bytes;
+}
+}  // namespace
+
+TEST(Recording, ANewerMinorIsReadAndSaysSoAndUnknownRecordsInAnOlderOneAreProblems) {
+  // The versioning rule (docs/recording-format.md): a newer minor is read, by this reader's rules, and the reader
+  // says so and what it left out; in a file of this reader's own version an unknown type or flag is not the format's.
+  const auto base = writeSession(makeSession(2));
+  const auto extra = withRecord(withRecord(base, 9, 0), static_cast<std::uint16_t>(RecordType::Imu), 4);
+  auto old = RecordingReader::fromBytes(extra, "v1.0");
+  ASSERT_TRUE(old.ok()) << old.error().message;
+  EXPECT_FALSE((*old)->versionNote());
+  ASSERT_EQ((*old)->problems().size(), 2u);
+  EXPECT_NE((*old)->problems()[0].message.find("type 9 is not a version 1.0 record type"), std::string::npos)
+      << (*old)->problems()[0].message;
+  EXPECT_NE((*old)->problems()[1].message.find("flags 4"), std::string::npos) << (*old)->problems()[1].message;
+  EXPECT_EQ((*old)->records().size(), RecordingReader::fromBytes(base, "base").value()->records().size());
+  EXPECT_FALSE(RecordingReader::fromBytes(extra, "v1.0", {.strict = true}).ok());
+
+  const auto v17 = withMinor(extra, 7);
+  auto newer = RecordingReader::fromBytes(v17, "v1.7", {.strict = true});
+  ASSERT_TRUE(newer.ok()) << newer.error().message;
+  EXPECT_EQ((*newer)->versionMinor(), 7);
+  EXPECT_TRUE((*newer)->problems().empty());
+  ASSERT_TRUE((*newer)->versionNote());
+  EXPECT_NE((*newer)->versionNote()->find("recording format 1.7 is newer than this reader's 1.0"), std::string::npos)
+      << *(*newer)->versionNote();
+  EXPECT_NE((*newer)->versionNote()->find("1 records of types 1.0 does not know skipped, 1 records with flags"),
+            std::string::npos)
+      << *(*newer)->versionNote();
+  EXPECT_EQ(withMinor(base, 0), base) << "the helper rewrites the header the writer wrote";
+}

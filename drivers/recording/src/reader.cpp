@@ -100,6 +100,13 @@ Status RecordingReader::index(ReaderOptions options) {
     return std::nullopt;
   };
 
+  // A record type or flags this reader does not know: a newer minor's (read by our rules, counted for the note),
+  // or, in a file of our minor or older, not the format's at all (a problem, never passed on silently).
+  const bool newer = minor_ > kVersionMinor;
+  const std::string ours = std::to_string(kVersionMajor) + "." + std::to_string(kVersionMinor);
+  std::uint64_t unknownTypes = 0, unknownFlags = 0;
+  auto known = [](std::uint16_t t) { return t >= 1 && t <= static_cast<std::uint16_t>(RecordType::Event); };
+
   std::size_t pos = kFileHeaderSize;
   std::uint64_t idx = 0;
   while (pos < size) {
@@ -111,8 +118,24 @@ Status RecordingReader::index(ReaderOptions options) {
       r.type = static_cast<RecordType>(le16(b + pos + 4));
       r.flags = le16(b + pos + 6);
       r.length = le32(b + pos + 8);
-      records_.push_back(r);
       pos += kRecordHeaderSize + r.length;
+      const bool typeKnown = known(le16(b + r.offset + 4));
+      if (!newer && (!typeKnown || r.flags != 0)) {
+        ReadProblem p{r.offset, r.index,
+                      name_ + ": record #" + std::to_string(r.index) + " at byte offset " + std::to_string(r.offset) +
+                          ": " +
+                          (typeKnown ? "flags " + std::to_string(r.flags) + " (version " + ours + " has none)"
+                                     : "type " + std::to_string(le16(b + r.offset + 4)) + " is not a version " + ours +
+                                           " record type") +
+                          " in a version " + ours + " file"};
+        if (options.strict) return makeError(p.message);
+        p.message += "; skipped";
+        problems_.push_back(std::move(p));
+        continue;
+      }
+      if (!typeKnown) ++unknownTypes;
+      if (r.flags != 0) ++unknownFlags;
+      records_.push_back(r);
       continue;
     }
     const std::optional<std::size_t> next = resync(pos + 1);
@@ -150,6 +173,11 @@ Status RecordingReader::index(ReaderOptions options) {
     if (!next) break;
     pos = *next;
   }
+  if (newer)
+    versionNote_ = name_ + ": recording format " + std::to_string(major) + "." + std::to_string(minor_) +
+                   " is newer than this reader's " + ours + ": read by the " + ours + " rules; " +
+                   std::to_string(unknownTypes) + " records of types " + ours + " does not know skipped, " +
+                   std::to_string(unknownFlags) + " records with flags it does not know (ignored)";
   return {};
 }
 

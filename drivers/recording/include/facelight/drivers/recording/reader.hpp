@@ -51,6 +51,11 @@ class RecordingReader {
 
   [[nodiscard]] const std::string& name() const { return name_; }
   [[nodiscard]] std::uint16_t versionMinor() const { return minor_; }
+  /// Set when the file is of a newer minor version than this reader's: it is read by this reader's rules (the
+  /// versioning rule of docs/recording-format.md), and this says so and what that left out (records of types it does
+  /// not know, skipped; flags it does not know, ignored), for the tools to show. In a file of this reader's minor
+  /// version or older, such records are not the format's: listed in problems() (strict: an error).
+  [[nodiscard]] const std::optional<std::string>& versionNote() const { return versionNote_; }
   [[nodiscard]] const std::vector<RecordRef>& records() const { return records_; }
   /// Records of one type, in file order (indices into records()).
   [[nodiscard]] std::vector<std::size_t> recordsOfType(RecordType t) const;
@@ -80,6 +85,7 @@ class RecordingReader {
   std::uint16_t minor_ = 0;
   std::vector<RecordRef> records_;
   std::optional<std::string> truncation_;
+  std::optional<std::string> versionNote_;
   std::vector<ReadProblem> problems_;
 };
 
