@@ -24,6 +24,7 @@
 #include "facelight/light/shading_estimator.hpp"
 #include "facelight/light/thesis_estimator.hpp"
 #include "report.hpp"
+#include "session_eval.hpp"
 #include "synth_eval.hpp"
 
 using namespace facelight;
@@ -367,7 +368,11 @@ int main(int argc, char** argv) {
   // facelight-eval synth (synth_eval.hpp): rendered faces with continuous, multiple and ambient light, rotated heads.
   eval::SynthOptions synthOptions;
   auto* synthCommand = eval::addSynthCommand(app, synthOptions);
+  // facelight-eval session (session_eval.hpp): a field session's truth against facelightd's --log-json.
+  eval::SessionOptions sessionOptions;
+  auto* sessionCommand = eval::addSessionCommand(app, sessionOptions);
   CLI11_PARSE(app, argc, argv);
+  if (sessionCommand->parsed()) return eval::runSession(sessionOptions);
   if (synthCommand->parsed()) {
     datasets::FaceModelBuildSettings unusedBuild;
     double unusedScale = 1;

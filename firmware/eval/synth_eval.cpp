@@ -20,7 +20,7 @@
 #include "facelight/face/pose.hpp"
 #include "facelight/light/shading_estimator.hpp"
 #include "facelight/light/thesis_estimator.hpp"
-#include "synth_render.hpp"
+#include "facelight/synth/face_render.hpp"
 #include "yaleb_eval.hpp"
 
 namespace facelight::eval {
@@ -770,7 +770,8 @@ int runSynth(const SynthOptions& o) {
         fmt("%.1f", 100 * filledShare) +
         " % of the models' face pixels fall where the rendered subject was not measured (filled with neighbouring "
         "normals and a dark albedo).\n\n"
-        "Image: I = ρ·(Σ s_k max(n·l_k, 0) V_k + Σ A_l L_j Y_j(n)) (synth_render.hpp), V by ray-marching the "
+        "Image: I = ρ·(Σ s_k max(n·l_k, 0) V_k + Σ A_l L_j Y_j(n)) (facelight/synth/face_render.hpp), V by "
+        "ray-marching the "
         "subject's depth, then exposure (the face's 99th percentile at 190–265 levels: some frames saturate), "
         "noise σ² = 1 + 0.04·I (8-bit levels), linear output (γ = 1, as Yale B), rounding, clipping. Directions are "
         "continuous (never the 64 Yale flashes).\n\n"

@@ -3,7 +3,7 @@
 // cases the Yale B flashes cannot show (a sun anywhere, sky and overcast ambient, two lights, rotated heads).
 //
 // Leave-subjects-out like `yaleb`: each rendered face is one subject's own photometric-stereo surface (normals,
-// albedo, depth integrated from its normals; synth_render.hpp), and the estimators look at it with the mean face model
+// albedo, depth integrated from its normals; firmware/synth face_render.hpp), and the estimators look at it with the mean face model
 // built without that subject (the subject's fold), so the face in the image differs from the model as a new face
 // would. Scenarios (each frame's light from a seeded RNG, never the 64 Yale directions):
 //   sun           one sun, uniform over the cap within 100° of the camera axis

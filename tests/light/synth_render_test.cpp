@@ -1,9 +1,7 @@
-// The synthetic-face renderer of `facelight-eval synth` (firmware/eval/synth_render.hpp) against oracles: exact
-// Lambert values on a sphere, the SH irradiance of radiance fields with closed-form irradiance, cast shadows of a wall
-// and agreement with the estimator's independent horizon map, noise statistics, gamma and clipping, head rotation, and
-// the shading estimator recovering the light of a rendered mean face.
-#include "synth_render.hpp"
-
+// The synthetic-face renderer of `facelight-eval synth` (firmware/synth/include/facelight/synth/face_render.hpp)
+// against oracles: exact Lambert values on a sphere, the SH irradiance of radiance fields with closed-form irradiance,
+// cast shadows of a wall and agreement with the estimator's independent horizon map, noise statistics, gamma and
+// clipping, head rotation, and the shading estimator recovering the light of a rendered mean face.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,10 +10,11 @@
 #include <iterator>
 
 #include "facelight/light/shading_estimator.hpp"
+#include "facelight/synth/face_render.hpp"
 #include "synthetic_face.hpp"
 
 using namespace facelight;
-using namespace facelight::eval::synth;
+using namespace facelight::synth;
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "synth_render.hpp"
+#include "facelight/synth/face_render.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include "facelight/light/shading_estimator.hpp"
 
-namespace facelight::eval::synth {
+namespace facelight::synth {
 namespace {
 
 // Clamped-cosine convolution per band (Ramamoorthi & Hanrahan 2001): A_0 = π, A_1 = 2π/3, A_2 = π/4.
@@ -237,24 +237,13 @@ ViewTransform viewTransform(const TrueFace& f, const Quat& R_cam_head) {
   return t;
 }
 
-std::vector<std::uint8_t> renderFromLinear(const TrueFace& f, const std::vector<double>& linear,
-                                           const RenderSettings& s) {
+namespace {
+// z-buffered rasterisation of the height field turned by R_cam_head (two triangles per pixel quad): for each view
+// pixel, the crop-frame position of the surface it sees, (−1, −1) where it sees none.
+std::vector<Vec2> viewSources(const TrueFace& f, const Quat& R_cam_head) {
   const int w = f.width, h = f.height;
   const std::size_t n = static_cast<std::size_t>(w) * h;
-  std::mt19937_64 rng(s.seed);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  auto sensor = [&](double v) {
-    v *= s.exposure;
-    const double var = s.readNoise * s.readNoise + s.shotGain * std::max(0.0, v);
-    return var > 0 ? v + std::sqrt(var) * gauss(rng) : v;
-  };
-  std::vector<std::uint8_t> out(n, 0);
-  const bool rotated = !s.R_cam_head.normalized().isApprox(Quat::Identity(), 1e-12);
-  if (!rotated) {
-    for (std::size_t i = 0; i < n; ++i) out[i] = encode(sensor(linear[i]), s.gamma);
-    return out;
-  }
-  const ViewTransform vt = viewTransform(f, s.R_cam_head);
+  const ViewTransform vt = viewTransform(f, R_cam_head);
   auto toView = [&](int x, int y) { return vt.apply(Vec3(x, y, f.depth[f.index(x, y)])); };
   // z-buffered rasterisation of the height field (two triangles per pixel quad), keeping the source position.
   std::vector<double> zbuf(n, std::numeric_limits<double>::infinity());
@@ -285,6 +274,38 @@ std::vector<std::uint8_t> renderFromLinear(const TrueFace& f, const std::vector<
       raster({a, b, cc}, {ua, ub, uc});
       raster({b, d, cc}, {ub, ud, uc});
     }
+  return src;
+}
+}  // namespace
+
+std::vector<double> viewLinear(const TrueFace& f, const std::vector<double>& linear, const Quat& R_cam_head) {
+  const std::vector<Vec2> src = viewSources(f, R_cam_head);
+  std::vector<double> view(src.size(), std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t j = 0; j < src.size(); ++j)
+    if (src[j].x() >= 0) view[j] = sampleBilinear(linear, f.width, f.height, src[j].x(), src[j].y());
+  return view;
+}
+
+std::vector<std::uint8_t> renderFromLinear(const TrueFace& f, const std::vector<double>& linear,
+                                           const RenderSettings& s) {
+  const int w = f.width, h = f.height;
+  const std::size_t n = static_cast<std::size_t>(w) * h;
+  std::mt19937_64 rng(s.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  auto sensor = [&](double v) {
+    v *= s.exposure;
+    const double var = s.readNoise * s.readNoise + s.shotGain * std::max(0.0, v);
+    return var > 0 ? v + std::sqrt(var) * gauss(rng) : v;
+  };
+  std::vector<std::uint8_t> out(n, 0);
+  const bool rotated = !s.R_cam_head.normalized().isApprox(Quat::Identity(), 1e-12);
+  if (!rotated) {
+    for (std::size_t i = 0; i < n; ++i) out[i] = encode(sensor(linear[i]), s.gamma);
+    return out;
+  }
+  const ViewTransform vt = viewTransform(f, s.R_cam_head);
+  auto toView = [&](int x, int y) { return vt.apply(Vec3(x, y, f.depth[f.index(x, y)])); };
+  const std::vector<Vec2> src = viewSources(f, s.R_cam_head);
   // The camera view: the linear image at the visible surface point, then the sensor.
   std::vector<double> view(n, std::numeric_limits<double>::quiet_NaN());
   for (std::size_t j = 0; j < n; ++j) {
@@ -311,4 +332,4 @@ std::vector<std::uint8_t> renderImage(const TrueFace& f, const Lighting& lightin
   return renderFromLinear(f, shadeLinear(f, lighting, s.R_cam_head, s.castShadows), s);
 }
 
-}  // namespace facelight::eval::synth
+}  // namespace facelight::synth

@@ -1,6 +1,7 @@
 #pragma once
-// Rendering a face whose light is known exactly, for `facelight-eval synth` (synth_eval.hpp): a pure function of the
-// face, the lighting, the head rotation and a seed (no I/O, no clocks), unit-tested in tests/light/synth_render_test.
+// Rendering a face whose light is known exactly, for `facelight-eval synth` (firmware/eval/synth_eval.hpp) and the
+// field session (facelight-sim): a pure function of the face, the lighting, the head rotation and a seed (no I/O, no
+// clocks), unit-tested in tests/light/synth_render_test.
 //
 // Image model (the shading estimator's own, shading_estimator.hpp, but on the *true* face, not the mean model):
 //
@@ -30,7 +31,7 @@
 #include "facelight/light/face_model.hpp"
 #include "facelight/light/photometric_stereo.hpp"
 
-namespace facelight::eval::synth {
+namespace facelight::synth {
 
 /// A face to render, in the crop frame (x right, y down, z into the head; one unit = one pixel). Every pixel carries a
 /// surface: where photometric stereo failed (eyes, nostrils, hair, background) the normal and depth are filled from
@@ -110,7 +111,13 @@ struct ViewTransform {
 [[nodiscard]] std::vector<std::uint8_t> renderFromLinear(const TrueFace& f, const std::vector<double>& linear,
                                                          const RenderSettings& s);
 
+/// The camera's view of a shadeLinear image computed with the same R_cam_head, before any sensor step: the linear
+/// value of the surface each view pixel sees (bilinear in the crop frame), NaN where it sees no face. Same size as the
+/// crop; what renderFromLinear turns into pixels.
+[[nodiscard]] std::vector<double> viewLinear(const TrueFace& f, const std::vector<double>& linear,
+                                             const Quat& R_cam_head);
+
 /// The exposure that puts the `quantile` of the measured pixels' ρ·E at `level` (8-bit levels).
 [[nodiscard]] double exposureFor(const TrueFace& f, const std::vector<double>& linear, double quantile, double level);
 
-}  // namespace facelight::eval::synth
+}  // namespace facelight::synth
