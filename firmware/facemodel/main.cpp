@@ -88,46 +88,16 @@ int main(int argc, char** argv) {
     for (const auto& s : ds->subjects) use.push_back(s.name);
   std::erase_if(use,
                 [&](const std::string& s) { return std::find(excluded.begin(), excluded.end(), s) != excluded.end(); });
-  // dlib's 68 points on each subject's frontal-lit crop: they register the subjects onto their mean before
-  // averaging (a sharper mean face) and become the model's landmark template.
-  datasets::SubjectLandmarks landmarks;
-  std::vector<std::vector<Vec2>> per;
-  auto lm = face::DlibLandmarkModel::load();
-  if (lm) {
-    auto dlib = face::DlibFaceDetector::create(*lm);
-    if (!dlib) {
-      std::fprintf(stderr, "facelight-facemodel: %s\n", dlib.error().message.c_str());
-      return 1;
-    }
-    for (const auto& s : ds->subjects) {
-      if (std::find(use.begin(), use.end(), s.name) == use.end()) continue;
-      if (auto pts = datasets::subjectLandmarks(s, **dlib); pts) {
-        per.push_back(*pts);
-        landmarks[s.name] = *pts;
-      } else {
-        std::fprintf(stderr, "facelight-facemodel: landmarks: %s (skipped)\n", pts.error().message.c_str());
-      }
-    }
-  } else {
-    std::fprintf(stderr, "facelight-facemodel: no landmark template and no registration: %s\n",
-                 lm.error().message.c_str());
-  }
-  if (settings.registerLandmarks && landmarks.empty() && lm) {
-    std::fprintf(stderr, "facelight-facemodel: no subject's landmarks were found: cannot register (--no-register)\n");
-    return 1;
-  }
+  // dlib's 68 points on each subject's frontal-lit crop register the subjects onto their mean before averaging (a
+  // sharper mean face) and become the model's landmark template.
   datasets::ProgressBar bar("photometric stereo", use.size());
-  auto model = datasets::buildFaceModel(
-      *ds, use, settings, [&](std::size_t d, std::size_t) { bar.update(d); }, landmarks);
+  auto model = datasets::buildRegisteredFaceModel(
+      *ds, use, settings, [&](std::size_t d, std::size_t) { bar.update(d); },
+      [](const std::string& line) { std::fprintf(stderr, "facelight-facemodel: %s\n", line.c_str()); });
   bar.finish();
   if (!model) {
     std::fprintf(stderr, "facelight-facemodel: %s\n", model.error().message.c_str());
     return 1;
-  }
-  if (!per.empty()) {
-    model->landmarks = datasets::templateInModelFrame(datasets::landmarkTemplate(per, *model), *model);
-    model->provenance +=
-        "; landmark template from dlib's 68-point predictor on " + std::to_string(per.size()) + " frontal-lit crops";
   }
   const auto bytes = light::serializeFaceModel(*model);
   std::ofstream f(out, std::ios::binary);

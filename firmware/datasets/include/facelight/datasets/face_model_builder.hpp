@@ -50,4 +50,15 @@ using BuildProgress = std::function<void(std::size_t, std::size_t)>;
                                                       const BuildProgress& progress = {},
                                                       const SubjectLandmarks& landmarks = {});
 
+/// The model facelight-facemodel ships: dlib's 68 points on each used subject's frontal-lit crop register the
+/// subjects onto their mean before averaging and become the model's landmark template (in the model frame). A
+/// subject whose landmarks are not found is averaged unregistered and named through `note`; without the landmark
+/// model nothing is registered (said through `note`). Errors: no subject's landmarks found while registering, and
+/// buildFaceModel's.
+[[nodiscard]] Result<light::FaceModel> buildRegisteredFaceModel(const YaleDataset& ds,
+                                                                const std::vector<std::string>& subjects,
+                                                                const FaceModelBuildSettings& settings,
+                                                                const BuildProgress& progress = {},
+                                                                const std::function<void(const std::string&)>& note = {});
+
 }  // namespace facelight::datasets
