@@ -21,7 +21,8 @@ double ms(Duration d) { return std::chrono::duration<double, std::milli>(d).coun
 }  // namespace
 
 nlohmann::json estimateJson(const FrontResult& r) {
-  json j{{"stamp_ns", r.stamp.sinceEpoch.count()},
+  json j{{"kind", "front"},
+         {"stamp_ns", r.stamp.sinceEpoch.count()},
          {"sequence", r.sequence},
          {"face", r.faceFound},
          {"detected", r.detected},
@@ -63,6 +64,15 @@ nlohmann::json estimateJson(const FrontResult& r) {
                 {"reason", r.sun->reason}};
   if (r.sunPairs > 0 || !r.sunPair.empty())
     j["sun_calibration"] = {{"pitch_deg", r.sunPitch_deg}, {"pairs", r.sunPairs}, {"this_frame", r.sunPair}};
+  json unit{{"state", unitStateName(r.unitState)}};
+  if (r.unitLightFront) unit["front"] = vecJson(*r.unitLightFront);
+  if (r.unitLightDevice) unit["device"] = vecJson(*r.unitLightDevice);
+  if (r.unitLightEnu) unit["enu"] = vecJson(*r.unitLightEnu);
+  if (!r.unitSource.empty()) unit["source"] = r.unitSource;
+  j["unit_sun"] = std::move(unit);
+  if (r.headingOffset_deg)
+    j["heading_check"] = {
+        {"offset_deg", *r.headingOffset_deg}, {"sigma_deg", r.headingOffsetSigma_deg}, {"updates", r.headingUpdates}};
   return j;
 }
 
@@ -126,6 +136,25 @@ json statsJson(const drivers::FrameSourceStats& s) {
 }
 
 }  // namespace
+
+json backLogJson(const BackResult& r, const Iso3& T_device_back, std::optional<double> lightAge_ms,
+                 std::optional<double> latency_ms) {
+  json j = backJson(r);
+  j["kind"] = "back";
+  if (r.marker) {
+    const Iso3 T_marker_cam = r.marker->T_backcam_marker.inverse();
+    j["marker_cam"] = vecJson(T_marker_cam.translation());
+    const Quat q(T_marker_cam.linear());
+    j["marker_q"] = {q.w(), q.x(), q.y(), q.z()};
+    if (r.sunLit)
+      j["sun_device"] =
+          vecJson((T_device_back.linear() * r.marker->T_backcam_marker.linear() * r.sunMarker).normalized());
+  }
+  j["lights_drawn"] = r.sunLit ? 1 : 0;
+  if (lightAge_ms) j["light_age_ms"] = *lightAge_ms;
+  if (latency_ms) j["latency_ms"] = *latency_ms;
+  return j;
+}
 
 Daemon::Daemon(DaemonSources sources, std::unique_ptr<FrontPath> front, DaemonSettings settings, Sink sink)
     : sources_(std::move(sources)),
@@ -518,6 +547,13 @@ void Daemon::renderLoop() {
     const bool capture = backSnapshotWanted_.exchange(false);
     if (capture) (*stage)->captureNext();
     BackResult r = (*stage)->process(view, frame->stamp(), frame->sequence(), light ? &*light : nullptr, sunElevation);
+    if (settings_.backLog) {
+      std::optional<double> latency;
+      if (r.presented && settings_.deliveredAt)
+        if (const auto at = settings_.deliveredAt(r.stamp)) latency = ms(drivers::monotonicNow() - *at);
+      settings_.backLog(backLogJson(r, front_->settings().T_device_back,
+                                    light ? std::optional<double>(ms(lightAge)) : std::nullopt, latency));
+    }
     frame->reset();
     if (capture) {
       Snapshot shot{std::move(r.drawn), r.stamp, r.sequence, backCaption(r), {}};

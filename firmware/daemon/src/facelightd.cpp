@@ -16,6 +16,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -30,6 +31,7 @@
 #include "facelight/daemon/daemon.hpp"
 #include "facelight/daemon/diagnostics.hpp"
 #include "facelight/daemon/front_path.hpp"
+#include "facelight/daemon/json_text.hpp"
 #include "facelight/daemon/live_sources.hpp"
 #include "facelight/daemon/notify.hpp"
 #include "facelight/daemon/panel.hpp"
@@ -69,8 +71,8 @@ class JsonLog {
     Lock lock(mutex_);
     return static_cast<bool>(out_);
   }
-  void write(const daemon::FrontResult& r) {
-    const std::string line = daemon::estimateJson(r).dump();
+  void write(const daemon::FrontResult& r) { writeLine(daemon::dumpJson(daemon::estimateJson(r))); }
+  void writeLine(const std::string& line) FL_EXCLUDES(mutex_) {  // the estimation and the render threads both write
     Lock lock(mutex_);
     out_ << line << '\n';
     out_.flush();
@@ -164,6 +166,72 @@ std::optional<std::string> readText(const std::filesystem::path& p) {
   text << in.rdbuf();
   if (in.bad()) return std::nullopt;
   return text.str();
+}
+
+// What a recording's metadata (its first metadata record) tells a replay. Absent keys stay unset; a key that is there
+// but wrong is an error naming the recording and the key.
+struct RecordingMeta {
+  std::optional<board::BoardConfig> board;
+  std::optional<daemon::Site> site;
+  std::optional<geo::CivilTime> startUtc;
+  std::optional<Timestamp> startStamp;
+  std::optional<double> frontGamma;
+  std::string backCalibration;  // resolved against the recording's folder
+  std::string faceModel;        // likewise
+  std::optional<std::vector<double>> marker;
+};
+
+Result<RecordingMeta> recordingMetadata(const drivers::recording::RecordingReader& reader, const std::string& file) {
+  RecordingMeta m;
+  const auto text = reader.metadata();
+  if (!text) return m;
+  const nlohmann::json j = nlohmann::json::parse(*text, nullptr, false);
+  if (!j.is_object()) return m;  // a recording's metadata need not be ours (facelight-record --metadata)
+  const std::filesystem::path dir = std::filesystem::path(file).parent_path();
+  auto bad = [&](const std::string& key, const std::string& why) {
+    return makeError(file + ": metadata " + key + ": " + why);
+  };
+  try {
+    if (j.contains("board_toml") && j["board_toml"].is_string()) {
+      auto b = board::parseBoardConfig(j["board_toml"].get<std::string>(), file + " (board_toml)");
+      if (!b) return b.error();
+      m.board = std::move(*b);
+    }
+    if (j.contains("site") && j["site"].is_object()) {
+      const auto& s = j["site"];
+      daemon::Site site;
+      site.latitude_deg = s.at("latitude_deg").get<double>();
+      site.longitude_deg = s.at("longitude_deg").get<double>();
+      site.elevation_m = s.value("elevation_m", 0.0);
+      if (!(std::abs(site.latitude_deg) <= 90 && std::abs(site.longitude_deg) <= 180 &&
+            std::abs(site.elevation_m) < 9000))
+        return bad("site", "out of range");
+      m.site = site;
+    }
+    if (j.contains("started") && j["started"].is_object() && j["started"].contains("utc")) {
+      auto t = geo::parseIso8601(j["started"]["utc"].get<std::string>());
+      if (!t) return bad("started.utc", t.error().message);
+      m.startUtc = *t;
+      m.startStamp = Timestamp{Duration(j["started"].at("stamp_ns").get<std::int64_t>())};
+    }
+    if (j.contains("cameras") && j["cameras"].is_object()) {
+      const auto& c = j["cameras"];
+      if (c.contains("front") && c["front"].contains("gamma")) {
+        const double g = c["front"]["gamma"].get<double>();
+        if (!(g >= 0.5 && g <= 4)) return bad("cameras.front.gamma", "outside [0.5, 4]");
+        m.frontGamma = g;
+      }
+      if (c.contains("back") && c["back"].contains("calibration"))
+        m.backCalibration = (dir / c["back"]["calibration"].get<std::string>()).string();
+    }
+    if (j.contains("face_model") && j["face_model"].is_string())
+      m.faceModel = (dir / j["face_model"].get<std::string>()).string();
+    if (j.contains("marker") && j["marker"].is_object())
+      m.marker = std::vector<double>{j["marker"].at("id").get<double>(), j["marker"].at("size_m").get<double>()};
+  } catch (const nlohmann::json::exception& e) {
+    return makeError(file + ": metadata: " + e.what());
+  }
+  return m;
 }
 
 // The render thread's factory: settings checked here, on the supervisor (bad arguments fail before any thread).
@@ -340,6 +408,11 @@ int main(int argc, char** argv) {
 
   daemon::DaemonSettings settings;
   daemon::FrontPathSettings front;
+  front.clock = [] {  // the estimation thread's CPU time: each frame's stages in the log and the status
+    timespec ts{};
+    ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+  };
   front.tracker.detectEvery = detectEvery;
   front.user.enabled = !noUserLearning;
   front.calibrateWithSun = !noSunCalibration;
@@ -400,6 +473,34 @@ int main(int argc, char** argv) {
     ro.epoch = std::make_shared<drivers::recording::ReplayEpoch>();  // frames and IMU keep their recorded timing
     auto src = drivers::recording::ReplayFrameSource::create(*reader, ro);
     if (!src) return fail(src.error().message);
+    // What the recording says of itself (its first metadata record; docs/recording-format.md) fills in what the
+    // command line leaves out: the board's mounts, the site and the first frame's UTC, the cameras' encoding and
+    // calibration, the face model and the marker (a simulated session carries all of them: docs/field-session.md).
+    const auto meta = recordingMetadata(**reader, replayFile);
+    if (!meta) return fail(meta.error().message);
+    if (meta->board) {
+      front.T_device_front = meta->board->front.T_device_camera;
+      front.T_device_back = meta->board->back.T_device_camera;
+      std::fprintf(stderr, "facelightd: the recording's board (%s): its camera mounts\n", meta->board->name.c_str());
+    }
+    if (siteArgs.empty() && meta->site) {
+      siteArgs = {meta->site->latitude_deg, meta->site->longitude_deg, meta->site->elevation_m};
+      std::fprintf(stderr, "facelightd: the recording's site %.5f,%.5f,%.0f\n", siteArgs[0], siteArgs[1], siteArgs[2]);
+    }
+    if (inputGamma <= 0 && meta->frontGamma) inputGamma = *meta->frontGamma;
+    if (back.calibrationFile.empty() && !meta->backCalibration.empty()) back.calibrationFile = meta->backCalibration;
+    if (!app.count("--face-model") && !meta->faceModel.empty()) {
+      faceModelFile = meta->faceModel;
+      std::fprintf(stderr, "facelightd: the recording's face model %s\n", faceModelFile.c_str());
+    }
+    if (!app.count("--marker") && back.markerLayoutFile.empty() && meta->marker) back.marker = *meta->marker;
+    if (replayUtc.empty() && meta->startUtc && meta->startStamp) {
+      auto unix = daemon::unixFromCivil(*meta->startUtc);
+      if (!unix) return fail(replayFile + ": metadata started.utc: " + unix.error().message);
+      settings.clock = daemon::WallClock(*meta->startStamp, *unix);
+      std::fprintf(stderr, "facelightd: the recording's clock: %s at its first frame\n",
+                   geo::formatIso8601(*meta->startUtc).c_str());
+    }
     if (!replayUtc.empty()) {
       auto utc = geo::parseIso8601(replayUtc);
       if (!utc) return fail("--replay-utc: " + utc.error().message);
@@ -458,6 +559,7 @@ int main(int argc, char** argv) {
   if (!logFile.empty()) {
     log = std::make_unique<JsonLog>(logFile);
     if (!log->ok()) return fail("--log-json '" + logFile + "': cannot write");
+    settings.backLog = [&log](const nlohmann::json& j) { log->writeLine(daemon::dumpJson(j)); };
   }
   daemon::Daemon d(
       std::move(sources), std::move(*path), settings,

@@ -41,7 +41,7 @@ Result<std::unique_ptr<FrontPath>> FrontPath::create(std::shared_ptr<const face:
   p->tracker_.emplace(std::move(*tracker));
   light::ShadingSettings s = p->settings_.shading;
   s.prepare.inputGamma = p->settings_.inputGamma;
-  p->estimator_ = std::make_unique<light::ShadingEstimator>(*p->model_, s);
+  p->estimator_ = std::make_unique<light::ShadingEstimator>(*p->model_, s, p->settings_.clock);
   p->user_.emplace(p->settings_.user);
   p->sunCalibration_ = geo::SunPitchCalibration(p->settings_.sunCalibration);
   return p;
@@ -52,14 +52,117 @@ void FrontPath::resetUser() {
   sunCalibration_.clear();
 }
 
+const char* unitStateName(FrontResult::UnitState s) {
+  switch (s) {
+    case FrontResult::UnitState::None: return "none";
+    case FrontResult::UnitState::Sun: return "sun";
+    case FrontResult::UnitState::OtherLight: return "other-light";
+    case FrontResult::UnitState::Overcast: return "overcast";
+    case FrontResult::UnitState::Night: return "night";
+  }
+  return "?";
+}
+
+// The light the unit draws under, from what the frame read:
+//   no site or clock      the face's strongest light as it reads it (source "face"), or overcast
+//   night / overcast      no direct light
+//   other light           a confident face light that is not the sun: the face's (a lamp, a reflection)
+//   the sun agrees        the compass checked (HeadingOffsetEstimator over the agreeing frames' heading offsets, σ
+//                         small enough): the ephemeris's sun, turned into the camera through the AHRS's orientation
+//                         with its heading corrected ("ephemeris+heading": each frame's face error averages out and the
+//                         compass's slow bias is what is estimated); before that, the face's azimuth with the
+//                         ephemeris's elevation ("face+ephemeris-elevation": gravity fixes the elevation).
+// The sun does not move in the world, so many frames in many head-to-sun geometries estimate the one bias better than
+// any frame's 5–8°.
+void FrontPath::updateUnitLight(FrontResult& r, const geo::FrameChain* chain) {
+  chooseUnitLight(r, chain);
+  if (r.unitLightFront) {
+    r.unitLightDevice = (settings_.T_device_front.linear() * *r.unitLightFront).normalized();
+    if (chain) r.unitLightEnu = (chain->R_world_front() * *r.unitLightFront).normalized();
+  }
+}
+
+void FrontPath::chooseUnitLight(FrontResult& r, const geo::FrameChain* chain) {
+  using S = FrontResult::UnitState;
+  const bool faceLight = r.front.valid && !r.front.lights.empty();
+  if (!r.sun) {
+    if (faceLight && !r.front.overcast) {
+      r.unitState = S::Sun;
+      r.unitLightFront = r.front.lights.front().direction.normalized();
+      r.unitSource = "face";
+    } else if (faceLight) {
+      r.unitState = S::Overcast;
+    }
+    return;
+  }
+  const geo::SunFusionResult& f = *r.sun;
+  if (settings_.useHeadingCheck && f.verdict == geo::SunVerdict::Agrees && f.headingObservable) {
+    heading_.update(f.headingOffset, f.headingOffsetSigma);
+    ++headingUpdates_;
+  }
+  if (heading_.hasEstimate()) {
+    r.headingOffset_deg = radToDeg(heading_.offset());
+    r.headingOffsetSigma_deg = radToDeg(heading_.sigma());
+  }
+  r.headingUpdates = headingUpdates_;
+  switch (f.verdict) {
+    case geo::SunVerdict::Night: r.unitState = S::Night; return;
+    case geo::SunVerdict::Overcast: r.unitState = S::Overcast; return;
+    case geo::SunVerdict::OtherLight:
+      r.unitState = S::OtherLight;
+      r.unitLightFront = r.front.lights.front().direction.normalized();
+      r.unitSource = "face";
+      return;
+    case geo::SunVerdict::Agrees: break;
+  }
+  r.unitState = S::Sun;
+  const Mat3 R_front_world = chain->R_world_front().transpose();
+  const bool checked = settings_.useHeadingCheck && headingUpdates_ >= settings_.headingMinUpdates &&
+                       heading_.sigma() < degToRad(settings_.headingMaxSigma_deg);
+  if (checked) {
+    // The AHRS's world is turned by the offset from the true one: undo it on the ephemeris's sun (headingCorrection
+    // maps the AHRS world onto the true one, so its inverse maps the true sun into the AHRS world).
+    const Vec3 sunAhrs = geo::headingCorrection(heading_.offset()).conjugate() * f.astronomical;
+    r.unitLightFront = (R_front_world * sunAhrs).normalized();
+    r.unitSource = "ephemeris+heading";
+    return;
+  }
+  const Vec3 faceWorld = chain->R_world_front() * r.front.lights.front().direction.normalized();
+  const double horizontal = std::hypot(faceWorld.x(), faceWorld.y());
+  const double el = elevationFromEnu(f.astronomical);
+  Vec3 world = faceWorld;
+  if (horizontal > 1e-6)
+    world = Vec3(faceWorld.x() / horizontal * std::cos(el), faceWorld.y() / horizontal * std::cos(el), std::sin(el));
+  r.unitLightFront = (R_front_world * world).normalized();
+  r.unitSource = "face+ephemeris-elevation";
+}
+
 FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
                                const std::optional<geo::DeviceOrientation>& orientation,
                                const std::optional<geo::SpaInput>& site) {
+  // The stages' times: face and the estimator's are measured inside; "world" is the rest of the frame (the user, the
+  // frames, the sun, the compass check).
+  auto now = [this] { return settings_.clock ? settings_.clock() : 0.0; };
+  const double t0 = now();
+  FrontResult r = processTimed(image, stamp, sequence, orientation, site);
+  double inside = 0;
+  for (const StageTiming& t : r.front.timings) inside += t.ms;
+  r.front.timings.push_back({"world", std::max(0.0, now() - t0 - inside)});
+  return r;
+}
+
+FrontResult FrontPath::processTimed(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
+                                    const std::optional<geo::DeviceOrientation>& orientation,
+                                    const std::optional<geo::SpaInput>& site) {
+  auto now = [this] { return settings_.clock ? settings_.clock() : 0.0; };
+  const double t0 = now();
   FrontResult r;
   r.stamp = stamp;
   r.sequence = sequence;
   r.front.stamp = stamp;
   auto face = tracker_->update(image);
+  const double faceMs = now() - t0;
+  r.front.timings.push_back({"face", faceMs});
   r.detected = tracker_->lastWasDetection();
   if (!face) {
     r.front.failure = "face: " + face.error().message;
@@ -73,6 +176,8 @@ FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uin
   r.face = **face;
   r.front = estimator_->estimate(image, **face);
   r.front.stamp = stamp;
+  r.front.timings.insert(r.front.timings.begin(), {"face", faceMs});
+
   // The learner reads the light in the model's frame, as the estimator gives it; the sun's correction comes after.
   user_->observe(image, **face, r.front, *estimator_);
   const LightEstimate raw = r.front;
@@ -81,6 +186,7 @@ FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uin
   r.sunPairs = sunCalibration_.count();
   if (!orientation) {
     r.note = "no device orientation at the frame's stamp yet: light in the front-camera frame only";
+    updateUnitLight(r, nullptr);
     return r;
   }
   auto chain = geo::FrameChain::create(settings_.T_device_front, settings_.T_device_back, *orientation);
@@ -91,6 +197,7 @@ FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uin
   if (r.front.valid) r.world = chain->projectToWorld(r.front);
   if (!site) {
     r.note = "no site or clock configured: the astronomical sun is not compared";
+    updateUnitLight(r, &*chain);
     return r;
   }
   auto sun = geo::fuseEstimateWithSite(r.front, *chain, *site, geo::SolarAlgorithm::Fast, settings_.fusion);
@@ -106,6 +213,7 @@ FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uin
     r.sunPair = geo::sunCalibrationOutcomeName(sunCalibration_.add(
         rch.transpose() * l.direction, l.confidence, raw.overcast, chain->R_world_front() * rch, r.sun->astronomical));
   }
+  updateUnitLight(r, &*chain);
   return r;
 }
 

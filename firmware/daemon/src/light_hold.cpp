@@ -10,6 +10,14 @@ void LightHold::push(const FrontResult& r) {
   std::optional<double> sunElevation;
   if (r.faceFound && r.sun && r.sun->verdict == geo::SunVerdict::Agrees)
     sunElevation = elevationFromEnu(r.sun->astronomical);
+  // Once the compass is checked against the sun (FrontPath::updateUnitLight), the back path draws the ephemeris's sun
+  // through the corrected heading: it replaces the face's strongest light.
+  if (r.unitSource == "ephemeris+heading" && r.unitLightFront && r.front.valid && !r.front.lights.empty()) {
+    LightEstimate light = r.front;
+    light.lights.front().direction = *r.unitLightFront;
+    push(r.stamp, r.faceFound, light, sunElevation);
+    return;
+  }
   push(r.stamp, r.faceFound, r.front, sunElevation);
 }
 

@@ -95,7 +95,18 @@ struct DaemonSettings {
   /// (board, site, ...) goes into each recording's first record, with when it started.
   RecorderSettings recorder;
   nlohmann::json recordingMetadata = nlohmann::json::object();
+  /// Called on the render thread with each back frame's log line (backLogJson; facelightd's --log-json), when set.
+  std::function<void(const nlohmann::json&)> backLog;
+  /// The CLOCK_MONOTONIC time a frame stamped `s` was delivered (live: s; a paced replay: through its epoch), for the
+  /// back frames' stamp → presented latency. Unset (a fast replay): no latency is measured.
+  std::function<std::optional<Timestamp>(Timestamp)> deliveredAt;
 };
+
+/// One back frame as the log gives it (`"kind": "back"`, docs/field-session.md): the marker's pose (the camera in the
+/// marker frame), the drawn sun in the marker and the device frames (through the board's back mount), the face
+/// light's age, the stage's ms, and `latency_ms` when known.
+[[nodiscard]] nlohmann::json backLogJson(const BackResult& r, const Iso3& T_device_back,
+                                         std::optional<double> lightAge_ms, std::optional<double> latency_ms);
 
 struct DaemonSources {
   std::unique_ptr<drivers::FrameSource> front;

@@ -3,7 +3,8 @@
 // tracked between, head pose by weak perspective against the face model's landmark template), the light read from
 // its shading (light::ShadingEstimator), turned into the world with the device orientation interpolated to the
 // frame's own stamp (geo::FrameChain), and fused with the astronomical sun when the site and the clock are known
-// (geo::fuseEstimateWithSite). No threads, no clocks of its own: the daemon's estimation thread calls process().
+// (geo::fuseEstimateWithSite), and the compass checked against the sun over many frames (the unit's light: below).
+// No threads, no clocks of its own: the daemon's estimation thread calls process().
 //
 // Threads: one FrontPath per front stream, called from one thread.
 #include <memory>
@@ -43,7 +44,17 @@ struct FrontPathSettings {
   /// elevation (geo::SunPitchCalibration) and correct every estimate with it.
   bool calibrateWithSun = true;
   geo::SunCalibrationSettings sunCalibration;
+  /// The compass check (geo::HeadingOffsetEstimator): the heading offsets of the frames whose face sun agrees with
+  /// the ephemeris, averaged with forgetting. Once `headingMinUpdates` offsets are in and their σ is below
+  /// `headingMaxSigma_deg`, the unit's sun is the ephemeris's, turned into the device frame by the corrected heading.
+  bool useHeadingCheck = true;
+  double headingRetain = 0.995;  ///< per update: ~200 frames (7 s at 30 fps) of memory
+  std::size_t headingMinUpdates = 30;
+  double headingMaxSigma_deg = 1.5;
   UserLearningSettings user;  ///< the user's shape and face, learnt from the frames (user_learner.hpp)
+  /// Milliseconds of the caller's clock (facelightd: the estimation thread's CPU time): each frame's timings get the
+  /// stages face (detect or track), the estimator's own, and world (frames, sun, compass check). None: zeros.
+  light::Clock clock;
 };
 
 struct FrontResult {
@@ -61,7 +72,18 @@ struct FrontResult {
   double sunPitch_deg = 0;
   std::size_t sunPairs = 0;
   std::string sunPair;
+  /// The light the unit draws the find under (UnitSun): its state, and its direction in the front camera at `stamp`.
+  enum class UnitState { None, Sun, OtherLight, Overcast, Night };
+  UnitState unitState = UnitState::None;
+  std::optional<Vec3> unitLightFront;       ///< unit, towards the light, front camera frame (with Sun and OtherLight)
+  std::optional<Vec3> unitLightDevice;      ///< the same in the device frame (the board's front mount)
+  std::optional<Vec3> unitLightEnu;         ///< the same in ENU through the AHRS's orientation at `stamp`, when known
+  std::string unitSource;                   ///< face, face+ephemeris-elevation, ephemeris+heading
+  std::optional<double> headingOffset_deg;  ///< the compass check's estimate, once it has one
+  double headingOffsetSigma_deg = 0;
+  std::size_t headingUpdates = 0;
 };
+[[nodiscard]] const char* unitStateName(FrontResult::UnitState s);
 
 class FrontPath {
  public:
@@ -82,6 +104,11 @@ class FrontPath {
 
  private:
   FrontPath() = default;
+  [[nodiscard]] FrontResult processTimed(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
+                                         const std::optional<geo::DeviceOrientation>& orientation,
+                                         const std::optional<geo::SpaInput>& site);
+  void updateUnitLight(FrontResult& r, const geo::FrameChain* chain);
+  void chooseUnitLight(FrontResult& r, const geo::FrameChain* chain);
   FrontPathSettings settings_;
   std::unique_ptr<light::FaceModel> model_;  // stable address: the estimator borrows it
   std::unique_ptr<face::DlibFaceDetector> detector_;
@@ -89,6 +116,8 @@ class FrontPath {
   std::unique_ptr<light::ShadingEstimator> estimator_;
   std::optional<UserLearner> user_;
   geo::SunPitchCalibration sunCalibration_;
+  geo::HeadingOffsetEstimator heading_;
+  std::size_t headingUpdates_ = 0;
 };
 
 /// The daemon's face model file (FLFM, docs/face-model.md), with the file named in every error.
