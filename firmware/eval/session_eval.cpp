@@ -1,9 +1,12 @@
 #include "session_eval.hpp"
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -13,7 +16,15 @@
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <set>
 #include <sstream>
+
+#include "facelight/daemon/front_path.hpp"
+#include "facelight/daemon/snapshot.hpp"
+#include "facelight/datasets/progress.hpp"
+#include "facelight/drivers/recording/reader.hpp"
+#include "facelight/face/image_convert.hpp"
 
 namespace facelight::eval {
 namespace {
@@ -958,6 +969,410 @@ bool writeWorldErrorPlot(const SessionEvaluation& e, const SessionTruth& truth, 
   return cv::imwrite(png.string(), img);
 }
 
+// ---- pictures -------------------------------------------------------------------------------------------------------
+
+namespace {
+
+// Progress on stderr: the bar on a terminal, a line at each quarter otherwise (a log stays short).
+class Progress {
+ public:
+  Progress(std::string label, std::size_t total, bool on)
+      : label_(std::move(label)), total_(total), on_(on), tty_(isatty(STDERR_FILENO) == 1) {
+    if (on_ && tty_) bar_.emplace(label_, total_);
+  }
+  void update(std::size_t done) {
+    if (!on_) return;
+    if (bar_) {
+      bar_->update(done);
+      return;
+    }
+    if (total_ == 0) return;
+    const std::size_t quarter = done * 4 / total_;
+    if (quarter > quarter_ && done < total_) {
+      quarter_ = quarter;
+      std::fprintf(stderr, "%s: %zu/%zu\n", label_.c_str(), done, total_);
+    }
+  }
+
+ private:
+  std::string label_;
+  std::size_t total_;
+  bool on_, tty_;
+  std::size_t quarter_ = 0;
+  std::optional<datasets::ProgressBar> bar_;
+};
+
+// The number a drawn image's name ends in (frame_000123.png → 123), if any.
+std::optional<std::size_t> frameNumber(const std::filesystem::path& p) {
+  const std::string stem = p.stem().string();
+  std::size_t end = stem.size(), begin = end;
+  while (begin > 0 && std::isdigit(static_cast<unsigned char>(stem[begin - 1]))) --begin;
+  if (begin == end || end - begin > 12) return std::nullopt;
+  return static_cast<std::size_t>(std::stoull(stem.substr(begin)));
+}
+
+std::string listOf(const std::vector<std::size_t>& v, std::size_t most = 6) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size() && i < most; ++i) s += (i ? ", " : "") + std::to_string(v[i]);
+  if (v.size() > most) s += ", ...";
+  return s;
+}
+
+// The session's recording: DIR/session.flrec, else the folder's first *.flrec by name.
+std::optional<std::filesystem::path> recordingIn(const std::filesystem::path& dir) {
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(dir / "session.flrec", ec)) return dir / "session.flrec";
+  std::vector<std::filesystem::path> found;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec))
+    if (entry.is_regular_file() && entry.path().extension() == ".flrec") found.push_back(entry.path());
+  if (found.empty()) return std::nullopt;
+  std::sort(found.begin(), found.end());
+  return found.front();
+}
+
+void label(cv::Mat& img, const std::string& text, cv::Point at, double scale, const cv::Scalar& colour, int thick = 1) {
+  cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, colour, thick, cv::LINE_AA);
+}
+
+// A cell with nothing to show: dark, the reason in the middle.
+void placeholder(cv::Mat cell, const std::string& why) {
+  cell.setTo(cv::Scalar(70, 70, 70));
+  int base = 0;
+  const cv::Size ts = cv::getTextSize(why, cv::FONT_HERSHEY_SIMPLEX, 0.5, 1, &base);
+  label(cell, why, {std::max(2, (cell.cols - ts.width) / 2), (cell.rows + ts.height) / 2}, 0.5, {230, 230, 230});
+}
+
+// The frame of `stream` nearest the middle of each second (seconds since the first truth row).
+struct Column {
+  int second = 0;
+  const FrameResult* front = nullptr;
+  const FrameResult* back = nullptr;
+};
+std::vector<Column> sheetColumns(const SessionEvaluation& e) {
+  std::map<int, Column> bySecond;
+  if (e.frames.empty()) return {};
+  const double t0 = e.frames.front().truth->t_s;
+  for (const FrameResult& f : e.frames) {
+    const double t = f.truth->t_s - t0;
+    const int second = static_cast<int>(std::floor(t + 1e-9));
+    Column& c = bySecond[second];
+    c.second = second;
+    const FrameResult*& slot = f.truth->stream == Stream::Front ? c.front : c.back;
+    const double mid = second + 0.5;
+    if (!slot || std::abs(t - mid) < std::abs(slot->truth->t_s - t0 - mid)) slot = &f;
+  }
+  std::vector<Column> out;
+  for (const auto& entry : bySecond) out.push_back(entry.second);
+  return out;
+}
+
+}  // namespace
+
+SheetLayout contactSheetLayout(int columns, int frontWidth, int frontHeight, int backWidth, int backHeight,
+                               int maxWidth, int cellWidth) {
+  SheetLayout l;
+  l.columns = std::max(0, columns);
+  l.cellWidth = std::max(1, cellWidth);
+  const int most = std::max(1, maxWidth / l.cellWidth);
+  l.rows = l.columns == 0 ? 0 : (l.columns + most - 1) / most;
+  l.perRow = l.rows == 0 ? 0 : (l.columns + l.rows - 1) / l.rows;
+  auto h = [&](int w, int hh) {
+    return w > 0 && hh > 0 ? std::max(1, static_cast<int>(std::lround(static_cast<double>(l.cellWidth) * hh / w)))
+                           : l.cellWidth * 3 / 4;
+  };
+  l.frontHeight = h(frontWidth, frontHeight);
+  l.backHeight = h(backWidth, backHeight);
+  return l;
+}
+
+daemon::FrontResult frontResultFromLog(const nlohmann::json& j) {
+  daemon::FrontResult r;
+  r.faceFound = boolOf(j, "face");
+  r.front.valid = boolOf(j, "valid");
+  r.front.overcast = boolOf(j, "overcast");
+  if (const json* f = member(j, "failure"); f && f->is_string()) r.front.failure = f->get<std::string>();
+  if (const json* lights = member(j, "lights"); lights && lights->is_array())
+    for (const auto& lj : *lights) {
+      const json* c = member(lj, "camera");
+      const auto v = c ? vec3(*c) : std::nullopt;
+      if (!v) continue;
+      DirectionalLight l;
+      l.direction = v->normalized();
+      auto value = [&](const char* key) {
+        const double x = numberOf(lj, key);
+        return std::isfinite(x) ? x : 0.0;
+      };
+      l.intensity = value("intensity");
+      l.confidence = value("confidence");
+      l.spread = degToRad(value("spread_deg"));
+      r.front.lights.push_back(l);
+    }
+  if (const json* sh = member(j, "ambient_sh"); sh && sh->is_array() && sh->size() == 9)
+    for (std::size_t i = 0; i < 9; ++i) {
+      const double c = (*sh)[i].is_number() ? (*sh)[i].get<double>() : 0.0;
+      for (auto& ch : r.front.ambient.channel) ch[i] = std::isfinite(c) ? c : 0.0;
+    }
+  if (const json* box = member(j, "face_box");
+      box && box->is_array() && box->size() == 4 &&
+      std::all_of(box->begin(), box->end(), [](const json& x) { return x.is_number(); })) {
+    FaceObservation f;
+    f.box = Rect{(*box)[0].get<double>(), (*box)[1].get<double>(), (*box)[2].get<double>(), (*box)[3].get<double>()};
+    if (const json* pts = member(j, "landmarks"); pts && pts->is_array())
+      for (std::size_t i = 0; i + 1 < pts->size(); i += 2)
+        if ((*pts)[i].is_number() && (*pts)[i + 1].is_number())
+          f.landmarks.emplace_back((*pts)[i].get<double>(), (*pts)[i + 1].get<double>());
+    r.face = std::move(f);
+  }
+  return r;
+}
+
+Result<PictureResult> writeSessionPictures(const SessionEvaluation& e, const SessionTruth& truth, const SessionLog& log,
+                                           const PictureOptions& o) {
+  using Clock = std::chrono::steady_clock;
+  PictureResult res;
+  std::error_code ec;
+  std::filesystem::create_directories(o.out, ec);
+  if (ec) return makeError(o.out.string() + ": " + ec.message());
+
+  // The drawn images by number, and the number of each presented back line (the surfaceless output's count).
+  std::map<std::size_t, std::filesystem::path> drawnFiles;
+  for (const auto& entry : std::filesystem::directory_iterator(o.drawn, ec))
+    if (entry.is_regular_file() && isImage(entry.path()))
+      if (auto n = frameNumber(entry.path()))
+        if (auto [it, fresh] = drawnFiles.emplace(*n, entry.path()); !fresh && entry.path() < it->second)
+          it->second = entry.path();  // two files of one number: the first by name
+  if (ec) res.notes.push_back("--drawn " + o.drawn.string() + ": " + ec.message());
+  std::map<const LogLine*, std::size_t> drawnIndex;
+  std::size_t presented = 0;
+  for (const LogLine& l : log.lines)
+    if (l.stream == Stream::Back && boolOf(l.j, "presented")) drawnIndex[&l] = presented++;
+
+  const std::vector<Column> columns = sheetColumns(e);
+  std::map<std::size_t, cv::Mat> sheetBack;  // the drawn images the sheet shows, read once with the video's
+  for (const Column& c : columns)
+    if (c.back && c.back->log)
+      if (auto it = drawnIndex.find(c.back->log); it != drawnIndex.end()) sheetBack[it->second] = cv::Mat();
+
+  // drawn.avi: frames 0..last, a missing or unreadable one repeating the one before.
+  const auto v0 = Clock::now();
+  std::size_t total = presented;
+  if (!drawnFiles.empty()) total = std::max(total, drawnFiles.rbegin()->first + 1);
+  {
+    std::vector<const TruthRow*> backRows;
+    for (const TruthRow& r : truth.rows)
+      if (r.stream == Stream::Back) backRows.push_back(&r);
+    const double span = backRows.size() > 1 ? backRows.back()->t_s - backRows.front()->t_s : 0.0;
+    res.videoFps = span > 0 ? static_cast<double>(backRows.size() - 1) / span : 30.0;
+  }
+  cv::VideoWriter writer;
+  cv::Mat last;
+  std::size_t pendingBlack = 0;
+  std::vector<std::size_t> missing;
+  const std::filesystem::path avi = o.out / "drawn.avi";
+  {
+    Progress bar("drawn.avi", total, o.progress);
+    for (std::size_t k = 0; k < total; ++k) {
+      cv::Mat img;
+      if (auto it = drawnFiles.find(k); it != drawnFiles.end()) img = cv::imread(it->second.string(), cv::IMREAD_COLOR);
+      if (img.empty()) {
+        missing.push_back(k);
+      } else {
+        if (auto s = sheetBack.find(k); s != sheetBack.end()) s->second = img;
+        if (!writer.isOpened()) {
+          if (!writer.open(avi.string(), cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                           res.videoFps, img.size(), true))
+            return makeError(avi.string() + ": cannot open an MJPG/AVI writer");
+          const cv::Mat black(img.size(), CV_8UC3, cv::Scalar(0, 0, 0));
+          for (; pendingBlack > 0; --pendingBlack) {
+            writer.write(black);
+            ++res.videoFrames;
+          }
+        }
+        if (img.size() != last.size() && !last.empty()) cv::resize(img, img, last.size(), 0, 0, cv::INTER_AREA);
+        last = img;
+      }
+      if (writer.isOpened() && !last.empty()) {
+        writer.write(last);
+        ++res.videoFrames;
+      } else {
+        ++pendingBlack;
+      }
+      bar.update(k + 1);
+    }
+  }
+  if (writer.isOpened()) {
+    writer.release();
+    res.videoWritten = true;
+  }
+  res.drawnMissing = missing.size();
+  if (!missing.empty())
+    res.notes.push_back(std::to_string(missing.size()) + " of " + std::to_string(total) + " drawn frames have no " +
+                        "readable image in " + o.drawn.string() + " (frame " + listOf(missing) + ")" +
+                        (res.videoWritten ? "; drawn.avi repeats the frame before each" : ""));
+  if (total > 0 && !res.videoWritten) res.notes.push_back("no drawn image could be read: drawn.avi not written");
+  if (drawnFiles.size() > presented)
+    res.notes.push_back(std::to_string(drawnFiles.size()) + " drawn images for " + std::to_string(presented) +
+                        " presented back lines");
+  res.videoSeconds = std::chrono::duration<double>(Clock::now() - v0).count();
+
+  // The front frames the sheet shows, from the recording.
+  const auto s0 = Clock::now();
+  std::set<std::int64_t> wantFront;
+  for (const Column& c : columns)
+    if (c.front) wantFront.insert(c.front->truth->stamp_ns);
+  std::map<std::int64_t, cv::Mat> fronts;  // gray, full size
+  std::shared_ptr<const drivers::recording::RecordingReader> reader;
+  if (auto path = recordingIn(o.session); !path) {
+    res.notes.push_back("no recording in " + o.session.string() + ": the front frames are not shown");
+  } else if (auto r = drivers::recording::RecordingReader::open(path->string()); !r) {
+    res.notes.push_back("the recording: " + r.error().message + ": the front frames are not shown");
+  } else {
+    reader = *r;
+    for (const auto& ref : reader->records()) {
+      if (ref.type != drivers::recording::RecordType::Frame) continue;
+      auto f = reader->frame(ref);
+      if (!f || f->info.stream != "front" || !wantFront.count(f->info.stamp.sinceEpoch.count())) continue;
+      const auto& plane = f->planes.front();
+      cv::Mat gray;
+      if (drivers::isCompressed(f->info.format.fourcc)) {
+        gray =
+            cv::imdecode(cv::Mat(1, static_cast<int>(plane.size()), CV_8UC1, const_cast<std::uint8_t*>(plane.data())),
+                         cv::IMREAD_GRAYSCALE);
+      } else if (auto pf = drivers::pixelFormatOf(f->info.format.fourcc)) {
+        const ImageView view{plane.data(), f->info.format.width, f->info.format.height,
+                             f->info.format.planes.front().stride, *pf};
+        cv::Mat scratch;
+        if (auto g = face::grayView(view, scratch)) gray = g->clone();
+      }
+      if (!gray.empty()) fronts[f->info.stamp.sinceEpoch.count()] = std::move(gray);
+    }
+  }
+
+  // The layout: the sources' sizes (the first front frame, the first drawn image), else the cameras'.
+  cv::Size frontSize(640, 480), backSize(640, 360);
+  if (!fronts.empty()) frontSize = fronts.begin()->second.size();
+  if (!last.empty()) backSize = last.size();  // the drawn stream's size (the video's)
+  const SheetLayout L = contactSheetLayout(static_cast<int>(columns.size()), frontSize.width, frontSize.height,
+                                           backSize.width, backSize.height);
+  res.layout = L;
+  if (columns.empty()) return res;
+  cv::Mat sheet(L.height(), L.width(), CV_8UC3, cv::Scalar(255, 255, 255));
+  {
+    std::string title = "field session " + (truth.scenario.empty() ? std::string("(no scenario)") : truth.scenario) +
+                        (truth.utc.empty() ? "" : ", " + truth.utc) + ": one column per second";
+    label(sheet, title, {8, 17}, 0.5, {0, 0, 0});
+    label(sheet,
+          "top: the front frame as the estimator saw it (box, landmarks, the lit ball); middle: the back frame as "
+          "drawn; bottom: truth and the unit's world error",
+          {8, 34}, 0.42, {60, 60, 60});
+  }
+  std::vector<std::size_t> frontMissing, backMissing;
+  Progress bar("contact sheet", columns.size(), o.progress);
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    const Column& c = columns[i];
+    const int row = static_cast<int>(i) / L.perRow, col = static_cast<int>(i) % L.perRow;
+    const int x = col * L.cellWidth, y = L.headerHeight + row * (L.frontHeight + L.backHeight + L.captionHeight);
+    cv::Mat frontCell = sheet(cv::Rect(x, y, L.cellWidth, L.frontHeight));
+    cv::Mat backCell = sheet(cv::Rect(x, y + L.frontHeight, L.cellWidth, L.backHeight));
+    cv::Mat caption = sheet(cv::Rect(x, y + L.frontHeight + L.backHeight, L.cellWidth, L.captionHeight));
+    std::vector<std::string> flags;
+    bool noDrawn = false;
+
+    // The front frame, scaled to the column, and the snapshot drawn on it with the face scaled alike.
+    const auto fit = c.front ? fronts.find(c.front->truth->stamp_ns) : fronts.end();
+    if (!c.front) {
+      placeholder(frontCell, "no front frame");
+    } else if (fit == fronts.end()) {
+      placeholder(frontCell, reader ? "not in the recording" : "no recording");
+      frontMissing.push_back(static_cast<std::size_t>(c.second));
+    } else {
+      cv::Mat small;
+      cv::resize(fit->second, small, frontCell.size(), 0, 0, cv::INTER_AREA);
+      if (c.front->log) {
+        daemon::FrontResult r = frontResultFromLog(c.front->log->j);
+        const double sx = static_cast<double>(small.cols) / fit->second.cols,
+                     sy = static_cast<double>(small.rows) / fit->second.rows;
+        if (r.face) {
+          r.face->box = Rect{r.face->box.x * sx, r.face->box.y * sy, r.face->box.width * sx, r.face->box.height * sy};
+          for (Vec2& p : r.face->landmarks) p = Vec2(p.x() * sx, p.y() * sy);
+        }
+        const ImageView view{small.data, small.cols, small.rows, small.step[0], PixelFormat::Gray8};
+        if (auto drawn = daemon::drawFrontSnapshot(view, r); drawn && drawn->size() == frontCell.size())
+          drawn->copyTo(frontCell);
+        else
+          cv::cvtColor(small, frontCell, cv::COLOR_GRAY2BGR);
+      } else {
+        cv::cvtColor(small, frontCell, cv::COLOR_GRAY2BGR);
+        label(frontCell, "not logged", {6, frontCell.rows - 8}, 0.5, {0, 0, 255});
+      }
+    }
+
+    // The back frame as drawn.
+    if (!c.back) {
+      placeholder(backCell, "no back frame");
+    } else if (!c.back->log) {
+      placeholder(backCell, "back frame not logged");
+    } else if (auto it = drawnIndex.find(c.back->log); it == drawnIndex.end()) {
+      placeholder(backCell, "not presented");
+    } else if (const cv::Mat& img = sheetBack[it->second]; img.empty()) {
+      placeholder(backCell, "no drawn image");
+      backMissing.push_back(static_cast<std::size_t>(c.second));
+      noDrawn = true;
+    } else {
+      cv::resize(img, backCell, backCell.size(), 0, 0, cv::INTER_AREA);
+    }
+
+    // The caption: when, what the truth says, what the unit made of it, what went missing.
+    caption.setTo(cv::Scalar(245, 245, 245));
+    const TruthRow& t = c.front ? *c.front->truth : *c.back->truth;
+    label(caption, "t = " + std::to_string(c.second) + " s   " + t.motion + "   " + t.weather, {6, 18}, 0.5, {0, 0, 0},
+          1);
+    std::string second;
+    if (!c.front)
+      second = "no front frame";
+    else if (!c.front->log)
+      second = "front frame not logged";
+    else if (std::isfinite(c.front->world_deg))
+      second = "world error " + fmt("%.1f", c.front->world_deg) + " deg";
+    else
+      second = "world error -  (unit: " + c.front->state + ")";
+    label(caption, second, {6, 38}, 0.48, {0, 0, 0}, 1);
+    if (c.front && !c.front->truth->faceInView)
+      flags.push_back(c.front->log && c.front->face ? "face lost (logged as found)" : "face lost");
+    else if (c.front && c.front->log && !c.front->face)
+      flags.push_back("face not found");
+    if (c.back && c.back->log && !c.back->markerFound) flags.push_back("no marker");
+    if (c.back && !c.back->log) flags.push_back("back not logged");
+    if (noDrawn) flags.push_back("no drawn image");
+    std::string third;
+    for (const auto& f : flags) third += (third.empty() ? "" : ", ") + f;
+    if (!third.empty())
+      label(caption, third, {6, 58}, 0.48, {0, 0, 220}, 1);
+    else if (c.back && std::isfinite(c.back->drawnVsTruth_deg))
+      label(caption, "drawn sun " + fmt("%.1f", c.back->drawnVsTruth_deg) + " deg off", {6, 58}, 0.45, {90, 90, 90});
+    else if (c.back && c.back->log && !c.back->sunLit)
+      label(caption, "drawn under the overcast sky", {6, 58}, 0.45, {90, 90, 90});
+    // Column and row rules.
+    cv::line(sheet, {x, y}, {x, y + L.frontHeight + L.backHeight + L.captionHeight - 1}, {255, 255, 255}, 1);
+    cv::line(sheet, {x, y + L.frontHeight + L.backHeight}, {x + L.cellWidth - 1, y + L.frontHeight + L.backHeight},
+             {200, 200, 200}, 1);
+    bar.update(i + 1);
+  }
+  res.sheetFrontMissing = frontMissing.size();
+  res.sheetBackMissing = backMissing.size();
+  if (!frontMissing.empty() && reader)
+    res.notes.push_back("contact sheet: " + std::to_string(frontMissing.size()) +
+                        " front frames not in the recording (second " + listOf(frontMissing) + ")");
+  if (!backMissing.empty())
+    res.notes.push_back("contact sheet: " + std::to_string(backMissing.size()) +
+                        " columns without their drawn image (second " + listOf(backMissing) + ")");
+  const std::filesystem::path png = o.out / "contact_sheet.png";
+  if (!cv::imwrite(png.string(), sheet)) return makeError(png.string() + ": cannot be written");
+  res.sheetWritten = true;
+  res.sheetSeconds = std::chrono::duration<double>(Clock::now() - s0).count();
+  return res;
+}
+
 // ---- the command ----------------------------------------------------------------------------------------------------
 
 CLI::App* addSessionCommand(CLI::App& app, SessionOptions& o) {
@@ -969,7 +1384,9 @@ CLI::App* addSessionCommand(CLI::App& app, SessionOptions& o) {
   s->add_option("--log", o.log, "facelightd --log-json of its replay")->required();
   s->add_option("--report", o.report, "folder for report.md, per_frame.csv, world_error.png");
   s->add_option("--json", o.json, "write the summary as JSON");
-  s->add_option("--drawn", o.drawn, "facelightd's --output surfaceless folder: its images counted");
+  s->add_option("--drawn", o.drawn,
+                "facelightd's --output surfaceless folder: its images counted; with --report, contact_sheet.png and "
+                "drawn.avi");
   return s;
 }
 
@@ -1008,14 +1425,49 @@ int runSession(const SessionOptions& o) {
     std::error_code ec;
     std::filesystem::create_directories(o.report, ec);
     const std::filesystem::path dir(o.report);
-    const bool ok = !ec && writeFile(dir / "report.md", "# Field session against its truth\n\n" + md) &&
+    // The pictures first: the report says what they hold and what was missing.
+    std::string pictures, pictureFiles;
+    if (!o.drawn.empty()) {
+      PictureOptions po;
+      po.session = o.session;
+      po.drawn = o.drawn;
+      po.out = dir;
+      auto p = writeSessionPictures(e, *truth, *log, po);
+      if (!p) {
+        std::fprintf(stderr, "facelight-eval session: %s\n", p.error().message.c_str());
+        return 1;
+      }
+      for (const auto& n : p->notes) std::fprintf(stderr, "facelight-eval session: %s\n", n.c_str());
+      const SheetLayout& L = p->layout;
+      if (p->sheetWritten)
+        std::fprintf(stderr,
+                     "facelight-eval session: contact_sheet.png: %d columns in %d rows of %d, %dx%d px, %.2f s\n",
+                     L.columns, L.rows, L.perRow, L.width(), L.height(), p->sheetSeconds);
+      if (p->videoWritten)
+        std::fprintf(stderr, "facelight-eval session: drawn.avi: %zu frames at %.2f fps, %.2f s\n", p->videoFrames,
+                     p->videoFps, p->videoSeconds);
+      pictureFiles = std::string(p->sheetWritten ? ",contact_sheet.png" : "") + (p->videoWritten ? ",drawn.avi" : "");
+      pictures = "### Pictures\n\n";
+      if (p->sheetWritten)
+        pictures += "- `contact_sheet.png`: " + std::to_string(L.columns) + " seconds, " + std::to_string(L.rows) +
+                    " rows of " + std::to_string(L.perRow) + " columns (" + std::to_string(L.width()) + "x" +
+                    std::to_string(L.height()) +
+                    " px): the front frame nearest each second's middle as the estimator saw it, the back frame as "
+                    "drawn, the truth and the unit's world error\n";
+      if (p->videoWritten)
+        pictures += "- `drawn.avi`: the drawn back stream, " + std::to_string(p->videoFrames) + " frames at " +
+                    fmt("%.2f", p->videoFps) + " fps (MJPG)\n";
+      for (const auto& n : p->notes) pictures += "- " + n + "\n";
+      pictures += "\n";
+    }
+    const bool ok = !ec && writeFile(dir / "report.md", "# Field session against its truth\n\n" + md + pictures) &&
                     writeFile(dir / "per_frame.csv", sessionPerFrameCsv(e)) &&
                     writeWorldErrorPlot(e, *truth, dir / "world_error.png");
     if (!ok) {
       std::fprintf(stderr, "facelight-eval session: cannot write the report in %s\n", o.report.c_str());
       return 1;
     }
-    std::printf("report: %s/{report.md,per_frame.csv,world_error.png}\n", o.report.c_str());
+    std::printf("report: %s/{report.md,per_frame.csv,world_error.png%s}\n", o.report.c_str(), pictureFiles.c_str());
   }
   return 0;
 }

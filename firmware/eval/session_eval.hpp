@@ -51,6 +51,25 @@
 // the back lines (where present) p50/p95. cpu_ms_per_frame in the JSON is the MEAN per logged frame (the budget).
 // --drawn DIR: the daemon's --output surfaceless folder; its image files are counted against the back lines that say
 // they were presented.
+//
+// Pictures (--drawn with --report): the drawn back frames are numbered as the surfaceless output names them
+// (frame_NNNNNN.png: N counts the presented frames from 0, so the N-th back line in the log with `presented` true is
+// frame N; any image file whose name ends in a number is taken by that number).
+//   contact_sheet.png  one column per second of the session (seconds from the first truth row; a column where a row
+//                      of either stream falls in the second), each stream's frame nearest the second's middle:
+//                      the FRONT frame as the estimator saw it (decoded from the session's recording, DIR/session.flrec
+//                      or the folder's first *.flrec, gray), redrawn by the daemon's own daemon::drawFrontSnapshot from
+//                      the front log line (frontResultFromLog); below it the BACK frame as drawn (its PNG); a caption
+//                      strip: t = N s, motion and weather (truth), the unit's world error (the tables' join) and what
+//                      went missing: face lost (truth; "logged as found" when the daemon still says face), face not
+//                      found, no marker, not logged, no drawn image. Columns kSheetCellWidth px wide (the snapshot's
+//                      own size: its text and lines are made for a 240 px high frame), wrapped into rows of at most
+//                      ⌊2400 / kSheetCellWidth⌋ columns, the columns spread evenly over the rows (contactSheetLayout).
+//   drawn.avi          the drawn back stream, frame 0 to the last presented (or the highest numbered file), MJPG in
+//                      AVI (OpenCV's own writer) at the back stream's rate from the truth (n − 1 frames over the
+//                      stamps' span, 30 without two rows); a missing or unreadable image repeats the frame before it.
+// Missing inputs (no recording, a drawn image missing or unreadable, a front frame not in the recording) are said on
+// stderr and in report.md, never fatal; an output that cannot be written is exit 1.
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -65,15 +84,18 @@
 namespace CLI {
 class App;
 }
+namespace facelight::daemon {
+struct FrontResult;
+}
 
 namespace facelight::eval {
 
 struct SessionOptions {
   std::string session;  ///< the session folder (truth.csv, truth.json)
   std::string log;      ///< facelightd --log-json
-  std::string report;   ///< folder for report.md, per_frame.csv, world_error.png (empty: none)
+  std::string report;   ///< folder for report.md, per_frame.csv, world_error.png (+ the pictures) (empty: none)
   std::string json;     ///< the summary JSON (empty: none)
-  std::string drawn;    ///< facelightd's --output surfaceless folder (empty: not counted)
+  std::string drawn;    ///< facelightd's --output surfaceless folder (empty: not counted, no pictures)
 };
 
 /// Adds the `session` subcommand and its options to the tool's CLI.
@@ -208,5 +230,54 @@ struct SessionEvaluation {
 /// World error, azimuth and elevation error against time, weather and face-lost shaded, as a PNG.
 [[nodiscard]] bool writeWorldErrorPlot(const SessionEvaluation& e, const SessionTruth& truth,
                                        const std::filesystem::path& png);
+
+// ---- pictures: the contact sheet and the drawn video ----------------------------------------------------------------
+
+inline constexpr int kSheetCellWidth = 320;     ///< a column's width (px)
+inline constexpr int kSheetMaxWidth = 2400;     ///< the sheet's width at most (px)
+inline constexpr int kSheetCaptionHeight = 66;  ///< the caption strip under a column (three lines)
+inline constexpr int kSheetHeaderHeight = 40;   ///< the title strip over the sheet
+
+struct SheetLayout {
+  int columns = 0;  ///< seconds shown
+  int perRow = 0, rows = 0;
+  int cellWidth = kSheetCellWidth, frontHeight = 0, backHeight = 0;
+  int captionHeight = kSheetCaptionHeight, headerHeight = kSheetHeaderHeight;
+  [[nodiscard]] int width() const { return perRow * cellWidth; }
+  [[nodiscard]] int height() const { return headerHeight + rows * (frontHeight + backHeight + captionHeight); }
+};
+/// rows = ⌈columns / ⌊maxWidth / cellWidth⌋⌉, perRow = ⌈columns / rows⌉; a frame's height in its column is
+/// round(cellWidth · height / width) of its source (front: the recording's frame, back: the drawn image).
+[[nodiscard]] SheetLayout contactSheetLayout(int columns, int frontWidth, int frontHeight, int backWidth,
+                                             int backHeight, int maxWidth = kSheetMaxWidth,
+                                             int cellWidth = kSheetCellWidth);
+
+/// A front log line back as the FrontResult the snapshot draws: `face` (faceFound), `face_box` [x, y, w, h] and
+/// `landmarks` (x0, y0, x1, y1, ...) as the face, `lights[]` (`camera`, `intensity`, `confidence`, `spread_deg`),
+/// `valid`, `overcast`, `failure`, `ambient_sh` (9 numbers, in all three channels). The sun verdict is left out
+/// (the caption strip says what the unit concluded; the snapshot's caption line then fits a column).
+[[nodiscard]] daemon::FrontResult frontResultFromLog(const nlohmann::json& line);
+
+struct PictureOptions {
+  std::filesystem::path session;  ///< the session folder (its recording)
+  std::filesystem::path drawn;    ///< facelightd's --output surfaceless folder
+  std::filesystem::path out;      ///< where contact_sheet.png and drawn.avi go
+  bool progress = true;           ///< progress on stderr
+};
+struct PictureResult {
+  SheetLayout layout;
+  bool sheetWritten = false, videoWritten = false;
+  std::size_t videoFrames = 0;
+  double videoFps = 0;
+  std::size_t drawnMissing = 0;       ///< numbered frames 0..last without a readable image (the video's repeats)
+  std::size_t sheetFrontMissing = 0;  ///< sheet columns without their front frame (no recording, not in it)
+  std::size_t sheetBackMissing = 0;   ///< sheet columns without their drawn image
+  std::vector<std::string> notes;     ///< what was missing, one sentence each
+  double sheetSeconds = 0, videoSeconds = 0;
+};
+/// Writes out/contact_sheet.png and out/drawn.avi. Errors: an output that cannot be written (missing inputs are
+/// notes).
+[[nodiscard]] Result<PictureResult> writeSessionPictures(const SessionEvaluation& e, const SessionTruth& truth,
+                                                         const SessionLog& log, const PictureOptions& options);
 
 }  // namespace facelight::eval

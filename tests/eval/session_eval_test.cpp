@@ -13,8 +13,13 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 #include <sstream>
 #include <string>
+
+#include "facelight/daemon/front_path.hpp"
+#include "facelight/drivers/recording/writer.hpp"
 
 namespace facelight::eval {
 namespace {
@@ -409,6 +414,193 @@ TEST(SessionEval, TheCommandWritesTheReportAndFailsOnABadLog) {
   testing::internal::CaptureStderr();
   EXPECT_EQ(runSession(o), 2);
   EXPECT_NE(testing::internal::GetCapturedStderr().find("log.jsonl:2:"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+// ---- the pictures: a tiny session of 3 s, 4 frames a second per stream ----------------------------------------------
+//
+// Front frames at t = 0.25 i (i = 0..11), 64x48 MJPEG, flat gray 128; back frames 0.1 s after each. The face is out
+// of view at t = 1.5 and 1.75; front frame 10 (t = 2.5, second 2's middle) is not in the recording. Every back line
+// is presented; the drawn images are 64x36, flat red (0, 0, 200), frame_000006.png (the back frame of second 1:
+// t = 1.6 is the nearest 1.5) is missing and frame_000003.png is not an image.
+//   sheet: 3 columns → ⌈3 / ⌊2400 / 320⌋⌉ = 1 row of 3; 3 · 320 = 960 wide; front 320 · 48 / 64 = 240, back
+//          320 · 36 / 64 = 180, caption 66, title 40: 40 + 240 + 180 + 66 = 526 high.
+//   video: 12 frames (frames 3 and 6 repeat the one before) at 11 frames / (2.85 − 0.1) s = 4 fps.
+
+constexpr int kTiny = 12;
+std::int64_t tinyStamp(int i, bool back) { return kBase_ns + i * 250'000'000LL + (back ? 100'000'000LL : 0); }
+double tinyT(int i, bool back) { return 0.25 * i + (back ? 0.1 : 0.0); }
+bool tinyFaceInView(int i) { return i != 6 && i != 7; }
+
+std::string tinyTruthCsv() {
+  std::string s =
+      "# facelight-session-truth 1\n"
+      "stream,sequence,stamp_ns,t_s,motion,face_in_view,weather,sun_visible,qwd_w,qwd_x,qwd_y,qwd_z,sun_enu_x,"
+      "sun_enu_y,sun_enu_z\n";
+  for (int i = 0; i < kTiny; ++i)
+    for (bool back : {false, true})
+      s += std::string(back ? "back" : "front") + "," + std::to_string(i) + "," + std::to_string(tinyStamp(i, back)) +
+           "," + g(tinyT(i, back)) + "," + (i < 8 ? "still" : "walking") + "," + (tinyFaceInView(i) ? "1" : "0") +
+           ",clear,1,1,0,0,0,0,0,1\n";
+  return s;
+}
+
+json tinyFrontLine(int i) {
+  json j{{"kind", "front"},
+         {"stamp_ns", tinyStamp(i, false)},
+         {"sequence", i},
+         {"face", tinyFaceInView(i)},
+         {"valid", tinyFaceInView(i)},
+         {"overcast", false},
+         {"lights", json::array()},
+         {"timings_ms", {{"fit", 1.0}}},
+         // World error: the device sun 3° from the zenith, the truth the zenith (identity orientation).
+         {"unit_sun", {{"state", "sun"}, {"device", vec(Vec3(std::sin(degToRad(3)), 0, std::cos(degToRad(3))))}}}};
+  if (tinyFaceInView(i)) {
+    j["face_box"] = {16.0, 12.0, 32.0, 24.0};
+    j["landmarks"] = {20.0, 20.0, 44.0, 20.0, 32.0, 30.0};
+    j["lights"] =
+        json::array({{{"camera", {0.3, -0.5, -0.81}}, {"intensity", 80.0}, {"confidence", 0.9}, {"spread_deg", 5.0}}});
+    j["ambient_sh"] = {30.0, 1.0, 2.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.5};
+  }
+  return j;
+}
+
+TEST(SessionEval, FrontResultFromALogLine) {
+  const daemon::FrontResult r = frontResultFromLog(tinyFrontLine(0));
+  EXPECT_TRUE(r.faceFound);
+  EXPECT_TRUE(r.front.valid);
+  ASSERT_TRUE(r.face);
+  EXPECT_DOUBLE_EQ(r.face->box.x, 16);
+  EXPECT_DOUBLE_EQ(r.face->box.height, 24);
+  ASSERT_EQ(r.face->landmarks.size(), 3u);
+  EXPECT_DOUBLE_EQ(r.face->landmarks[2].y(), 30);
+  ASSERT_EQ(r.front.lights.size(), 1u);
+  EXPECT_NEAR(r.front.lights[0].direction.norm(), 1, 1e-12);
+  EXPECT_DOUBLE_EQ(r.front.lights[0].intensity, 80);
+  EXPECT_NEAR(r.front.lights[0].spread, degToRad(5), 1e-12);
+  for (const auto& ch : r.front.ambient.channel) {
+    EXPECT_DOUBLE_EQ(ch[0], 30);
+    EXPECT_DOUBLE_EQ(ch[8], 0.5);
+  }
+  const daemon::FrontResult lost = frontResultFromLog(tinyFrontLine(6));
+  EXPECT_FALSE(lost.faceFound);
+  EXPECT_FALSE(lost.face);
+}
+
+TEST(SessionEval, SheetLayoutWrapsTheColumnsEvenly) {
+  // 30 s of a 640x480 front and 640x360 back: ⌊2400 / 320⌋ = 7 a row at most → 5 rows → 6 a row.
+  const SheetLayout l = contactSheetLayout(30, 640, 480, 640, 360);
+  EXPECT_EQ(l.rows, 5);
+  EXPECT_EQ(l.perRow, 6);
+  EXPECT_EQ(l.width(), 1920);
+  EXPECT_EQ(l.height(), 40 + 5 * (240 + 180 + 66));
+  const SheetLayout one = contactSheetLayout(7, 640, 480, 640, 360);
+  EXPECT_EQ(one.rows, 1);
+  EXPECT_EQ(one.width(), 2240);
+}
+
+TEST(SessionEval, TheContactSheetAndTheDrawnVideo) {
+  const std::filesystem::path dir =
+      std::filesystem::path(::testing::TempDir()) / ("session_sheet_test_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "session");
+  std::filesystem::create_directories(dir / "drawn");
+  std::ofstream(dir / "session" / "truth.csv") << tinyTruthCsv();
+  std::ofstream(dir / "session" / "truth.json") << json{{"scenario", "tiny"}}.dump();
+  {
+    namespace rec = drivers::recording;
+    auto sink = rec::openFileSink((dir / "session" / "session.flrec").string());
+    ASSERT_TRUE(sink) << sink.error().message;
+    auto w = rec::RecordingWriter::create(std::move(*sink));
+    ASSERT_TRUE(w) << w.error().message;
+    ASSERT_TRUE((*w)->writeMetadata("{}").ok());
+    const cv::Mat gray(48, 64, CV_8UC1, cv::Scalar(128));
+    std::vector<std::uint8_t> jpeg;
+    ASSERT_TRUE(cv::imencode(".jpg", gray, jpeg));
+    for (int i = 0; i < kTiny; ++i) {
+      if (i == 10) continue;
+      drivers::FrameInfo info;
+      info.stream = "front";
+      info.format.fourcc = drivers::fourcc::kMjpeg;
+      info.format.width = 64;
+      info.format.height = 48;
+      info.format.planes.push_back({0, 64 * 48 * 2});
+      info.stamp = Timestamp{Duration(tinyStamp(i, false))};
+      info.sequence = static_cast<std::uint32_t>(i);
+      const drivers::FramePlane plane{jpeg.data(), jpeg.size(), 0};
+      ASSERT_TRUE((*w)->writeFrame(info, std::span<const drivers::FramePlane>(&plane, 1)).ok());
+    }
+  }
+  std::string log;
+  for (int i = 0; i < kTiny; ++i) {
+    log += tinyFrontLine(i).dump() + "\n";
+    log += json{{"kind", "back"},   {"stamp_ns", tinyStamp(i, true)},
+                {"sequence", i},    {"marker", i != 4},
+                {"sun_lit", false}, {"presented", true},
+                {"ms", 2.0}}
+               .dump() +
+           "\n";
+  }
+  std::ofstream(dir / "log.jsonl") << log;
+  const cv::Mat red(36, 64, CV_8UC3, cv::Scalar(0, 0, 200));
+  char name[32];
+  for (int k = 0; k < kTiny; ++k) {
+    std::snprintf(name, sizeof name, "frame_%06d.png", k);
+    if (k == 3) {
+      std::ofstream(dir / "drawn" / name) << "not a png";
+    } else if (k != 6) {
+      ASSERT_TRUE(cv::imwrite((dir / "drawn" / name).string(), red));
+    }
+  }
+  SessionOptions o;
+  o.session = (dir / "session").string();
+  o.log = (dir / "log.jsonl").string();
+  o.report = (dir / "report").string();
+  o.drawn = (dir / "drawn").string();
+  testing::internal::CaptureStdout();
+  testing::internal::CaptureStderr();
+  const int rc = runSession(o);
+  const std::string err = testing::internal::GetCapturedStderr();
+  (void)testing::internal::GetCapturedStdout();
+  ASSERT_EQ(rc, 0) << err;
+  // The missing drawn images are said, not fatal; so is the front frame the recording lacks.
+  EXPECT_NE(err.find("2 of 12 drawn frames have no readable image"), std::string::npos) << err;
+  EXPECT_NE(err.find("(frame 3, 6)"), std::string::npos) << err;
+  EXPECT_NE(err.find("1 front frames not in the recording (second 2)"), std::string::npos) << err;
+  EXPECT_NE(err.find("1 columns without their drawn image (second 1)"), std::string::npos) << err;
+
+  const cv::Mat sheet = cv::imread((dir / "report" / "contact_sheet.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(sheet.empty());
+  EXPECT_EQ(sheet.cols, 960);
+  EXPECT_EQ(sheet.rows, 526);
+  const int top = 40, backTop = top + 240;
+  auto near = [&](int x, int y, cv::Vec3b want, int tol) {
+    const cv::Vec3b p = sheet.at<cv::Vec3b>(y, x);
+    return std::abs(p[0] - want[0]) <= tol && std::abs(p[1] - want[1]) <= tol && std::abs(p[2] - want[2]) <= tol;
+  };
+  // Column 0: the drawn image (red) below; the front frame's gray, and the face box scaled by 5 (x 80..239, y 60..179
+  // of the cell) in the snapshot's green.
+  EXPECT_TRUE(near(160, backTop + 90, {0, 0, 200}, 3));
+  EXPECT_TRUE(near(40, top + 120, {128, 128, 128}, 4));
+  EXPECT_TRUE(near(80, top + 120, {60, 220, 60}, 40)) << sheet.at<cv::Vec3b>(top + 120, 80);
+  EXPECT_TRUE(near(160, top + 60, {60, 220, 60}, 40)) << sheet.at<cv::Vec3b>(top + 60, 160);
+  EXPECT_FALSE(near(16, top + 120, {60, 220, 60}, 40));  // where an unscaled box would be
+  // Column 1: no drawn image (the placeholder); column 2: no front frame (the placeholder).
+  EXPECT_TRUE(near(320 + 10, backTop + 10, {70, 70, 70}, 2));
+  EXPECT_TRUE(near(640 + 10, top + 10, {70, 70, 70}, 2));
+  EXPECT_TRUE(near(640 + 160, backTop + 90, {0, 0, 200}, 3));
+
+  cv::VideoCapture video((dir / "report" / "drawn.avi").string());
+  ASSERT_TRUE(video.isOpened());
+  EXPECT_NEAR(video.get(cv::CAP_PROP_FPS), 4.0, 1e-3);
+  int frames = 0;
+  for (cv::Mat f; video.read(f); ++frames) EXPECT_EQ(f.size(), cv::Size(64, 36));
+  EXPECT_EQ(frames, kTiny);
+  std::ifstream md(dir / "report" / "report.md");
+  const std::string report((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(report.find("### Pictures"), std::string::npos);
+  EXPECT_NE(report.find("12 frames at 4.00 fps"), std::string::npos) << report;
   std::filesystem::remove_all(dir);
 }
 
