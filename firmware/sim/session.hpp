@@ -1,0 +1,46 @@
+#pragma once
+// facelight-sim session: writes a simulated field session — recording + truth — into a folder (docs/field-session.md).
+//
+// What is simulated, per stream (the plan, session_plan.hpp, gives the motion, the head and the weather):
+//   IMU    the ICM-20948 register-level simulator (drivers/imu) driven by the plan's motion with a sensor error model
+//          (gyro bias, noise, a little hard iron), read by the real driver through the simulated I2C bus at the
+//          board's rate, from 2 s before the first frame (the AHRS aligns before the cameras start).
+//   front  640x480 at 30 fps, MJPEG as a UVC webcam gives (sRGB-like gamma 2.2): one subject's own face (its
+//   photometric-stereo normals,
+//          albedo and depth: facelight_synth's face_render) at the plan's head pose, lit by the true sun turned into
+//          the camera (attached and cast shadows), the Preetham or CIE-overcast sky with the ground it lights (SH,
+//          bands 0..2), the lamp; over the sky and ground behind the user; auto exposure (the recorded exposure time
+//          and gain change), sensor noise, motion blur from the device's rotation during the exposure.
+//   back   640x360 at 30 fps, MJPEG: the ground at the trench with the marker, stones and their shadows, ray cast by
+//          facelight_synth's ground_render (independent of the unit's GLES renderer) from the device's true pose,
+//          lit by the same sun, sky and lamp; auto exposure, noise, blur as the front.
+// Deterministic: every frame is a pure function of the options and its index (noise seeded per frame); frames are
+// rendered on N threads in chunks and written in stamp order, so the bytes do not depend on N.
+#include <cstdint>
+#include <string>
+
+#include "session_plan.hpp"
+
+namespace facelight::sim {
+
+struct GenerateOptions {
+  SessionOptions plan;
+  std::string out;               ///< the session folder (created)
+  std::string data;              ///< Yale-B-style folder with the subject (and the others the face model is built from)
+  std::string subject;           ///< the face in the front camera
+  std::string board;             ///< the board file whose mounts and IMU the session has
+  std::string shippedFaceModel;  ///< used when the subject is not in it
+  std::string cache;             ///< face models built without the subject are kept here
+  int threads = 0;               ///< 0: as many as the machine has cores
+  bool force = false;            ///< regenerate even when the folder holds this session already
+  std::string commandLine;       ///< for the metadata's provenance
+};
+
+/// Writes the session; prints progress on stderr. Returns 0, or 1 with a message on stderr.
+int generateSession(const GenerateOptions& options);
+
+/// The hash of everything that determines a session's bytes (options, subject, board text, the tool's format
+/// version): a folder whose truth.json carries it is up to date.
+[[nodiscard]] std::string sessionHash(const GenerateOptions& options, const std::string& boardText);
+
+}  // namespace facelight::sim
