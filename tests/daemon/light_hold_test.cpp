@@ -148,3 +148,37 @@ TEST(LightHold, AWorldFixedLightTurnsInTheCameraAsTheDeviceTurnsAndACommonHeadin
   // Unnormalised quaternions (as a filter may hand them over) give the same turn.
   EXPECT_LT((cameraTurnBetween(Quat(R0.coeffs() * 2.0), R1, rdc) - m).norm(), 1e-12);
 }
+
+TEST(LightHold, ADiffuseReadingAfterADirectionalOneIsHeldOnlyOnceItLasts) {
+  // What a tracker gives for the few frames after the face has gone (until its next detection): the background read
+  // as diffuse. The sun the user had stands; readings that stay diffuse for diffuseAfter (a cloud) replace it.
+  LightHold h({.hold = 2s, .tolerance = 0ms, .capacity = 300, .diffuseAfter = 350ms, .minConfidence = 0.3});
+  LightEstimate sun = lightFrom(0.4);
+  sun.lights.front().confidence = 0.9;
+  h.push(at(1000ms), true, sun, std::nullopt);
+  LightEstimate diffuse = lightFrom(0);
+  diffuse.overcast = true;
+  LightEstimate unsure = lightFrom(-0.4);
+  unsure.lights.front().confidence = 0.1;
+  for (int k = 1; k <= 10; ++k) h.push(at(1000ms + k * 33ms), true, k % 2 ? diffuse : unsure, std::nullopt);
+  const LightHold::Pick during = h.at(at(1330ms));  // 300 ms of diffuse readings: not yet
+  ASSERT_NE(during.held, nullptr);
+  EXPECT_FALSE(during.held->light.overcast);
+  EXPECT_DOUBLE_EQ(xOf(during), sun.lights.front().direction.x());
+  EXPECT_EQ(during.age, 330ms);
+  h.push(at(1033ms + 350ms), true, diffuse, std::nullopt);  // 350 ms after the first diffuse one: held
+  const LightHold::Pick after = h.at(at(1400ms));
+  ASSERT_NE(after.held, nullptr);
+  EXPECT_TRUE(after.held->light.overcast);
+  h.push(at(1420ms), true, unsure, std::nullopt);  // diffuse after diffuse: at once
+  EXPECT_EQ(h.at(at(1420ms)).held->stamp, at(1420ms));
+  // A directional reading ends the run; the next diffuse one starts a new wait.
+  h.push(at(1450ms), true, sun, std::nullopt);
+  h.push(at(1480ms), true, diffuse, std::nullopt);
+  EXPECT_EQ(h.at(at(1480ms)).held->stamp, at(1450ms));
+  // diffuseAfter 0: every reading at once (the behaviour before the rule).
+  LightHold now({.hold = 2s, .tolerance = 0ms, .capacity = 300, .diffuseAfter = 0ms, .minConfidence = 0.3});
+  now.push(at(1000ms), true, sun, std::nullopt);
+  now.push(at(1033ms), true, diffuse, std::nullopt);
+  EXPECT_TRUE(now.at(at(1033ms)).held->light.overcast);
+}

@@ -13,6 +13,11 @@ std::pair<Timestamp, Timestamp> ReplayEpoch::anchor(Timestamp stamp, Timestamp w
   return *origin_;
 }
 
+std::optional<std::pair<Timestamp, Timestamp>> ReplayEpoch::origin() const {
+  Lock lock(mutex_);
+  return origin_;
+}
+
 void ReplayEpoch::reset() {
   Lock lock(mutex_);
   origin_.reset();

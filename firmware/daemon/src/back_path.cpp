@@ -85,9 +85,9 @@ BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint3
   }
   if (r.markerFound && !sun)
     r.note = front ? "no confident face light: drawn under the overcast sky" : "no face light: overcast sky";
-  // Re-project the sky only when the light moved by more than half a degree (or changed kind).
-  const bool changed =
-      !lightSet_ || sun.has_value() != lastSun_.has_value() || (sun && angleBetween(*sun, *lastSun_) > degToRad(0.5));
+  // Re-project the sky only when the light moved by more than relightAbove_deg (or changed kind).
+  const bool changed = !lightSet_ || sun.has_value() != lastSun_.has_value() ||
+                       (sun && angleBetween(*sun, *lastSun_) > degToRad(settings_.relightAbove_deg));
   if (r.markerFound && changed) {
     gl::SkyLightOptions so;
     so.sunDirection = sun.value_or(Vec3(0, 0, 1));

@@ -54,7 +54,24 @@ nlohmann::json estimateJson(const FrontResult& r) {
   json t = json::object();
   for (const StageTiming& s : r.front.timings) t[s.stage] = s.ms;
   j["timings_ms"] = std::move(t);
-  if (r.face) j["head"] = {{"roll_deg", radToDeg(r.face->roll)}, {"pose_from_landmarks", r.face->poseFromLandmarks}};
+  if (r.face) {
+    j["head"] = {{"roll_deg", radToDeg(r.face->roll)}, {"pose_from_landmarks", r.face->poseFromLandmarks}};
+    // Where the face was (a contact sheet redraws the frame as the estimator saw it): the box and the landmarks,
+    // rounded to 0.1 px (x0, y0, x1, y1, ...).
+    const Rect& b = r.face->box;
+    j["face_box"] = {b.x, b.y, b.width, b.height};
+    json pts = json::array();
+    for (const Vec2& p : r.face->landmarks) {
+      pts.push_back(std::round(p.x() * 10) / 10);
+      pts.push_back(std::round(p.y() * 10) / 10);
+    }
+    j["landmarks"] = std::move(pts);
+  }
+  if (r.front.valid) {
+    json sh = json::array();
+    for (double c : r.front.ambient.channel[0]) sh.push_back(c);
+    j["ambient_sh"] = std::move(sh);  // the first channel's incident radiance, bands 0..2 (conventions.hpp)
+  }
   if (r.sun)
     j["sun"] = {{"verdict", geo::sunVerdictName(r.sun->verdict)},
                 {"disagreement_deg", radToDeg(r.sun->disagreement)},
@@ -425,6 +442,17 @@ void Daemon::estimateLoop() {
       Lock lock(stateMutex_);
       if (!orientation && sources_.imu) ++noOrientation_;
       latest_ = r;
+      if (settings_.losslessFrames && sources_.back) {
+        // A fast replay: keep within the lead of the back frames still to be drawn (their lights must stay held).
+        if (!firstFront_) firstFront_ = stamp;
+        auto behind = [&]() FL_REQUIRES(stateMutex_) {
+          return stop_.load() || renderDone_ || stamp - backAsked_.value_or(*firstFront_) <= settings_.losslessBackLead;
+        };
+        while (!behind()) {
+          (void)lightCv_.waitFor(lock, settings_.pollTimeout, behind);
+          beats_.beat(estimateId_, drivers::monotonicNow());
+        }
+      }
       lights_.push(r);
       const UserLearner& u = front_->user();
       user_ = {u.stage(), u.shapeFrames(), u.faceFrames(), u.lastError()};
@@ -486,7 +514,9 @@ void Daemon::renderLoop() {
       Lock lock(stateMutex_);
       fatal_ = "back path: " + (stage ? std::string("no stage") : stage.error().message);
       events_.push_back(*fatal_);
+      renderDone_ = true;  // a lossless front no longer waits for it
     }
+    lightCv_.notifyAll();
     backFrames_.close();
     beats_.fail(renderId_, "failed");
     return;
@@ -513,6 +543,10 @@ void Daemon::renderLoop() {
     const char* why = "";
     {
       Lock lock(stateMutex_);
+      if (settings_.losslessFrames && (!backAsked_ || frame->stamp() > *backAsked_)) {
+        backAsked_ = frame->stamp();
+        lightCv_.notifyAll();  // a front waiting for the back to catch up re-checks
+      }
       if (settings_.losslessFrames)
         (void)lightCv_.waitFor(lock, settings_.losslessWait, [&]() FL_REQUIRES(stateMutex_) {
           return stop_.load() || frontDrained_.load() || lights_.covers(frame->stamp());
@@ -571,6 +605,11 @@ void Daemon::renderLoop() {
     }
     beats_.beat(renderId_, drivers::monotonicNow(), 1);
   }
+  {
+    Lock lock(stateMutex_);
+    renderDone_ = true;
+  }
+  lightCv_.notifyAll();
 }  // the stage, its renderer and its EGL context go here, on the thread that made them
 
 std::optional<BackResult> Daemon::latestBack() const {

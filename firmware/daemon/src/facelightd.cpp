@@ -455,6 +455,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "facelightd: running without the IMU: %s\n", imu.error().message.c_str());
     }
     settings.clock = daemon::WallClock::system();
+    settings.deliveredAt = [](Timestamp s) -> std::optional<Timestamp> { return s; };  // live: V4L2's monotonic stamps
     openPanel(*board, panelHardware);
     origin = "board " + board->name;
     recordingMeta["board_file"] = boardFile;
@@ -522,6 +523,13 @@ int main(int argc, char** argv) {
     sources.imu = std::move(imu);
     front.inputGamma = inputGamma > 0 ? inputGamma : 1.0;
     settings.losslessFrames = pace == drivers::recording::ReplayPace::AsFastAsPossible;
+    if (pace == drivers::recording::ReplayPace::Recorded)  // a back frame's latency: from when it was due
+      settings.deliveredAt = [epoch = ro.epoch, replaySpeed](Timestamp s) -> std::optional<Timestamp> {
+        const auto o = epoch->origin();
+        if (!o) return std::nullopt;
+        return o->second +
+               Duration(static_cast<std::int64_t>(static_cast<double>((s - o->first).count()) / replaySpeed));
+      };
     origin = "replay " + replayFile;
     recordingMeta["replayed_from"] = replayFile;
   }

@@ -11,20 +11,32 @@ void LightHold::push(const FrontResult& r) {
   if (r.faceFound && r.sun && r.sun->verdict == geo::SunVerdict::Agrees)
     sunElevation = elevationFromEnu(r.sun->astronomical);
   // Once the compass is checked against the sun (FrontPath::updateUnitLight), the back path draws the ephemeris's sun
-  // through the corrected heading: it replaces the face's strongest light.
+  // through the corrected heading: it replaces the face's strongest light. Its elevation is already the ephemeris's
+  // above the IMU's horizon, so none is imposed again in the marker's frame (whose tilt, from the tag's pose, is
+  // less sure than gravity's: 0.4° median on the field session).
   if (r.unitSource == "ephemeris+heading" && r.unitLightFront && r.front.valid && !r.front.lights.empty()) {
     LightEstimate light = r.front;
     light.lights.front().direction = *r.unitLightFront;
-    push(r.stamp, r.faceFound, light, sunElevation);
+    push(r.stamp, r.faceFound, light, std::nullopt);
     return;
   }
   push(r.stamp, r.faceFound, r.front, sunElevation);
 }
 
 void LightHold::push(Timestamp stamp, bool faceFound, const LightEstimate& light, std::optional<double> sunElevation) {
-  if (newest_ && stamp < *newest_) held_.clear();
+  if (newest_ && stamp < *newest_) held_.clear(), diffuseSince_.reset();
   newest_ = stamp;
   if (!faceFound || !light.valid) return;  // the estimator read nothing here: the last reading stands
+  auto diffuse = [this](const LightEstimate& e) {
+    return e.overcast || e.lights.empty() || !(e.lights.front().confidence >= s_.minConfidence);
+  };
+  if (!diffuse(light)) {
+    diffuseSince_.reset();
+  } else if (!held_.empty() && !diffuse(held_.back().light)) {
+    // A change from a directional light to none: held once it has lasted (the directional one stands meanwhile).
+    if (!diffuseSince_) diffuseSince_ = stamp;
+    if (stamp - *diffuseSince_ < s_.diffuseAfter) return;
+  }
   held_.push_back({stamp, light, sunElevation});
   while (held_.size() > std::max<std::size_t>(s_.capacity, 1)) held_.pop_front();
 }

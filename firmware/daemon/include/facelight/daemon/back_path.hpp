@@ -38,7 +38,10 @@ struct BackPathSettings {
   Iso3 T_device_back = Iso3::Identity();
   double turbidity = 3.0;      ///< Preetham's, for the clear sky
   double minConfidence = 0.3;  ///< as SunFusionSettings::minConfidence: below, the sky is overcast
-  int bakeBand = 3;            ///< a procedural model's transfer, baked at create()
+  /// The sky (its SH, the tone mapping) is re-projected only when the light moved more than this (or changed kind):
+  /// what a still scene leaves out. The drawn sun is then up to this far from the one asked for.
+  double relightAbove_deg = 0.5;
+  int bakeBand = 3;  ///< a procedural model's transfer, baked at create()
   int bakeSamples = 256;
 };
 

@@ -78,6 +78,9 @@ struct DaemonSettings {
   /// With losslessFrames, the IMU thread also keeps within this of the newest frame asked about, so a fast replay
   /// of a long recording does not run its IMU past what the orientation history holds.
   Duration losslessImuLead = std::chrono::seconds(1);
+  /// With losslessFrames and a back path, the front keeps within this of the newest back frame the render thread has
+  /// asked about (its LightHold keeps 10 s): a fast replay's front runs ~4x faster than the back path draws.
+  Duration losslessBackLead = std::chrono::seconds(2);
   bool losslessFrames = false;
   /// Which front estimate lights a back frame (paired by stamp, held while the face is missed for a moment).
   LightHoldSettings lightHold;
@@ -259,7 +262,13 @@ class Daemon {
   std::optional<FrontResult> latest_ FL_GUARDED_BY(stateMutex_);
   std::optional<BackResult> latestBack_ FL_GUARDED_BY(stateMutex_);
   LightHold lights_ FL_GUARDED_BY(stateMutex_);  ///< the front's face lights, for the render thread to pair by stamp
-  CondVar lightCv_;                              ///< the front published (or drained): a waiting back frame re-checks
+  CondVar lightCv_;  ///< the front published (or drained), or the back asked: a waiting frame of the other re-checks
+  /// Lossless replays: the newest back frame stamp the render thread asked a light for, and whether it is done. The
+  /// front waits while it is more than losslessBackLead ahead of it, so the LightHold (capacity 10 s of front frames)
+  /// still holds the light of every back frame still to come, however much faster the front runs.
+  std::optional<Timestamp> backAsked_ FL_GUARDED_BY(stateMutex_);
+  std::optional<Timestamp> firstFront_ FL_GUARDED_BY(stateMutex_);
+  bool renderDone_ FL_GUARDED_BY(stateMutex_) = false;
   /// The age of the light the newest back frame was drawn under, and how far the device's rotation since turned it
   /// (IMU known), or why it was drawn without one.
   std::optional<double> lastLightAge_ms_ FL_GUARDED_BY(stateMutex_);

@@ -4,7 +4,8 @@
 // the back frame's stamp*: the newest front frame whose face gave an estimate, stamped no later than the back frame
 // (plus a small tolerance: the cameras' exposures are not aligned), and no older than the hold. A face missed for a
 // moment (a blink of the detector, a hand in front of the lens, a frame the estimator could not read) keeps the sun
-// where it was; an estimate that reads the light as diffuse or unsure is a reading, and is held like any other; a user
+// where it was; an estimate that reads the light as diffuse or unsure is a reading, and is held like any other once it
+// has lasted LightHoldSettings::diffuseAfter (a face just gone, still tracked, reads diffuse for a few frames); a user
 // gone for longer than the hold leaves the overcast sky, never a light from minutes ago. In a replay the pairing makes
 // the picture independent of how fast each thread happened to run (the daemon also waits for the front to pass the back
 // frame's stamp). The light is held in the front camera's frame, so when the IMU knows the device's orientation at both
@@ -30,6 +31,13 @@ struct LightHoldSettings {
   Duration tolerance = std::chrono::milliseconds(20);
   /// Face estimates kept (the oldest go first); 10 s at 30 fps covers a back camera lagging the front.
   std::size_t capacity = 300;
+  /// A diffuse reading (overcast, no light, or its strongest below minConfidence: what the back path draws under the
+  /// overcast sky) after a directional one is held only once the readings have stayed diffuse this long. The frames
+  /// a tracker still "tracks" after the face has gone (until its next detection: up to detectEvery − 1 = 9 frames,
+  /// 0.3 s) read the background as diffuse and would otherwise put out the sun the user just had, 2 s before the
+  /// hold would; a cloud or a tarp still shows within this. 0: every reading at once.
+  Duration diffuseAfter = std::chrono::milliseconds(350);
+  double minConfidence = 0.3;  ///< as BackPathSettings::minConfidence
 };
 
 /// One front frame whose face gave an estimate: its light (front-camera frame, `valid`) and, when the sun fusion
@@ -75,6 +83,7 @@ class LightHold {
   LightHoldSettings s_;
   std::deque<HeldLight> held_;  // stamp order, valid face estimates only
   std::optional<Timestamp> newest_;
+  std::optional<Timestamp> diffuseSince_;  // the first of the diffuse readings since the last directional one
 };
 
 }  // namespace facelight::daemon

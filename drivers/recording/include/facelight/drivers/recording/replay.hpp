@@ -33,10 +33,13 @@ class ReplayEpoch {
  public:
   /// The (record stamp, wall time) origin: set from these values by the first caller, returned to every caller.
   [[nodiscard]] std::pair<Timestamp, Timestamp> anchor(Timestamp stamp, Timestamp wallNow);
+  /// The origin once a source has anchored it (nothing before): what a consumer needs to tell when a stamped record
+  /// was due on the wall clock (a paced replay's latency).
+  [[nodiscard]] std::optional<std::pair<Timestamp, Timestamp>> origin() const;
   void reset();
 
  private:
-  Mutex mutex_;
+  mutable Mutex mutex_;
   std::optional<std::pair<Timestamp, Timestamp>> origin_ FL_GUARDED_BY(mutex_);
 };
 
