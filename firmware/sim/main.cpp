@@ -74,6 +74,5 @@ int main(int argc, char** argv) {
     }
     o.plan.utc = *t;
   }
-  for (int i = 0; i < argc; ++i) o.commandLine += (i ? " " : "") + std::string(argv[i]);
   return fs::generateSession(o);
 }

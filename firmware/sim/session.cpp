@@ -453,6 +453,18 @@ Result<std::vector<std::uint8_t>> faceModelFor(const GenerateOptions& o, const d
   return bytes;
 }
 
+// What made the session, as the arguments that decide its bytes (not --out, --threads, --cache: the same session
+// written elsewhere, or on more threads, is byte for byte the same).
+std::string canonicalCommand(const GenerateOptions& o, const geo::CivilTime& utc) {
+  std::ostringstream c;
+  c.precision(10);
+  c << "facelight-sim session --seconds " << o.plan.seconds << " --seed " << o.plan.seed << " --site "
+    << o.plan.latitude_deg << "," << o.plan.longitude_deg << "," << o.plan.elevation_m << " --utc "
+    << geo::formatIso8601(utc) << " --subject " << o.subject << " --scenario " << scenarioName(o.plan.scenario)
+    << " --data " << fs::path(o.data).filename().string() << " --board " << fs::path(o.board).filename().string();
+  return c.str();
+}
+
 }  // namespace
 
 std::string sessionHash(const GenerateOptions& o, const std::string& boardText) {
@@ -559,7 +571,7 @@ int generateSession(const GenerateOptions& o) {
   const std::string utcText = geo::formatIso8601(utc0);
   json meta{
       {"recorded_by", "facelight-sim session"},
-      {"command", o.commandLine},
+      {"command", canonicalCommand(o, utc0)},
       {"origin", "simulated field session"},
       {"scenario", scenarioName(o.plan.scenario)},
       {"subject", o.subject},
@@ -717,7 +729,7 @@ int generateSession(const GenerateOptions& o) {
   json tj{{"format", "facelight-session-truth 1"},
           {"hash", hash},
           {"complete", true},
-          {"command", o.commandLine},
+          {"command", canonicalCommand(o, utc0)},
           {"scenario", scenarioName(o.plan.scenario)},
           {"seconds", o.plan.seconds},
           {"seed", o.plan.seed},

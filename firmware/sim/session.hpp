@@ -33,7 +33,6 @@ struct GenerateOptions {
   std::string cache;             ///< face models built without the subject are kept here
   int threads = 0;               ///< 0: as many as the machine has cores
   bool force = false;            ///< regenerate even when the folder holds this session already
-  std::string commandLine;       ///< for the metadata's provenance
 };
 
 /// Writes the session; prints progress on stderr. Returns 0, or 1 with a message on stderr.

@@ -1,6 +1,8 @@
 # The field session's generator (firmware/sim): its script against oracles.
 if(NOT FACELIGHT_UNIT_TESTS_ONLY)
   facelight_add_test(session_plan_test SOURCES session_plan_test.cpp LIBS facelight_sim_session)
+  # The generator: byte-identical on 1 and 2 threads, its truth self-consistent (~15 s; the face model cached).
+  facelight_add_test(session_truth_test SOURCES session_truth_test.cpp LIBS facelight_sim_session)
 endif()
 # The unit end to end on a 10-s simulated session (session_regression.cmake): generated once per build tree (kept by
 # its hash; the face model without its subject cached beside it), replayed by facelightd, measured by facelight-eval.
