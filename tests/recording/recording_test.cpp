@@ -2,6 +2,7 @@
 // disk-full refusals (an injected ENOSPC sink and the kernel's /dev/full), and the replay sources.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -9,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 
@@ -335,6 +337,32 @@ TEST(Recording, KernelDevFullRefusesCleanly) {
   auto w = RecordingWriter::create(std::move(sink.value()));
   ASSERT_FALSE(w.ok());
   EXPECT_NE(w.error().message.find("No space left on device"), std::string::npos) << w.error().message;
+}
+
+// A FIFO as the recording: open() without O_NONBLOCK waited for a writer for ever (facelightd --replay hung in it,
+// beyond SIGTERM). It is refused at once, as is anything else that is not a regular file (issue 26).
+TEST(Recording, OpeningAFifoADeviceOrADirectoryIsRefusedAtOnce) {
+  const fs::path dir = fs::temp_directory_path() / ("recording-fifo-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path fifo = dir / "run.flrec";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0) << std::strerror(errno);
+  auto opened = std::async(std::launch::async, [&] { return RecordingReader::open(fifo.string()); });
+  if (opened.wait_for(std::chrono::seconds(2)) != std::future_status::ready) {
+    ADD_FAILURE() << "RecordingReader::open blocked on a FIFO";
+    const int w = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);  // a writer comes and goes: the open returns
+    if (w >= 0) ::close(w);
+  }
+  auto r = opened.get();
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find(fifo.string() + ": not a regular file: a FIFO"), std::string::npos)
+      << r.error().message;
+  r = RecordingReader::open(dir.string());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("not a regular file: a directory"), std::string::npos) << r.error().message;
+  r = RecordingReader::open("/dev/null");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("not a regular file: a device"), std::string::npos) << r.error().message;
+  fs::remove_all(dir);
 }
 
 TEST(Recording, SizeAndDurationLimitsStopAtAWholeRecord) {

@@ -19,13 +19,24 @@ std::uint16_t le16(const std::uint8_t* p) { return static_cast<std::uint16_t>(p[
 }  // namespace
 
 Result<std::shared_ptr<const RecordingReader>> RecordingReader::open(const std::string& path, ReaderOptions options) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: a FIFO's open() would wait for a writer (for ever, and with the daemon's signals blocked, beyond
+  // SIGTERM); a device's may wait for its hardware. Only a regular file is read, checked on the open descriptor.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
   if (fd < 0) return makeError(path + ": cannot open recording: " + std::strerror(errno));
   struct stat st {};
   if (::fstat(fd, &st) != 0) {
     const int err = errno;
     ::close(fd);
     return makeError(path + ": fstat: " + std::strerror(err));
+  }
+  if (!S_ISREG(st.st_mode)) {
+    ::close(fd);
+    const char* kind = S_ISFIFO(st.st_mode)                         ? "a FIFO"
+                       : S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode) ? "a device"
+                       : S_ISDIR(st.st_mode)                        ? "a directory"
+                       : S_ISSOCK(st.st_mode)                       ? "a socket"
+                                                                    : "a special file";
+    return makeError(path + ": not a regular file: " + kind + " (a recording is read from a file)");
   }
   std::shared_ptr<RecordingReader> r(new RecordingReader());
   r->name_ = path;
