@@ -169,7 +169,7 @@ TEST(FacelightdTool, AReplayWithABackStreamShowsTheFindOnTheMarker) {
   }
   // Bad back-path arguments are named before anything starts.
   o = runCommand(std::string(FACELIGHTD) + " --replay " + rec.string() + " --output surfaceless --marker 3");
-  EXPECT_EQ(o.rc, 1);
+  EXPECT_EQ(o.rc, 2);
   EXPECT_NE(o.text.find("--marker wants ID,SIZE_M"), std::string::npos) << o.text;
   o = runCommand(std::string(FACELIGHTD) + " --replay " + rec.string() + " --output surfaceless --find /no/such.flprt");
   EXPECT_EQ(o.rc, 1);
@@ -372,7 +372,7 @@ TEST(FacelightdTool, BadCommandLinesAndAbsentHardwareGetClearErrors) {
   o = runCommand(std::string(FACELIGHTD) + " --replay x --replay-pace sometimes");
   EXPECT_EQ(o.rc, 1);
   o = runCommand(std::string(FACELIGHTD) + " --replay x --light-hold -1");
-  EXPECT_NE(o.rc, 0);
+  EXPECT_EQ(o.rc, 2);
   EXPECT_NE(o.text.find("--light-hold"), std::string::npos) << o.text;
   if (!landmarkModelPresent()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
   if (fs::exists("/dev/i2c-1") || fs::exists("/dev/video0")) GTEST_SKIP() << "this machine has camera/IMU devices";
@@ -383,6 +383,55 @@ TEST(FacelightdTool, BadCommandLinesAndAbsentHardwareGetClearErrors) {
   EXPECT_EQ(o.rc, 1);
   EXPECT_NE(o.text.find("running without the IMU"), std::string::npos) << o.text;
   EXPECT_NE(o.text.find("platform-fe801000.csi-video-index0"), std::string::npos) << o.text;
+}
+
+// Every number of the command line is finite and in its range, or facelightd exits 2 naming the option and the range
+// before anything starts (issue 26: NaN and 1e300 elevations, --light-hold nan and --replay-speed 1e-300 were taken,
+// a huge --record-keep-free-mib wrapped to 0 in bytes and turned the free-space guard off, "-1" read as 2^64 - 1).
+TEST(FacelightdTool, EveryNumberOfTheCommandLineIsFiniteAndInItsRange) {
+  const fs::path rec = noFaceReplay("numbers", 2);
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"--site 37.97,23.72,nan", "--site 37.97,23.72,nan: latitude must be in [-90, 90]"},
+      {"--site 37.97,23.72,1e300", "elevation in (-9000, 9000) m"},
+      {"--site=37.97,23.72,-9000", "elevation in (-9000, 9000) m"},
+      {"--site nan,23.72", "latitude must be in [-90, 90]"},
+      {"--site 37.97,inf", "longitude in [-180, 180]"},
+      {"--light-hold nan", "--light-hold nan: wants a finite number in [0, 60] s"},
+      {"--light-hold inf", "--light-hold inf: wants a finite number in [0, 60] s"},
+      {"--replay-speed 1e-300", "--replay-speed 1e-300: wants a finite number in [0.001, 1000]"},
+      {"--replay-speed 1e300", "--replay-speed 1e+300: wants a finite number in [0.001, 1000]"},
+      {"--replay-speed nan", "--replay-speed nan: wants a finite number in [0.001, 1000]"},
+      {"--record-max-seconds nan", "--record-max-seconds nan: wants a finite number in [1, 86400] s"},
+      {"--record-max-mib 0", "--record-max-mib '0': wants a whole number in [1, 1048576] MiB"},
+      {"--record-max-mib=-1", "--record-max-mib '-1': wants a whole number in [1, 1048576] MiB"},
+      {"--record-keep-free-mib 17592186044416",
+       "--record-keep-free-mib '17592186044416': wants a whole number in [0, 17592186044415] MiB"},
+      {"--record-keep-free-mib 18446744073709551615", "--record-keep-free-mib '18446744073709551615'"},
+      {"--record-keep-free-mib 99999999999999999999999", "--record-keep-free-mib '99999999999999999999999'"},
+      {"--record-keep-free-mib=-1", "--record-keep-free-mib '-1'"},
+      {"--detect-every 0", "--detect-every '0': wants a whole number in [1, 2147483647] frames"},
+      {"--detect-every 1e3", "--detect-every '1e3'"},
+      {"--estimates=-1", "--estimates '-1': wants a whole number in [0, 18446744073709551615]"},
+      {"--user-face-frames 2", "--user-face-frames '2': wants a whole number in [3, 2147483647] frames"},
+      {"--user-shape-frames=-1", "--user-shape-frames '-1'"},
+      {"--input-gamma nan", "--input-gamma nan: wants a finite number in [0.5, 4]"},
+      {"--marker 1e300,0.16", "--marker wants ID,SIZE_M"},
+      {"--marker 0,inf", "--marker wants ID,SIZE_M"},
+      {"--light-hold abc", "--light-hold"},  // CLI11's own refusal: the usage status too
+  };
+  for (const auto& [args, message] : bad) {
+    const Output o = runCommand(std::string(FACELIGHTD) + " --replay " + rec.string() + " " + args);
+    EXPECT_EQ(o.rc, 2) << args << "\n" << o.text;
+    EXPECT_NE(o.text.find(message), std::string::npos) << args << "\n" << o.text;
+  }
+  // The bounds themselves are taken (the replay is not found: exit 1, past the numbers).
+  const Output o = runCommand(std::string(FACELIGHTD) +
+                              " --replay /nonexistent.flrec --site=-90,180,8999 --light-hold 60 --replay-speed 0.001 "
+                              "--record-keep-free-mib 17592186044415 --record-max-mib 1048576 --detect-every 1 "
+                              "--estimates 18446744073709551615 --marker 586,0.16");
+  EXPECT_EQ(o.rc, 1) << o.text;
+  EXPECT_NE(o.text.find("/nonexistent.flrec"), std::string::npos) << o.text;
+  fs::remove(rec);
 }
 
 TEST(FacelightdTool, SystemdAcceptsTheUnitAndItsUsers) {

@@ -14,6 +14,8 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
+#include <charconv>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
@@ -21,6 +23,7 @@
 #include <fstream>
 #include <functional>
 #include <future>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -50,6 +53,38 @@ using namespace facelight;
 int fail(const std::string& message) {
   std::fprintf(stderr, "facelightd: %s\n", message.c_str());
   return 1;
+}
+
+/// A command line facelightd cannot take (CLI11's refusals, a number out of its range): exit status 2.
+int usage(const std::string& message) {
+  std::fprintf(stderr, "facelightd: %s\n", message.c_str());
+  return 2;
+}
+
+std::string number(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
+/// A number of the command line in [lo, hi] (NaN and the infinities never are); else the message naming the option.
+std::optional<std::string> outOfRange(const std::string& option, double v, double lo, double hi, const char* unit) {
+  if (std::isfinite(v) && v >= lo && v <= hi) return std::nullopt;
+  return option + " " + number(v) + ": wants a finite number in [" + number(lo) + ", " + number(hi) + "]" + unit;
+}
+
+/// A whole number of the command line in [lo, hi], decimal digits only: CLI11 reads unsigned options with strtoull,
+/// which takes "-1" as 2^64 - 1 and saturates what is too big.
+template <typename T>
+std::optional<std::string> wholeNumber(const std::string& option, const std::string& text, std::uint64_t lo,
+                                       std::uint64_t hi, const char* unit, T& out) {
+  std::uint64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc{} || end != text.data() + text.size() || v < lo || v > hi)
+    return option + " '" + text + "': wants a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+           "]" + unit;
+  out = static_cast<T>(v);
+  return std::nullopt;
 }
 
 std::string defaultFaceModel() {
@@ -142,9 +177,18 @@ void openPanel(const board::BoardConfig& b, PanelHardware& p) {
 Result<daemon::Site> parseSite(const std::vector<double>& v) {
   if (v.size() < 2 || v.size() > 3) return makeError("--site wants LAT,LON[,ELEVATION_M]");
   daemon::Site s{v[0], v[1], v.size() == 3 ? v[2] : 0.0};
-  if (!(std::abs(s.latitude_deg) <= 90) || !(std::abs(s.longitude_deg) <= 180))
-    return makeError("--site: latitude must be in [-90, 90] and longitude in [-180, 180] degrees");
+  if (!(std::abs(s.latitude_deg) <= 90) || !(std::abs(s.longitude_deg) <= 180) || !(std::abs(s.elevation_m) < 9000))
+    return makeError("--site " + number(s.latitude_deg) + "," + number(s.longitude_deg) + "," + number(s.elevation_m) +
+                     ": latitude must be in [-90, 90] and longitude in [-180, 180] degrees, elevation in (-9000, "
+                     "9000) m");
   return s;
+}
+
+/// --marker ID,SIZE_M (or the recording's marker): a tag36h11 id (the family has 587) and its edge, finite.
+std::optional<std::string> markerProblem(const std::vector<double>& m) {
+  if (m.size() == 2 && m[0] >= 0 && m[0] <= 586 && m[0] == std::floor(m[0]) && m[1] > 0 && m[1] <= 100)
+    return std::nullopt;
+  return "--marker wants ID,SIZE_M (a tag36h11 id in [0, 586] and its black square's edge in metres, in (0, 100])";
 }
 
 // What the back path needs besides its camera; turned into the render thread's factory by backStageFactory().
@@ -251,8 +295,7 @@ Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFac
     if (!layout) return layout.error();
     bs.layout = *layout;
   } else {
-    if (o.marker.size() != 2 || !(o.marker[0] >= 0) || o.marker[0] != std::floor(o.marker[0]) || !(o.marker[1] > 0))
-      return makeError("--marker wants ID,SIZE_M (a tag36h11 id ≥ 0 and its black square's edge in metres)");
+    if (auto problem = markerProblem(o.marker)) return makeError(*problem);
     bs.layout = tracking::singleTagLayout(static_cast<int>(o.marker[0]), o.marker[1]);
   }
   bs.detector.family = bs.layout.family;
@@ -334,47 +377,52 @@ int main(int argc, char** argv) {
   double inputGamma = -1, replaySpeed = 1.0;
   double lightHold_s = std::chrono::duration<double>(daemon::LightHoldSettings{}.hold).count();
   int detectEvery = 10, userShapeFrames = 0, userFaceFrames = 30;
+  // The whole-number options as typed, converted and range-checked after parsing (wholeNumber).
+  std::string recordMaxMiBText = std::to_string(recordMaxMiB),
+              recordKeepFreeMiBText = std::to_string(recordKeepFreeMiB);
+  std::string stopAfterText = "0", detectEveryText = std::to_string(detectEvery);
+  std::string userShapeFramesText = std::to_string(userShapeFrames),
+              userFaceFramesText = std::to_string(userFaceFrames);
   bool noUserLearning = false;
   CLI::App app{"facelightd: the light of the scene from the user's face, in world directions"};
   app.add_option("--board", boardFile, "board file (board/README.md): live front camera and IMU");
   app.add_option("--replay", replayFile, "a recording (facelight-record): its front stream and IMU, as hardware");
   app.add_option("--replay-pace", replayPace, "recorded (real time, --replay-speed) | fast")->capture_default_str();
-  app.add_option("--replay-speed", replaySpeed, "with --replay-pace recorded")->capture_default_str();
+  app.add_option("--replay-speed", replaySpeed, "with --replay-pace recorded (0.001 to 1000)")->capture_default_str();
   app.add_option("--replay-utc", replayUtc, "UTC of the recording's first frame (ISO 8601), for the sun");
   app.add_option("--face-model", faceModelFile, "FLFM face model")->capture_default_str();
   app.add_option("--landmarks", landmarkFile, "dlib 68-point shape predictor")->capture_default_str();
   app.add_option("--socket", socketPath, "diagnostics socket (facelightctl)")->capture_default_str();
   app.add_option("--site", siteArgs, "LAT,LON[,ELEVATION_M]: fuse with the astronomical sun")->delimiter(',');
-  app.add_option("--estimates", stopAfter, "stop after this many estimates (0: run until stopped)");
+  app.add_option("--estimates", stopAfterText, "stop after this many estimates (0: run until stopped)");
   app.add_option("--log-json", logFile, "append one JSON line per estimate");
   app.add_option("--input-gamma", inputGamma, "camera encoding (default: 2.2 live, 1 for a replay)");
-  app.add_option("--detect-every", detectEvery, "full face detection every N frames, tracking between")
+  app.add_option("--detect-every", detectEveryText, "full face detection every N frames, tracking between")
       ->capture_default_str();
   app.add_option("--snapshot-dir", snapshotDir,
                  "where `facelightctl snapshot` writes front.png (default: the socket's folder; '' turns it off)");
   app.add_option("--record-dir", recordDir,
                  "where `facelightctl record start` and the record button write the session (default: off)");
-  app.add_option("--record-max-seconds", recordMaxSeconds, "a recording ends by itself after this much sensor time")
-      ->check(CLI::Range(1.0, 86400.0))
+  app.add_option("--record-max-seconds", recordMaxSeconds,
+                 "a recording ends by itself after this much sensor time (s, 1 to 86400)")
       ->capture_default_str();
-  app.add_option("--record-max-mib", recordMaxMiB, "a recording ends by itself at this size (MiB)")
-      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 20))
+  app.add_option("--record-max-mib", recordMaxMiBText, "a recording ends by itself at this size (MiB, 1 to 2^20)")
       ->capture_default_str();
-  app.add_option("--record-keep-free-mib", recordKeepFreeMiB,
+  app.add_option("--record-keep-free-mib", recordKeepFreeMiBText,
                  "free space a recording leaves on its disk (MiB): refused below it, its size capped above it")
       ->capture_default_str();
   app.add_option("--light-hold", lightHold_s,
-                 "seconds the last face light stays on the find after the face was lost (then the overcast sky)")
-      ->check(CLI::Range(0.0, 60.0))
+                 "seconds the last face light stays on the find after the face was lost (then the overcast sky; 0 "
+                 "to 60)")
       ->capture_default_str();
   app.add_flag("--no-user-learning", noUserLearning, "read every frame with the mean face (no user shape or face)");
   bool noSunCalibration = false;
   app.add_flag("--no-sun-calibration", noSunCalibration,
                "with --site: do not calibrate the user's face pitch from the sun (geo::SunPitchCalibration)");
-  app.add_option("--user-shape-frames", userShapeFrames,
+  app.add_option("--user-shape-frames", userShapeFramesText,
                  "learn the user's shape first, from this many frames' median landmarks (0: no shape; measured worse)")
       ->capture_default_str();
-  app.add_option("--user-face-frames", userFaceFrames, "frames of distinct light the user's face is solved from")
+  app.add_option("--user-face-frames", userFaceFramesText, "frames of distinct light the user's face is solved from")
       ->capture_default_str();
   BackOptions back;
   app.add_option("--output", back.output,
@@ -385,12 +433,34 @@ int main(int argc, char** argv) {
   app.add_option("--find", back.find, "the virtual find: a site model name or a .flprt file")->capture_default_str();
   app.add_option("--back-calibration", back.calibrationFile,
                  "back-camera intrinsics (OpenCV YAML; live default: the board's)");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // --help: 0; any refusal: the usage status
+  }
+  // Every number of the command line, finite and in its range, before anything starts: exit 2 naming the option.
+  constexpr std::uint64_t kMaxInt = std::numeric_limits<int>::max();
+  for (const auto& problem : {
+           wholeNumber("--estimates", stopAfterText, 0, std::numeric_limits<std::uint64_t>::max(), "", stopAfter),
+           wholeNumber("--detect-every", detectEveryText, 1, kMaxInt, " frames", detectEvery),
+           wholeNumber("--user-shape-frames", userShapeFramesText, 0, kMaxInt, " frames", userShapeFrames),
+           wholeNumber("--user-face-frames", userFaceFramesText, 3, kMaxInt, " frames", userFaceFrames),
+           wholeNumber("--record-max-mib", recordMaxMiBText, 1, std::uint64_t{1} << 20, " MiB", recordMaxMiB),
+           // in bytes (<< 20) it must fit in 64 bits: a bigger one wrapped and turned the free-space guard off
+           wholeNumber("--record-keep-free-mib", recordKeepFreeMiBText, 0,
+                       std::numeric_limits<std::uint64_t>::max() >> 20, " MiB", recordKeepFreeMiB),
+           outOfRange("--record-max-seconds", recordMaxSeconds, 1, 86400, " s"),
+           outOfRange("--light-hold", lightHold_s, 0, 60, " s"),
+           outOfRange("--replay-speed", replaySpeed, 1e-3, 1e3, ""),
+           app.count("--input-gamma") ? outOfRange("--input-gamma", inputGamma, 0.5, 4, "") : std::nullopt,
+           app.count("--marker") ? markerProblem(back.marker) : std::nullopt,
+       })
+    if (problem) return usage(*problem);
+  if (!siteArgs.empty())
+    if (auto site = parseSite(siteArgs); !site) return usage(site.error().message);
   if (back.output.empty()) back.output = boardFile.empty() ? "none" : "kms";
-  if (userShapeFrames < 0 || userFaceFrames < 3) return fail("--user-shape-frames ≥ 0 and --user-face-frames ≥ 3");
   if (boardFile.empty() == replayFile.empty()) return fail("give exactly one of --board (live) or --replay FILE");
   if (replayPace != "recorded" && replayPace != "fast") return fail("--replay-pace: recorded or fast");
-  if (!(replaySpeed > 0)) return fail("--replay-speed must be > 0");
 
   // Signals arrive through a signalfd read by this thread only: block them before any worker thread exists.
   sigset_t signals;
