@@ -434,6 +434,40 @@ TEST(FacelightdTool, EveryNumberOfTheCommandLineIsFiniteAndInItsRange) {
   fs::remove(rec);
 }
 
+// --log-json appends, as its help says (it truncated), and every line the disk refuses is counted: said once on
+// stderr, and the exit status is 3 (a full disk cut the log silently with rc 0). /dev/full refuses every write.
+TEST(FacelightdTool, TheJsonLogIsAppendedToAndALostLineIsAFailure) {
+  if (!landmarkModelPresent()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  const fs::path rec = noFaceReplay("append", 5), log = temp("append.jsonl"), sock = temp("append.sock");
+  std::ofstream(log) << "{\"kept\":true}\n";
+  const std::string run = std::string(FACELIGHTD) + " --replay " + rec.string() + " --replay-pace fast --socket " +
+                          sock.string() + " --log-json ";
+  Output o = runCommand(run + log.string());
+  EXPECT_EQ(o.rc, 0) << o.text;
+  o = runCommand(run + log.string());
+  EXPECT_EQ(o.rc, 0) << o.text;
+  std::ifstream in(log);
+  std::vector<nlohmann::json> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
+  ASSERT_EQ(lines.size(), 11u) << "the line before and two runs of 5";
+  EXPECT_EQ(lines[0], nlohmann::json::parse("{\"kept\":true}"));
+  EXPECT_EQ(lines[1]["sequence"], 0);
+  EXPECT_EQ(lines[5]["sequence"], 4);
+  EXPECT_EQ(lines[6]["sequence"], 0);
+  EXPECT_EQ(lines[10]["sequence"], 4);
+  fs::remove(log);
+  if (::access("/dev/full", W_OK) != 0) GTEST_SKIP() << "/dev/full not writable here";
+  o = runCommand(run + "/dev/full");
+  EXPECT_EQ(o.rc, 3) << o.text;
+  const std::string refused = "--log-json '/dev/full': No space left on device: a line lost";
+  const std::size_t first = o.text.find(refused);
+  ASSERT_NE(first, std::string::npos) << o.text;
+  EXPECT_EQ(o.text.find(refused, first + 1), std::string::npos) << "said once\n" << o.text;
+  EXPECT_NE(o.text.find("--log-json '/dev/full': 5 of 5 lines lost"), std::string::npos) << o.text;
+  EXPECT_NE(o.text.find("stopping (finished) after 5 estimates"), std::string::npos) << o.text;
+  fs::remove(rec);
+}
+
 TEST(FacelightdTool, SystemdAcceptsTheUnitAndItsUsers) {
   if (runCommand("command -v systemd-analyze").rc != 0) GTEST_SKIP() << "systemd-analyze is not installed";
   // The unit as installed, its ExecStart pointed at the binary just built (verify checks it is executable).

@@ -7,6 +7,7 @@
 // Threads: daemon.hpp. This (main) thread is the supervisor: signals through signalfd, the systemd notifications
 // (READY after the first estimate and, with a back path, the first frame shown; WATCHDOG only while every worker
 // beats, STATUS, STOPPING) and the shutdown.
+#include <fcntl.h>
 #include <poll.h>
 #include <sys/signalfd.h>
 #include <unistd.h>
@@ -14,10 +15,12 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -98,24 +101,72 @@ std::string defaultSocket() {
   return "/run/facelight/diag.sock";
 }
 
-// One JSON line per estimate: the HIL log a test or a person compares against the recording's truth.
+// One JSON line per estimate: the HIL log a test or a person compares against the recording's truth. Appended to
+// (O_APPEND), each line handed to the kernel whole by write(2), every write checked: a line the disk does not take
+// is lost, said once on stderr and counted (facelightd then exits 3), and the part of it that was written is cut off
+// again so the file keeps whole lines (where it cannot be, not a regular file, nothing more is written).
 class JsonLog {
  public:
-  explicit JsonLog(const std::string& path) : out_(path) {}
-  [[nodiscard]] bool ok() FL_EXCLUDES(mutex_) {
-    Lock lock(mutex_);
-    return static_cast<bool>(out_);
+  explicit JsonLog(std::string path)
+      : path_(std::move(path)),
+        fd_(::open(path_.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOCTTY, 0644)),
+        openErrno_(errno) {}
+  /// Why the file could not be opened; nullopt when it was.
+  [[nodiscard]] std::optional<std::string> openError() const {
+    if (fd_.valid()) return std::nullopt;
+    return std::strerror(openErrno_);
   }
   void write(const daemon::FrontResult& r) { writeLine(daemon::dumpJson(daemon::estimateJson(r))); }
-  void writeLine(const std::string& line) FL_EXCLUDES(mutex_) {  // the estimation and the render threads both write
+  void writeLine(const std::string& text) FL_EXCLUDES(mutex_) {  // the estimation and the render threads both write
+    const std::string line = text + '\n';
     Lock lock(mutex_);
-    out_ << line << '\n';
-    out_.flush();
+    ++lines_;
+    if (broken_) {
+      ++lost_;
+      return;
+    }
+    std::size_t written = 0;
+    while (written < line.size()) {
+      const ssize_t n = ::write(fd_.get(), line.data() + written, line.size() - written);
+      if (n > 0) {
+        written += static_cast<std::size_t>(n);
+      } else if (n < 0 && errno == EINTR) {
+        continue;
+      } else {
+        lose(n < 0 ? errno : ENOSPC, written);
+        return;
+      }
+    }
   }
+  /// The lines written and lost so far (read at the end, when no thread writes any more).
+  [[nodiscard]] std::pair<std::uint64_t, std::uint64_t> linesAndLost() FL_EXCLUDES(mutex_) {
+    Lock lock(mutex_);
+    return {lines_, lost_};
+  }
+  [[nodiscard]] const std::string& path() const { return path_; }
 
  private:
+  void lose(int err, std::size_t partial) FL_REQUIRES(mutex_) {
+    if (++lost_ == 1)
+      std::fprintf(stderr,
+                   "facelightd: --log-json '%s': %s: a line lost (lost lines are counted; the exit status will be "
+                   "3)\n",
+                   path_.c_str(), std::strerror(err));
+    if (partial == 0) return;
+    const off_t end = ::lseek(fd_.get(), 0, SEEK_CUR);  // O_APPEND: the end of what was just written
+    if (end < static_cast<off_t>(partial) || ::ftruncate(fd_.get(), end - static_cast<off_t>(partial)) != 0) {
+      broken_ = true;  // a cut line stays in the file: write no more after it
+      std::fprintf(stderr, "facelightd: --log-json '%s': a line cut short; nothing more is written\n", path_.c_str());
+    }
+  }
+
+  const std::string path_;
+  const drivers::UniqueFd fd_;
+  const int openErrno_;
   Mutex mutex_;
-  std::ofstream out_ FL_GUARDED_BY(mutex_);
+  std::uint64_t lines_ FL_GUARDED_BY(mutex_) = 0;
+  std::uint64_t lost_ FL_GUARDED_BY(mutex_) = 0;
+  bool broken_ FL_GUARDED_BY(mutex_) = false;
 };
 
 // The board's buttons and status LED, opened by line name. Whatever cannot be opened is left out with a message.
@@ -636,7 +687,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<JsonLog> log;
   if (!logFile.empty()) {
     log = std::make_unique<JsonLog>(logFile);
-    if (!log->ok()) return fail("--log-json '" + logFile + "': cannot write");
+    if (auto e = log->openError()) return fail("--log-json '" + logFile + "': cannot write: " + *e);
     settings.backLog = [&log](const nlohmann::json& j) { log->writeLine(daemon::dumpJson(j)); };
   }
   daemon::Daemon d(
@@ -724,6 +775,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "facelightd: recording %s: %s, %llu records, %llu bytes%s%s\n", rec->file.c_str(),
                  rec->state.c_str(), static_cast<unsigned long long>(rec->records),
                  static_cast<unsigned long long>(rec->bytes), rec->message.empty() ? "" : ": ", rec->message.c_str());
+  if (log) {  // every writer has stopped: a lost line is a failed run (exit 3) unless it failed otherwise
+    const auto [lines, lost] = log->linesAndLost();
+    if (lost > 0) {
+      std::fprintf(stderr, "facelightd: --log-json '%s': %llu of %llu lines lost\n", log->path().c_str(),
+                   static_cast<unsigned long long>(lost), static_cast<unsigned long long>(lines));
+      if (rc == 0) rc = 3;
+    }
+  }
   std::fprintf(stderr, "facelightd: stopping (%s) after %llu estimates\n", why.c_str(),
                static_cast<unsigned long long>(d.estimates()));
   return rc;
