@@ -20,6 +20,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <thread>
@@ -82,6 +83,19 @@ struct Child {
     ::waitpid(pid, &st, 0);
     pid = -1;
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  }
+  /// The exit status within `limit`; nullopt if still running then (it is killed on destruction), -1 for a signal.
+  std::optional<int> waitFor(std::chrono::milliseconds limit) {
+    const auto end = std::chrono::steady_clock::now() + limit;
+    for (;;) {
+      int st = 0;
+      if (::waitpid(pid, &st, WNOHANG) == pid) {
+        pid = -1;
+        return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+      }
+      if (std::chrono::steady_clock::now() > end) return std::nullopt;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
   }
   std::string text() const {
     std::ifstream in(log);
@@ -465,6 +479,36 @@ TEST(FacelightdTool, TheJsonLogIsAppendedToAndALostLineIsAFailure) {
   EXPECT_EQ(o.text.find(refused, first + 1), std::string::npos) << "said once\n" << o.text;
   EXPECT_NE(o.text.find("--log-json '/dev/full': 5 of 5 lines lost"), std::string::npos) << o.text;
   EXPECT_NE(o.text.find("stopping (finished) after 5 estimates"), std::string::npos) << o.text;
+  fs::remove(rec);
+}
+
+// SIGTERM is blocked from main's first instruction: one sent during the start (the face and landmark models load
+// for ~1 s) waits in the signalfd and ends the daemon cleanly once its loop runs.
+TEST(FacelightdTool, ASigtermDuringTheStartEndsItCleanly) {
+  if (!landmarkModelPresent()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
+  const fs::path rec = noFaceReplay("early-term", 600), sock = temp("early-term.sock");
+  Child d;
+  const auto started = std::chrono::steady_clock::now();
+  spawn(d, {FACELIGHTD, "--replay", rec.string(), "--replay-pace", "recorded", "--socket", sock.string()});
+  // Until main's first instruction (exec and the dynamic loader: 20-50 ms here, more on a loaded machine) SIGTERM
+  // still has its default action, which no code of facelightd can change: send it as soon as the mask shows it
+  // blocked, at the very start of main, before the command line is parsed and the models load.
+  auto sigtermBlocked = [&] {
+    std::ifstream status("/proc/" + std::to_string(d.pid) + "/status");
+    for (std::string line; std::getline(status, line);)
+      if (line.rfind("SigBlk:", 0) == 0) return ((std::stoull(line.substr(7), nullptr, 16) >> (SIGTERM - 1)) & 1) != 0;
+    return false;
+  };
+  while (!sigtermBlocked() && std::chrono::steady_clock::now() - started < std::chrono::seconds(2))
+    std::this_thread::yield();
+  ASSERT_TRUE(sigtermBlocked()) << "SIGTERM not blocked 2 s after the start";
+  ASSERT_EQ(::kill(d.pid, SIGTERM), 0);
+  const auto sentAfter = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started);
+  const std::optional<int> rc = d.waitFor(std::chrono::seconds(3));
+  ASSERT_TRUE(rc.has_value()) << "still running 3 s after SIGTERM\n" << d.text();
+  EXPECT_EQ(*rc, 0) << "SIGTERM sent " << sentAfter.count() << " ms after the start\n" << d.text();
+  EXPECT_NE(d.text().find("stopping (SIGTERM)"), std::string::npos) << d.text();
+  EXPECT_FALSE(fs::exists(sock));
   fs::remove(rec);
 }
 

@@ -418,6 +418,22 @@ class ButtonJob {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Signals arrive through a signalfd read by this thread only, blocked from main's first instruction: before any
+  // thread exists (each inherits the mask) and before the slow start (the face and landmark models take ~1 s), so a
+  // SIGTERM at any moment of the start stays pending in the signalfd and ends the main loop cleanly.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
+  if (pthread_sigmask(SIG_BLOCK, &signals, nullptr) != 0) return fail("cannot block signals");
+  drivers::UniqueFd sigfd(::signalfd(-1, &signals, SFD_CLOEXEC | SFD_NONBLOCK));
+  if (!sigfd.valid()) return fail("signalfd failed");
+  std::signal(SIGPIPE, SIG_IGN);
+  // SIGUSR1 and SIGUSR2 mean nothing to facelightd (docs/daemon.md): ignored, as their default action would end it.
+  std::signal(SIGUSR1, SIG_IGN);
+  std::signal(SIGUSR2, SIG_IGN);
+
   std::string boardFile, replayFile, replayPace = "recorded", replayUtc, faceModelFile = defaultFaceModel();
   std::string landmarkFile = face::kDefaultLandmarkModel, socketPath = defaultSocket(), logFile, snapshotDir = "-";
   std::string recordDir;
@@ -512,20 +528,6 @@ int main(int argc, char** argv) {
   if (back.output.empty()) back.output = boardFile.empty() ? "none" : "kms";
   if (boardFile.empty() == replayFile.empty()) return fail("give exactly one of --board (live) or --replay FILE");
   if (replayPace != "recorded" && replayPace != "fast") return fail("--replay-pace: recorded or fast");
-
-  // Signals arrive through a signalfd read by this thread only: block them before any worker thread exists.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGHUP);
-  if (pthread_sigmask(SIG_BLOCK, &signals, nullptr) != 0) return fail("cannot block signals");
-  drivers::UniqueFd sigfd(::signalfd(-1, &signals, SFD_CLOEXEC | SFD_NONBLOCK));
-  if (!sigfd.valid()) return fail("signalfd failed");
-  std::signal(SIGPIPE, SIG_IGN);
-  // SIGUSR1 and SIGUSR2 mean nothing to facelightd (docs/daemon.md): ignored, as their default action would end it.
-  std::signal(SIGUSR1, SIG_IGN);
-  std::signal(SIGUSR2, SIG_IGN);
 
   daemon::DaemonSettings settings;
   daemon::FrontPathSettings front;
