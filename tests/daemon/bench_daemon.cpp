@@ -1,16 +1,24 @@
 // The daemon's own costs on one core, beside bench_face's (detection, landmarks) and bench_light's (the
 // estimator): one front-path step on a 640x480 frame (a detection frame, and the amortised step with detection
 // every N frames), and a whole hardware-in-the-loop replay through the threads (capture, IMU + AHRS at 200 Hz,
-// estimation, lossless) in frames per second of wall time. Frames: a yaleb-dev crop centred in 640x480.
+// estimation, lossless) in frames per second of wall time. Frames: a yaleb-dev crop centred in 640x480. And the
+// diagnostics socket: ping round trips one after another, alone and with 50 silent clients holding connections.
 #include <benchmark/benchmark.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
 
 #include "../recording/null_sink.hpp"
 #include "facelight/daemon/daemon.hpp"
+#include "facelight/daemon/diagnostics.hpp"
 #include "facelight/daemon/snapshot.hpp"
 #include "facelight/drivers/recording/imu_replay_source.hpp"
 #include "facelight/drivers/recording/reader.hpp"
@@ -150,6 +158,104 @@ void BM_RecorderOffer(benchmark::State& state) {
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * pixels.size()));
 }
 BENCHMARK(BM_RecorderOffer)->Unit(benchmark::kMicrosecond);
+
+// The diagnostics server with the daemon's ping answer, serving on a thread of its own.
+struct PingServer {
+  std::string path;
+  std::unique_ptr<DiagnosticsServer> server;
+  std::thread thread;
+  PingServer() : path((fs::temp_directory_path() / ("facelight-bench-diag-" + std::to_string(::getpid()))).string()) {
+    auto s = DiagnosticsServer::open(path, [](std::string_view r) {
+      return r == "ping" ? std::string("{\"pong\":true}") : std::string("{\"error\":\"unknown\"}");
+    });
+    if (!s) return;
+    server = std::move(*s);
+    thread = std::thread([this] { server->serve(); });
+  }
+  ~PingServer() {
+    if (server) server->stop();
+    if (thread.joinable()) thread.join();
+  }
+  PingServer(const PingServer&) = delete;
+  PingServer& operator=(const PingServer&) = delete;
+};
+
+// `n` connections that never say anything, each opened again as soon as the server drops it at its deadline, so that
+// n are held all the time (as a hostile or broken client would).
+class SilentCrowd {
+ public:
+  SilentCrowd(const std::string& path, int n) : path_(path), fds_(static_cast<std::size_t>(n), -1) {
+    for (int& fd : fds_) fd = connectOne();
+    if (n > 0) thread_ = std::thread([this] { keep(); });
+  }
+  ~SilentCrowd() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    for (int fd : fds_)
+      if (fd >= 0) ::close(fd);
+  }
+  SilentCrowd(const SilentCrowd&) = delete;
+  SilentCrowd& operator=(const SilentCrowd&) = delete;
+  [[nodiscard]] bool allConnected() const {
+    return std::all_of(fds_.begin(), fds_.end(), [](int fd) { return fd >= 0; });
+  }
+  [[nodiscard]] std::uint64_t reconnects() const { return reconnects_; }
+
+ private:
+  int connectOne() const {
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path_.c_str());
+    if (fd >= 0 && ::connect(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0) return fd;
+    if (fd >= 0) ::close(fd);
+    return -1;
+  }
+  void keep() {
+    std::vector<pollfd> p(fds_.size());
+    while (!stop_) {
+      for (std::size_t i = 0; i < fds_.size(); ++i) p[i] = {fds_[i], POLLIN, 0};
+      if (::poll(p.data(), p.size(), 10) <= 0) continue;
+      for (std::size_t i = 0; i < fds_.size(); ++i)
+        if (p[i].revents != 0) {  // dropped by the server: hold another
+          ::close(fds_[i]);
+          fds_[i] = connectOne();
+          ++reconnects_;
+        }
+    }
+  }
+  std::string path_;
+  std::vector<int> fds_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> reconnects_{0};
+  std::thread thread_;
+};
+
+// arg: silent clients holding connections meanwhile. Counters: round trips per second, and each ping's p50 / p99 /
+// max in microseconds.
+void BM_DiagnosticsPing(benchmark::State& state) {
+  PingServer srv;
+  if (!srv.server) return state.SkipWithError("cannot open the diagnostics socket");
+  SilentCrowd crowd(srv.path, static_cast<int>(state.range(0)));
+  if (!crowd.allConnected()) return state.SkipWithError("the silent clients could not all connect");
+  std::vector<double> us;
+  us.reserve(1 << 16);
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = diagnosticsRequest(srv.path, "ping", std::chrono::seconds(2));
+    us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    if (!r) return state.SkipWithError(r.error().message.c_str());
+  }
+  std::sort(us.begin(), us.end());
+  const auto at = [&](double q) { return us[std::min(us.size() - 1, static_cast<std::size_t>(q * us.size()))]; };
+  state.counters["pings_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["p50_us"] = at(0.50);
+  state.counters["p99_us"] = at(0.99);
+  state.counters["max_us"] = us.back();
+  state.counters["silent_reconnects"] = static_cast<double>(crowd.reconnects());
+}
+BENCHMARK(BM_DiagnosticsPing)->Arg(0)->Arg(50)->UseRealTime()->MinTime(3.0)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace facelight::daemon

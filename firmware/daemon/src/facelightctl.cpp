@@ -6,7 +6,11 @@
 //                              shown, written to front.png / back.png beside the socket
 //   facelightctl record start [NAME] | record stop | record
 //                              the session (frames, IMU, buttons) into facelightd's --record-dir, for --replay
-//   Exit status: 0 for an answer, 1 for an error answer ({"error": ...}) or none, 2 for a usage error.
+//   --timeout SECONDS bounds the whole exchange, end to end: the connect (a daemon whose backlog is full is tried
+//   again until then), writing the request and reading the answer each get what is left of it.
+//   Exit status: 0 for an answer; 1 for an error answer ({"error": ...} at its top level), an answer that is not
+//   JSON, or none (facelightd not running, the timeout passed, the connection closed mid-answer; said on stderr);
+//   2 for a usage error.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
@@ -25,7 +29,7 @@ int main(int argc, char** argv) {
   CLI::App app{"facelightctl: ask the running facelightd"};
   app.add_option("request", words, "status | light | ping | snapshot | record [start [NAME] | stop]");
   app.add_option("--socket", socket, "diagnostics socket ($FACELIGHT_SOCKET)")->capture_default_str();
-  app.add_option("--timeout", timeout_s, "seconds")->capture_default_str();
+  app.add_option("--timeout", timeout_s, "seconds for the whole exchange, the connect included")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (!(timeout_s > 0)) {
     std::fprintf(stderr, "facelightctl: --timeout must be > 0\n");

@@ -1,13 +1,25 @@
 #pragma once
 // The diagnostics socket field staff reach over SSH (`facelightctl status`): an AF_UNIX stream socket in the
 // daemon's runtime directory. Protocol: the client writes one request line (at most kMaxRequest bytes, ending in
-// '\n'), the server answers with one JSON document and a '\n', then closes. Requests are served one at a time,
-// each bounded by a deadline, so a client that connects and says nothing costs the daemon at most that long.
+// '\n'), the server answers with one JSON document and a '\n', then closes.
+//
+// Serving: one event loop polls the listening socket, a stop eventfd and every open connection (all non-blocking),
+// so clients are served concurrently and none waits behind another. Each connection has its own deadline: the
+// request line must arrive within `requestDeadline` of the accept, and the answer must be taken within
+// `requestDeadline` of its being ready; a connection past its deadline is closed without an answer. At most
+// `maxConnections` are open: a new one over the cap drops the oldest that has sent nothing yet (else the oldest
+// still sending its line; else the newcomer is refused), logged. So no number of silent clients delays an honest one
+// beyond its own deadline.
 //
 // Threads: serve() runs on the one diagnostics thread; stop() may be called from any thread (it writes an eventfd
-// the serving poll() watches). The handler runs on the diagnostics thread.
+// the serving poll() watches). Requests `answersAtOnce` accepts (by default ping, status, light) are answered on the
+// diagnostics thread as they arrive; any other (snapshot, which waits for frames; record, which waits for the disk)
+// runs on one of at most `maxWorkers` worker threads, queued while all are busy, so a slow request never stalls a
+// quick one. The handler must therefore be safe to call from several threads at once. serve() returns once the
+// requests running on workers have finished (those still queued are dropped).
 #include <sys/types.h>
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -21,6 +33,19 @@ namespace facelight::daemon {
 
 inline constexpr std::size_t kMaxRequest = 1024;
 
+/// ping, status and light: what the daemon answers without waiting.
+[[nodiscard]] bool isQuickDiagnosticsRequest(std::string_view request);
+
+struct DiagnosticsOptions {
+  Duration requestDeadline = std::chrono::seconds(1);  ///< accept → full line; and answer ready → answer taken
+  std::size_t maxConnections = 64;                     ///< open at once (≥ 1)
+  std::size_t maxWorkers = 4;                          ///< threads for requests not answered at once (≥ 1)
+  /// True for a request the handler answers at once (run on the diagnostics thread); empty: the quick ones above.
+  std::function<bool(std::string_view request)> answersAtOnce;
+  /// One line per event worth the journal (a connection dropped over the cap); empty: stderr, "facelightd: ...".
+  std::function<void(const std::string& line)> log;
+};
+
 class DiagnosticsServer {
  public:
   /// Answers one request line (without its '\n'); returns the JSON text to send.
@@ -31,11 +56,13 @@ class DiagnosticsServer {
   /// P"), as is any other kind of file (neither is ever deleted). The socket's mode is 0660: the unit's group may ask.
   [[nodiscard]] static Result<std::unique_ptr<DiagnosticsServer>> open(
       const std::string& path, Handler handler, Duration requestDeadline = std::chrono::seconds(1));
+  [[nodiscard]] static Result<std::unique_ptr<DiagnosticsServer>> open(const std::string& path, Handler handler,
+                                                                       DiagnosticsOptions options);
   ~DiagnosticsServer();  ///< closes the socket; unlinks the path if it still is the socket this server made
   DiagnosticsServer(const DiagnosticsServer&) = delete;
   DiagnosticsServer& operator=(const DiagnosticsServer&) = delete;
 
-  /// Serves until stop(). Returns the number of requests answered.
+  /// Serves until stop(). Returns the number of answers written in full.
   std::uint64_t serve();
   void stop();
   [[nodiscard]] const std::string& path() const { return path_; }
@@ -45,24 +72,27 @@ class DiagnosticsServer {
     dev_t dev;
     ino_t ino;
   };
-  DiagnosticsServer(std::string path, Handler handler, Duration deadline, drivers::UniqueFd listen,
-                    drivers::UniqueFd wake, SocketIdentity made)
+  DiagnosticsServer(std::string path, Handler handler, DiagnosticsOptions options, drivers::UniqueFd listen,
+                    drivers::UniqueFd wake, drivers::UniqueFd done, SocketIdentity made)
       : path_(std::move(path)),
         handler_(std::move(handler)),
-        deadline_(deadline),
+        options_(std::move(options)),
         listen_(std::move(listen)),
         wake_(std::move(wake)),
+        done_(std::move(done)),
         made_(made) {}
-  void answer(int client);
   std::string path_;
   Handler handler_;
-  Duration deadline_;
+  DiagnosticsOptions options_;
   drivers::UniqueFd listen_;
   drivers::UniqueFd wake_;  ///< eventfd: stop() makes it readable
+  drivers::UniqueFd done_;  ///< eventfd: a worker finished a request
   SocketIdentity made_;     ///< the socket file bind() made (st_dev, st_ino)
 };
 
-/// The client side (facelightctl, tests): sends `request` + '\n', returns the answer without its '\n'.
+/// The client side (facelightctl, tests): sends `request` + '\n', returns the answer without its '\n'. `timeout`
+/// bounds the whole exchange: the connect (a server whose backlog is full is retried until then), the write and the
+/// read each get what is left of it.
 [[nodiscard]] Result<std::string> diagnosticsRequest(const std::string& path, std::string_view request,
                                                      Duration timeout = std::chrono::seconds(5));
 
