@@ -34,7 +34,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 namespace {
 
-constexpr int kFormatVersion = 1;  // of the generator's output: part of the session hash
+constexpr int kFormatVersion = 2;  // of the generator's output: part of the session hash
 constexpr int kFrontW = 640, kFrontH = 480, kBackW = 640, kBackH = 360;
 constexpr double kFrontF = 500, kBackF = 520;                    // pixels: ~65° and ~63° horizontal fields of view
 constexpr Duration kBackOffset = std::chrono::milliseconds(11);  // the cameras are not synchronised
@@ -114,10 +114,11 @@ tracking::CameraIntrinsics intrinsics(int w, int h, double f) {
 
 // Auto exposure as a webcam's: the exposure value X (levels per scene unit) moves a third of the way (in log) to the
 // one that puts the meter at its target each frame; X is split into an exposure time (≤ 16 ms) and an analogue gain
-// (1 … 16). The sensor's sensitivity is fixed so that the session's first frame needs 2 ms at unity gain.
+// (1 … 16). The sensor's sensitivity (levels per scene unit per ms at unity gain) is the camera's, fixed from a
+// daylight reference (renderers below): a dusk or a night scene is as dark as the exposure limits leave it.
 struct AutoExposure {
   double target = 140;  // linear levels of the meter
-  double sensitivity = 0;
+  double sensitivity = 1;
   double x = 0;
   struct Setting {
     double exposure_ms = 2, gain = 1, x = 0;
@@ -127,7 +128,6 @@ struct AutoExposure {
     const double want = target / meter;
     if (x <= 0) {
       x = want;
-      sensitivity = want / 2.0;
     } else {
       x *= std::pow(want / x, 0.35);
     }
@@ -636,7 +636,11 @@ int generateSession(const GenerateOptions& o) {
   const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::ofstream truth(out / "truth.csv");
   truth << "# facelight-session-truth 1\n" << kTruthColumns << "\n";
+  // The cameras' sensitivities: the subject's face (its 90th-percentile albedo) under 60 klux, and a grey ground of
+  // albedo 0.25 under 60 klux (radiance 0.25·60/π, metered ×2.8), each exposed to its target in 2 ms at unity gain.
   AutoExposure frontAe, backAe;
+  frontAe.sensitivity = frontAe.target / (percentile(albedo, 0.9) * 60.0 * 2.0);
+  backAe.sensitivity = backAe.target / (0.25 * 60.0 / kPi * 2.8 * 2.0);
   std::size_t nextImu = 0;
   std::uint64_t bytesFront = 0, bytesBack = 0;
   datasets::ProgressBar bar("session frames", static_cast<std::size_t>(frames));
