@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -21,6 +22,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -494,4 +496,75 @@ TEST(Diagnostics, FacelightctlHonoursItsTimeoutEndToEnd) {
   EXPECT_LE(ms, 500.0);
   EXPECT_GE(ms, 290.0);
   ::unlink(path.c_str());
+}
+
+TEST(Diagnostics, WhoMayAskIsRootTheDaemonsUserOrTheGroup) {
+  // Issue 26: access rested on the socket's file mode alone. SO_PEERCRED's uid and gid against the rule.
+  EXPECT_FALSE(peerRefusal(0, 0, "facelight"));
+  EXPECT_FALSE(peerRefusal(::geteuid(), 12345, "facelight"));
+  EXPECT_FALSE(peerRefusal(65534, 65534, ""));  // no group configured: the file mode decides
+  const auto noGroup = peerRefusal(65534, 65534, "no-such-group-facelight-test");
+  ASSERT_TRUE(noGroup);
+  EXPECT_NE(noGroup->find("uid 65534"), std::string::npos) << *noGroup;
+  EXPECT_NE(noGroup->find("no group no-such-group-facelight-test"), std::string::npos) << *noGroup;
+  if (::geteuid() == 0) {  // "root" is a group on every Debian system; nobody (65534) is not in it
+    EXPECT_FALSE(peerRefusal(65534, 0, "root"));  // its primary group is the group
+    const auto notMember = peerRefusal(65534, 65534, "root");
+    ASSERT_TRUE(notMember);
+    EXPECT_NE(notMember->find("not root, the daemon's user or a member of group root"), std::string::npos);
+  }
+}
+
+TEST(Diagnostics, APeerOutsideTheRuleIsRefusedAndNamedInTheLog) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to ask as another user (setuid in a child)";
+  const std::string path = tempPath("peer");
+  std::vector<std::string> logged;
+  std::mutex m;
+  DiagnosticsOptions o;
+  o.group = "no-such-group-facelight-test";
+  o.log = [&](const std::string& line) {
+    std::lock_guard<std::mutex> l(m);
+    logged.push_back(line);
+  };
+  auto server = DiagnosticsServer::open(path, echo, o);
+  ASSERT_TRUE(server.ok()) << server.error().message;
+  ASSERT_EQ(::chmod(path.c_str(), 0666), 0);  // past the file mode: the credentials decide
+  std::thread t([&] { (*server)->serve(); });
+  auto mine = diagnosticsRequest(path, "root asks");
+  ASSERT_TRUE(mine.ok()) << mine.error().message;
+  EXPECT_EQ(*mine, "{\"echo\":\"root asks\"}");
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  const pid_t child = ::fork();
+  if (child == 0) {  // nobody asks: only async-signal-safe calls until _exit
+    ::close(fds[0]);
+    if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(3);
+    const int s = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::memcpy(a.sun_path, path.c_str(), std::min(path.size(), sizeof a.sun_path - 1));
+    if (::connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) ::_exit(4);
+    (void)::write(s, "ping\n", 5);
+    char buf[512];
+    ssize_t n, total = 0;
+    while ((n = ::read(s, buf, sizeof buf)) > 0) (void)::write(fds[1], buf, static_cast<std::size_t>(n)), total += n;
+    ::_exit(total > 0 ? 0 : 5);
+  }
+  ::close(fds[1]);
+  std::string answer;
+  char buf[512];
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) answer.append(buf, static_cast<std::size_t>(n));
+  ::close(fds[0]);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+  EXPECT_NE(answer.find("permission denied: uid 65534"), std::string::npos) << answer;
+  EXPECT_EQ(answer.find("echo"), std::string::npos) << "the handler ran for a refused peer";
+  (*server)->stop();
+  t.join();
+  std::lock_guard<std::mutex> l(m);
+  bool named = false;
+  for (const auto& line : logged)
+    named |= line.find("refused pid") != std::string::npos && line.find("uid 65534") != std::string::npos;
+  EXPECT_TRUE(named);
 }

@@ -1,6 +1,8 @@
 #include "facelight/daemon/diagnostics.hpp"
 
+#include <grp.h>
 #include <poll.h>
+#include <pwd.h>
 #include <sys/eventfd.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -209,6 +211,20 @@ class Loop {
       c.id = ++lastId_;
       c.deadline = checked::plusSat(drivers::monotonicNow(), options_.requestDeadline);
       conns_.push_back(std::move(c));
+      if (options_.checkPeer) {
+        ucred cred{};
+        socklen_t len = sizeof cred;
+        std::optional<std::string> why;
+        if (::getsockopt(conns_.back().fd.get(), SOL_SOCKET, SO_PEERCRED, &cred, &len) != 0)
+          why = std::string("its credentials cannot be read: ") + std::strerror(errno);
+        else
+          why = peerRefusal(cred.uid, cred.gid, options_.group);
+        if (why) {
+          note("diagnostics: refused pid " + std::to_string(cred.pid) + ": " + *why);
+          reply(conns_.back(), errorJson("permission denied: " + *why));
+          continue;
+        }
+      }
       read(conns_.back());  // a client usually writes its line right after its connect: spare it a poll round
     }
   }
@@ -376,6 +392,34 @@ class Loop {
 
 bool isQuickDiagnosticsRequest(std::string_view request) {
   return request == "ping" || request == "status" || request == "light";
+}
+
+std::optional<std::string> peerRefusal(unsigned uid, unsigned gid, const std::string& group) {
+  if (uid == 0 || uid == ::geteuid()) return std::nullopt;
+  const std::string who = "uid " + std::to_string(uid);
+  if (group.empty()) return std::nullopt;
+  // The group's id (getgrnam_r: the diagnostics thread is not the only one that may look users up).
+  std::vector<char> buf(16384);
+  struct group g{};
+  struct group* gp = nullptr;
+  if (::getgrnam_r(group.c_str(), &g, buf.data(), buf.size(), &gp) != 0 || !gp)
+    return who + " is not root or the daemon's user (and there is no group " + group + ")";
+  const gid_t want = gp->gr_gid;
+  if (gid == want) return std::nullopt;
+  passwd pw{};
+  passwd* pwp = nullptr;
+  std::vector<char> pbuf(16384);
+  if (::getpwuid_r(uid, &pw, pbuf.data(), pbuf.size(), &pwp) == 0 && pwp) {
+    int n = 64;
+    std::vector<gid_t> groups(static_cast<std::size_t>(n));
+    if (::getgrouplist(pwp->pw_name, static_cast<gid_t>(gid), groups.data(), &n) < 0) {
+      groups.resize(static_cast<std::size_t>(n));
+      (void)::getgrouplist(pwp->pw_name, static_cast<gid_t>(gid), groups.data(), &n);
+    }
+    groups.resize(static_cast<std::size_t>(std::max(0, n)));
+    if (std::find(groups.begin(), groups.end(), want) != groups.end()) return std::nullopt;
+  }
+  return who + " is not root, the daemon's user or a member of group " + group;
 }
 
 Result<std::unique_ptr<DiagnosticsServer>> DiagnosticsServer::open(const std::string& path, Handler handler,

@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -44,7 +45,15 @@ struct DiagnosticsOptions {
   std::function<bool(std::string_view request)> answersAtOnce;
   /// One line per event worth the journal (a connection dropped over the cap); empty: stderr, "facelightd: ...".
   std::function<void(const std::string& line)> log;
+  /// Who may ask (SO_PEERCRED at accept): root, the daemon's own user, and members of this group (primary or
+  /// supplementary; none when it does not exist). Anyone else is answered {"error": "permission denied: ..."} and
+  /// named in the journal. Empty: no check beyond the socket's file mode.
+  std::string group = "facelight";
+  bool checkPeer = true;
 };
+
+/// Whether the peer with these credentials may ask (the rule of DiagnosticsOptions::group); why not, if not.
+[[nodiscard]] std::optional<std::string> peerRefusal(unsigned uid, unsigned gid, const std::string& group);
 
 class DiagnosticsServer {
  public:
