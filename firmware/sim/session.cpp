@@ -34,7 +34,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 namespace {
 
-constexpr int kFormatVersion = 2;  // of the generator's output: part of the session hash
+constexpr int kFormatVersion = 3;  // of the generator's output: part of the session hash
 constexpr int kFrontW = 640, kFrontH = 480, kBackW = 640, kBackH = 360;
 constexpr double kFrontF = 500, kBackF = 520;                    // pixels: ~65° and ~63° horizontal fields of view
 constexpr Duration kBackOffset = std::chrono::milliseconds(11);  // the cameras are not synchronised
@@ -205,7 +205,7 @@ struct FrameJob {
   cv::Mat linear;  // CV_64F (front) or CV_32FC3 (back): scene units before exposure
   double meter = 0;
   AutoExposure::Setting exposure;
-  std::vector<std::uint8_t> yuyv;
+  std::vector<std::uint8_t> jpeg;  // the frame as recorded (MJPEG)
 };
 
 struct Scene {
@@ -260,21 +260,37 @@ void renderFront(const Scene& sc, FrameJob& j) {
   j.meter = percentile(meter, 0.9);
 }
 
+// The blur of a camera rigid on the device turning at ω during its exposure: at the picture's centre a point moves
+// f·(−ω_y, ω_x) pixels per second (small-angle), a line that long times the exposure time.
+void rotationBlur(cv::Mat& img, const Mat3& R_device_camera, const Vec3& omega_device, double f, double exposure_ms) {
+  const Vec3 w = R_device_camera.transpose() * omega_device;
+  const Vec2 v(-f * w.y(), f * w.x());
+  lineBlur(img, v.norm() * exposure_ms * 1e-3, std::atan2(v.y(), v.x()));
+}
+
+// The exposed linear image (any channel count) as the sensor writes it: encodeLevel on every sample in row, column,
+// channel order, from the frame's own noise stream; then MJPEG.
+std::vector<std::uint8_t> exposeAndEncode(const cv::Mat& exposed, double gain, std::uint64_t noiseSeed) {
+  cv::Mat lin;
+  exposed.convertTo(lin, CV_MAKETYPE(CV_64F, exposed.channels()));
+  std::mt19937_64 rng(noiseSeed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  cv::Mat out(lin.rows, lin.cols, CV_MAKETYPE(CV_8U, lin.channels()));
+  const int n = lin.cols * lin.channels();
+  for (int y = 0; y < lin.rows; ++y) {
+    const double* in = lin.ptr<double>(y);
+    std::uint8_t* o = out.ptr<std::uint8_t>(y);
+    for (int i = 0; i < n; ++i) o[i] = encodeLevel(in[i], gain, g, rng);
+  }
+  return encodeMjpeg(out);
+}
+
 void encodeFront(const Scene& sc, std::uint64_t seed, FrameJob& j) {
   cv::Mat img = j.linear * j.exposure.x;
   // Blur from the device shaking against the head during the exposure (the face otherwise moves with the device).
-  if (j.state.motionSegment == "shake") {
-    const Vec3 w = sc.R_device_front.transpose() * j.state.motion.omega_device_radps;
-    const Vec2 v(-kFrontF * w.y(), kFrontF * w.x());
-    lineBlur(img, v.norm() * j.exposure.exposure_ms * 1e-3, std::atan2(v.y(), v.x()));
-  }
-  std::mt19937_64 rng(frameSeed(seed, 0, j.index));
-  std::normal_distribution<double> g(0.0, 1.0);
-  cv::Mat out(kFrontH, kFrontW, CV_8U);
-  for (int y = 0; y < kFrontH; ++y)
-    for (int x = 0; x < kFrontW; ++x)
-      out.at<std::uint8_t>(y, x) = encodeLevel(img.at<double>(y, x), j.exposure.gain, g, rng);
-  j.yuyv = encodeMjpeg(out);
+  if (j.state.motionSegment == "shake")
+    rotationBlur(img, sc.R_device_front, j.state.motion.omega_device_radps, kFrontF, j.exposure.exposure_ms);
+  j.jpeg = exposeAndEncode(img, j.exposure.gain, frameSeed(seed, 0, j.index));
   j.linear.release();
 }
 
@@ -309,20 +325,8 @@ void renderBack(const Scene& sc, FrameJob& j) {
 
 void encodeBack(const Scene& sc, std::uint64_t seed, FrameJob& j) {
   cv::Mat img = j.linear * j.exposure.x;
-  const Vec3 w = sc.R_device_back.transpose() * j.state.motion.omega_device_radps;
-  const Vec2 v(-kBackF * w.y(), kBackF * w.x());
-  lineBlur(img, v.norm() * j.exposure.exposure_ms * 1e-3, std::atan2(v.y(), v.x()));
-  std::mt19937_64 rng(frameSeed(seed, 1, j.index));
-  std::normal_distribution<double> g(0.0, 1.0);
-  cv::Mat out(kBackH, kBackW, CV_8UC3);
-  for (int y = 0; y < kBackH; ++y)
-    for (int x = 0; x < kBackW; ++x) {
-      const cv::Vec3f p = img.at<cv::Vec3f>(y, x);
-      out.at<cv::Vec3b>(y, x) =
-          cv::Vec3b(encodeLevel(p[0], j.exposure.gain, g, rng), encodeLevel(p[1], j.exposure.gain, g, rng),
-                    encodeLevel(p[2], j.exposure.gain, g, rng));
-    }
-  j.yuyv = encodeMjpeg(out);
+  rotationBlur(img, sc.R_device_back, j.state.motion.omega_device_radps, kBackF, j.exposure.exposure_ms);
+  j.jpeg = exposeAndEncode(img, j.exposure.gain, frameSeed(seed, 1, j.index));
   j.linear.release();
 }
 
@@ -642,7 +646,6 @@ int generateSession(const GenerateOptions& o) {
   frontAe.sensitivity = frontAe.target / (percentile(albedo, 0.9) * 60.0 * 2.0);
   backAe.sensitivity = backAe.target / (0.25 * 60.0 / kPi * 2.8 * 2.0);
   std::size_t nextImu = 0;
-  std::uint64_t bytesFront = 0, bytesBack = 0;
   datasets::ProgressBar bar("session frames", static_cast<std::size_t>(frames));
   auto mjpeg = [](int width, int height) {
     drivers::FrameFormat f;
@@ -710,10 +713,9 @@ int generateSession(const GenerateOptions& o) {
         info.controls.exposure_us = static_cast<std::int32_t>(std::lround(j.exposure.exposure_ms * 1000));
         info.controls.analogueGain = j.exposure.gain;
         info.controls.autoExposure = true;
-        const drivers::FramePlane plane{j.yuyv.data(), j.yuyv.size(), info.format.planes[0].stride, -1, 0};
+        const drivers::FramePlane plane{j.jpeg.data(), j.jpeg.size(), info.format.planes[0].stride, -1, 0};
         if (Status s = w.writeFrame(info, std::span<const drivers::FramePlane>(&plane, 1)); !s)
           return fail(s.error().message);
-        (which == 0 ? bytesFront : bytesBack) += j.yuyv.size();
         truth << truthRow(sc, info.stream.c_str(), j) << "\n";
       }
     bar.update(static_cast<std::size_t>(c0 + n));
@@ -772,8 +774,6 @@ int generateSession(const GenerateOptions& o) {
       o.out.c_str(), static_cast<long long>(frames), static_cast<long long>(frames), imu.size(),
       static_cast<double>(w.bytesWritten()) / 1e6, scenarioName(o.plan.scenario), utcText.c_str(),
       radToDeg(light0->sunElevation), o.subject.c_str());
-  (void)bytesFront;
-  (void)bytesBack;
   return 0;
 }
 

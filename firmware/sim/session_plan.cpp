@@ -21,6 +21,9 @@ constexpr double kDeviceHeight_m = 1.3;
 constexpr double kArm_m = 0.35;   // the device held this far in front of the body's axis
 constexpr double kHead_m = 0.40;  // the face this far from the screen
 
+// Where the device stands at the start, horizontally: its back camera's axis meets the ground at the marker.
+Vec3 startDevice(double heading0) { return -(kDeviceHeight_m / std::tan(kTilt)) * forward(heading0); }
+
 }  // namespace
 
 const char* scenarioName(Scenario s) {
@@ -108,7 +111,7 @@ SessionPlan::Pose SessionPlan::poseAt(double t) const {
     const int i = std::min(2, static_cast<int>(k));
     tilt = keys[i] + (keys[i + 1] - keys[i]) * ease(k - i);
   }
-  Vec3 p = -(1.3 / std::tan(kTilt) + 0.0) * forward(heading0_) - kArm_m * forward(heading0_);  // the body's axis
+  Vec3 p = startDevice(heading0_) - kArm_m * forward(heading0_);  // the body's axis
   double lateral = 0, bounce = 0;
   if (u >= 18 && u < 23) {
     const double w = std::sin(kPi * (u - 18) / 5);
@@ -168,8 +171,7 @@ PlanState SessionPlan::at(double t) const {
 std::optional<Vec3> SessionPlan::lampPosition() const {
   if (o_.scenario != Scenario::Lamp) return std::nullopt;
   // On a stand 1.8 m high, beside the trench: 1.4 m to the user's right and 0.6 m ahead of the device.
-  const Vec3 device0 = -(1.3 / std::tan(kTilt)) * forward(heading0_);
-  return device0 + 1.4 * right(heading0_) + 0.6 * forward(heading0_) + Vec3(0, 0, 1.8);
+  return startDevice(heading0_) + 1.4 * right(heading0_) + 0.6 * forward(heading0_) + Vec3(0, 0, 1.8);
 }
 
 Vec3 SessionPlan::headPosition(const PlanState& s) const {
