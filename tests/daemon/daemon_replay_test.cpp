@@ -116,6 +116,23 @@ fs::path tempFile(const std::string& tag) {
   return fs::temp_directory_path() / ("facelight-hil-" + tag + "-" + std::to_string(::getpid()) + ".flrec");
 }
 
+// The front path with the shipped face model and default settings (the tests that need a daemon, not its readings).
+Result<std::unique_ptr<FrontPath>> shippedFacePath() {
+  auto model = loadFaceModelFile(kFaceModel.string());
+  if (!model) return model.error();
+  return FrontPath::create(landmarks(), std::move(*model), {});
+}
+
+// A recording of `frames` flat gray frames (no face) and its IMU, at tempFile(tag).
+fs::path grayReplay(const std::string& tag, int frames) {
+  hil::ReplaySpec spec;
+  spec.gray = cv::Mat(120, 160, CV_8UC1, cv::Scalar(90));
+  spec.frames = frames;
+  const fs::path file = tempFile(tag);
+  EXPECT_TRUE(hil::writeReplay(file, spec).ok());
+  return file;
+}
+
 // One subject's flash images within `maxOffAxis_deg` of the camera, in file order, each centred in a 640x480 frame,
 // with the flash's direction in the camera.
 struct Flash {
@@ -223,15 +240,9 @@ TEST(DaemonReplay, ASnapshotDrawsTheNextFrontFrameIntoAPng) {
 
 TEST(DaemonReplay, SnapshotsAreRefusedWithoutAFolder) {
   if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
-  auto model = loadFaceModelFile(kFaceModel.string());
-  ASSERT_TRUE(model.ok()) << model.error().message;
-  auto path = FrontPath::create(landmarks(), std::move(*model), {});
+  auto path = shippedFacePath();
   ASSERT_TRUE(path.ok()) << path.error().message;
-  hil::ReplaySpec spec;
-  spec.gray = cv::Mat(120, 160, CV_8UC1, cv::Scalar(90));
-  spec.frames = 2;
-  const fs::path file = tempFile("nosnapshot");
-  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  const fs::path file = grayReplay("nosnapshot", 2);
   Daemon d(replaySources(file, false, false), std::move(*path), DaemonSettings{});
   EXPECT_NE(nlohmann::json::parse(d.handleRequest("snapshot"))["error"].get<std::string>().find("--snapshot-dir"),
             std::string::npos);
@@ -243,15 +254,9 @@ TEST(DaemonReplay, ARecordingNameThatIsNotUtf8IsRefusedAndStatusStaysJson) {
   // threw ("internal error"), the panel's status dump without a catch. Refused now, in an answer that is JSON, and
   // `status` answers JSON after it.
   if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
-  auto model = loadFaceModelFile(kFaceModel.string());
-  ASSERT_TRUE(model.ok()) << model.error().message;
-  auto path = FrontPath::create(landmarks(), std::move(*model), {});
+  auto path = shippedFacePath();
   ASSERT_TRUE(path.ok()) << path.error().message;
-  hil::ReplaySpec spec;
-  spec.gray = cv::Mat(120, 160, CV_8UC1, cv::Scalar(90));
-  spec.frames = 2;
-  const fs::path file = tempFile("badname");
-  ASSERT_TRUE(hil::writeReplay(file, spec).ok());
+  const fs::path file = grayReplay("badname", 2);
   const fs::path dir = fs::temp_directory_path() / ("facelight-hil-badname-" + std::to_string(::getpid()));
   DaemonSettings ds;
   ds.recorder.dir = dir;
@@ -492,10 +497,8 @@ class NackingImu final : public drivers::ImuSource {
 
 TEST(DaemonReplay, AFailedCameraIsFatalAndANackingImuIsReported) {
   if (!landmarks()) GTEST_SKIP() << "dlib's landmark model is absent (libdlib-data)";
-  auto model = loadFaceModelFile(kFaceModel.string());
-  ASSERT_TRUE(model.ok());
-  auto path = FrontPath::create(landmarks(), std::move(*model), {});
-  ASSERT_TRUE(path.ok());
+  auto path = shippedFacePath();
+  ASSERT_TRUE(path.ok()) << path.error().message;
   DaemonSources src;
   auto cam = std::make_unique<FailingCamera>();
   auto imu = std::make_unique<NackingImu>();

@@ -85,7 +85,7 @@ nlohmann::json estimateJson(const FrontResult& r) {
   if (r.unitLightFront) unit["front"] = vecJson(*r.unitLightFront);
   if (r.unitLightDevice) unit["device"] = vecJson(*r.unitLightDevice);
   if (r.unitLightEnu) unit["enu"] = vecJson(*r.unitLightEnu);
-  if (!r.unitSource.empty()) unit["source"] = r.unitSource;
+  if (r.unitSource != FrontResult::UnitSource::None) unit["source"] = unitSourceName(r.unitSource);
   j["unit_sun"] = std::move(unit);
   if (r.headingOffset_deg)
     j["heading_check"] = {

@@ -63,6 +63,16 @@ const char* unitStateName(FrontResult::UnitState s) {
   return "?";
 }
 
+const char* unitSourceName(FrontResult::UnitSource s) {
+  switch (s) {
+    case FrontResult::UnitSource::None: return "";
+    case FrontResult::UnitSource::Face: return "face";
+    case FrontResult::UnitSource::FaceEphemerisElevation: return "face+ephemeris-elevation";
+    case FrontResult::UnitSource::EphemerisHeading: return "ephemeris+heading";
+  }
+  return "?";
+}
+
 // The light the unit draws under, from what the frame read:
 //   no site or clock      the face's strongest light as it reads it (source "face"), or overcast
 //   night / overcast      no direct light
@@ -89,7 +99,7 @@ void FrontPath::chooseUnitLight(FrontResult& r, const geo::FrameChain* chain) {
     if (faceLight && !r.front.overcast) {
       r.unitState = S::Sun;
       r.unitLightFront = r.front.lights.front().direction.normalized();
-      r.unitSource = "face";
+      r.unitSource = FrontResult::UnitSource::Face;
     } else if (faceLight) {
       r.unitState = S::Overcast;
     }
@@ -111,7 +121,7 @@ void FrontPath::chooseUnitLight(FrontResult& r, const geo::FrameChain* chain) {
     case geo::SunVerdict::OtherLight:
       r.unitState = S::OtherLight;
       r.unitLightFront = r.front.lights.front().direction.normalized();
-      r.unitSource = "face";
+      r.unitSource = FrontResult::UnitSource::Face;
       return;
     case geo::SunVerdict::Agrees: break;
   }
@@ -124,7 +134,7 @@ void FrontPath::chooseUnitLight(FrontResult& r, const geo::FrameChain* chain) {
     // maps the AHRS world onto the true one, so its inverse maps the true sun into the AHRS world).
     const Vec3 sunAhrs = geo::headingCorrection(heading_.offset()).conjugate() * f.astronomical;
     r.unitLightFront = (R_front_world * sunAhrs).normalized();
-    r.unitSource = "ephemeris+heading";
+    r.unitSource = FrontResult::UnitSource::EphemerisHeading;
     return;
   }
   const Vec3 faceWorld = chain->R_world_front() * r.front.lights.front().direction.normalized();
@@ -134,7 +144,7 @@ void FrontPath::chooseUnitLight(FrontResult& r, const geo::FrameChain* chain) {
   if (horizontal > 1e-6)
     world = Vec3(faceWorld.x() / horizontal * std::cos(el), faceWorld.y() / horizontal * std::cos(el), std::sin(el));
   r.unitLightFront = (R_front_world * world).normalized();
-  r.unitSource = "face+ephemeris-elevation";
+  r.unitSource = FrontResult::UnitSource::FaceEphemerisElevation;
 }
 
 FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
@@ -144,14 +154,14 @@ FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uin
   // frames, the sun, the compass check).
   auto now = [this] { return settings_.clock ? settings_.clock() : 0.0; };
   const double t0 = now();
-  FrontResult r = processTimed(image, stamp, sequence, orientation, site);
+  FrontResult r = readFrame(image, stamp, sequence, orientation, site);
   double inside = 0;
   for (const StageTiming& t : r.front.timings) inside += t.ms;
   r.front.timings.push_back({"world", std::max(0.0, now() - t0 - inside)});
   return r;
 }
 
-FrontResult FrontPath::processTimed(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
+FrontResult FrontPath::readFrame(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
                                     const std::optional<geo::DeviceOrientation>& orientation,
                                     const std::optional<geo::SpaInput>& site) {
   auto now = [this] { return settings_.clock ? settings_.clock() : 0.0; };

@@ -14,7 +14,8 @@ void LightHold::push(const FrontResult& r) {
   // through the corrected heading: it replaces the face's strongest light. Its elevation is already the ephemeris's
   // above the IMU's horizon, so none is imposed again in the marker's frame (whose tilt, from the tag's pose, is
   // less sure than gravity's: 0.4° median on the field session).
-  if (r.unitSource == "ephemeris+heading" && r.unitLightFront && r.front.valid && !r.front.lights.empty()) {
+  if (r.unitSource == FrontResult::UnitSource::EphemerisHeading && r.unitLightFront && r.front.valid &&
+      !r.front.lights.empty()) {
     LightEstimate light = r.front;
     light.lights.front().direction = *r.unitLightFront;
     push(r.stamp, r.faceFound, light, std::nullopt);

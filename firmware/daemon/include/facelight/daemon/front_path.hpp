@@ -75,15 +75,20 @@ struct FrontResult {
   /// The light the unit draws the find under (UnitSun): its state, and its direction in the front camera at `stamp`.
   enum class UnitState { None, Sun, OtherLight, Overcast, Night };
   UnitState unitState = UnitState::None;
-  std::optional<Vec3> unitLightFront;       ///< unit, towards the light, front camera frame (with Sun and OtherLight)
-  std::optional<Vec3> unitLightDevice;      ///< the same in the device frame (the board's front mount)
-  std::optional<Vec3> unitLightEnu;         ///< the same in ENU through the AHRS's orientation at `stamp`, when known
-  std::string unitSource;                   ///< face, face+ephemeris-elevation, ephemeris+heading
+  std::optional<Vec3> unitLightFront;   ///< unit, towards the light, front camera frame (with Sun and OtherLight)
+  std::optional<Vec3> unitLightDevice;  ///< the same in the device frame (the board's front mount)
+  std::optional<Vec3> unitLightEnu;     ///< the same in ENU through the AHRS's orientation at `stamp`, when known
+  /// How the unit's light was made: the face's own, the face's azimuth with the ephemeris's elevation, or the
+  /// ephemeris's sun through the compass checked against it (unitSourceName gives the log's words).
+  enum class UnitSource { None, Face, FaceEphemerisElevation, EphemerisHeading };
+  UnitSource unitSource = UnitSource::None;
   std::optional<double> headingOffset_deg;  ///< the compass check's estimate, once it has one
   double headingOffsetSigma_deg = 0;
   std::size_t headingUpdates = 0;
 };
 [[nodiscard]] const char* unitStateName(FrontResult::UnitState s);
+/// "face", "face+ephemeris-elevation", "ephemeris+heading" ("" for None).
+[[nodiscard]] const char* unitSourceName(FrontResult::UnitSource s);
 
 class FrontPath {
  public:
@@ -104,7 +109,7 @@ class FrontPath {
 
  private:
   FrontPath() = default;
-  [[nodiscard]] FrontResult processTimed(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
+  [[nodiscard]] FrontResult readFrame(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
                                          const std::optional<geo::DeviceOrientation>& orientation,
                                          const std::optional<geo::SpaInput>& site);
   void updateUnitLight(FrontResult& r, const geo::FrameChain* chain);
