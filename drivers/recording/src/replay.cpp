@@ -59,7 +59,10 @@ Result<std::unique_ptr<ReplayFrameSource>> ReplayFrameSource::create(std::shared
     if (s.empty()) return makeError("replay " + reader->name() + ": the recording holds no frames");
     options.stream = s.front();
   }
+  if (options.lapShift < Duration{0})
+    return makeError("replay " + reader->name() + ": a negative lap shift would run time backwards");
   std::unique_ptr<ReplayFrameSource> src(new ReplayFrameSource(reader, options));
+  std::uint32_t firstSeq = 0, lastSeq = 0;
   for (const RecordRef& r : reader->records()) {
     if (r.type != RecordType::Frame) continue;
     ByteReader br(reader->payload(r), r.payloadOffset());
@@ -67,12 +70,18 @@ Result<std::unique_ptr<ReplayFrameSource>> ReplayFrameSource::create(std::shared
     if (!br.str16(stream, "stream") || stream != src->options_.stream) continue;
     auto f = reader->frame(r);
     if (!f) continue;  // counted as corrupt when reached; its neighbours still play
-    if (src->frames_.empty()) src->format_ = f->info.format;
+    if (src->frames_.empty()) {
+      src->format_ = f->info.format;
+      firstSeq = lastSeq = f->info.sequence;
+    }
+    firstSeq = std::min(firstSeq, f->info.sequence);
+    lastSeq = std::max(lastSeq, f->info.sequence);
     src->frames_.push_back(r);
     src->stamps_.push_back(f->info.stamp);
   }
   if (src->frames_.empty())
     return makeError("replay " + reader->name() + ": no decodable frames of stream '" + src->options_.stream + "'");
+  src->sequenceSpan_ = lastSeq - firstSeq + 1;  // (wraps to 0 only for a stream using every 32-bit number)
   return src;
 }
 
@@ -92,6 +101,7 @@ Status ReplayFrameSource::seekToFrame(std::size_t k) {
   if (k > frames_.size())
     return makeError(name() + ": seek to frame " + std::to_string(k) + " of " + std::to_string(frames_.size()));
   pos_ = k;
+  lap_ = 0;
   endReported_ = false;
   clock_.restart();
   tracker_.reset();
@@ -112,7 +122,8 @@ NextFrame ReplayFrameSource::next(std::chrono::milliseconds timeout) {
     if (pos_ >= frames_.size()) {
       if (options_.loop && !frames_.empty()) {
         pos_ = 0;
-        clock_.restart();
+        ++lap_;
+        if (options_.lapShift.count() == 0) clock_.restart();  // else time runs on: the clock keeps its origin
       } else {
         if (!endReported_) {
           endReported_ = true;
@@ -123,8 +134,14 @@ NextFrame ReplayFrameSource::next(std::chrono::milliseconds timeout) {
                 name() + ": end of recording after " + std::to_string(frames_.size()) + " frames"};
       }
     }
+    // A continued lap's stamps: this lap's shift on the recorded ones (saturating: a shift times a lap count is the
+    // caller's, the stamp the file's).
+    const Duration shift =
+        options_.lapShift.count() == 0
+            ? Duration{0}
+            : checked::durationSat(static_cast<double>(options_.lapShift.count()) * static_cast<double>(lap_));
     // Pacing: wait for the frame to fall due, never past the caller's timeout.
-    const Duration wait = clock_.untilDue(stamps_[pos_]);
+    const Duration wait = clock_.untilDue(checked::plusSat(stamps_[pos_], shift));
     if (wait.count() > 0) {
       const auto now = std::chrono::steady_clock::now();
       if (now + wait > deadline) {
@@ -158,6 +175,10 @@ NextFrame ReplayFrameSource::next(std::chrono::milliseconds timeout) {
       }
       log_.record({SourceEventKind::CorruptFrame, monotonicNow(), 1, view.error().message});
       continue;
+    }
+    if (shift.count() != 0) {
+      view->info.stamp = checked::plusSat(view->info.stamp, shift);
+      view->info.sequence += static_cast<std::uint32_t>(lap_ * sequenceSpan_);  // a device counter: wraps
     }
     tracker_.observe(view->info.sequence, view->info.stamp, name(), log_);
     std::vector<FramePlane> planes;
@@ -207,22 +228,69 @@ SampleReplay<T>::SampleReplay(std::shared_ptr<const RecordingReader> reader, Rep
 template <class T>
 std::optional<T> SampleReplay<T>::next(std::chrono::nanoseconds timeout, bool* timedOut) {
   if (timedOut) *timedOut = false;
-  if (pos_ >= samples_.size()) return std::nullopt;
-  const Duration wait = clock_.untilDue(samples_[pos_].stamp);
+  if (pos_ >= samples_.size()) {
+    if (lapShift_.count() <= 0 || samples_.empty()) return std::nullopt;
+    pos_ = 0;
+    ++lap_;
+  }
+  const Duration shift = checked::durationSat(static_cast<double>(lapShift_.count()) * static_cast<double>(lap_));
+  const Duration wait = clock_.untilDue(checked::plusSat(samples_[pos_].stamp, shift));
   if (wait > timeout) {
     std::this_thread::sleep_for(timeout);
     if (timedOut) *timedOut = true;
     return std::nullopt;
   }
   if (wait.count() > 0) std::this_thread::sleep_for(wait);
-  return samples_[pos_++];
+  T s = samples_[pos_++];
+  s.stamp = checked::plusSat(s.stamp, shift);
+  return s;
 }
 
 template <class T>
 void SampleReplay<T>::seek(Timestamp t) {
   pos_ = 0;
+  lap_ = 0;
   while (pos_ < samples_.size() && samples_[pos_].stamp < t) ++pos_;
   clock_.restart();
+}
+
+Duration lapPeriod(const RecordingReader& reader) {
+  std::optional<Timestamp> first, last;
+  const auto see = [&](Timestamp t) {
+    first = first ? std::min(*first, t) : t;
+    last = last ? std::max(*last, t) : t;
+  };
+  std::string stream0;
+  std::optional<Timestamp> stream0First, stream0Last;
+  std::size_t stream0Frames = 0;
+  for (const RecordRef& r : reader.records()) {
+    switch (r.type) {
+      case RecordType::Frame: {
+        auto f = reader.frame(r);
+        if (!f) break;
+        see(f->info.stamp);
+        if (stream0.empty()) stream0 = f->info.stream;
+        if (f->info.stream == stream0) {
+          stream0First = stream0First ? std::min(*stream0First, f->info.stamp) : f->info.stamp;
+          stream0Last = stream0Last ? std::max(*stream0Last, f->info.stamp) : f->info.stamp;
+          ++stream0Frames;
+        }
+        break;
+      }
+      case RecordType::Imu:
+        if (auto s = reader.imu(r)) see(s->stamp);
+        break;
+      case RecordType::Gpio:
+        if (auto g = reader.gpio(r)) see(g->stamp);
+        break;
+      default: break;
+    }
+  }
+  if (!first) return Duration{0};
+  Duration interval{0};
+  if (stream0Frames > 1)
+    interval = checked::diffSat(*stream0Last, *stream0First) / static_cast<std::int64_t>(stream0Frames - 1);
+  return checked::plusSat(checked::diffSat(*last, *first), interval);
 }
 
 template class SampleReplay<ImuSample>;

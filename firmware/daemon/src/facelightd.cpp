@@ -456,6 +456,9 @@ int main(int argc, char** argv) {
   app.add_option("--replay", replayFile, "a recording (facelight-record): its front stream and IMU, as hardware");
   app.add_option("--replay-pace", replayPace, "recorded (real time, --replay-speed) | fast")->capture_default_str();
   app.add_option("--replay-speed", replaySpeed, "with --replay-pace recorded (0.001 to 1000)")->capture_default_str();
+  bool replayLoop = false;
+  app.add_flag("--replay-loop", replayLoop,
+               "replay the recording again and again, time running on across laps (a soak; stop with SIGTERM)");
   app.add_option("--replay-utc", replayUtc, "UTC of the recording's first frame (ISO 8601), for the sun");
   app.add_option("--face-model", faceModelFile, "FLFM face model")->capture_default_str();
   app.add_option("--landmarks", landmarkFile, "dlib 68-point shape predictor")->capture_default_str();
@@ -595,6 +598,11 @@ int main(int argc, char** argv) {
     ro.pace = pace;
     ro.speed = replaySpeed;
     ro.epoch = std::make_shared<drivers::recording::ReplayEpoch>();  // frames and IMU keep their recorded timing
+    if (replayLoop) {  // every stream shifted by the same lap, so they stay in step
+      ro.loop = true;
+      ro.lapShift = drivers::recording::lapPeriod(**reader);
+      if (ro.lapShift.count() <= 0) return fail("--replay-loop: " + replayFile + " holds no stamped records");
+    }
     auto src = drivers::recording::ReplayFrameSource::create(*reader, ro);
     if (!src) return fail(src.error().message);
     // What the recording says of itself (its first metadata record; docs/recording-format.md) fills in what the
@@ -643,6 +651,7 @@ int main(int argc, char** argv) {
       sources.back = std::move(*b);
     }
     auto imu = std::make_unique<drivers::recording::ImuReplaySource>(*reader, pace, replaySpeed, ro.epoch);
+    if (replayLoop) imu->loopWithShift(ro.lapShift);
     sources.imu = std::move(imu);
     front.inputGamma = inputGamma > 0 ? inputGamma : 1.0;
     settings.losslessFrames = pace == drivers::recording::ReplayPace::AsFastAsPossible;

@@ -42,6 +42,8 @@ class ImuReplaySource final : public ImuSource {
                                        : ", " + std::to_string(replay_.problems().size()) + " bad records skipped") +
            ")";
   }
+  /// See SampleReplay::loopWithShift.
+  void loopWithShift(Duration shift) { replay_.loopWithShift(shift); }
   void seek(Timestamp t) {
     replay_.seek(t);
     last_ = Timestamp{};

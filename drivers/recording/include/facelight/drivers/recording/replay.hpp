@@ -68,9 +68,13 @@ class ReplayClock {
 struct ReplayOptions {
   std::string stream;  ///< which frame stream ("front"); empty = the first in the file
   ReplayPace pace = ReplayPace::AsFastAsPossible;
-  double speed = 1.0;        ///< for Recorded pace: kMinReplaySpeed..kMaxReplaySpeed
-  bool loop = false;         ///< start again after the last frame (sequence/stamps then restart: a reorder event)
-  std::size_t poolSize = 4;  ///< frames that may be held at once (like REQBUFS count)
+  double speed = 1.0;  ///< for Recorded pace: kMinReplaySpeed..kMaxReplaySpeed
+  bool loop = false;   ///< start again after the last frame (sequence/stamps then restart: a reorder event)
+  /// With `loop`: when positive, each lap's stamps are this much later than the last lap's and its sequence numbers
+  /// follow on, so time runs on across laps (a replay that never ends, for soaks; lapPeriod gives the value that
+  /// keeps a recording's streams together). Zero: every lap replays the recorded stamps again.
+  Duration lapShift{0};
+  std::size_t poolSize = 4;                      ///< frames that may be held at once (like REQBUFS count)
   std::shared_ptr<ReplayEpoch> epoch = nullptr;  ///< shared with the recording's other paced sources (see ReplayEpoch)
 };
 
@@ -96,6 +100,8 @@ class ReplayFrameSource final : public FrameSource {
   /// The next frame delivered is the first stamped at or after `t`.
   [[nodiscard]] Status seek(Timestamp t);
   [[nodiscard]] Timestamp frameStamp(std::size_t k) const { return stamps_[k]; }
+  /// Laps completed (with `loop`).
+  [[nodiscard]] std::uint64_t laps() const { return lap_; }
 
  private:
   struct Pool {
@@ -110,6 +116,8 @@ class ReplayFrameSource final : public FrameSource {
   std::vector<Timestamp> stamps_;
   FrameFormat format_;
   std::size_t pos_ = 0;
+  std::uint64_t lap_ = 0;
+  std::uint32_t sequenceSpan_ = 0;  ///< last minus first sequence number, plus one: a continued lap's offset
   bool started_ = false;
   bool endReported_ = false;
   ReplayClock clock_;
@@ -133,13 +141,24 @@ class SampleReplay {
   [[nodiscard]] std::optional<T> next(std::chrono::nanoseconds timeout, bool* timedOut = nullptr);
   void seek(Timestamp t);
   [[nodiscard]] const std::vector<T>& all() const { return samples_; }
+  /// Never ends: after the last sample the first comes again, stamped `shift` later per lap (see
+  /// ReplayOptions::lapShift; a positive shift).
+  void loopWithShift(Duration shift) { lapShift_ = shift; }
 
  private:
   std::vector<T> samples_;
   std::vector<std::string> problems_;
   std::size_t pos_ = 0;
+  std::uint64_t lap_ = 0;
+  Duration lapShift_{0};
   ReplayClock clock_;
 };
+
+/// The lap shift that keeps a looped recording's streams (every frame stream, the IMU samples, the GPIO events) in
+/// step: from the earliest to the latest stamp of any of them, plus one frame interval of the first frame stream (its
+/// span over its frame count less one), so a lap's first frame follows the last lap's last as the recorded ones
+/// follow each other. Zero for a recording with no stamps.
+[[nodiscard]] Duration lapPeriod(const RecordingReader& reader);
 
 using ImuReplay = SampleReplay<ImuSample>;
 using GpioReplay = SampleReplay<GpioEvent>;
