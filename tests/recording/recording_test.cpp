@@ -10,10 +10,12 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <future>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 
+#include "facelight/core/checked.hpp"
 #include "facelight/drivers/recording/imu_replay_source.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 #include "facelight/drivers/recording/replay.hpp"
@@ -46,9 +48,18 @@ class MemorySink final : public ByteSink {
     return {};
   }
   int lastErrno() const override { return lastErrno_; }
-  Status sync() override { return {}; }
+  Status sync() override {
+    ++syncCalls;
+    if (failSyncWith != 0) {
+      lastErrno_ = failSyncWith;
+      return makeError("memory sink: fdatasync: " + std::string(std::strerror(failSyncWith)));
+    }
+    return {};
+  }
   std::uint64_t size() const override { return out_->size(); }
   std::string name() const override { return "memory"; }
+  int failSyncWith = 0;  ///< errno every sync() fails with (0: syncs succeed)
+  int syncCalls = 0;
 
  private:
   std::vector<std::uint8_t>* out_;
@@ -337,6 +348,201 @@ TEST(Recording, KernelDevFullRefusesCleanly) {
   auto w = RecordingWriter::create(std::move(sink.value()));
   ASSERT_FALSE(w.ok());
   EXPECT_NE(w.error().message.find("No space left on device"), std::string::npos) << w.error().message;
+}
+
+// ---- durability: the writer's fsync policy (issue 26: a recording was never fsync'd) ----------------------------
+
+/// A wall clock the test moves by hand.
+struct ManualClock {
+  std::shared_ptr<Timestamp> t = std::make_shared<Timestamp>(ms(1000));
+  std::function<Timestamp()> fn() const {
+    return [t = t] { return *t; };
+  }
+  void advance(std::chrono::nanoseconds d) const { *t = Timestamp{t->sinceEpoch + d}; }
+};
+
+TEST(Writer, SyncsAfterASecondOfWallTimeOr64MiBWhicheverFirstAndAtClose) {
+  const WriterLimits defaults;
+  EXPECT_EQ(defaults.syncInterval, std::chrono::seconds(1));
+  EXPECT_EQ(defaults.syncEveryBytes, std::uint64_t{64} << 20);
+
+  // By time: an IMU sample every 100 ms of wall time; the 10th record is the first written a second after create.
+  const Session s = makeSession(30);
+  std::vector<std::uint8_t> bytes;
+  auto sink = std::make_unique<MemorySink>(&bytes);
+  MemorySink* mem = sink.get();
+  const ManualClock clock;
+  auto w = RecordingWriter::create(std::move(sink), {.clock = clock.fn()});
+  ASSERT_TRUE(w.ok());
+  EXPECT_EQ((*w)->durableBytes(), 0u);
+  for (std::size_t i = 0; i < 30; ++i) {
+    clock.advance(std::chrono::milliseconds(100));
+    ASSERT_TRUE((*w)->writeImu(s.imu[i]).ok());
+    const std::size_t written = i + 1;
+    const std::size_t synced = written / 10 * 10;  // at records 10, 20, 30
+    ASSERT_EQ((*w)->durableRecords(), synced) << "after record " << written;
+    ASSERT_EQ((*w)->syncs(), synced / 10);
+    if (written % 10 == 0) {
+      EXPECT_EQ((*w)->durableBytes(), bytes.size());
+    } else {
+      EXPECT_LT((*w)->durableBytes(), bytes.size());
+    }
+  }
+  EXPECT_EQ(mem->syncCalls, 3);
+
+  // By size: an hour's interval, a 5000-byte bound; frames of ~2 KiB: a sync once 5000 bytes are unsynced.
+  std::vector<std::uint8_t> bytes2;
+  auto w2 = RecordingWriter::create(std::make_unique<MemorySink>(&bytes2),
+                                    {.syncInterval = std::chrono::hours(1), .syncEveryBytes = 5000});
+  ASSERT_TRUE(w2.ok());
+  std::uint64_t durable = 0;
+  for (const auto& f : s.frames) {
+    const std::uint64_t before = bytes2.size();
+    ASSERT_TRUE((*w2)->writeFrame(f.info, f.planes()).ok());
+    if (bytes2.size() - durable >= 5000) {
+      EXPECT_EQ((*w2)->durableBytes(), bytes2.size()) << "the bound is reached: synced";
+      durable = bytes2.size();
+    } else {
+      EXPECT_EQ((*w2)->durableBytes(), durable) << "below the bound: not synced (" << before << ")";
+    }
+  }
+  EXPECT_GT((*w2)->syncs(), 3u);
+  // close(): the rest is synced, and further records are refused.
+  ASSERT_TRUE((*w2)->writeImu(s.imu[0]).ok());
+  EXPECT_LT((*w2)->durableBytes(), bytes2.size());
+  ASSERT_TRUE((*w2)->close().ok());
+  EXPECT_EQ((*w2)->durableBytes(), bytes2.size());
+  EXPECT_EQ((*w2)->durableRecords(), (*w2)->recordsWritten());
+  const Status after = (*w2)->writeImu(s.imu[1]);
+  ASSERT_FALSE(after.ok());
+  EXPECT_NE(after.error().message.find("closed"), std::string::npos) << after.error().message;
+}
+
+TEST(Writer, AFailingSyncIsReportedLikeAFailingWrite) {
+  const Session s = makeSession(3);
+  for (const int err : {EIO, ENOSPC}) {
+    std::vector<std::uint8_t> bytes;
+    auto sink = std::make_unique<MemorySink>(&bytes);
+    MemorySink* mem = sink.get();
+    auto w = RecordingWriter::create(std::move(sink), {.syncEveryBytes = 1});  // a sync after every record
+    ASSERT_TRUE(w.ok());
+    ASSERT_TRUE((*w)->writeMetadata(s.metadata).ok());
+    const std::uint64_t durable = (*w)->durableBytes();
+    ASSERT_EQ(durable, bytes.size());
+    mem->failSyncWith = err;
+    const Status st = (*w)->writeFrame(s.frames[0].info, s.frames[0].planes());
+    ASSERT_FALSE(st.ok()) << "the write whose sync failed reports it";
+    const std::string& msg = st.error().message;
+    EXPECT_NE(msg.find("fdatasync"), std::string::npos) << msg;
+    EXPECT_NE(msg.find(std::strerror(err)), std::string::npos) << msg;
+    EXPECT_NE(msg.find("durable up to byte " + std::to_string(durable)), std::string::npos) << msg;
+    EXPECT_EQ((*w)->state(), err == ENOSPC ? WriterState::DiskFull : WriterState::Failed);
+    EXPECT_EQ((*w)->stateMessage(), msg);
+    EXPECT_EQ((*w)->durableBytes(), durable) << "what the failed sync covered is not durable";
+    // Final: no further records, and no later sync pretends the file is durable (Linux may have dropped the pages).
+    mem->failSyncWith = 0;
+    EXPECT_FALSE((*w)->writeImu(s.imu[0]).ok());
+    EXPECT_FALSE((*w)->sync().ok());
+    EXPECT_FALSE((*w)->close().ok());
+    EXPECT_EQ((*w)->durableBytes(), durable);
+    // The bytes written are still a valid recording (the frame is in it; whether it survives a power cut is not known).
+    auto r = RecordingReader::fromBytes(bytes, "mem", {.strict = true});
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ((*r)->records().size(), 2u);
+  }
+}
+
+// What a power cut loses, measured by cutting the file: a file on disk written with the default policy (the wall clock
+// injected: a record every 33 ms, as a 30 fps camera), cut at each durableBytes() the writer reported, reads back
+// every record written before that sync, byte for byte; and the syncs came a second apart.
+TEST(Writer, APowerCutAtTheLastSyncKeepsEveryRecordWrittenBeforeIt) {
+  const Session s = makeSession(40);  // 120 frames, 40 IMU samples, 40 GPIO events: ~5.3 s at 33 ms a record
+  const fs::path path = fs::temp_directory_path() / ("flrec-durable-" + std::to_string(::getpid()) + ".flrec");
+  fs::remove(path);
+  struct SyncPoint {
+    std::uint64_t bytes, records;
+    Timestamp at;
+  };
+  std::vector<SyncPoint> points;
+  const ManualClock clock;
+  {
+    auto sink = openFileSink(path.string());
+    ASSERT_TRUE(sink.ok()) << sink.error().message;
+    auto w = RecordingWriter::create(std::move(sink.value()), {.clock = clock.fn()});
+    ASSERT_TRUE(w.ok());
+    auto note = [&] {
+      if (points.empty() || (*w)->durableBytes() != points.back().bytes)
+        points.push_back({(*w)->durableBytes(), (*w)->durableRecords(), *clock.t});
+      ASSERT_LE((*w)->durableBytes(), fs::file_size(path));
+    };
+    ASSERT_TRUE((*w)->writeMetadata(s.metadata).ok());
+    for (std::size_t i = 0; i < s.frames.size(); ++i) {
+      clock.advance(std::chrono::milliseconds(33));
+      ASSERT_TRUE((*w)->writeFrame(s.frames[i].info, s.frames[i].planes()).ok());
+      note();
+      if (i % 3 == 2) {
+        ASSERT_TRUE((*w)->writeImu(s.imu[i / 3]).ok());
+        ASSERT_TRUE((*w)->writeGpio(s.gpio[i / 3]).ok());
+        note();
+      }
+    }
+    ASSERT_TRUE((*w)->writeEvent({"front", {SourceEventKind::Stall, ms(4000), 1, "stalled"}}).ok());
+    ASSERT_GE(points.size(), 4u);  // the start (nothing durable) and a sync at ~1, 2 and 3 s
+    // The interval: consecutive syncs a second of wall time apart (the first a second after create), never more
+    // than one record's step late.
+    Timestamp prev = ms(1000);
+    for (const SyncPoint& p : points) {
+      if (p.bytes == 0) continue;
+      const auto gap = checked::diffSat(p.at, prev);
+      EXPECT_GE(gap, std::chrono::seconds(1));
+      EXPECT_LT(gap, std::chrono::seconds(1) + std::chrono::milliseconds(33));
+      prev = p.at;
+    }
+    ASSERT_TRUE((*w)->close().ok());
+    EXPECT_EQ((*w)->durableBytes(), fs::file_size(path));
+  }
+  std::vector<std::uint8_t> file(fs::file_size(path));
+  {
+    std::ifstream in(path, std::ios::binary);
+    in.read(reinterpret_cast<char*>(file.data()), static_cast<std::streamsize>(file.size()));
+  }
+  auto full = RecordingReader::fromBytes(file, "full", {.strict = true});
+  ASSERT_TRUE(full.ok());
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const SyncPoint& p = points[k];
+    if (p.bytes == 0) continue;
+    // The power cut right after this sync: the file is its durable prefix.
+    auto r = RecordingReader::fromBytes(std::span(file).first(p.bytes), "cut", {.strict = true});
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_FALSE((*r)->truncation()) << "a sync ends on a record boundary";
+    ASSERT_EQ((*r)->records().size(), p.records);
+    for (std::size_t i = 0; i < p.records; ++i) {
+      const auto a = (*r)->payload((*r)->records()[i]);
+      const auto b = (*full)->payload((*full)->records()[i]);
+      ASSERT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << "record " << i;
+    }
+    // The worst power cut before the next sync (all but its last byte on disk) loses at most the interval's records.
+    const std::uint64_t next = k + 1 < points.size() ? points[k + 1].bytes : file.size();
+    auto worst = RecordingReader::fromBytes(std::span(file).first(next - 1), "cut", {.strict = true});
+    ASSERT_TRUE(worst.ok());
+    EXPECT_GE((*worst)->records().size(), p.records);
+  }
+  // And one through the file system: a copy of the file cut at the second sync, opened from disk and replayed.
+  const fs::path cut = path.string() + ".cut";
+  fs::copy_file(path, cut, fs::copy_options::overwrite_existing);
+  fs::resize_file(cut, points[2].bytes);
+  auto r = RecordingReader::open(cut.string(), {.strict = true});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ((*r)->records().size(), points[2].records);
+  auto src = ReplayFrameSource::create(*r, {.stream = "front"});
+  ASSERT_TRUE(src.ok());
+  std::size_t front = 0;
+  for (const std::size_t i : (*r)->recordsOfType(RecordType::Frame))
+    front += (*r)->frame((*r)->records()[i])->info.stream == "front";
+  EXPECT_GT(front, 0u);
+  EXPECT_EQ((*src)->frameCount(), front);
+  fs::remove(cut);
+  fs::remove(path);
 }
 
 // A FIFO as the recording: open() without O_NONBLOCK waited for a writer for ever (facelightd --replay hung in it,

@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <vector>
 
 #include "facelight/core/checked.hpp"
@@ -17,7 +18,11 @@ namespace {
 /// Closes the descriptor it owns.
 class FileSink final : public ByteSink {
  public:
-  FileSink(int fd, std::string path) : fd_(fd), path_(std::move(path)) {}
+  FileSink(int fd, std::string path) : fd_(fd), path_(std::move(path)) {
+    struct stat st {};
+    // A device or pipe (/dev/null, a FIFO) has nothing to make durable: its sync() is a no-op, not an EINVAL.
+    regular_ = ::fstat(fd_, &st) == 0 && S_ISREG(st.st_mode);
+  }
   ~FileSink() override {
     if (fd_ >= 0) ::close(fd_);
   }
@@ -49,7 +54,24 @@ class FileSink final : public ByteSink {
     return {};
   }
   Status sync() override {
-    if (::fdatasync(fd_) != 0) return makeError(path_ + ": fdatasync: " + std::strerror(errno));
+    if (!regular_) return {};
+    while (::fdatasync(fd_) != 0) {
+      if (errno == EINTR) continue;
+      lastErrno_ = errno;
+      return makeError(path_ + ": fdatasync: " + std::strerror(lastErrno_));
+    }
+    if (!dirSynced_) {
+      // A new file's name lives in its directory: without this a power cut may keep the data and lose the name.
+      const std::filesystem::path dir = std::filesystem::path(path_).parent_path();
+      const int d = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+      if (d < 0 || ::fsync(d) != 0) {
+        lastErrno_ = errno;
+        if (d >= 0) ::close(d);
+        return makeError(path_ + ": fsync of its directory: " + std::strerror(lastErrno_));
+      }
+      ::close(d);
+      dirSynced_ = true;
+    }
     return {};
   }
   std::uint64_t size() const override { return size_; }
@@ -68,6 +90,8 @@ class FileSink final : public ByteSink {
   std::string path_;
   std::uint64_t size_ = 0;
   int lastErrno_ = 0;
+  bool regular_ = false;
+  bool dirSynced_ = false;
 };
 
 }  // namespace
@@ -104,8 +128,59 @@ Result<std::unique_ptr<RecordingWriter>> RecordingWriter::create(std::unique_ptr
   return std::unique_ptr<RecordingWriter>(new RecordingWriter(std::move(sink), limits));
 }
 
+RecordingWriter::RecordingWriter(std::unique_ptr<ByteSink> sink, WriterLimits limits)
+    : sink_(std::move(sink)), limits_(std::move(limits)) {
+  lastSync_ = now();
+}
+
+RecordingWriter::~RecordingWriter() {
+  // Best effort: close() is where a failure is heard; here it can only be dropped.
+  if (!closed_) (void)sync();
+}
+
+Timestamp RecordingWriter::now() const { return limits_.clock ? limits_.clock() : monotonicNow(); }
+
+bool RecordingWriter::syncDue() const {
+  const std::uint64_t unsynced = sink_->size() - durableBytes_;
+  if (unsynced == 0) return false;
+  if (limits_.syncEveryBytes != 0 && unsynced >= limits_.syncEveryBytes) return true;
+  if (limits_.syncEveryRecords != 0 && records_ % limits_.syncEveryRecords == 0) return true;
+  return limits_.syncInterval.count() > 0 && checked::diffSat(now(), lastSync_) >= limits_.syncInterval;
+}
+
+Status RecordingWriter::sync() {
+  if (syncFailed_) return makeError(stateMessage_);
+  const std::uint64_t size = sink_->size();
+  if (size == durableBytes_) return {};
+  if (Status s = sink_->sync(); !s) {
+    // Reported like a failed write, and final: after a failed fdatasync the kernel may have dropped the dirty pages
+    // (a second one would then succeed and prove nothing), so what is durable is only what the last sync made so.
+    syncFailed_ = true;
+    const bool full = sink_->lastErrno() == ENOSPC || sink_->lastErrno() == EDQUOT;
+    state_ = full ? WriterState::DiskFull : WriterState::Failed;
+    stateMessage_ = s.error().message + "; the recording is durable up to byte " + std::to_string(durableBytes_) +
+                    " (record " + std::to_string(durableRecords_) + "); the " + std::to_string(size - durableBytes_) +
+                    " bytes after it (" + std::to_string(records_ - durableRecords_) +
+                    " records) are written but may not survive a power cut";
+    return makeError(stateMessage_);
+  }
+  durableBytes_ = size;
+  durableRecords_ = records_;
+  lastSync_ = now();
+  ++syncs_;
+  return {};
+}
+
+Status RecordingWriter::close() {
+  if (closed_) return syncFailed_ ? Status(makeError(stateMessage_)) : Status{};
+  Status s = sync();
+  closed_ = true;
+  return s;
+}
+
 Status RecordingWriter::append(RecordType type, std::span<const std::uint8_t> head, std::span<const FramePlane> planes,
                                std::optional<Timestamp> stamp) {
+  if (closed_) return makeError(sink_->name() + ": recording is closed (close() was called)");
   if (state_ != WriterState::Open) return makeError(sink_->name() + ": recording is closed (" + stateMessage_ + ")");
   std::uint64_t length = head.size();
   for (const FramePlane& p : planes) length += p.bytesUsed;
@@ -152,7 +227,7 @@ Status RecordingWriter::append(RecordType type, std::span<const std::uint8_t> he
     return makeError(stateMessage_);
   }
   ++records_;
-  if (limits_.syncEveryRecords != 0 && records_ % limits_.syncEveryRecords == 0) return sink_->sync();
+  if (syncDue()) return sync();
   return {};
 }
 
