@@ -315,6 +315,48 @@ TEST_F(GlTest, SkipsRedrawAndReusesRotationWhileNothingChanges) {
   EXPECT_EQ(r_->objectLighting(*id).band(), 1);
 }
 
+TEST_F(GlTest, TheShadowMapIsReusedWhileOnlyTheCameraMovesAndTheFrameIsTheSame) {
+  // Oracle: the same frames drawn by a second renderer that runs the shadow pass every frame, byte for byte; the map is
+  // re-rendered exactly when the sun or a caster moved.
+  const auto a = bake(fm::arch(), fp::TransferKind::Shadowed, 2, 64);
+  fg::RendererOptions every;
+  every.reuseShadowMap = false;
+  auto full = fg::Renderer::create(width_, height_, every);
+  ASSERT_TRUE(full.ok()) << full.error().message;
+  fg::Renderer* renderers[] = {r_.get(), full->get()};
+  for (fg::Renderer* r : renderers) {
+    ASSERT_TRUE(r->addObject(a).ok());
+    ASSERT_TRUE(r->setLight(sunnyLight(2)).ok());
+    r->setBackgroundColour(Vec3(0.5, 0.45, 0.4));
+  }
+  auto drawWith = [&](fg::Renderer& r) {
+    EXPECT_TRUE(out_->beginFrame().ok());
+    EXPECT_TRUE(r.render(out_->drawFramebuffer()).ok());
+    EXPECT_TRUE(out_->present().ok());
+    return out_->lastFrame().pixels;
+  };
+  auto step = [&](int k) {
+    for (fg::Renderer* r : renderers) {
+      r->setCamera(fg::lookAt(Vec3(0.3 * k, -6, 2 + 0.1 * k), Vec3(0, 0, 1), width_, height_, 1.0));
+      if (k == 3) r->setObjectPose(0, tiltedPose());  // a caster moved
+      if (k == 5) {                                   // the sun moved
+        fg::SceneLight l = sunnyLight(2);
+        l.sunDirection = facelight::enuFromAzimuthZenith(facelight::degToRad(150), facelight::degToRad(40));
+        ASSERT_TRUE(r->setLight(l).ok());
+      }
+    }
+    const auto reused = drawWith(*r_);
+    const auto drawn = drawWith(**full);
+    EXPECT_EQ(reused, drawn) << "frame " << k;
+  };
+  for (int k = 0; k < 7; ++k) step(k);
+  // Drawn at 0, 3 and 5; reused at 1, 2, 4 and 6.
+  EXPECT_EQ(r_->stats().shadowPasses, 3u);
+  EXPECT_EQ(r_->stats().shadowPassesReused, 4u);
+  EXPECT_EQ((*full)->stats().shadowPasses, 7u);
+  EXPECT_EQ((*full)->stats().shadowPassesReused, 0u);
+}
+
 TEST_F(GlTest, RejectsTooHighBandAndMismatchedAssets) {
   auto a = bake(fm::box(Vec3f(0, 0, 0), Vec3f(1, 1, 1)), fp::TransferKind::Shadowed, 9, 16);
   auto r = r_->addObject(a);

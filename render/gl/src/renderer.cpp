@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <string>
 
 #include "facelight/render/sh.hpp"
@@ -96,6 +97,15 @@ struct Renderer::Impl {
   std::uint64_t lightGeneration = 0;
   ToneMapping tone;
   bool dirty = true;
+  // What the shadow map holds: the sun direction and every caster's visibility and world pose it was rendered for,
+  // and its light view-projection (empty: nothing valid in it).
+  struct ShadowKey {
+    Vec3 sunDirection;
+    std::vector<std::pair<bool, Eigen::Matrix4d>> casters;
+    bool operator==(const ShadowKey&) const = default;
+  };
+  std::optional<ShadowKey> shadowKey;
+  Eigen::Matrix4d shadowViewProj = Eigen::Matrix4d::Identity();
 };
 
 Renderer::Renderer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -354,6 +364,11 @@ void Renderer::setShadingModel(ShadingModel m) {
   impl_->options.shading = m;
 }
 
+void Renderer::setReuseShadowMap(bool reuse) {
+  impl_->options.reuseShadowMap = reuse;
+  if (!reuse) impl_->shadowKey.reset();
+}
+
 void Renderer::setMaxBand(int band) {
   band = std::clamp(band, 0, kMaxRenderBand);
   if (band != impl_->options.maxBand) impl_->dirty = true;
@@ -427,9 +442,18 @@ Status Renderer::render(unsigned framebuffer) {
   const bool anyVisible = std::any_of(I.objects.begin(), I.objects.end(), [](const GpuObject& o) { return o.visible; });
   const bool shadows = sunOn && L.sunShadows && anyVisible;
   const Vec3 sunDir = L.sunDirection.normalized();
-  // Shadow pass.
+  // Shadow pass: only when the sun or a caster moved since the map was drawn (or reuse is off).
   Eigen::Matrix4d lightVP = Eigen::Matrix4d::Identity();
+  Impl::ShadowKey key;
   if (shadows) {
+    key.sunDirection = L.sunDirection;
+    for (const auto& o : I.objects) key.casters.emplace_back(o.visible, o.T_world_object.matrix());
+  }
+  const bool reuseShadow = shadows && I.options.reuseShadowMap && I.shadowKey && *I.shadowKey == key;
+  if (reuseShadow) {
+    lightVP = I.shadowViewProj;
+    ++stats_.shadowPassesReused;
+  } else if (shadows) {
     Vec3 lo = Vec3::Constant(1e30), hi = Vec3::Constant(-1e30);
     for (const auto& o : I.objects) {
       if (!o.visible) continue;
@@ -463,6 +487,9 @@ Status Renderer::render(unsigned framebuffer) {
       glDrawElements(GL_TRIANGLES, o.indexCount, GL_UNSIGNED_INT, nullptr);
     }
     glDisable(GL_POLYGON_OFFSET_FILL);
+    ++stats_.shadowPasses;
+    I.shadowViewProj = lightVP;
+    if (I.options.reuseShadowMap) I.shadowKey = std::move(key);
   }
   // Main pass.
   glBindFramebuffer(GL_FRAMEBUFFER, framebuffer);

@@ -58,6 +58,10 @@ struct RendererOptions {
   int maxBand = kMaxRenderBand;  ///< bands of sky lighting used (the scene may need fewer: leave them out)
   bool shadowCatcher = true;
   double groundExtent_m = 6.0;  ///< half-size of the shadow-catcher quad around the origin
+  /// The shadow map depends on the sun's direction and the shadow casters' world poses only, not on the camera: while
+  /// those stay bit-identical it is kept from the last frame instead of re-rendered (exact; what a moving camera over
+  /// a still scene leaves out). false: the shadow pass runs every frame.
+  bool reuseShadowMap = true;
 };
 
 struct RenderStats {
@@ -65,6 +69,8 @@ struct RenderStats {
   std::uint64_t framesSkipped = 0;  ///< renderIfChanged() found nothing changed
   std::uint64_t rotationsComputed = 0;
   std::uint64_t rotationsReused = 0;
+  std::uint64_t shadowPasses = 0;        ///< shadow maps rendered
+  std::uint64_t shadowPassesReused = 0;  ///< frames that drew with the last frame's shadow map (reuseShadowMap)
 };
 
 using ObjectId = std::size_t;
@@ -96,6 +102,8 @@ class Renderer {
   void setShadingModel(ShadingModel m);
   /// Bands of sky lighting used, clamped to [0, kMaxRenderBand].
   void setMaxBand(int band);
+  /// RendererOptions::reuseShadowMap, per frame.
+  void setReuseShadowMap(bool reuse);
 
   /// Draws the frame into `framebuffer` (the output's drawFramebuffer()).
   [[nodiscard]] Status render(unsigned framebuffer);
