@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -118,7 +119,9 @@ Session makeSession(int n) {
   return s;
 }
 
-std::vector<std::uint8_t> writeSession(const Session& s) {
+/// Metadata, then the frames with an IMU sample and a GPIO edge after every third; `withEvents`: a source event after
+/// every fourth frame too.
+std::vector<std::uint8_t> writeSession(const Session& s, bool withEvents = false) {
   std::vector<std::uint8_t> bytes;
   auto w = RecordingWriter::create(std::make_unique<MemorySink>(&bytes));
   EXPECT_TRUE(w.ok());
@@ -129,6 +132,10 @@ std::vector<std::uint8_t> writeSession(const Session& s) {
     if (i % 3 == 2) {
       EXPECT_TRUE((*w)->writeImu(s.imu[i / 3]).ok());
       EXPECT_TRUE((*w)->writeGpio(s.gpio[i / 3]).ok());
+    }
+    if (withEvents && i % 4 == 3) {
+      EXPECT_TRUE(
+          (*w)->writeEvent({"back", {SourceEventKind::FrameDropped, ms(33 * std::int64_t(i)), i, "drop"}}).ok());
     }
   }
   return bytes;
@@ -241,6 +248,168 @@ TEST(Recording, TruncationAtEveryByteOfTheLastRecordKeepsTheWholeOnes) {
   ASSERT_TRUE(r.ok());
   EXPECT_EQ((*r)->records().size(), n - 1);
   EXPECT_FALSE((*r)->truncation());
+}
+
+// ---- the cut test: a recording cut at every record boundary and inside every record, read and replayed -----------
+
+namespace {
+
+/// Where to cut inside a record of `length` payload bytes at `offset`: 1 byte into its header, mid-header, 1 byte
+/// before the header's end, the header whole, 1 byte into the payload, mid-payload, 1 byte before the end.
+std::vector<std::size_t> cutsInside(const RecordRef& r) {
+  const std::size_t o = r.offset, p = r.payloadOffset(), end = p + r.length;
+  std::vector<std::size_t> c = {o + 1, o + kRecordHeaderSize / 2, o + kRecordHeaderSize - 1, p};
+  for (std::size_t v : {p + 1, p + r.length / 2, end - 1})
+    if (v > p && v < end) c.push_back(v);
+  std::sort(c.begin(), c.end());
+  c.erase(std::unique(c.begin(), c.end()), c.end());
+  return c;
+}
+
+/// Checks a reader of the first `cut` bytes against the whole file's reader: exactly the whole records before the
+/// cut, byte-identical; truncation() naming the record cut and its offset; every frame stream and the IMU samples
+/// replaying exactly those records.
+void expectPrefix(const RecordingReader& full, const RecordingReader& r, std::size_t cut) {
+  const auto& all = full.records();
+  std::size_t whole = 0;
+  while (whole < all.size() && all[whole].payloadOffset() + all[whole].length <= cut) ++whole;
+  ASSERT_EQ(r.records().size(), whole);
+  EXPECT_TRUE(r.problems().empty()) << r.problems().front().message;
+  for (std::size_t i = 0; i < whole; ++i) {
+    const RecordRef &a = r.records()[i], &b = all[i];
+    ASSERT_EQ(a.offset, b.offset);
+    ASSERT_EQ(a.index, b.index);
+    ASSERT_EQ(a.type, b.type);
+    ASSERT_EQ(a.length, b.length);
+    const auto pa = r.payload(a), pb = full.payload(b);
+    ASSERT_TRUE(std::equal(pa.begin(), pa.end(), pb.begin(), pb.end())) << "record " << i;
+  }
+  const bool atBoundary = whole == all.size() ? cut == full.fileSize() : cut == all[whole].offset;
+  if (atBoundary) {
+    EXPECT_FALSE(r.truncation()) << *r.truncation();
+  } else {
+    ASSERT_TRUE(r.truncation());
+    const std::string& msg = *r.truncation();
+    EXPECT_NE(msg.find("record #" + std::to_string(all[whole].index) + " at byte offset " +
+                       std::to_string(all[whole].offset) + " "),
+              std::string::npos)
+        << msg;
+    EXPECT_NE(msg.find("read " + std::to_string(whole) + " whole records"), std::string::npos) << msg;
+  }
+  // Replays: each frame stream delivers exactly its whole frames, bit for bit; the IMU replay its whole samples.
+  std::shared_ptr<const RecordingReader> shared(&r, [](const RecordingReader*) {});  // borrowed for the call
+  for (const std::string stream : {"front", "back", "mjpeg"}) {
+    std::vector<FrameRecordView> want;
+    for (std::size_t i = 0; i < whole; ++i)
+      if (all[i].type == RecordType::Frame)
+        if (auto f = full.frame(all[i]); f && f->info.stream == stream) want.push_back(std::move(f.value()));
+    auto src = ReplayFrameSource::create(shared, {.stream = stream});
+    if (want.empty()) {
+      ASSERT_FALSE(src.ok());
+      EXPECT_NE(src.error().message.find("no decodable frames"), std::string::npos) << src.error().message;
+      continue;
+    }
+    ASSERT_TRUE(src.ok()) << src.error().message;
+    ASSERT_TRUE((*src)->start().ok());
+    std::size_t k = 0;
+    for (;;) {
+      NextFrame n = (*src)->next(std::chrono::milliseconds(100));
+      if (n.status == NextStatus::EndOfStream) break;
+      ASSERT_EQ(n.status, NextStatus::Frame) << n.message;
+      ASSERT_LT(k, want.size());
+      EXPECT_EQ(n.frame.info().sequence, want[k].info.sequence);
+      EXPECT_EQ(n.frame.info().stamp, want[k].info.stamp);
+      ASSERT_EQ(n.frame.planes().size(), want[k].planes.size());
+      for (std::size_t p = 0; p < want[k].planes.size(); ++p) {
+        ASSERT_EQ(n.frame.planes()[p].bytesUsed, want[k].planes[p].size());
+        EXPECT_EQ(0, std::memcmp(n.frame.planes()[p].data, want[k].planes[p].data(), want[k].planes[p].size()));
+      }
+      ++k;
+    }
+    EXPECT_EQ(k, want.size()) << stream;
+    EXPECT_EQ((*src)->stats().corrupt, 0u);
+  }
+  std::vector<ImuSample> imuWant;
+  for (std::size_t i = 0; i < whole; ++i)
+    if (all[i].type == RecordType::Imu) imuWant.push_back(full.imu(all[i]).value());
+  ImuReplay imu(shared);
+  EXPECT_TRUE(imu.problems().empty());
+  ASSERT_EQ(imu.size(), imuWant.size());
+  for (const ImuSample& want : imuWant) {
+    auto got = imu.next(std::chrono::milliseconds(0));
+    ASSERT_TRUE(got);
+    EXPECT_EQ(got->stamp, want.stamp);
+    EXPECT_EQ(got->accel_mps2, want.accel_mps2);
+    EXPECT_TRUE(sameDouble(got->gyro_radps[0], want.gyro_radps[0]));
+  }
+  EXPECT_FALSE(imu.next(std::chrono::milliseconds(0)));
+}
+
+}  // namespace
+
+TEST(Recording, ACutAtEveryRecordBoundaryAndInsideEveryRecordReadsAndReplaysTheWholeRecordsBeforeIt) {
+  const Session s = makeSession(4);
+  const std::vector<std::uint8_t> bytes = writeSession(s, /*withEvents=*/true);
+  auto full = RecordingReader::fromBytes(bytes, "mem", {.strict = true});
+  ASSERT_TRUE(full.ok());
+  const auto& all = (*full)->records();
+  ASSERT_EQ(all.size(), 1 + 12 + 4 + 4 + 3u);  // metadata, frames, IMU, GPIO, events
+  for (RecordType t : {RecordType::Metadata, RecordType::Frame, RecordType::Imu, RecordType::Gpio, RecordType::Event})
+    ASSERT_FALSE((*full)->recordsOfType(t).empty());
+
+  // Inside the file header: a clear refusal (strict or not).
+  for (std::size_t cut : {std::size_t{0}, std::size_t{1}, std::size_t{8}, kFileHeaderSize - 1})
+    for (bool strict : {false, true}) {
+      auto r = RecordingReader::fromBytes(std::span(bytes).first(cut), "cut", {.strict = strict});
+      ASSERT_FALSE(r.ok()) << "cut at " << cut;
+      EXPECT_NE(r.error().message.find("not a facelight recording: " + std::to_string(cut) + " bytes"),
+                std::string::npos)
+          << r.error().message;
+    }
+
+  std::vector<std::size_t> cuts = {kFileHeaderSize};  // the header alone: a recording of no records
+  for (const RecordRef& r : all) {
+    cuts.push_back(r.offset);
+    for (std::size_t c : cutsInside(r)) cuts.push_back(c);
+  }
+  cuts.push_back(bytes.size());
+  std::size_t checked = 0;
+  for (const std::size_t cut : cuts) {
+    SCOPED_TRACE("cut at byte " + std::to_string(cut));
+    // Tolerant and strict read a truncated file alike: the cut end is not corruption (docs/recording-format.md).
+    for (bool strict : {false, true}) {
+      auto r = RecordingReader::fromBytes(std::span(bytes).first(cut), "cut", {.strict = strict});
+      ASSERT_TRUE(r.ok()) << r.error().message;
+      expectPrefix(**full, **r, cut);
+      if (HasFatalFailure()) return;
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, all.size() * 7);
+
+  // A few through the file system (open: the file mapped), cut with truncate like a power cut leaves them.
+  const fs::path path = fs::temp_directory_path() / ("flrec-cut-" + std::to_string(::getpid()) + ".flrec");
+  const RecordRef& frame = all[(*full)->recordsOfType(RecordType::Frame)[5]];
+  for (const std::size_t cut :
+       {std::size_t{7}, frame.offset, frame.offset + 3, frame.payloadOffset() + frame.length / 2,
+        all.back().payloadOffset() + all.back().length - 1, bytes.size()}) {
+    SCOPED_TRACE("file cut at byte " + std::to_string(cut));
+    {
+      std::ofstream out(path, std::ios::binary | std::ios::trunc);
+      out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    }
+    fs::resize_file(path, cut);
+    auto r = RecordingReader::open(path.string(), {.strict = true});
+    if (cut < kFileHeaderSize) {
+      ASSERT_FALSE(r.ok());
+      EXPECT_NE(r.error().message.find(path.string() + ": not a facelight recording"), std::string::npos)
+          << r.error().message;
+      continue;
+    }
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    expectPrefix(**full, **r, cut);
+  }
+  fs::remove(path);
 }
 
 TEST(Recording, ChecksumCatchesEveryFlippedPayloadByteAndSaysWhere) {
