@@ -239,24 +239,11 @@ class Loop {
         c.state = Connection::State::Closed;
         return;
       }
-      if (n == 0) {  // the peer closed its side: what it sent is the request
-        if (c.in.empty())
-          reply(c, errorJson("empty request"));
-        else
-          request(c);
-        return;
-      }
+      if (n == 0) return take(c, scanRequest(c.in, true));  // the peer closed its side: what it sent is the request
       const std::size_t before = c.in.size();
       c.in.append(buf, static_cast<std::size_t>(n));
-      if (const auto nl = c.in.find('\n', before); nl != std::string::npos) {
-        c.in.resize(nl);
-        if (c.in.size() > kMaxRequest)
-          reply(c, tooLong());
-        else
-          request(c);
-        return;
-      }
-      if (c.in.size() > kMaxRequest) return reply(c, tooLong());
+      if (RequestScan s = scanRequest(c.in, false, before); s.kind != RequestScan::Kind::Incomplete)
+        return take(c, std::move(s));
     }
   }
 
@@ -336,10 +323,13 @@ class Loop {
   [[nodiscard]] std::uint64_t answered() const { return answered_; }
 
  private:
-  void request(Connection& c) {
-    std::string line = std::move(c.in);
+  void take(Connection& c, RequestScan s) {
     c.in.clear();
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (s.kind == RequestScan::Kind::Line) return request(c, std::move(s.line));
+    reply(c, requestErrorJson(s.kind));
+  }
+
+  void request(Connection& c, std::string line) {
     if (options_.answersAtOnce(line)) return reply(c, runHandler(handler_, line));
     c.state = Connection::State::Handling;
     if (!workers_.submit(c.id, line)) reply(c, runHandler(handler_, line));
@@ -390,6 +380,26 @@ class Loop {
 
 }  // namespace
 
+RequestScan scanRequest(std::string_view received, bool peerClosed, std::size_t searchFrom) {
+  RequestScan s;
+  const auto nl = received.find('\n', std::min(searchFrom, received.size()));
+  if (nl == std::string_view::npos && received.size() <= kMaxRequest && !peerClosed) return s;
+  const std::string_view line = received.substr(0, nl);  // all of it when the peer closed without a '\n'
+  if (line.size() > kMaxRequest) {
+    s.kind = RequestScan::Kind::TooLong;
+  } else if (nl == std::string_view::npos && line.empty()) {
+    s.kind = RequestScan::Kind::Empty;
+  } else {
+    s.kind = RequestScan::Kind::Line;
+    s.line = line.ends_with('\r') ? line.substr(0, line.size() - 1) : line;
+  }
+  return s;
+}
+
+std::string requestErrorJson(RequestScan::Kind kind) {
+  return kind == RequestScan::Kind::TooLong ? tooLong() : errorJson("empty request");
+}
+
 bool isQuickDiagnosticsRequest(std::string_view request) {
   return request == "ping" || request == "status" || request == "light";
 }
@@ -400,7 +410,7 @@ std::optional<std::string> peerRefusal(unsigned uid, unsigned gid, const std::st
   if (group.empty()) return std::nullopt;
   // The group's id (getgrnam_r: the diagnostics thread is not the only one that may look users up).
   std::vector<char> buf(16384);
-  struct group g{};
+  struct group g {};
   struct group* gp = nullptr;
   if (::getgrnam_r(group.c_str(), &g, buf.data(), buf.size(), &gp) != 0 || !gp)
     return who + " is not root or the daemon's user (and there is no group " + group + ")";

@@ -34,6 +34,23 @@ namespace facelight::daemon {
 
 inline constexpr std::size_t kMaxRequest = 1024;
 
+/// The protocol's framing without the socket: what the bytes a client has sent so far amount to (`peerClosed`: it
+/// shut its side, so they are all it will send). The server's read loop is this over recv(); `searchFrom` is where a
+/// '\n' may first be (the bytes before it were scanned already). Pure, for the fuzzer (tests/fuzz).
+struct RequestScan {
+  enum class Kind : std::uint8_t {
+    Incomplete,  ///< no '\n' yet and at most kMaxRequest bytes: wait for more
+    Line,        ///< a request: `line`, without its '\n' (and a '\r' before it)
+    TooLong,     ///< more than kMaxRequest bytes before the '\n' (or the end)
+    Empty,       ///< the peer closed without sending anything
+  };
+  Kind kind = Kind::Incomplete;
+  std::string line;
+};
+[[nodiscard]] RequestScan scanRequest(std::string_view received, bool peerClosed, std::size_t searchFrom = 0);
+/// The server's own answer to a request it does not pass to the handler (TooLong, Empty).
+[[nodiscard]] std::string requestErrorJson(RequestScan::Kind kind);
+
 /// ping, status and light: what the daemon answers without waiting.
 [[nodiscard]] bool isQuickDiagnosticsRequest(std::string_view request);
 
