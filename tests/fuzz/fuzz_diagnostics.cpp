@@ -14,9 +14,12 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -88,18 +91,33 @@ std::string exchange(std::string_view bytes, std::size_t chunk) {
   sockaddr_un a{};
   a.sun_family = AF_UNIX;
   std::strncpy(a.sun_path, server().path.c_str(), sizeof a.sun_path - 1);
-  if (::connect(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) std::abort();
-  for (std::size_t at = 0; at < bytes.size(); at += chunk) {
-    const std::size_t n = std::min(chunk, bytes.size() - at);
-    if (::send(fd, bytes.data() + at, n, MSG_NOSIGNAL) != static_cast<ssize_t>(n)) break;  // answered and closed
+  // libFuzzer's -timeout alarm (SIGALRM) interrupts the calls here: each is retried on EINTR.
+  int rc;
+  do rc = ::connect(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a);
+  while (rc != 0 && errno == EINTR);
+  if (rc != 0) std::abort();
+  for (std::size_t at = 0; at < bytes.size();) {
+    const ssize_t n = ::send(fd, bytes.data() + at, std::min(chunk, bytes.size() - at), MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;  // answered (too long) and closed
+    at += static_cast<std::size_t>(n);
   }
   ::shutdown(fd, SHUT_WR);
   std::string out;
   char buf[4096];
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
   for (;;) {
     pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, 5000) <= 0) std::abort();  // the server must answer (or close) well within its deadlines
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    const int r = ::poll(&p, 1, static_cast<int>(std::max<std::int64_t>(0, left.count())));
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) {  // the server must answer (or close) well within its 1-s deadlines
+      std::fprintf(stderr, "fuzz_diagnostics: no answer within 5 s (poll: %d)\n", r);
+      std::abort();
+    }
     const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+    if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
     out.append(buf, static_cast<std::size_t>(n));
   }
