@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 namespace facelight::motion {
@@ -26,8 +27,40 @@ Result<Vec3> GyroBiasCalibrator::result(std::size_t minSamples, double maxStd) c
   return mean_;
 }
 
-Result<SphereFit> fitSphere(std::span<const Vec3> pts) {
+namespace {
+
+/// sqrt(λmin/λmax) of the samples' scatter about their mean: 1 for samples spread evenly over a sphere, 0.5 for a
+/// hemisphere, ~σ/r for a ring (the unit turned about one axis) with sensor noise σ. Independent of the fit.
+double directionCoverage(std::span<const Vec3> pts) {
+  Vec3 mean(0, 0, 0);
+  for (const auto& p : pts) mean += p;
+  mean /= static_cast<double>(pts.size());
+  Mat3 scatter = Mat3::Zero();
+  for (const auto& p : pts) scatter += (p - mean) * (p - mean).transpose();
+  const Vec3 ev = Eigen::SelfAdjointEigenSolver<Mat3>(scatter, Eigen::EigenvaluesOnly).eigenvalues();
+  if (!(ev.maxCoeff() > 0) || !ev.allFinite()) return 0;
+  return std::sqrt(std::max(0.0, ev.minCoeff()) / ev.maxCoeff());
+}
+
+Status checkCoverage(const char* fit, std::span<const Vec3> pts, double minCoverage, double& coverage) {
+  coverage = directionCoverage(pts);
+  if (coverage >= minCoverage) return {};
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "%s: the samples do not span enough orientations (coverage %.3f < %.3f: their thinnest spread is "
+                "%.1f %% of their widest, a ring or a patch); turn the unit through all directions",
+                fit, coverage, minCoverage, 100 * coverage);
+  return makeError(buf);
+}
+
+}  // namespace
+
+Result<SphereFit> fitSphere(std::span<const Vec3> pts, double minCoverage) {
   if (pts.size() < 4) return makeError("sphere fit: need >= 4 points, got " + std::to_string(pts.size()));
+  for (const auto& p : pts)
+    if (!p.allFinite()) return makeError("sphere fit: a sample is not finite");
+  double coverage = 0;
+  if (Status s = checkCoverage("sphere fit", pts, minCoverage, coverage); !s) return s.error();
   Eigen::MatrixXd a(pts.size(), 4);
   Eigen::VectorXd b(pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i) {
@@ -46,12 +79,18 @@ Result<SphereFit> fitSphere(std::span<const Vec3> pts) {
   double ss = 0;
   for (const auto& p : pts) ss += std::pow((p - f.centre).norm() - f.radius, 2);
   f.rmsResidual = std::sqrt(ss / static_cast<double>(pts.size()));
+  f.coverage = coverage;
   return f;
 }
 
-Result<EllipsoidFit> fitEllipsoid(std::span<const Vec3> pts, std::optional<double> radius) {
+Result<EllipsoidFit> fitEllipsoid(std::span<const Vec3> pts, std::optional<double> radius, double minCoverage) {
   if (pts.size() < 9) return makeError("ellipsoid fit: need >= 9 points, got " + std::to_string(pts.size()));
-  if (radius && !(*radius > 0)) return makeError("ellipsoid fit: reference radius must be > 0");
+  if (radius && !(*radius > 0 && std::isfinite(*radius)))
+    return makeError("ellipsoid fit: reference radius must be finite and > 0");
+  for (const auto& p : pts)
+    if (!p.allFinite()) return makeError("ellipsoid fit: a sample is not finite");
+  double coverage = 0;
+  if (Status s = checkCoverage("ellipsoid fit", pts, minCoverage, coverage); !s) return s.error();
   // Centre and scale the data first so the normal equations are well conditioned.
   Vec3 mean(0, 0, 0);
   for (const auto& p : pts) mean += p;
@@ -96,6 +135,7 @@ Result<EllipsoidFit> fitEllipsoid(std::span<const Vec3> pts, std::optional<doubl
   double ss = 0;
   for (const auto& p : pts) ss += std::pow((f.correction * (p - f.centre)).norm() - f.radius, 2);
   f.rmsResidual = std::sqrt(ss / static_cast<double>(pts.size()));
+  f.coverage = coverage;
   return f;
 }
 

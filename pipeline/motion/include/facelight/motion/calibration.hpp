@@ -10,6 +10,11 @@
 //  * ellipsoid (hard + soft): the general quadric x'Mx + 2v'x = 1 by least squares (9 unknowns, QR with column
 //    pivoting, rank checked), centre h = −M⁻¹v, S = B·sqrt(M / (1 + h'Mh)) as the symmetric square root (eigen-
 //    decomposition), which fixes the rotation ambiguity; M must be positive definite (else: not an ellipsoid).
+// Both refuse samples that do not cover enough directions. Turned about one axis only, the samples lie on a ring:
+// exact, it is rank-deficient, but with sensor noise the fit is full rank and puts the centre anywhere along the
+// ring's axis (tens of µT off) with a residual as small as the noise, so a bad calibration would look good. The
+// coverage sqrt(λmin/λmax) of the samples' scatter (1: a whole sphere, 0.5: a hemisphere, ~noise/radius: a ring) is
+// checked before fitting and reported with the fit (tests/stability, magnetometer rows).
 #include <optional>
 #include <span>
 #include <string>
@@ -39,17 +44,25 @@ struct SphereFit {
   Vec3 centre{0, 0, 0};
   double radius = 0;
   double rmsResidual = 0;  ///< rms of |x − centre| − radius
+  double coverage = 0;     ///< sqrt(λmin/λmax) of the samples' scatter: 1 a sphere, 0.5 a hemisphere, 0 a ring
 };
 struct EllipsoidFit {
   Vec3 centre{0, 0, 0};
   Mat3 correction = Mat3::Identity();  ///< S: |S (x − centre)| ≈ radius
   double radius = 0;                   ///< the geometric-mean radius (det-preserving) unless a reference was given
   double rmsResidual = 0;              ///< rms of |S (x − centre)| − radius
+  double coverage = 0;                 ///< as SphereFit::coverage
 };
 
-[[nodiscard]] Result<SphereFit> fitSphere(std::span<const Vec3> points);
+/// The least coverage the fits accept by default: the thinnest spread of the samples a quarter of their widest (a
+/// hemisphere gives 0.5; a ring turned with a uniform ±10° wobble about 0.14).
+inline constexpr double kMinMagCoverage = 0.25;
+
+/// Errors: fewer than 4 points, a non-finite one, coverage below minCoverage, degenerate points.
+[[nodiscard]] Result<SphereFit> fitSphere(std::span<const Vec3> points, double minCoverage = kMinMagCoverage);
 /// radius: the corrected sphere's radius (the local field strength, or g); nullopt keeps the fitted mean radius.
-[[nodiscard]] Result<EllipsoidFit> fitEllipsoid(std::span<const Vec3> points, std::optional<double> radius = {});
+[[nodiscard]] Result<EllipsoidFit> fitEllipsoid(std::span<const Vec3> points, std::optional<double> radius = {},
+                                                double minCoverage = kMinMagCoverage);
 
 struct UnitCalibration {
   std::string unitId;  ///< the unit's serial
