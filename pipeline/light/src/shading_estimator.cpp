@@ -421,7 +421,53 @@ LightEstimate ShadingEstimator::estimate(const ImageView& frame, const FaceObser
   return best.valid ? best : centre;  // no shift fitted: the unshifted answer says why
 }
 
+namespace {
+
+/// The head pose the fit rotates its normals and lights by: finite and a rotation (a quaternion of norm well away
+/// from 0), on every path — prepareFaceSamples checks the rotation only where it reads the frame through it.
+std::string badPose(const FaceObservation& face) {
+  const auto& q = face.R_cam_head.coeffs();
+  if (!q.allFinite()) return "face observation: the head rotation is not finite";
+  if (!(q.norm() > 1e-6)) return "face observation: the head rotation is not a rotation (quaternion norm ~0)";
+  return {};
+}
+
+/// Every number an estimate carries is finite; the first one that is not, named.
+std::string nonFinite(const LightEstimate& e) {
+  for (const auto& l : e.lights) {
+    if (!l.direction.allFinite() || !std::isfinite(l.intensity) || !std::isfinite(l.spread) ||
+        !std::isfinite(l.confidence))
+      return "a fitted light is not finite";
+  }
+  for (const auto& ch : e.ambient.channel)
+    for (double v : ch)
+      if (!std::isfinite(v)) return "the ambient is not finite";
+  if (!e.lightColour.allFinite() || !std::isfinite(e.residualRms)) return "the colour or residual is not finite";
+  return {};
+}
+
+}  // namespace
+
 LightEstimate ShadingEstimator::estimateAligned(const ImageView& frame, const FaceObservation& face) {
+  if (std::string why = badPose(face); !why.empty()) {
+    LightEstimate bad;
+    bad.failure = std::move(why);
+    return bad;
+  }
+  LightEstimate est = fitAligned(frame, face);
+  if (est.valid) {
+    if (std::string why = nonFinite(est); !why.empty()) {
+      LightEstimate bad;
+      bad.stamp = est.stamp;
+      bad.timings = std::move(est.timings);
+      bad.failure = "shading fit: " + why;
+      return bad;
+    }
+  }
+  return est;
+}
+
+LightEstimate ShadingEstimator::fitAligned(const ImageView& frame, const FaceObservation& face) {
   LightEstimate est;
   StageTimer timer(clock_, est);
   auto lap = [&](const char* stage) { timer.lap(stage); };

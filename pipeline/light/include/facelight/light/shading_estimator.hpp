@@ -101,7 +101,10 @@ class ShadingEstimator final : public LightEstimator {
   [[nodiscard]] const HorizonMap& horizon() const { return horizon_; }
 
  private:
+  /// fitAligned with its input and output checked: a non-finite or zero head rotation (on either path, with or
+  /// without the pose from landmarks) is refused with the reason, and no valid estimate carries a non-finite number.
   [[nodiscard]] LightEstimate estimateAligned(const ImageView& frame, const FaceObservation& face);
+  [[nodiscard]] LightEstimate fitAligned(const ImageView& frame, const FaceObservation& face);
   void buildHorizon();  ///< the cast-shadow map of the user face's depth, else the model's (castShadows off: none)
   const FaceModel& model_;
   ShadingSettings settings_;
