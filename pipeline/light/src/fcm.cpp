@@ -28,13 +28,56 @@ void fcmMemberships(const Eigen::VectorXd& d2, double m, Eigen::Ref<Eigen::Vecto
   u /= sum;
 }
 
+namespace {
+
+/// The points moved and scaled into [−1, 1]: shift = the per-axis midpoint of their range, scale = a power of two
+/// (exact) with max |x − shift| / scale in [0.5, 1). FCM is invariant under this, but the arithmetic is not: squared
+/// distances of points at 1e-170 underflow to 0 (every point then "coincides" with every centre, Bezdek's rule
+/// gives u = 1/c, and distinct clusters merge), and at 1e200 they overflow to ∞ (∞/∞ = NaN).
+struct Normalised {
+  Eigen::MatrixXd points;
+  Eigen::VectorXd shift;
+  int exponent = 0;  ///< scale = 2^exponent
+};
+
+Normalised normalise(const Eigen::MatrixXd& X) {
+  Normalised out;
+  const Eigen::VectorXd lo = X.rowwise().minCoeff(), hi = X.rowwise().maxCoeff();
+  out.shift = 0.5 * lo + 0.5 * hi;  // halves first: lo + hi may overflow
+  out.points = X.colwise() - out.shift;
+  const double extent = out.points.cwiseAbs().maxCoeff();
+  if (extent > 0 && std::isfinite(extent)) {
+    std::frexp(extent, &out.exponent);  // extent = f · 2^e, f in [0.5, 1)
+    for (Eigen::Index k = 0; k < out.points.size(); ++k)
+      out.points.data()[k] = std::ldexp(out.points.data()[k], -out.exponent);
+  }
+  return out;
+}
+
+FcmResult clusterNormalised(const Eigen::MatrixXd& X, const FcmSettings& s, const std::vector<double>& weights);
+
+}  // namespace
+
 FcmResult fuzzyCMeans(const Eigen::MatrixXd& X, const FcmSettings& s, const std::vector<double>& weights) {
+  if (X.cols() == 0 || !X.allFinite() || !(s.fuzziness > 1.0)) return {};
+  for (double w : weights)
+    if (!std::isfinite(w) || w < 0) return {};
+  const Normalised nx = normalise(X);
+  FcmResult r = clusterNormalised(nx.points, s, weights);
+  // Back to the caller's units: centres scaled and shifted, the objective (squared distances) scaled by 4^e.
+  for (Eigen::Index k = 0; k < r.centres.size(); ++k)
+    r.centres.data()[k] = std::ldexp(r.centres.data()[k], nx.exponent);
+  r.centres.rowwise() += nx.shift.transpose();
+  r.objective = std::ldexp(r.objective, 2 * nx.exponent);
+  return r;
+}
+
+namespace {
+
+FcmResult clusterNormalised(const Eigen::MatrixXd& X, const FcmSettings& s, const std::vector<double>& weights) {
   FcmResult r;
   const Eigen::Index n = X.cols();
   const Eigen::Index dim = X.rows();
-  if (n == 0 || !X.allFinite() || !(s.fuzziness > 1.0)) return r;
-  for (double w : weights)
-    if (!std::isfinite(w) || w < 0) return r;
   const int c = std::clamp<int>(s.clusters, 1, static_cast<int>(n));
   auto weight = [&](Eigen::Index j) { return weights.empty() ? 1.0 : weights[static_cast<std::size_t>(j)]; };
 
@@ -103,5 +146,7 @@ FcmResult fuzzyCMeans(const Eigen::MatrixXd& X, const FcmSettings& s, const std:
   r.partitionCoefficient = (r.memberships.array().square().sum()) / static_cast<double>(n);
   return r;
 }
+
+}  // namespace
 
 }  // namespace facelight::light

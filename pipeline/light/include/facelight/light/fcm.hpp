@@ -5,7 +5,10 @@
 //   u_ij = 1 / Σ_k (d_ij / d_kj)^{2/(m−1)}
 // computed in a form that cannot overflow or divide by zero:
 //   - distances are divided by the smallest distance of the point first, and the powers taken in the log domain;
-//   - a point that coincides with one or more centres gets Bezdek's rule: u = 1/|I_j| on those centres, 0 elsewhere.
+//   - a point that coincides with one or more centres gets Bezdek's rule: u = 1/|I_j| on those centres, 0 elsewhere;
+//   - the points are first moved and scaled (by a power of two, exact) into [−1, 1], so the result does not depend
+//     on their scale: squared distances of tiny coordinates (1e-170) no longer underflow to 0, merging distinct
+//     clusters, nor do huge ones (1e200) overflow (tests/stability, FCM rows).
 // Optional per-point weights w_j ≥ 0 (pixel intensities for the thesis's intensity vectors). Deterministic: the
 // initial centres come from a seeded k-means++ pick, so the same seed gives the same result.
 #include <Eigen/Core>
