@@ -67,10 +67,18 @@ Result<ReinhardUniforms> uniformsFor(const FrameStats& stats, const ReinhardPara
   }
   ReinhardUniforms u;
   const double scale = params.key / stats.logAverage;
+  // The uniforms are floats: a value beyond float's range is refused (the cast would be undefined), not wrapped.
+  constexpr double kFloatMax = std::numeric_limits<float>::max();
+  if (!(scale <= kFloatMax)) {
+    return makeError("tonemap: scale a/Lw_avg = " + std::to_string(scale) +
+                     " exceeds float's range (a black frame with a tiny delta?); raise delta");
+  }
   u.scale = static_cast<float>(scale);
   double white = params.whitePoint == 0 ? scale * stats.maxLuminance : params.whitePoint;
-  // An auto white of 0 (black frame) or any non-positive white would divide by zero: use eq. 3 instead.
-  u.invWhite2 = (white > 0 && std::isfinite(white)) ? static_cast<float>(1 / (white * white)) : 0.0f;
+  // An auto white of 0 (black frame) or any non-positive white would divide by zero: use eq. 3 instead. A white so
+  // small that 1/white² passes float's range is held at float's largest value (every lit pixel then maps to 1).
+  u.invWhite2 =
+      (white > 0 && std::isfinite(white)) ? static_cast<float>(std::min(1 / (white * white), kFloatMax)) : 0.0f;
   u.encodeSrgb = params.encodeSrgb;
   return u;
 }
@@ -79,11 +87,22 @@ Vec3f applyPixel(const Vec3f& in, const ReinhardUniforms& u) {
   if (std::isnan(in.x()) || std::isnan(in.y()) || std::isnan(in.z())) return Vec3f::Zero();
   const Vec3f hdr = in.cwiseMax(0.0f);
   if (!hdr.allFinite()) return Vec3f::Ones();
-  const float lw = 0.2126f * hdr.x() + 0.7152f * hdr.y() + 0.0722f * hdr.z();
+  // Channels above 1e30 are normalised by the largest (h · sc = hdr) so that their weighted sum cannot overflow.
+  const float m = hdr.maxCoeff();
+  const bool huge = m > 1.0e30f;
+  const Vec3f h = huge ? Vec3f(hdr / m) : hdr;
+  const float sc = huge ? m : 1.0f;
+  const float lw = 0.2126f * h.x() + 0.7152f * h.y() + 0.0722f * h.z();  // luminance / sc
   if (!(lw > 0.0f)) return Vec3f::Zero();
-  const float l = u.scale * lw;
-  const float ld = std::clamp(l * (1.0f + l * u.invWhite2) / (1.0f + l), 0.0f, 1.0f);
-  Vec3f c = (hdr * (ld / lw)).cwiseMin(1.0f);
+  // L = scale · sc · lw. Above 1e30 eq. 4 is 1 to float's precision (it is >= L/(1 + L)); computed, an L beyond
+  // float's range (a huge finite luminance in a dark frame) would give ∞/∞ = NaN.
+  const float t = u.scale * lw;
+  float ld = 1.0f;
+  if (!(t > 0.0f && sc > 1.0e30f / t)) {
+    const float l = t * sc;
+    ld = std::clamp(l * (1.0f + l * u.invWhite2) / (1.0f + l), 0.0f, 1.0f);
+  }
+  Vec3f c = (h * (ld / lw)).cwiseMin(1.0f);
   if (u.encodeSrgb) c = Vec3f(srgb(c.x()), srgb(c.y()), srgb(c.z()));
   return c;
 }

@@ -14,7 +14,9 @@
 // out of the statistics and written black; +Inf pixels are left out and written white; negative channels (SH
 // ringing, denoisers) clamp to 0 before anything else; a 1e6:1 frame is accumulated in double (float sums lose
 // 1e-4 over a 4K frame, numerics.md §4). Ld is clamped to [0, 1]. An auto white point that would be 0 (black
-// frame) becomes ∞ (eq. 3) instead of a division by zero.
+// frame) becomes ∞ (eq. 3) instead of a division by zero. A huge finite luminance in a dark frame, whose scaled
+// value L overflows float, maps to Ld = 1 (the operator's limit), not ∞/∞ = NaN; a scale beyond float's range is
+// refused by uniformsFor (tests/stability, tonemap rows).
 #include <cstddef>
 #include <span>
 

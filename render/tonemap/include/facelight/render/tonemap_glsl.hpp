@@ -23,11 +23,21 @@ vec3 facelightReinhard(vec3 hdr) {
   if (any(isnan(hdr))) return vec3(0.0);
   hdr = max(hdr, vec3(0.0));
   if (any(isinf(hdr))) return vec3(1.0);
-  float lw = dot(hdr, vec3(0.2126, 0.7152, 0.0722));
+  // Channels above 1e30: normalised by the largest (h * sc = hdr), so their weighted sum cannot overflow.
+  float m = max(max(hdr.r, hdr.g), hdr.b);
+  bool huge = m > 1.0e30;
+  vec3 h = huge ? hdr / m : hdr;
+  float sc = huge ? m : 1.0;
+  float lw = dot(h, vec3(0.2126, 0.7152, 0.0722));
   if (!(lw > 0.0)) return vec3(0.0);
-  float l = uTmScale * lw;
-  float ld = clamp(l * (1.0 + l * uTmInvWhite2) / (1.0 + l), 0.0, 1.0);
-  vec3 c = min(hdr * (ld / lw), vec3(1.0));
+  // L = uTmScale * sc * lw; above 1e30 eq. 4 is 1 in float, and an L beyond float's range would be inf/inf = NaN.
+  float t = uTmScale * lw;
+  float ld = 1.0;
+  if (!(t > 0.0 && sc > 1.0e30 / t)) {
+    float l = t * sc;
+    ld = clamp(l * (1.0 + l * uTmInvWhite2) / (1.0 + l), 0.0, 1.0);
+  }
+  vec3 c = min(h * (ld / lw), vec3(1.0));
   if (uTmSrgb == 1) c = vec3(facelightSrgb(c.r), facelightSrgb(c.g), facelightSrgb(c.b));
   return c;
 }
