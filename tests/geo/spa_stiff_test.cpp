@@ -52,7 +52,7 @@ TEST(SpaInputs, RejectedWithTheFieldNamed) {
   with([](SpaInput& in) { in.pressure_mbar = 0; }, "pressure_mbar");
   with([](SpaInput& in) { in.temperature_C = -300; }, "temperature_C");
   with([](SpaInput& in) { in.deltaUt1_s = 1.0; }, "deltaUt1_s");
-  with([](SpaInput& in) { in.deltaT_s = 9000; }, "deltaT_s");
+  with([](SpaInput& in) { in.deltaT_s = 90000; }, "deltaT_s");  // beyond a day (kMaxDeltaT_s)
   with([](SpaInput& in) { in.elevation_m = -7e6; }, "elevation_m");
   with([](SpaInput& in) { in.atmosRefract_deg = 6; }, "atmosRefract_deg");
   with([](SpaInput& in) { in.utc.month = 0; }, "month");

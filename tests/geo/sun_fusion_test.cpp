@@ -138,14 +138,7 @@ TEST(SunFusion, SunAtTheZenithAndNonFiniteFace) {
 TEST(SunFusion, EndToEndCompassErrorAtTheReferenceSite) {
   // The SPA reference instant at Golden, CO. The user faces south-west, device upright. The face estimator sees
   // the true sun (expressed in the front camera through the TRUE orientation); the AHRS heading is 8° off.
-  SpaInput site;
-  site.utc = CivilTime{2003, 10, 17, 19, 30, 30};
-  site.latitude_deg = 39.742476;
-  site.longitude_deg = -105.1786;
-  site.elevation_m = 1830.14;
-  site.pressure_mbar = 820;
-  site.temperature_C = 11;
-  site.deltaT_s = 67;
+  const SpaInput site = spaTestVector();
   Result<SunPosition> sun = solarPosition(site, SolarAlgorithm::Spa);
   ASSERT_TRUE(sun.ok());
   Iso3 front = Iso3::Identity();

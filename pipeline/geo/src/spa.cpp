@@ -72,8 +72,10 @@ Status validateSpaInput(const SpaInput& in) {
     return rangeError("temperature_C", in.temperature_C, "(-273, 6000] degrees C");
   if (!finite(in.deltaUt1_s) || in.deltaUt1_s <= -1 || in.deltaUt1_s >= 1)
     return rangeError("deltaUt1_s", in.deltaUt1_s, "(-1, 1) s");
-  if (!finite(in.deltaT_s) || std::abs(in.deltaT_s) > 8000)
-    return rangeError("deltaT_s", in.deltaT_s, "[-8000, 8000] s");
+  // NREL's spa.c allows |ΔT| <= 8000 s, which refuses its own years −2000..≈400 and ≈3400..6000 (ΔT there is
+  // 9000 to 56000 s, estimateDeltaT_s); any ΔT within a day is only a shift of the ephemeris time.
+  if (!finite(in.deltaT_s) || std::abs(in.deltaT_s) > kMaxDeltaT_s)
+    return rangeError("deltaT_s", in.deltaT_s, "[-86400, 86400] s");
   if (!finite(in.atmosRefract_deg) || std::abs(in.atmosRefract_deg) > 5)
     return rangeError("atmosRefract_deg", in.atmosRefract_deg, "[-5, 5] degrees");
   if (in.surface) {

@@ -1,5 +1,6 @@
 #include "facelight/geo/time.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -109,7 +110,10 @@ Result<double> julianDay(const CivilTime& t) {
   // Reda & Andreas 2008 eq. 4 (Meeus eq. 7.1): INT is truncation towards zero of the paper's formula.
   int y = t.year;
   int m = t.month;
-  const double dayFraction = t.day + (t.hour + (t.minute + t.second / 60.0) / 60.0) / 24.0;
+  // A leap second (23:59:60.x, validated above) is held at the next midnight (time.hpp): 60.x counted on would
+  // come after the next day's 00:00:00.
+  const double second = std::min(t.second, 60.0);
+  const double dayFraction = t.day + (t.hour + (t.minute + second / 60.0) / 60.0) / 24.0;
   if (m < 3) {
     y -= 1;
     m += 12;

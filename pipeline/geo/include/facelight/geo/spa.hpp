@@ -18,10 +18,14 @@ struct SpaSurface {
   double azimuthRotation_deg = 0;  ///< γ, measured from south, eastward negative (SPA's convention)
 };
 
+/// The largest |ΔT| SPA accepts: a day. NREL's spa.c stops at 8000 s, short of ΔT over its own years −2000..6000
+/// (≈47000 s at −2000, ≈56000 s at 6000 by estimateDeltaT_s).
+inline constexpr double kMaxDeltaT_s = 86400.0;
+
 struct SpaInput {
   CivilTime utc;                      ///< UTC civil time of the observation
   double deltaUt1_s = 0;              ///< UT1 − UTC, (−1, 1) s (IERS Bulletin A)
-  double deltaT_s = 69.0;             ///< ΔT = TT − UT1, s; see estimateDeltaT_s()
+  double deltaT_s = 69.0;             ///< ΔT = TT − UT1, s, |ΔT| <= kMaxDeltaT_s; see estimateDeltaT_s()
   double latitude_deg = 0;            ///< geodetic, north positive, [−90, 90]
   double longitude_deg = 0;           ///< east positive, [−180, 180]
   double elevation_m = 0;             ///< above mean sea level, ≥ −6 500 000
@@ -70,6 +74,24 @@ struct SpaResult {
 
 /// Full SPA evaluation (report §3). Pure, allocation-free after validation.
 [[nodiscard]] Result<SpaResult> computeSpa(const SpaInput& in);
+
+/// NREL's test case (spa_tester.c; Reda & Andreas 2008, Table A5.1): Golden, Colorado, 2003-10-17 12:30:30 local
+/// = 19:30:30 UT, ΔUT1 0, ΔT 67 s, 1830.14 m, 820 mbar, 11 °C, a 30° slope rotated −10°. SPA gives zenith
+/// 50.111622°, azimuth 194.340241°, incidence 25.187000°.
+[[nodiscard]] inline SpaInput spaTestVector() {
+  SpaInput in;
+  in.utc = CivilTime{2003, 10, 17, 19, 30, 30};
+  in.deltaUt1_s = 0;
+  in.deltaT_s = 67;
+  in.latitude_deg = 39.742476;
+  in.longitude_deg = -105.1786;
+  in.elevation_m = 1830.14;
+  in.pressure_mbar = 820;
+  in.temperature_C = 11;
+  in.atmosRefract_deg = 0.5667;
+  in.surface = SpaSurface{30, -10};
+  return in;
+}
 
 /// Sun transit, sunrise and sunset of in.utc's date (Appendix A.2; the time of day in in.utc is ignored), as
 /// local hours in [0, 24) for the given time zone (hours east of UTC, e.g. −7 for MST). Sunrise/sunset are the

@@ -31,7 +31,10 @@ struct CivilTime {
 /// The message names the field and its value.
 [[nodiscard]] Status validateCivilTime(const CivilTime& t);
 
-/// Julian day (UT) of a civil time, SPA eq. 4 / Meeus eq. 7.1. Rejects invalid times.
+/// Julian day (UT) of a civil time, SPA eq. 4 / Meeus eq. 7.1. Rejects invalid times. A leap second
+/// (23:59:60.x) gives the Julian day of the next midnight: the UT day has 86400 s, and counting 60.x on would put
+/// the leap second after the next day's 00:00:00, so time would run backwards by up to a second when the next day
+/// starts. UT stands still for that second instead (within ΔUT1's ±0.9 s; give ΔUT1 for sub-second UT1).
 [[nodiscard]] Result<double> julianDay(const CivilTime& t);
 
 /// Parses "YYYY-MM-DDThh:mm[:ss[.fff]](Z|±hh[:mm])" (a space may replace 'T'; basic ±hhmm offsets accepted)
@@ -42,8 +45,11 @@ struct CivilTime {
 [[nodiscard]] std::string formatIso8601(const CivilTime& t);
 
 /// ΔT = TT − UT1 in seconds, estimated from the Espenak & Meeus (NASA, 2006) polynomials for decimal year
-/// y = year + (month − 0.5)/12. Good to about a second in 1900–2025; beyond, an extrapolation (seconds to minutes).
-/// Observed values (IERS Bulletin A) are better when known: SPA's accuracy assumes the true ΔT.
+/// y = year + (month − 0.5)/12. Covers SPA's whole range, years −2000..6000: the polynomials are fitted for
+/// −1999..3000 (before −500 and after 2150 their long-term parabola −20 + 32u², u = (y − 1820)/100); beyond 3000
+/// the same parabola, an extrapolation. Good to about a second in 1900–2025; the uncertainty grows to minutes by
+/// 1000 and 2500 and to hours at −2000 (Espenak & Meeus §2.6; ΔT ≈ 47000 s there, ≈ 56000 s at 6000, all within
+/// SPA's kMaxDeltaT_s). Observed values (IERS Bulletin A) are better when known: SPA's accuracy assumes the true ΔT.
 [[nodiscard]] double estimateDeltaT_s(int year, int month);
 
 }  // namespace facelight::geo
