@@ -142,9 +142,12 @@ BandError maxErrorAtBand(int band) {
   std::vector<float> yf(yd.size());
   for (const Vec3& d : testDirections()) {
     evalBasis(d, band, yd);
-    evalBasis(Vec3f(d.cast<float>()), band, yf);
-    // The float path sees the float-rounded direction: compare it with the reference at that direction.
-    const Vec3 df = d.cast<float>().cast<double>();
+    const Vec3f d32 = d.cast<float>();
+    evalBasis(d32, band, yf);
+    // The float path sees the float-rounded direction: compare it with the reference at that direction (read back
+    // through volatile: GCC at -O2 otherwise kept the unrounded doubles here, measured: the reference at d itself).
+    volatile float vx = d32.x(), vy = d32.y(), vz = d32.z();
+    const Vec3 df(vx, vy, vz);
     for (int m = -band; m <= band; ++m) {
       const auto i = static_cast<std::size_t>(shIndex(band, m));
       e.dbl = std::max(e.dbl, static_cast<double>(std::abs(yd[i] - refY(band, m, d))));
@@ -155,13 +158,15 @@ BandError maxErrorAtBand(int band) {
 }
 
 TEST(ShBasis, HighBandAgainstLongDoubleReference) {
-  // Envelopes: numerics.md §1.2 measured 5.7e-14 (double) and 2.1e-5 (float) at l = 30.
+  // Envelopes: numerics.md §1.2 measured 5.7e-14 (double) at l = 30. The float overload rounds the double
+  // recurrence, so it is within float's rounding of |Y| <= 5.6 (~3e-7) at every band; float arithmetic was 2.1e-5
+  // at l = 30 and 5.9e-4 at l = 100 (numerics.md; before tests/stability).
   struct Row {
     int band;
     double dblTol, fltTol;
   };
-  for (const Row& r : {Row{1, 1e-15, 3e-7}, Row{8, 1e-14, 4e-6}, Row{16, 3e-14, 1e-5}, Row{30, 1e-13, 4e-5},
-                       Row{40, 2e-13, 8e-5}, Row{100, 2e-12, 1e-3}}) {
+  for (const Row& r : {Row{1, 1e-15, 1e-7}, Row{8, 1e-14, 3e-7}, Row{16, 3e-14, 3e-7}, Row{30, 1e-13, 3e-7},
+                       Row{40, 2e-13, 3e-7}, Row{100, 2e-12, 3e-7}}) {
     const BandError e = maxErrorAtBand(r.band);
     std::printf("band %2d: max |Y - Y_ref| double %.2e float %.2e\n", r.band, e.dbl, e.flt);
     EXPECT_LT(e.dbl, r.dblTol) << "band " << r.band;

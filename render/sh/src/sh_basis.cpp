@@ -1,25 +1,33 @@
 // Real SH basis by the normalised recurrence; see sh.hpp for the formulas and their source.
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "facelight/render/sh.hpp"
 
 namespace facelight::sh {
 namespace {
 
-template <class T, class V>
-void evalBasisImpl(const V& dirIn, int maxBand, std::span<T> out) {
+/// The values band maxBand needs; throws std::invalid_argument for a band outside [0, kMaxBand] or a short span.
+std::size_t checkedCount(int maxBand, std::size_t have) {
   if (maxBand < 0 || maxBand > kMaxBand) {
     throw std::invalid_argument("sh::evalBasis: maxBand " + std::to_string(maxBand) + " outside [0, " +
                                 std::to_string(kMaxBand) + "]");
   }
   const auto count = static_cast<std::size_t>(shCount(maxBand));
-  if (out.size() < count) {
-    throw std::invalid_argument("sh::evalBasis: output span holds " + std::to_string(out.size()) + " values, band " +
+  if (have < count) {
+    throw std::invalid_argument("sh::evalBasis: output span holds " + std::to_string(have) + " values, band " +
                                 std::to_string(maxBand) + " needs " + std::to_string(count));
   }
+  return count;
+}
+
+template <class T, class V>
+void evalBasisImpl(const V& dirIn, int maxBand, std::span<T> out) {
+  const std::size_t count = checkedCount(maxBand, out.size());
   T x = dirIn.x(), y = dirIn.y(), z = dirIn.z();
   const T n2 = x * x + y * y + z * z;
   if (!(n2 > T(0)) || !std::isfinite(n2)) {
@@ -75,7 +83,22 @@ void evalBasisImpl(const V& dirIn, int maxBand, std::span<T> out) {
 void evalBasis(const Vec3& unitDir, int maxBand, std::span<double> out) {
   evalBasisImpl<double>(unitDir, maxBand, out);
 }
-void evalBasis(const Vec3f& unitDir, int maxBand, std::span<float> out) { evalBasisImpl<float>(unitDir, maxBand, out); }
+void evalBasis(const Vec3f& unitDir, int maxBand, std::span<float> out) {
+  // The recurrence's Q̄_lm = K_lm P_l^m / sin^m θ reaches ~1e41 at the poles by band 200 (~1e38 by band ~185): in
+  // float it overflows there (∞ · 0 = NaN at the pole itself), and its rounding grows as l²ε (6e-4 at band 100).
+  // So the float path runs the recurrence in double and rounds each value once: every accepted band is exact to
+  // float's rounding (|error| <= ½ ulp of |Y| + the double path's 5e-12; tests/stability, SH rows).
+  const std::size_t count = checkedCount(maxBand, out.size());
+  std::array<double, 81> small{};  // bands <= 8 (the renderer's) without an allocation
+  std::vector<double> large;
+  std::span<double> y(small.data(), small.size());
+  if (count > small.size()) {
+    large.resize(count);
+    y = std::span<double>(large);
+  }
+  evalBasisImpl<double>(unitDir.cast<double>(), maxBand, y);
+  for (std::size_t i = 0; i < count; ++i) out[i] = static_cast<float>(y[i]);
+}
 
 void toCondonShortley(std::span<double> coeffs) {
   const int band = bandOfCount(coeffs.size());

@@ -16,8 +16,7 @@
 //
 // Precision (measured in tests/sh/sh_basis_test.cpp against an independent long-double factorial-formula
 // reference; see render/sh/README.md): double stays below 1e-13 absolute through band 40 and is valid well past
-// band 30; float is ~1e-6 at band 8 and ~2e-5 at band 30 (the float limit: use double above band ~20 when 1e-5
-// absolute matters).
+// band 30; the float overload rounds the double values, so it is within float's rounding at every band.
 #include <span>
 
 #include "facelight/core/conventions.hpp"
@@ -32,7 +31,9 @@ inline constexpr int kMaxBand = 200;
 /// has no direction: every output is NaN. Throws std::invalid_argument for maxBand outside [0, kMaxBand] or a
 /// too-small span (programming errors, checked in every build).
 void evalBasis(const Vec3& unitDir, int maxBand, std::span<double> out);
-/// Float twin: same recurrence in float arithmetic (precision envelope in the header comment).
+/// Float output: the same recurrence run in double and rounded once, so every accepted band is exact to float's
+/// rounding. (In float arithmetic the recurrence's pole values Q̄_lm pass float's range by band ~185, ∞·0 = NaN at
+/// the poles, and its error reaches 6e-4 by band 100: tests/stability, SH rows.)
 void evalBasis(const Vec3f& unitDir, int maxBand, std::span<float> out);
 
 /// Converts coefficients between a basis without the Condon–Shortley phase and ours: negates every odd-m term.
