@@ -47,7 +47,11 @@ std::vector<Vec3> samples(int n, double noise_uT, double wobble_deg, double capP
 }
 
 std::string outcome(const Result<SphereFit>& f) {
-  if (!f) return "refused";
+  if (!f) {  // the coverage the message gives, if any
+    const std::string& m = f.error().message;
+    const auto at = m.find("(coverage ");
+    return at == std::string::npos ? "refused" : "refused " + m.substr(at, m.find(' ', at + 10) - at) + ")";
+  }
   return "centre off " + sci((f->centre - kHardIron).norm()) + " µT, rms " + sci(f->rmsResidual) + " µT, coverage " +
          sci(f->coverage);
 }
@@ -58,9 +62,8 @@ TEST(StabilityMagnetometer, FlatRingWithNoiseIsRefused) {
   const auto sphere = fitSphere(ring);
   const auto ellipsoid = fitEllipsoid(ring, kField);
   record({"motion/calibration", "sphere fit, flat ring (turned about one axis), noise 0.5 µT",
-          "200 samples, |B| 48 µT, hard iron (25, −14, 40) µT", "truth: the simulated hard iron",
-          outcome(sphere) + (sphere ? "" : ": " + sphere.error().message.substr(0, 60)), kNone,
-          "refused (a centre tens of µT off must not look good)", !sphere.ok()});
+          "200 samples, |B| 48 µT, hard iron (25, −14, 40) µT", "truth: the simulated hard iron", outcome(sphere),
+          kNone, "refused (a centre tens of µT off must not look good)", !sphere.ok()});
   record({"motion/calibration", "ellipsoid fit, the same ring", "as above, reference radius 48 µT",
           "truth: the simulated hard iron",
           ellipsoid ? "centre off " + sci((ellipsoid->centre - kHardIron).norm()) + " µT" : "refused", kNone, "refused",
