@@ -77,8 +77,7 @@ Result<ReinhardUniforms> uniformsFor(const FrameStats& stats, const ReinhardPara
   double white = params.whitePoint == 0 ? scale * stats.maxLuminance : params.whitePoint;
   // An auto white of 0 (black frame) or any non-positive white would divide by zero: use eq. 3 instead. A white so
   // small that 1/white² passes float's range is held at float's largest value (every lit pixel then maps to 1).
-  u.invWhite2 =
-      (white > 0 && std::isfinite(white)) ? static_cast<float>(std::min(1 / (white * white), kFloatMax)) : 0.0f;
+  u.invWhite2 = (white > 0 && std::isfinite(white)) ? static_cast<float>(std::min(1 / white / white, kFloatMax)) : 0.0f;
   u.encodeSrgb = params.encodeSrgb;
   return u;
 }
