@@ -3,7 +3,9 @@
 // well-formed, CRC-valid recordings from its custom mutator): the reader (strict and tolerant), every payload
 // decoder, and every replay source driven to its end — each frame stream once straight, once looping and once paced
 // (its stamp arithmetic), seeks to recorded and extreme stamps, the IMU source (ImuReplaySource, the reorder check),
-// the GPIO replay. Nothing may crash, hang, leak or read outside the input; errors must name the file and an offset.
+// the GPIO replay, and the fake V4L2 device fed by each stream under the real V4l2Capture, looping (what
+// facelight-record --fake-from runs; its own SequenceTracker and loop stamps). Nothing may crash, hang, leak or read
+// outside the input; errors must name the file and an offset.
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
@@ -16,6 +18,8 @@
 #include "facelight/drivers/recording/imu_replay_source.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 #include "facelight/drivers/recording/replay.hpp"
+#include "facelight/drivers/v4l2/capture.hpp"
+#include "facelight/drivers/v4l2/fake_device.hpp"
 
 namespace facelight::fuzz {
 
@@ -55,6 +59,48 @@ inline void checkFrameSource(const std::shared_ptr<const drivers::recording::Rec
   (void)s.takeEvents();
 }
 
+/// facelight-record --fake-from: the stream through the fake device and the real capture code, for two laps.
+inline void checkFakeDevice(const std::shared_ptr<const drivers::recording::RecordingReader>& reader,
+                            const std::string& stream) {
+  using namespace drivers;
+  using namespace drivers::v4l2;
+  // KNOWN FINDING, not fixed here (drivers/v4l2 is another engineer's): FakeV4l2Io's ctrlValue() converts a recorded
+  // analogue gain to int unchecked (fake_device.cpp, V4L2_CID_GAIN), undefined for NaN, ±Inf or beyond int32
+  // (reproducer: corpus/findings/fake-device-gain-inf.flrec; README.md). Such recordings skip the fake device until
+  // that is fixed, so the fuzz phase keeps looking for what is not known yet. Delete this loop with the fix.
+  for (const recording::RecordRef& ref : reader->records()) {
+    if (ref.type != recording::RecordType::Frame) continue;
+    auto f = reader->frame(ref);
+    if (!f || !f->info.controls.analogueGain) continue;  // any stream's ("" plays the first)
+    const double g = *f->info.controls.analogueGain;
+    if (!(g > -2147483648.0 && g < 2147483648.0)) return;
+  }
+  FakeDeviceConfig dc;
+  dc.loop = true;
+  auto io = FakeV4l2Io::fromRecording(reader, stream, dc);
+  if (!io) {  // a two-plane stream needs the multi-planar API
+    dc.multiplanar = true;
+    io = FakeV4l2Io::fromRecording(reader, stream, dc);
+  }
+  if (!io) return;
+  const FrameFormat ff = (*io)->feedFormat();
+  const V4l2Config cfg{.device = dc.path,
+                       .stream = stream,
+                       .fourcc = ff.fourcc,
+                       .width = ff.width,
+                       .height = ff.height,
+                       .bufferCount = 2};
+  V4l2Capture capture(*io, cfg);
+  if (!capture.start()) return;
+  for (std::size_t i = 0; i < 2 * (*io)->feedSize() + 2; ++i) {
+    NextFrame n = capture.next(std::chrono::milliseconds(0));
+    if (n.status == NextStatus::Frame) (void)n.frame.image();
+    if (n.status == NextStatus::Failed || n.status == NextStatus::Disconnected) break;
+  }
+  (void)capture.takeEvents();
+  capture.stop();
+}
+
 inline void checkRecording(const std::uint8_t* data, std::size_t size) {
   using namespace drivers;
   using namespace drivers::recording;
@@ -91,6 +137,7 @@ inline void checkRecording(const std::uint8_t* data, std::size_t size) {
   checkFrameSource(*r, {});  // the first stream
   for (std::size_t i = 0; i < streams.size() && i < 2; ++i) checkFrameSource(*r, {.stream = streams[i], .loop = true});
   checkFrameSource(*r, {.pace = ReplayPace::Recorded, .speed = kMaxReplaySpeed});
+  for (std::size_t i = 0; i < streams.size() && i < 2; ++i) checkFakeDevice(*r, streams[i]);
   ImuReplaySource imu(*r);
   (void)imu.describe();
   for (std::size_t i = 0; i < 2 * 65536; ++i) {
