@@ -93,9 +93,11 @@ TEST(StabilitySh, ThePolesAtTheHighestBand) {
     const Vec3 dir(std::sin(theta) * std::cos(0.7), std::sin(theta) * std::sin(0.7), std::cos(theta));
     for (const int band : {100, 185, kMaxBand}) {
       const auto [ed, ef] = maxError({dir}, band, false);
-      record({"render/sh", "near a pole, θ = " + sci(theta) + ", band " + std::to_string(band), "φ = 0.7",
-              "P̄ recurrence in long double", sci(ed), sci(ef), "double < 1e-11, float < 1e-6",
-              ed < 1e-11 && ef < 1e-6});
+      record(
+          {"render/sh",
+           "near a pole, θ = " + (theta > 3 ? std::string("π − 1e-6") : sci(theta)) + ", band " + std::to_string(band),
+           "φ = 0.7", "P̄ recurrence in long double", sci(ed), sci(ef), "double < 1e-11, float < 1e-6",
+           ed < 1e-11 && ef < 1e-6});
     }
   }
 }

@@ -48,28 +48,44 @@ Frame darkWith(const Vec3f& hot) {
   return f;
 }
 
-/// Max |out − reference| over the frame, NaN when any output is not finite or leaves [0, 1].
+/// The frame's pixels by referencePixel, with the exact (double) uniforms of its statistics; empty if refused.
+std::vector<Vec3> referenceFrame(const Frame& f, const ReinhardParams& p) {
+  auto st = measure(f.view(), p.delta);
+  if (!st) return {};
+  const double scale = p.key / st->logAverage;
+  const double white = p.whitePoint == 0 ? scale * st->maxLuminance : p.whitePoint;
+  const double invWhite2 = white > 0 && std::isfinite(white) ? 1 / white / white : 0;
+  std::vector<Vec3> ref;
+  for (std::size_t i = 0; i < f.rgb.size() / 3; ++i)
+    ref.push_back(referencePixel(Vec3f(f.rgb[3 * i], f.rgb[3 * i + 1], f.rgb[3 * i + 2]), scale, invWhite2));
+  return ref;
+}
+
+/// Max |out − reference| over `out` (`channels` floats per pixel), NaN when any output is not finite or leaves
+/// [0, 1] (checked explicitly: std::max would drop a NaN).
+double frameError(const std::vector<float>& out, int channels, const std::vector<Vec3>& ref) {
+  if (ref.empty() || out.size() < ref.size() * static_cast<std::size_t>(channels)) return NAN;
+  double worst = 0;
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const float o = out[static_cast<std::size_t>(channels) * i + static_cast<std::size_t>(k)];
+      if (!(o >= 0.0f && o <= 1.0f)) return NAN;
+      worst = std::max(worst, std::abs(o - ref[i][k]));
+    }
+  }
+  return worst;
+}
+
+/// The CPU twin's error over the frame (NaN when refused, not finite or outside [0, 1]).
 double cpuError(const Frame& f, const ReinhardParams& p, ReinhardUniforms* uniformsOut = nullptr) {
   auto st = measure(f.view(), p.delta);
   if (!st) return NAN;
   auto u = uniformsFor(*st, p);
   if (!u) return NAN;
   if (uniformsOut) *uniformsOut = *u;
-  const double scale = p.key / st->logAverage;
-  const double white = p.whitePoint == 0 ? scale * st->maxLuminance : p.whitePoint;
-  const double invWhite2 = white > 0 && std::isfinite(white) ? 1 / (white * white) : 0;
   std::vector<float> out(f.rgb.size());
   if (!apply(f.view(), *u, out)) return NAN;
-  double worst = 0;
-  for (std::size_t i = 0; i < out.size() / 3; ++i) {
-    const Vec3 ref = referencePixel(Vec3f(f.rgb[3 * i], f.rgb[3 * i + 1], f.rgb[3 * i + 2]), scale, invWhite2);
-    for (int k = 0; k < 3; ++k) {
-      const float o = out[3 * i + static_cast<std::size_t>(k)];
-      if (!(o >= 0.0f && o <= 1.0f)) return NAN;
-      worst = std::max(worst, std::abs(o - ref[k]));
-    }
-  }
-  return worst;
+  return frameError(out, 3, referenceFrame(f, p));
 }
 
 TEST(StabilityTonemap, HugeFiniteLuminanceInADarkFrame) {
@@ -170,20 +186,10 @@ TEST(StabilityTonemapGlsl, TheShaderOnTheSameStiffFrames) {
     ASSERT_TRUE(u.ok());
     const auto drawn = testing::drawReinhardShader(c.frame.rgb, c.frame.w, c.frame.h, *u, true);
     ASSERT_TRUE(drawn.ok()) << drawn.error().message;
-    const std::vector<float>& gpu = *drawn;
-    double worst = 0;
-    for (std::size_t i = 0; i < gpu.size() / 4; ++i) {
-      const Vec3f cpu = applyPixel(Vec3f(c.frame.rgb[3 * i], c.frame.rgb[3 * i + 1], c.frame.rgb[3 * i + 2]), *u);
-      for (int k = 0; k < 3; ++k) {
-        const float g = gpu[4 * i + static_cast<std::size_t>(k)];
-        worst = (g >= 0.0f && g <= 1.0f) ? std::max(worst, static_cast<double>(std::abs(g - cpu[k]))) : NAN;
-        if (std::isnan(worst)) break;
-      }
-      if (std::isnan(worst)) break;
-    }
+    const double worst = frameError(*drawn, 4, referenceFrame(c.frame, {}));
     record({"render/tonemap (GLSL)", c.name, "16×16 on Mesa llvmpipe, RGBA32F target",
-            "the CPU twin applyPixel (itself against long double above)", kNone, sci(worst),
-            "finite, in [0, 1], within 2e-6 of the twin", worst <= 2e-6});
+            "eq. 4 in long double (as the CPU twin's rows)", kNone, sci(worst), "finite, in [0, 1], error < 1e-6",
+            worst < 1e-6});
   }
 }
 
