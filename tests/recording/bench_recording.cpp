@@ -202,11 +202,13 @@ double rssMiB() {
 }
 
 /// The reader's memory on a large recording (FL_BENCH_LARGE=1 only: it writes ~500 MB, 814 640x480 YUYV frames, under
-/// FL_BENCH_DIR or the temp dir). Counters, MiB of RSS above the start: after open, after a replay source is made
-/// over it, after reading every record's payload (one byte per 4 KiB page).
+/// FL_BENCH_DIR or the temp dir). Counters, MiB of RSS above the start: after open, after frame() of every frame
+/// record, after a replay source is made over it, after reading every record's payload (one byte per 4 KiB page), then
+/// after releasePages() of every record, and the peak of a second walk that releases each record once read (as a replay
+/// does once a frame is released).
 void BM_ReaderRssLarge(benchmark::State& state) {
   const fs::path path = makeFile(640, 480, 814);
-  double atOpen = 0, atReplay = 0, atRead = 0, fileMiB = 0;
+  double atOpen = 0, atDecoded = 0, atReplay = 0, atRead = 0, atReleased = 0, walkPeak = 0, fileMiB = 0;
   for (auto _ : state) {
     const double base = rssMiB();
     auto r = RecordingReader::open(path.string());
@@ -216,6 +218,9 @@ void BM_ReaderRssLarge(benchmark::State& state) {
     }
     fileMiB = static_cast<double>((*r)->fileSize()) / (1 << 20);
     atOpen = rssMiB() - base;
+    for (const std::size_t i : (*r)->recordsOfType(RecordType::Frame))
+      benchmark::DoNotOptimize((*r)->frame((*r)->records()[i]));
+    atDecoded = rssMiB() - base;
     {
       auto src = ReplayFrameSource::create(*r);
       benchmark::DoNotOptimize(src);
@@ -228,12 +233,25 @@ void BM_ReaderRssLarge(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(sum);
     atRead = rssMiB() - base;
+    for (const RecordRef& ref : (*r)->records()) (*r)->releasePages(ref);
+    atReleased = rssMiB() - base;
+    std::size_t k = 0;
+    for (const RecordRef& ref : (*r)->records()) {
+      const auto p = (*r)->payload(ref);
+      for (std::size_t i = 0; i < p.size(); i += 4096) sum += p[i];
+      if (++k % 16 == 0) walkPeak = std::max(walkPeak, rssMiB() - base);  // with this record still resident
+      (*r)->releasePages(ref);
+    }
+    benchmark::DoNotOptimize(sum);
   }
   fs::remove(path);
   state.counters["file_MiB"] = fileMiB;
   state.counters["rss_open_MiB"] = atOpen;
+  state.counters["rss_frames_decoded_MiB"] = atDecoded;
   state.counters["rss_replay_create_MiB"] = atReplay;
   state.counters["rss_read_all_MiB"] = atRead;
+  state.counters["rss_released_MiB"] = atReleased;
+  state.counters["rss_walk_releasing_peak_MiB"] = walkPeak;
 }
 
 }  // namespace

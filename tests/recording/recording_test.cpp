@@ -435,6 +435,206 @@ TEST(Recording, ChecksumCatchesEveryFlippedPayloadByteAndSaysWhere) {
   }
 }
 
+// ---- on-demand reading: open() indexes through pread, not the map (issue 26: 751 MB RSS for a 751 MB file) --------
+
+namespace {
+
+/// Resident KiB of this process's mapping that starts at `base` (/proc/self/smaps), -1 if there is none.
+long residentKiB(const void* base) {
+  std::ifstream in("/proc/self/smaps");
+  char want[32];
+  std::snprintf(want, sizeof want, "%lx-", reinterpret_cast<unsigned long>(base));
+  std::string line;
+  bool inside = false;
+  while (std::getline(in, line)) {
+    const std::string first = line.substr(0, line.find(' '));
+    if (!first.empty() && first.find_first_not_of("0123456789abcdef-") == std::string::npos) {
+      inside = line.rfind(want, 0) == 0;
+    } else if (inside && line.rfind("Rss:", 0) == 0) {
+      return std::stol(line.substr(4));
+    }
+  }
+  return -1;
+}
+
+void writeFile(const fs::path& path, std::span<const std::uint8_t> bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+}
+
+}  // namespace
+
+// open() checks every CRC by streaming the file through a 1 MiB buffer: a record longer than the buffer, and damage
+// whose next record's sync marker lies across the buffer's edge (the scan's three cases), are found as fromBytes()
+// finds them in place — the damaged record listed with its offset, the next whole record read, nothing else lost.
+TEST(Reader, OpenChecksRecordsAcrossItsReadBufferAndResynchronisesAcrossItsEdge) {
+  constexpr std::size_t kWindow = std::size_t{1} << 20;  // the reader's buffer
+  const Session s = makeSession(2);
+  const fs::path path = fs::temp_directory_path() / ("flrec-window-" + std::to_string(::getpid()) + ".flrec");
+  OwnedFrame big;
+  big.info.stream = "big";
+  big.info.format = {fourcc::kMjpeg, 640, 480, {{0, 640 * 480 * 2}}};
+  // Payload lengths putting the next record's marker 3, 2 and 1 bytes before the end of the scan's first window
+  // (the scan starts a byte past the damaged record's offset), and around them.
+  std::size_t headerBytes = 0;
+  for (std::size_t len = kWindow - 20; len <= kWindow - 13; ++len) {
+    SCOPED_TRACE("big payload " + std::to_string(len));
+    big.planeBytes = {std::vector<std::uint8_t>(len - headerBytes, 0xab)};
+    std::vector<std::uint8_t> bytes;
+    {
+      auto w = RecordingWriter::create(std::make_unique<MemorySink>(&bytes));
+      ASSERT_TRUE((*w)->writeMetadata(s.metadata).ok());
+      ASSERT_TRUE((*w)->writeImu(s.imu[0]).ok());
+      ASSERT_TRUE((*w)->writeFrame(big.info, big.planes()).ok());
+      ASSERT_TRUE((*w)->writeFrame(s.frames[0].info, s.frames[0].planes()).ok());
+      ASSERT_TRUE((*w)->writeGpio(s.gpio[0]).ok());
+    }
+    auto full = RecordingReader::fromBytes(bytes, "mem", {.strict = true});
+    ASSERT_TRUE(full.ok());
+    const auto all = (*full)->records();
+    if (headerBytes == 0) {  // the first pass measures the frame header, so that the next ones hit `len` exactly
+      headerBytes = all[2].length - big.planeBytes[0].size();
+      continue;
+    }
+    ASSERT_EQ(all[2].length, len);
+    writeFile(path, bytes);
+    auto whole = RecordingReader::open(path.string(), {.strict = true});
+    ASSERT_TRUE(whole.ok()) << whole.error().message;
+    ASSERT_EQ((*whole)->records().size(), all.size());
+    for (const std::size_t at : {all[2].offset, all[2].payloadOffset() + len / 2}) {  // its sync marker, its payload
+      auto damaged = bytes;
+      damaged[at] ^= 0x5a;
+      writeFile(path, damaged);
+      auto strict = RecordingReader::open(path.string(), {.strict = true});
+      ASSERT_FALSE(strict.ok());
+      EXPECT_NE(strict.error().message.find("record #2 at byte offset " + std::to_string(all[2].offset)),
+                std::string::npos)
+          << strict.error().message;
+      auto r = RecordingReader::open(path.string());
+      ASSERT_TRUE(r.ok()) << r.error().message;
+      ASSERT_EQ((*r)->problems().size(), 1u);
+      EXPECT_EQ((*r)->problems()[0].offset, all[2].offset);
+      EXPECT_NE((*r)->problems()[0].message.find("next whole record at byte offset " + std::to_string(all[3].offset)),
+                std::string::npos)
+          << (*r)->problems()[0].message;
+      ASSERT_EQ((*r)->records().size(), all.size() - 1);
+      EXPECT_EQ((*r)->records()[2].offset, all[3].offset);
+      EXPECT_EQ((*r)->records()[3].offset, all[4].offset);
+      EXPECT_FALSE((*r)->truncation());
+      auto mem = RecordingReader::fromBytes(damaged, path.string());  // the same reading in place
+      ASSERT_TRUE(mem.ok());
+      ASSERT_EQ((*mem)->problems().size(), 1u);
+      EXPECT_EQ((*mem)->problems()[0].message, (*r)->problems()[0].message);
+    }
+  }
+  fs::remove(path);
+}
+
+// After open() no page of the mapping is resident; reading the payloads brings them in; releasePages() drops them and
+// the bytes read again are the same.
+TEST(Reader, OpenTouchesNoPageOfTheMapAndReleasePagesDropsThem) {
+  const fs::path path = fs::temp_directory_path() / ("flrec-rss-" + std::to_string(::getpid()) + ".flrec");
+  fs::remove(path);
+  OwnedFrame f = makeSyntheticFrame(rawFormat(fourcc::kYuyv, 640, 480), "front", 0, ms(0));
+  {
+    auto w = RecordingWriter::create(std::move(openFileSink(path.string()).value()));
+    ASSERT_TRUE(w.ok());
+    for (std::uint32_t i = 0; i < 12; ++i) {  // ~7 MiB
+      f.info.sequence = i;
+      f.info.stamp = ms(33 * i);
+      ASSERT_TRUE((*w)->writeFrame(f.info, f.planes()).ok());
+      ImuSample m;
+      m.stamp = ms(33 * i + 1);
+      ASSERT_TRUE((*w)->writeImu(m).ok());
+    }
+    ASSERT_TRUE((*w)->close().ok());
+  }
+  auto r = RecordingReader::open(path.string(), {.strict = true});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const auto& recs = (*r)->records();
+  ASSERT_EQ(recs.size(), 24u);
+  const std::uint8_t* base = (*r)->payload(recs[0]).data() - recs[0].payloadOffset();  // no byte is read
+  const long fileKiB = static_cast<long>((*r)->fileSize() / 1024);
+  ASSERT_EQ(residentKiB(base), 0) << "open() touched the map";
+  std::vector<std::uint32_t> crcs;
+  for (const RecordRef& ref : recs) crcs.push_back(crc32((*r)->payload(ref)));
+  EXPECT_GE(residentKiB(base), fileKiB * 9 / 10) << "reading the payloads brings their pages in";
+  for (const RecordRef& ref : recs) (*r)->releasePages(ref);
+  EXPECT_EQ(residentKiB(base), 0);
+  for (std::size_t i = 0; i < recs.size(); ++i) EXPECT_EQ(crc32((*r)->payload(recs[i])), crcs[i]) << "record " << i;
+  // One record's release drops its pages, rounded out to the 64 KiB fault-around blocks: the others stay.
+  (*r)->releasePages(recs[4]);
+  const long after = residentKiB(base);
+  EXPECT_LE(after, fileKiB - static_cast<long>(recs[4].length / 1024) + 4);
+  EXPECT_GE(after, fileKiB - static_cast<long>(recs[4].length / 1024) - 2 * 64 - 4);
+  // Decoding frames and samples reads their fields by pread: the planes are views, still not read.
+  for (const RecordRef& ref : recs) (*r)->releasePages(ref);
+  for (const RecordRef& ref : recs) {
+    if (ref.type == RecordType::Frame) {
+      auto v = (*r)->frame(ref);
+      ASSERT_TRUE(v.ok()) << v.error().message;
+      EXPECT_EQ(v->planes[0].size(), f.planeBytes[0].size());
+    } else {
+      ASSERT_TRUE((*r)->imu(ref).ok());
+    }
+  }
+  EXPECT_EQ((*r)->streams(), std::vector<std::string>{"front"});
+  EXPECT_EQ(residentKiB(base), 0) << "decoding read the map";
+  fs::remove(path);
+}
+
+// open() decodes through pread (fields) and the map (plane views); fromBytes() in place: the same answers, errors
+// included, for every record — a frame whose name makes its fields longer than the first read (256 bytes), and one
+// whose planes do not hold its rows, among them.
+TEST(Reader, OpenDecodesEveryRecordAsFromBytesDoes) {
+  Session s = makeSession(3);
+  s.frames[4].info.stream = std::string(5000, 'n');
+  OwnedFrame shortPlane = makeSyntheticFrame(rawFormat(fourcc::kYuyv, 32, 8), "front", 77, ms(500));
+  shortPlane.planeBytes[0].resize(100);  // 8 rows of 64 bytes do not fit
+  s.frames.push_back(std::move(shortPlane));
+  auto bytes = writeSession(s, /*withEvents=*/true);
+  const fs::path path = fs::temp_directory_path() / ("flrec-decode-" + std::to_string(::getpid()) + ".flrec");
+  writeFile(path, bytes);
+  auto file = RecordingReader::open(path.string(), {.strict = true});
+  auto mem = RecordingReader::fromBytes(bytes, path.string(), {.strict = true});
+  ASSERT_TRUE(file.ok() && mem.ok());
+  ASSERT_EQ((*file)->records().size(), (*mem)->records().size());
+  EXPECT_EQ((*file)->metadata(), (*mem)->metadata());
+  EXPECT_EQ((*file)->streams(), (*mem)->streams());
+  EXPECT_EQ((*file)->streams().size(), 4u);
+  std::size_t failed = 0;
+  auto same = [&](const auto& a, const auto& b, std::size_t i) {
+    ASSERT_EQ(a.ok(), b.ok()) << "record " << i;
+    if (!a.ok()) {
+      EXPECT_EQ(a.error().message, b.error().message);
+      ++failed;
+    }
+  };
+  for (std::size_t i = 0; i < (*mem)->records().size(); ++i) {
+    const RecordRef& r = (*mem)->records()[i];
+    const auto ff = (*file)->frame(r);
+    const auto fm = (*mem)->frame(r);
+    same(ff, fm, i);
+    if (ff.ok() && fm.ok()) {
+      EXPECT_EQ(ff->info.stream, fm->info.stream);
+      EXPECT_EQ(ff->info.stamp, fm->info.stamp);
+      ASSERT_EQ(ff->planes.size(), fm->planes.size());
+      for (std::size_t p = 0; p < ff->planes.size(); ++p) {
+        EXPECT_EQ(ff->planes[p].data() - (*file)->payload(r).data(), fm->planes[p].data() - (*mem)->payload(r).data());
+        EXPECT_TRUE(std::equal(ff->planes[p].begin(), ff->planes[p].end(), fm->planes[p].begin(), fm->planes[p].end()));
+      }
+    }
+    same((*file)->imu(r), (*mem)->imu(r), i);
+    same((*file)->gpio(r), (*mem)->gpio(r), i);
+    same((*file)->event(r), (*mem)->event(r), i);
+  }
+  EXPECT_GT(failed, 3 * (*mem)->records().size()) << "each record fails as three of the four kinds, one frame as all";
+  const auto bad = (*file)->frame((*file)->records()[(*file)->records().size() - 1]);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("plane 0 holds 100 bytes"), std::string::npos) << bad.error().message;
+  fs::remove(path);
+}
+
 TEST(Recording, BadHeadersAreRefusedWithTheReason) {
   const auto good = writeSession(makeSession(1));
   auto expectError = [](std::vector<std::uint8_t> b, const std::string& needle) {

@@ -178,8 +178,9 @@ void encodeFrameHeader(const FrameInfo& info, std::span<const FramePlane> planes
   }
 }
 
-Result<FrameRecordView> decodeFrame(std::span<const std::uint8_t> payload, std::uint64_t fileOffset) {
-  ByteReader r(payload, fileOffset);
+Result<FrameRecordView> decodeFrame(std::span<const std::uint8_t> payload, std::uint64_t fileOffset,
+                                    std::span<const std::uint8_t> head) {
+  ByteReader r(head.empty() ? payload : head, fileOffset);
   FrameRecordView v;
   FrameInfo& info = v.info;
   std::uint32_t width = 0, height = 0;
@@ -216,14 +217,18 @@ Result<FrameRecordView> decodeFrame(std::span<const std::uint8_t> payload, std::
       return fieldError("frame record", r);
     info.format.planes.push_back(p);
   }
+  // The planes are views into the payload itself (the fields may have been read from a copy of its head).
+  const std::uint64_t at = r.fileOffset() - fileOffset;
+  if (at > payload.size()) return makeError("frame record: its head is longer than its payload");
+  ByteReader d(payload.subspan(static_cast<std::size_t>(at)), r.fileOffset());
   for (std::uint8_t i = 0; i < nplanes; ++i) {
     std::span<const std::uint8_t> b;
-    if (!r.bytes(b, used[i], "plane.data")) return fieldError("frame record", r);
+    if (!d.bytes(b, used[i], "plane.data")) return fieldError("frame record", d);
     v.planes.push_back(b);
   }
-  if (r.remaining() != 0)
-    return makeError("frame record: " + std::to_string(r.remaining()) + " bytes after the last plane at byte offset " +
-                     std::to_string(r.fileOffset()));
+  if (d.remaining() != 0)
+    return makeError("frame record: " + std::to_string(d.remaining()) + " bytes after the last plane at byte offset " +
+                     std::to_string(d.fileOffset()));
   if (!isCompressed(info.format.fourcc)) {
     if (Status s = info.format.validate(); !s)
       return makeError("frame record at byte offset " + std::to_string(fileOffset) + ": " + s.error().message);

@@ -6,8 +6,9 @@
 //   record = u32 sync "FLR1" | u16 type | u16 flags | u32 length | u32 crc32 | payload      16 + length bytes
 //
 // All integers little-endian, doubles IEEE-754 binary64 little-endian. The CRC-32 (zlib/IEEE 802.3) covers
-// type, flags, length and the payload. Records are only ever appended, each with one write, so a power cut loses at
-// most the record being written; a reader stops at the last whole record of a truncated file.
+// type, flags, length and the payload. Records are only ever appended, each with one write, so a crash loses at most
+// the record being written, and a power cut what was written since the writer's last fdatasync (writer.hpp); a
+// reader stops at the last whole record of a truncated file.
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -99,7 +100,11 @@ struct FrameRecordView {
 
 /// Encodes everything but the plane bytes (they are appended by the writer without a copy).
 void encodeFrameHeader(const FrameInfo& info, std::span<const FramePlane> planes, ByteWriter& w);
-[[nodiscard]] Result<FrameRecordView> decodeFrame(std::span<const std::uint8_t> payload, std::uint64_t fileOffset);
+/// `head`, if given, is a copy of the payload's first bytes the fields are read from (at least up to the plane data,
+/// or the decode fails as a short payload would): the planes then point into `payload` without its bytes being read
+/// (the reader decodes a mapped frame so, touching none of its pages).
+[[nodiscard]] Result<FrameRecordView> decodeFrame(std::span<const std::uint8_t> payload, std::uint64_t fileOffset,
+                                                  std::span<const std::uint8_t> head = {});
 
 void encodeImu(const ImuSample& s, ByteWriter& w);
 [[nodiscard]] Result<ImuSample> decodeImu(std::span<const std::uint8_t> payload, std::uint64_t fileOffset);

@@ -1,7 +1,8 @@
 #pragma once
-// Appends records to a recording. Each record goes out in ONE write of header + payload (writev), so a power cut
-// leaves at most a partial last record, which readers drop. A failed or short write (ENOSPC, EIO) is rolled back by
-// truncating to the last whole record, and the writer refuses further records with a message; it never throws.
+// Appends records to a recording. Each record goes out in ONE write of header + payload (writev), so a crash of the
+// process leaves at most a partial last record, which readers drop (a power cut: see Durability below). A failed or
+// short write (ENOSPC, EIO) is rolled back by truncating to the last whole record, and the writer refuses further
+// records with a message; it never throws.
 //
 // Durability: the writer fdatasyncs at a bounded interval — once `syncInterval` of wall time (CLOCK_MONOTONIC, 1 s by
 // default) has passed since the last sync, or `syncEveryBytes` (64 MiB) have been written since it, whichever comes
