@@ -20,7 +20,7 @@ add_library(facelight_daemon STATIC
 target_include_directories(facelight_daemon PUBLIC include)
 target_link_libraries(facelight_daemon PUBLIC facelight_core facelight_camera facelight_face facelight_light
   facelight_geo facelight_motion facelight_board facelight_datasets facelight_v4l2 facelight_i2c facelight_imu facelight_gpio
-  facelight_tracking facelight_recording
+  facelight_tracking facelight_recording facelight_scene
   nlohmann_json::nlohmann_json opencv_imgcodecs Threads::Threads PRIVATE PkgConfig::SYSTEMD)
 
 if(FACELIGHT_UNIT_TESTS_ONLY)
@@ -30,7 +30,8 @@ endif()
 # The back path (marker → renderer → output): GLES through EGL, so kept out of the sanitizer job's libraries.
 add_library(facelight_daemon_back STATIC src/back_path.cpp)
 target_include_directories(facelight_daemon_back PUBLIC include)
-target_link_libraries(facelight_daemon_back PUBLIC facelight_core facelight_tracking facelight_gl facelight_output)
+target_link_libraries(facelight_daemon_back PUBLIC facelight_core facelight_tracking facelight_gl facelight_output
+  facelight_scene)
 
 add_executable(facelightd src/facelightd.cpp)
 target_link_libraries(facelightd PRIVATE facelight_daemon facelight_daemon_back facelight_recording CLI11::CLI11

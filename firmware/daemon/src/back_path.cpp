@@ -85,10 +85,17 @@ BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint3
   }
   if (r.markerFound && !sun)
     r.note = front ? "no confident face light: drawn under the overcast sky" : "no face light: overcast sky";
-  // Re-project the sky only when the light moved by more than relightAbove_deg (or changed kind).
-  const bool changed = !lightSet_ || sun.has_value() != lastSun_.has_value() ||
-                       (sun && angleBetween(*sun, *lastSun_) > degToRad(settings_.relightAbove_deg));
-  if (r.markerFound && changed) {
+  // What this frame needs (scene/scene_policy.hpp).
+  scene::BackFacts facts;
+  facts.marker = r.markerFound;
+  facts.light = sun ? scene::BackLight::Sun : front ? scene::BackLight::Diffuse : scene::BackLight::None;
+  facts.lightKindChanged = !lightSet_ || sun.has_value() != lastSun_.has_value();
+  facts.lightMoved_deg = sun && lastSun_ ? radToDeg(angleBetween(*sun, *lastSun_)) : 0.0;
+  facts.sceneMoved = facts.lightKindChanged || facts.lightMoved_deg > settings_.scenePolicy.relightAbove_deg;
+  const scene::BackPlan plan = scene::planBack(facts, settings_.scenePolicy);
+  renderer_->setReuseShadowMap(plan.reuseShadowMap);
+  r.leftOut = plan.leftOut;
+  if (r.markerFound && plan.reprojectSky) {
     gl::SkyLightOptions so;
     so.sunDirection = sun.value_or(Vec3(0, 0, 1));
     so.overcast = !sun;

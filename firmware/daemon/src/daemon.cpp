@@ -31,6 +31,9 @@ nlohmann::json estimateJson(const FrontResult& r) {
          {"residual_rms", r.front.residualRms}};
   if (!r.front.failure.empty()) j["failure"] = r.front.failure;
   if (!r.note.empty()) j["note"] = r.note;
+  j["detect_every"] = r.plan.detectEvery;  // the scene policy's (scene/scene_policy.hpp)
+  if (!r.plan.leftOut.empty()) j["left_out"] = r.plan.leftOut;
+  if (r.turnRate_dps) j["turn_rate_dps"] = *r.turnRate_dps;
   json lights = json::array();
   for (std::size_t i = 0; i < r.front.lights.size(); ++i) {
     const DirectionalLight& l = r.front.lights[i];
@@ -125,6 +128,7 @@ json backJson(const BackResult& r) {
     j["marker_reprojection_px"] = r.marker->reprojRms_px;
   }
   if (r.sunLit) j["sun_marker"] = {r.sunMarker.x(), r.sunMarker.y(), r.sunMarker.z()};
+  if (!r.leftOut.empty()) j["left_out"] = r.leftOut;
   if (!r.note.empty()) j["note"] = r.note;
   return j;
 }
@@ -635,6 +639,7 @@ std::string Daemon::statusJson() const {
                        {"beats", w.beats},
                        {"age_ms", w.started ? ms(now - w.last) : -1.0}});
   j["workers"] = std::move(workers);
+  j["scene_policy"] = front_->settings().scenePolicy.enabled ? "on" : "off";  // what frames leave out: their left_out
   j["estimates"] = estimates_.load();
   j["faces"] = faces_.load();
   j["front"] = {{"source", sources_.front ? sources_.front->name() : std::string("(none)")},

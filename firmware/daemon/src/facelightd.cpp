@@ -335,6 +335,7 @@ Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFac
   daemon::BackPathSettings bs;
   bs.T_device_front = front.T_device_front;
   bs.T_device_back = front.T_device_back;
+  bs.scenePolicy = front.scenePolicy;
   bs.model = o.find;
   const std::vector<std::string> names = gl::siteModelNames();
   if (std::find(names.begin(), names.end(), o.find) == names.end() && !std::filesystem::is_regular_file(o.find))
@@ -481,6 +482,12 @@ int main(int argc, char** argv) {
   app.add_option("--record-keep-free-mib", recordKeepFreeMiBText,
                  "free space a recording leaves on its disk (MiB): refused below it, its size capped above it")
       ->capture_default_str();
+  std::string scenePolicy = "on";
+  app.add_option("--scene-policy", scenePolicy,
+                 "on: each frame leaves out what its scene does not need (docs/scene-policy.md); off: every frame "
+                 "does everything (the reference)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   app.add_option("--light-hold", lightHold_s,
                  "seconds the last face light stays on the find after the face was lost (then the overcast sky; 0 "
                  "to 60)")
@@ -540,6 +547,10 @@ int main(int argc, char** argv) {
     return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
   };
   front.tracker.detectEvery = detectEvery;
+  front.scenePolicy.enabled = scenePolicy == "on";
+  front.scenePolicy.detectEvery = detectEvery;
+  front.scenePolicy.detectEveryStill = std::max(detectEvery, front.scenePolicy.detectEveryStill);
+  front.scenePolicy.detectEveryFast = std::min(detectEvery, front.scenePolicy.detectEveryFast);
   front.user.enabled = !noUserLearning;
   front.calibrateWithSun = !noSunCalibration;
   front.user.learnShape = userShapeFrames > 0;

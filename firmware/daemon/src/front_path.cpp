@@ -162,18 +162,30 @@ FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uin
 }
 
 FrontResult FrontPath::readFrame(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
-                                    const std::optional<geo::DeviceOrientation>& orientation,
-                                    const std::optional<geo::SpaInput>& site) {
+                                 const std::optional<geo::DeviceOrientation>& orientation,
+                                 const std::optional<geo::SpaInput>& site) {
   auto now = [this] { return settings_.clock ? settings_.clock() : 0.0; };
   const double t0 = now();
   FrontResult r;
   r.stamp = stamp;
   r.sequence = sequence;
   r.front.stamp = stamp;
+  // The scene policy's detection cadence: from the unit's turn rate since the last frame with an orientation.
+  if (orientation) {
+    if (lastOrientation_ && stamp > lastOrientation_->first) {
+      const double dt = std::chrono::duration<double>(stamp - lastOrientation_->first).count();
+      const double angle = lastOrientation_->second.angularDistance(orientation->R_world_device);
+      r.turnRate_dps = radToDeg(angle) / dt;
+    }
+    lastOrientation_.emplace(stamp, orientation->R_world_device);
+  }
+  r.plan = scene::planFront({r.turnRate_dps, lastHadFace_}, settings_.scenePolicy);
+  tracker_->setDetectEvery(r.plan.detectEvery);
   auto face = tracker_->update(image);
   const double faceMs = now() - t0;
   r.front.timings.push_back({"face", faceMs});
   r.detected = tracker_->lastWasDetection();
+  lastHadFace_ = face && face->has_value();
   if (!face) {
     r.front.failure = "face: " + face.error().message;
     return r;

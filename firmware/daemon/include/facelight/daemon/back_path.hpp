@@ -23,6 +23,7 @@
 #include "facelight/render/output.hpp"
 #include "facelight/render/prt_asset.hpp"
 #include "facelight/render/renderer.hpp"
+#include "facelight/scene/scene_policy.hpp"
 #include "facelight/tracking/marker_tracker.hpp"
 
 namespace facelight::daemon {
@@ -38,9 +39,9 @@ struct BackPathSettings {
   Iso3 T_device_back = Iso3::Identity();
   double turbidity = 3.0;      ///< Preetham's, for the clear sky
   double minConfidence = 0.3;  ///< as SunFusionSettings::minConfidence: below, the sky is overcast
-  /// The sky (its SH, the tone mapping) is re-projected only when the light moved more than this (or changed kind):
-  /// what a still scene leaves out. The drawn sun is then up to this far from the one asked for.
-  double relightAbove_deg = 0.5;
+  /// What a frame leaves out (scene/scene_policy.hpp: the sky re-projected only when the light moved more than
+  /// relightAbove_deg or changed kind, the sun's shadow map kept while the sun and the find stand still; off: all).
+  scene::ScenePolicySettings scenePolicy;
   int bakeBand = 3;  ///< a procedural model's transfer, baked at create()
   int bakeSamples = 256;
 };

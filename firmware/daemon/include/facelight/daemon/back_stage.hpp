@@ -4,6 +4,7 @@
 #include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "facelight/core/image.hpp"
 #include "facelight/core/light_estimate.hpp"
@@ -16,12 +17,13 @@ struct BackResult {
   std::uint32_t sequence = 0;
   bool markerFound = false;
   std::optional<tracking::MarkerPose> marker;
-  bool sunLit = false;      ///< drawn under a clear sky with the face's sun (else overcast)
-  bool ephemeris = false;   ///< the sun's elevation was the astronomical one
-  Vec3 sunMarker{0, 0, 1};  ///< the sun in the marker frame, when sunLit
-  bool presented = false;   ///< the frame reached the output
-  double ms = 0;            ///< wall time of the whole step (detect, track, draw, present)
-  std::string note;         ///< why the marker or the light is missing, if one is; an output error
+  bool sunLit = false;               ///< drawn under a clear sky with the face's sun (else overcast)
+  bool ephemeris = false;            ///< the sun's elevation was the astronomical one
+  Vec3 sunMarker{0, 0, 1};           ///< the sun in the marker frame, when sunLit
+  bool presented = false;            ///< the frame reached the output
+  double ms = 0;                     ///< wall time of the whole step (detect, track, draw, present)
+  std::vector<std::string> leftOut;  ///< what the scene policy left out of this frame (scene::BackPlan::leftOut)
+  std::string note;                  ///< why the marker or the light is missing, if one is; an output error
   /// The frame as drawn (BGR, the output's size), when captureNext() was called before this step and it was drawn;
   /// else empty. A failed read-back is said in `note`.
   cv::Mat drawn;

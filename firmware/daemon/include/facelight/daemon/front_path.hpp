@@ -22,6 +22,7 @@
 #include "facelight/geo/sun_fusion.hpp"
 #include "facelight/light/face_model.hpp"
 #include "facelight/light/shading_estimator.hpp"
+#include "facelight/scene/scene_policy.hpp"
 
 namespace facelight::daemon {
 
@@ -52,6 +53,8 @@ struct FrontPathSettings {
   std::size_t headingMinUpdates = 30;
   double headingMaxSigma_deg = 1.5;
   UserLearningSettings user;  ///< the user's shape and face, learnt from the frames (user_learner.hpp)
+  /// What a frame leaves out (scene/scene_policy.hpp): here the face detection cadence by the unit's turn rate.
+  scene::ScenePolicySettings scenePolicy;
   /// Milliseconds of the caller's clock (facelightd: the estimation thread's CPU time): each frame's timings get the
   /// stages face (detect or track), the estimator's own, and world (frames, sun, compass check). None: zeros.
   light::Clock clock;
@@ -61,7 +64,9 @@ struct FrontResult {
   Timestamp stamp;  ///< the frame's own stamp (CLOCK_MONOTONIC)
   std::uint32_t sequence = 0;
   bool faceFound = false;
-  bool detected = false;  ///< this frame ran the detector (else the landmarks were tracked)
+  bool detected = false;               ///< this frame ran the detector (else the landmarks were tracked)
+  scene::FrontPlan plan;               ///< the scene policy's for this frame (its detection cadence, what it left out)
+  std::optional<double> turnRate_dps;  ///< the unit's since the last frame with an orientation
   std::optional<FaceObservation> face;
   LightEstimate front;                               ///< front-camera frame; valid false without a face
   std::optional<geo::ProjectedLightEstimate> world;  ///< ENU, when the orientation at `stamp` was known
@@ -110,8 +115,8 @@ class FrontPath {
  private:
   FrontPath() = default;
   [[nodiscard]] FrontResult readFrame(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
-                                         const std::optional<geo::DeviceOrientation>& orientation,
-                                         const std::optional<geo::SpaInput>& site);
+                                      const std::optional<geo::DeviceOrientation>& orientation,
+                                      const std::optional<geo::SpaInput>& site);
   void updateUnitLight(FrontResult& r, const geo::FrameChain* chain);
   void chooseUnitLight(FrontResult& r, const geo::FrameChain* chain);
   FrontPathSettings settings_;
@@ -123,6 +128,8 @@ class FrontPath {
   geo::SunPitchCalibration sunCalibration_;
   geo::HeadingOffsetEstimator heading_;
   std::size_t headingUpdates_ = 0;
+  std::optional<std::pair<Timestamp, Quat>> lastOrientation_;  // for the turn rate
+  bool lastHadFace_ = false;
 };
 
 /// The daemon's face model file (FLFM, docs/face-model.md), with the file named in every error.

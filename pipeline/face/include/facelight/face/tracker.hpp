@@ -38,6 +38,10 @@ class FaceTracker {
   /// The face in this frame (the best one on a detection frame), or nullopt when none is found / the track is lost.
   [[nodiscard]] Result<std::optional<FaceObservation>> update(const ImageView& frame);
   [[nodiscard]] bool lastWasDetection() const { return lastWasDetection_; }
+  /// The detection cadence from the next frame on (the scene policy's; clamped to ≥ 1). A frame already past the new
+  /// cadence since its last detection detects.
+  void setDetectEvery(int n) { options_.detectEvery = n < 1 ? 1 : n; }
+  [[nodiscard]] int detectEvery() const { return options_.detectEvery; }
   void reset();
 
  private:

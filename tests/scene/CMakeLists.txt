@@ -1,0 +1,1 @@
+facelight_add_test(scene_policy_test SOURCES scene_policy_test.cpp LIBS facelight_scene)
