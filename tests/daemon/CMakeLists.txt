@@ -23,3 +23,19 @@ endif()
 if(TARGET bench_daemon)
   target_include_directories(bench_daemon PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
+
+# Under ThreadSanitizer too (ctest -L tsan, docs/testing.md): the daemon's threads (capture, IMU, estimation, render,
+# diagnostics, recorder) and the HIL replays.
+set_property(DIRECTORY PROPERTY LABELS tsan)
+# A bound TSan cannot meet, not a race: facelightctl --timeout 0.3 must end within 500 ms, and the instrumented
+# facelightctl (~250 shared libraries through OpenCV) takes 0.5-1 s just to start. ctest shows it as disabled.
+if(FACELIGHT_TSAN)
+  set(tsan_disabled "${CMAKE_CURRENT_BINARY_DIR}/tsan_disabled.cmake")
+  file(WRITE "${tsan_disabled}" [=[
+list(FIND daemon_unit_test_TESTS Diagnostics.FacelightctlHonoursItsTimeoutEndToEnd found)
+if(found GREATER -1)
+  set_tests_properties(Diagnostics.FacelightctlHonoursItsTimeoutEndToEnd PROPERTIES DISABLED TRUE)
+endif()
+]=])
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${tsan_disabled}")
+endif()
