@@ -107,7 +107,8 @@ class BoundedQueue {
   bool closed_ FL_GUARDED_BY(m_) = false;
 };
 
-int finish(const RecordingWriter& w, const std::string& out, const std::string& why) {
+int finish(RecordingWriter& w, const std::string& out, const std::string& why) {
+  (void)w.close();  // the final sync: a failure shows in the state below (the destructor's would go unreported)
   const WriterState st = w.state();
   std::printf("facelight-record: %s: %llu records, %llu bytes, %s%s%s\n", out.c_str(),
               static_cast<unsigned long long>(w.recordsWritten()), static_cast<unsigned long long>(w.bytesWritten()),

@@ -65,11 +65,8 @@ Result<std::unique_ptr<ReplayFrameSource>> ReplayFrameSource::create(std::shared
   std::uint32_t firstSeq = 0, lastSeq = 0;
   for (const RecordRef& r : reader->records()) {
     if (r.type != RecordType::Frame) continue;
-    ByteReader br(reader->payload(r), r.payloadOffset());
-    std::string stream;
-    if (!br.str16(stream, "stream") || stream != src->options_.stream) continue;
-    auto f = reader->frame(r);
-    if (!f) continue;  // counted as corrupt when reached; its neighbours still play
+    auto f = reader->frame(r);  // its fields only (pread): none of the map's pages is read
+    if (!f || f->info.stream != src->options_.stream) continue;  // one that does not decode: its neighbours play
     if (src->frames_.empty()) {
       src->format_ = f->info.format;
       firstSeq = lastSeq = f->info.sequence;
@@ -188,7 +185,8 @@ NextFrame ReplayFrameSource::next(std::chrono::milliseconds timeout) {
     auto pool = pool_;
     Frame f = Frame::make(
         std::move(view->info), std::move(planes),
-        [pool] {
+        [pool, reader = reader_, ref] {
+          reader->releasePages(ref);  // its pages leave the RSS (read again from the page cache if seen again)
           {
             Lock lock(pool->mutex);
             --pool->outstanding;
