@@ -64,17 +64,6 @@ inline void checkFakeDevice(const std::shared_ptr<const drivers::recording::Reco
                             const std::string& stream) {
   using namespace drivers;
   using namespace drivers::v4l2;
-  // KNOWN FINDING, not fixed here (drivers/v4l2 is another engineer's): FakeV4l2Io's ctrlValue() converts a recorded
-  // analogue gain to int unchecked (fake_device.cpp, V4L2_CID_GAIN), undefined for NaN, ±Inf or beyond int32
-  // (reproducer: corpus/findings/fake-device-gain-inf.flrec; README.md). Such recordings skip the fake device until
-  // that is fixed, so the fuzz phase keeps looking for what is not known yet. Delete this loop with the fix.
-  for (const recording::RecordRef& ref : reader->records()) {
-    if (ref.type != recording::RecordType::Frame) continue;
-    auto f = reader->frame(ref);
-    if (!f || !f->info.controls.analogueGain) continue;  // any stream's ("" plays the first)
-    const double g = *f->info.controls.analogueGain;
-    if (!(g > -2147483648.0 && g < 2147483648.0)) return;
-  }
   FakeDeviceConfig dc;
   dc.loop = true;
   auto io = FakeV4l2Io::fromRecording(reader, stream, dc);

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <deque>
 #include <map>
@@ -244,7 +245,11 @@ struct FakeV4l2Io::Impl {
       const bool ae = ctrls.at(V4L2_CID_EXPOSURE_AUTO).value != V4L2_EXPOSURE_MANUAL;
       const bool awb = ctrls.at(V4L2_CID_AUTO_WHITE_BALANCE).value != 0;
       if (ae && id == V4L2_CID_EXPOSURE_ABSOLUTE && fc.exposure_us) return *fc.exposure_us / 100;
-      if (ae && id == V4L2_CID_GAIN && fc.analogueGain) return static_cast<std::int32_t>(*fc.analogueGain);
+      // The recorded gain is the file's: a NaN, an infinity or one past int32 is clamped to the control's range (a cast
+      // of it would be undefined behaviour; found by tests/fuzz's structure-aware recording fuzzer).
+      if (ae && id == V4L2_CID_GAIN && fc.analogueGain && std::isfinite(*fc.analogueGain))
+        return static_cast<std::int32_t>(
+            std::clamp(*fc.analogueGain, static_cast<double>(c.min), static_cast<double>(c.max)));
       if (awb && id == V4L2_CID_WHITE_BALANCE_TEMPERATURE && fc.whiteBalance_K) return *fc.whiteBalance_K;
     }
     return c.value;
