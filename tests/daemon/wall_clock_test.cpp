@@ -46,6 +46,27 @@ TEST(WallClock, AnInvalidCivilTimeIsRefused) {
   EXPECT_FALSE(unixFromCivil(t).ok());
 }
 
+TEST(WallClock, ALeapSecondIsHeldAtTheNextMidnightAndTimeNeverRunsBack) {
+  // 2016-12-31T23:59:60.5 (a real leap second) lies between 23:59:59.9 and the next day's 00:00:00.2.
+  const auto at = [](int y, int mo, int d, int h, int mi, double s) {
+    geo::CivilTime t;
+    t.year = y;
+    t.month = mo;
+    t.day = d;
+    t.hour = h;
+    t.minute = mi;
+    t.second = s;
+    auto u = unixFromCivil(t);
+    EXPECT_TRUE(u.ok()) << u.error().message;
+    return u.ok() ? *u : 0.0;
+  };
+  const double before = at(2016, 12, 31, 23, 59, 59.9), leap = at(2016, 12, 31, 23, 59, 60.5),
+               after = at(2017, 1, 1, 0, 0, 0.2);
+  EXPECT_LE(before, leap);
+  EXPECT_LE(leap, after);
+  EXPECT_EQ(leap, at(2017, 1, 1, 0, 0, 0.0));  // held at midnight: POSIX time has no 61st second
+}
+
 TEST(WallClock, TheAnchorMapsMonotonicStampsToUtc) {
   const WallClock c(Timestamp{std::chrono::seconds(1000)}, 1797266720.0);
   EXPECT_EQ(geo::formatIso8601(c.utcAt(Timestamp{std::chrono::seconds(1000)})), "2026-12-14T16:45:20.000Z");

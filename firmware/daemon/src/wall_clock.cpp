@@ -1,5 +1,6 @@
 #include "facelight/daemon/wall_clock.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <ctime>
 
@@ -38,7 +39,9 @@ Result<double> unixFromCivil(const geo::CivilTime& t) {
   const std::int64_t doy = (153 * mp + 2) / 5 + t.day - 1;
   const std::int64_t doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
   const std::int64_t days = era * 146097 + doe - 719468;
-  return static_cast<double>(days) * 86400.0 + t.hour * 3600.0 + t.minute * 60.0 + t.second;
+  // A leap second (23:59:60.x) is held at the next midnight, as geo::julianDay holds it (POSIX time has no such
+  // second; counting on would run the clock past midnight and back): time never runs backwards, off by < 1 s.
+  return static_cast<double>(days) * 86400.0 + t.hour * 3600.0 + t.minute * 60.0 + std::min(t.second, 60.0);
 }
 
 WallClock WallClock::system() {
