@@ -27,15 +27,21 @@ endif()
 # Under ThreadSanitizer too (ctest -L tsan, docs/testing.md): the daemon's threads (capture, IMU, estimation, render,
 # diagnostics, recorder) and the HIL replays.
 set_property(DIRECTORY PROPERTY LABELS tsan)
-# A bound TSan cannot meet, not a race: facelightctl --timeout 0.3 must end within 500 ms, and the instrumented
-# facelightctl (~250 shared libraries through OpenCV) takes 0.5-1 s just to start. ctest shows it as disabled.
+# Two checks TSan's runtime defeats, not races; ctest shows them as disabled under TSan. facelightctl --timeout 0.3 must
+# end within 500 ms, and the instrumented facelightctl (~250 shared libraries through OpenCV) takes 0.5-1 s just to
+# start. The early SIGTERM is sent once /proc shows it blocked, meant as facelightd's first instruction; TSan's runtime
+# blocks every signal for a moment while it starts (seen 35 ms after the exec, long before an instrumented facelightd
+# reaches main), so SIGTERM arrives with its default action.
 if(FACELIGHT_TSAN)
   set(tsan_disabled "${CMAKE_CURRENT_BINARY_DIR}/tsan_disabled.cmake")
   file(WRITE "${tsan_disabled}" [=[
-list(FIND daemon_unit_test_TESTS Diagnostics.FacelightctlHonoursItsTimeoutEndToEnd found)
-if(found GREATER -1)
-  set_tests_properties(Diagnostics.FacelightctlHonoursItsTimeoutEndToEnd PROPERTIES DISABLED TRUE)
-endif()
+set(discovered ${daemon_unit_test_TESTS} ${facelightd_tool_test_TESTS})
+foreach(test Diagnostics.FacelightctlHonoursItsTimeoutEndToEnd FacelightdTool.ASigtermDuringTheStartEndsItCleanly)
+  list(FIND discovered ${test} found)
+  if(found GREATER -1)
+    set_tests_properties(${test} PROPERTIES DISABLED TRUE)
+  endif()
+endforeach()
 ]=])
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${tsan_disabled}")
 endif()
