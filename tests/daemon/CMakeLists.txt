@@ -27,16 +27,18 @@ endif()
 # Under ThreadSanitizer too (ctest -L tsan, docs/testing.md): the daemon's threads (capture, IMU, estimation, render,
 # diagnostics, recorder) and the HIL replays.
 set_property(DIRECTORY PROPERTY LABELS tsan)
-# Two checks TSan's runtime defeats, not races; ctest shows them as disabled under TSan. facelightctl --timeout 0.3 must
-# end within 500 ms, and the instrumented facelightctl (~250 shared libraries through OpenCV) takes 0.5-1 s just to
+# Three checks TSan's slow start defeats, not races; ctest shows them as disabled under TSan. facelightctl --timeout
+# 0.3 must end within 500 ms, and the instrumented facelightctl (~250 libraries via OpenCV) takes 0.5-1 s just to
 # start. The early SIGTERM is sent once /proc shows it blocked, meant as facelightd's first instruction; TSan's runtime
 # blocks every signal for a moment while it starts (seen 35 ms after the exec, long before an instrumented facelightd
-# reaches main), so SIGTERM arrives with its default action.
+# reaches main), so SIGTERM arrives with its default action. The running-daemon check's paced replay is 20 s, and its
+# facelightctl round trips (each a ~1 s instrumented start) outlasted it once under load: the daemon had finished.
 if(FACELIGHT_TSAN)
   set(tsan_disabled "${CMAKE_CURRENT_BINARY_DIR}/tsan_disabled.cmake")
   file(WRITE "${tsan_disabled}" [=[
 set(discovered ${daemon_unit_test_TESTS} ${facelightd_tool_test_TESTS})
-foreach(test Diagnostics.FacelightctlHonoursItsTimeoutEndToEnd FacelightdTool.ASigtermDuringTheStartEndsItCleanly)
+foreach(test Diagnostics.FacelightctlHonoursItsTimeoutEndToEnd FacelightdTool.ASigtermDuringTheStartEndsItCleanly
+             FacelightdTool.FacelightctlAsksARunningDaemonAndSigtermStopsIt)
   list(FIND discovered ${test} found)
   if(found GREATER -1)
     set_tests_properties(${test} PROPERTIES DISABLED TRUE)
