@@ -23,6 +23,7 @@
 #include "facelight/face/preprocess.hpp"
 #include "facelight/light/shading_estimator.hpp"
 #include "facelight/light/thesis_estimator.hpp"
+#include "policy_eval.hpp"
 #include "report.hpp"
 #include "session_eval.hpp"
 #include "synth_eval.hpp"
@@ -371,8 +372,12 @@ int main(int argc, char** argv) {
   // facelight-eval session (session_eval.hpp): a field session's truth against facelightd's --log-json.
   eval::SessionOptions sessionOptions;
   auto* sessionCommand = eval::addSessionCommand(app, sessionOptions);
+  // facelight-eval scene-policy (policy_eval.hpp): the scene policy's savings and costs from two replays.
+  eval::PolicyOptions policyOptions;
+  auto* policyCommand = eval::addPolicyCommand(app, policyOptions);
   CLI11_PARSE(app, argc, argv);
   if (sessionCommand->parsed()) return eval::runSession(sessionOptions);
+  if (policyCommand->parsed()) return eval::runPolicy(policyOptions);
   if (synthCommand->parsed()) {
     datasets::FaceModelBuildSettings unusedBuild;
     double unusedScale = 1;

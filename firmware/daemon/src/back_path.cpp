@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <opencv2/imgproc.hpp>
 
 #include "facelight/render/scene_presets.hpp"
@@ -43,12 +44,19 @@ Result<std::unique_ptr<BackPath>> BackPath::create(BackPathSettings settings, st
 
 BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
                              const LightEstimate* front, std::optional<double> sunElevation) {
+  const auto threadCpuMs = [] {
+    timespec ts{};
+    ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+  };
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = threadCpuMs();
   BackResult r;
   r.stamp = stamp;
   r.sequence = sequence;
   auto finish = [&]() -> BackResult {
     r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    r.cpuMs = threadCpuMs() - cpu0;
     return r;
   };
   if (Status s = output_->beginFrame(); !s) {

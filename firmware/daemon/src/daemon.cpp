@@ -120,7 +120,8 @@ json backJson(const BackResult& r) {
          {"sun_lit", r.sunLit},
          {"sun_elevation_from_ephemeris", r.ephemeris},
          {"presented", r.presented},
-         {"ms", r.ms}};
+         {"ms", r.ms},
+         {"cpu_ms", r.cpuMs}};
   if (r.marker) {
     const Vec3 t = r.marker->T_backcam_marker.translation();
     j["marker_distance_m"] = t.norm();

@@ -17,11 +17,14 @@ struct BackResult {
   std::uint32_t sequence = 0;
   bool markerFound = false;
   std::optional<tracking::MarkerPose> marker;
-  bool sunLit = false;               ///< drawn under a clear sky with the face's sun (else overcast)
-  bool ephemeris = false;            ///< the sun's elevation was the astronomical one
-  Vec3 sunMarker{0, 0, 1};           ///< the sun in the marker frame, when sunLit
-  bool presented = false;            ///< the frame reached the output
-  double ms = 0;                     ///< wall time of the whole step (detect, track, draw, present)
+  bool sunLit = false;      ///< drawn under a clear sky with the face's sun (else overcast)
+  bool ephemeris = false;   ///< the sun's elevation was the astronomical one
+  Vec3 sunMarker{0, 0, 1};  ///< the sun in the marker frame, when sunLit
+  bool presented = false;   ///< the frame reached the output
+  double ms = 0;            ///< wall time of the whole step (detect, track, draw, present)
+  /// CPU time of the step on the calling thread (CLOCK_THREAD_CPUTIME_ID): the whole step's cost when the GL
+  /// driver renders on that thread (Mesa llvmpipe with LP_NUM_THREADS=0), else all but the driver's own threads'.
+  double cpuMs = 0;
   std::vector<std::string> leftOut;  ///< what the scene policy left out of this frame (scene::BackPlan::leftOut)
   std::string note;                  ///< why the marker or the light is missing, if one is; an output error
   /// The frame as drawn (BGR, the output's size), when captureNext() was called before this step and it was drawn;

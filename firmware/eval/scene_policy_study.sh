@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# The scene policy's savings and costs (docs/scene-policy.md): each scenario's 30-s field session replayed by
+# facelightd with --scene-policy on and off (every frame as fast as possible, the drawn frames kept), each replay
+# measured by facelight-eval session, the two compared per kind of scene by facelight-eval scene-policy.
+#   firmware/eval/scene_policy_study.sh [SCENARIO...]     (default: clear passing-cloud shade low-sun lamp night)
+# Needs build/ (./run build). Sessions are made as ./run demo makes them (build/demo/sessions/, by their arguments);
+# the result: build/scene-policy/rows.csv and rows.md; each run's log, drawn frames and report beside them.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+cd "$here"
+scenarios=("$@")
+[ ${#scenarios[@]} -gt 0 ] || scenarios=(clear passing-cloud shade low-sun lamp night)
+out="$here/build/scene-policy"
+mkdir -p "$out" build/demo/sessions
+rm -f "$out/rows.csv" "$out/rows.md" "$out/summary.txt"
+for sc in "${scenarios[@]}"; do
+  args=(--scenario "$sc")
+  [ "$sc" = clear ] && args=()  # the default session (./run demo's)
+  key="$(printf '%s\n' "${args[@]}" | sha1sum | cut -c1-12)"
+  session="build/demo/sessions/$key"
+  echo "scene-policy: $sc: the session ($session)" >&2
+  build/firmware/sim/facelight-sim session --out "$session" --data "$here/../shared/data/yaleb-dev" \
+    --cache "$here/build/sim-cache" "${args[@]}" >&2
+  for mode in on off; do
+    run="$out/$sc-$mode"
+    rm -rf "$run"
+    mkdir -p "$run"
+    echo "scene-policy: $sc: facelightd --scene-policy $mode" >&2
+    t0=$SECONDS
+    TIMEFORMAT="%U %S"
+    # LP_NUM_THREADS=0: Mesa's llvmpipe rasterises on the render thread, so its CPU clock holds the whole back step.
+    { time LP_NUM_THREADS=0 build/firmware/daemon/facelightd --replay "$session/session.flrec" --replay-pace fast \
+        --scene-policy "$mode" --output "surfaceless:$run/drawn" --log-json "$run/log.jsonl" \
+        --socket "$run/diag.sock" --snapshot-dir "" 2>"$run/facelightd.log"; } 2>"$run/cpu.txt"
+    build/firmware/eval/facelight-eval session --session "$session" --log "$run/log.jsonl" --report "$run/report" \
+      --json "$run/session.json" >"$run/eval.log"
+    echo "scene-policy: $sc: $mode: $((SECONDS - t0)) s" >&2
+  done
+  build/firmware/eval/facelight-eval scene-policy --scenario "$sc" --on "$out/$sc-on" --off "$out/$sc-off" \
+    --csv "$out/rows.csv" --append --md "$out/$sc.md" --summary "$out/summary.txt"
+  rm -rf "$out/$sc-on/drawn" "$out/$sc-off/drawn"  # compared: 2 x 900 PNGs a scenario need not stay
+  if [ -f "$out/rows.md" ]; then tail -n +3 "$out/$sc.md" >>"$out/rows.md"; else cp "$out/$sc.md" "$out/rows.md"; fi
+done
+cat "$out/summary.txt" >&2
+echo "scene-policy: $out/rows.csv, $out/rows.md, $out/summary.txt" >&2
