@@ -87,6 +87,9 @@ int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, cons
     daemon::FrontPathSettings fs;
     fs.inputGamma = 1.0;
     fs.tracker.detectEvery = st.detectEvery;
+    // The orientations are the flashes' (each frame's puts the sun on its flash), not a motion of the unit: the scene
+    // policy would read their jumps as turning and change the detection cadence. The study keeps the stated cadence.
+    fs.scenePolicy.enabled = false;
     fs.user.learnShape = st.userShapeFrames > 0;
     fs.user.shapeFrames = std::max(1, st.userShapeFrames);
     fs.user.faceFrames = st.userFaceFrames;

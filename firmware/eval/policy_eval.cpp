@@ -252,8 +252,9 @@ int runPolicy(const PolicyOptions& o) {
         errOff.push_back(f.worldErr);
       } else {
         ++nb;
+        const std::uint32_t sequence = key.second;  // (a structured binding is not captured before C++20's P1091)
         const auto cpuOf = [&](const Run& run) {
-          const auto c = run.backCpu.find(key.second);
+          const auto c = run.backCpu.find(sequence);
           return c == run.backCpu.end() ? NAN : c->second;
         };
         msOn.push_back(cpuOf(on));
