@@ -30,20 +30,6 @@ std::string row(const std::string& name, const std::vector<ImageResult>& r) {
   return buf;
 }
 
-// The SPA reference case (NREL/TP-560-34302 Table A4): Golden, Colorado, 2003-10-17 19:30:30 UTC; the sun at
-// elevation ~39.9°, azimuth ~194.3°.
-geo::SpaInput referenceSite() {
-  geo::SpaInput in;
-  in.utc = geo::CivilTime{2003, 10, 17, 19, 30, 30};
-  in.deltaT_s = 67;
-  in.latitude_deg = 39.742476;
-  in.longitude_deg = -105.1786;
-  in.elevation_m = 1830.14;
-  in.pressure_mbar = 820;
-  in.temperature_C = 11;
-  return in;
-}
-
 // The device (front camera = device) orientation under which the world direction `sun` is seen in the camera at
 // `light`: the level camera looking north (x east, y down, z north) turned by the smallest rotation that carries
 // its view of `light` onto the sun.
@@ -73,7 +59,7 @@ int runDaemonStudy(const YaleEvaluation& ev, const DaemonStudySettings& st, cons
   std::vector<ImageResult> plain, learning, byPhase[kPhases], plainByPhase[kPhases];
   std::vector<ImageResult> sunLit, sunCalibrated, sunUncalibrated;  // every frame; after sunPairs pairs, both ways
   std::vector<double> sunPitches;                                   // per subject, at the end of its stream
-  const geo::SpaInput site = referenceSite();
+  const geo::SpaInput site = geo::spaTestVector();                  // Golden, Colorado: the sun at ~39.9° elevation
   auto sunPosition = geo::solarPosition(site, geo::SolarAlgorithm::Fast);
   if (!sunPosition) {
     std::fprintf(stderr, "facelight-eval --daemon: %s\n", sunPosition.error().message.c_str());

@@ -18,8 +18,7 @@ namespace {
 struct Row {
   std::string stream, motion, weather;
   bool faceInView = false, sunVisible = false, markerFound = false;
-  double worldErr = NAN, cpu = NAN, ms = NAN;
-  std::int64_t stamp = 0;
+  double worldErr = NAN, cpu = NAN;
 };
 using Key = std::pair<std::string, std::uint32_t>;  // stream, sequence
 
@@ -60,8 +59,8 @@ bool readRows(const std::filesystem::path& p, std::map<Key, Row>& rows, std::str
   const auto head = splitCsv(line);
   std::map<std::string, std::size_t> col;
   for (std::size_t i = 0; i < head.size(); ++i) col[head[i]] = i;
-  for (const char* c : {"stream", "sequence", "stamp_ns", "motion", "weather", "face_in_view", "sun_visible",
-                        "world_err_deg", "cpu_ms", "marker_found", "ms"})
+  for (const char* c : {"stream", "sequence", "motion", "weather", "face_in_view", "sun_visible", "world_err_deg",
+                        "cpu_ms", "marker_found"})
     if (!col.count(c)) {
       err = p.string() + ": no column " + c;
       return false;
@@ -84,8 +83,6 @@ bool readRows(const std::filesystem::path& p, std::map<Key, Row>& rows, std::str
     r.markerFound = f[col["marker_found"]] == "1";
     r.worldErr = number(f[col["world_err_deg"]]);
     r.cpu = number(f[col["cpu_ms"]]);
-    r.ms = number(f[col["ms"]]);
-    r.stamp = static_cast<std::int64_t>(number(f[col["stamp_ns"]]));
     const double seq = number(f[col["sequence"]]);
     if (!(seq >= 0)) {
       err = p.string() + ":" + std::to_string(n) + ": bad sequence";
@@ -237,7 +234,7 @@ int runPolicy(const PolicyOptions& o) {
   md = "| scene | frames front/back | front CPU ms on / off | back CPU ms on / off | world error median on / off | "
        "drawn Δ mean (8-bit) / share > 8 | left out (share of the frames) |\n|---|---|---|---|---|---|---|\n";
   for (const Kind& k : kinds) {
-    std::vector<double> cpuOn, cpuOff, msOn, msOff, errOn, errOff, dMean, dAbove;
+    std::vector<double> cpuOn, cpuOff, backOn, backOff, errOn, errOff, dMean, dAbove;
     std::map<std::string, std::size_t> left;
     std::size_t nf = 0, nb = 0;
     for (const auto& [key, r] : on.rows) {
@@ -257,8 +254,8 @@ int runPolicy(const PolicyOptions& o) {
           const auto c = run.backCpu.find(sequence);
           return c == run.backCpu.end() ? NAN : c->second;
         };
-        msOn.push_back(cpuOf(on));
-        msOff.push_back(cpuOf(off));
+        backOn.push_back(cpuOf(on));
+        backOff.push_back(cpuOf(off));
         if (const auto d = drawnDiff.find(key.second); d != drawnDiff.end()) {
           dMean.push_back(d->second.first);
           dAbove.push_back(d->second.second);
@@ -279,12 +276,12 @@ int runPolicy(const PolicyOptions& o) {
       leftText += (leftText.empty() ? "" : "; ") + s + " " + fmt(share, "%.0f") + " %";
     }
     csv += sc + "," + k.name + "," + std::to_string(nf) + "," + std::to_string(nb) + "," + fmt(mean(cpuOn)) + "," +
-           fmt(mean(cpuOff)) + "," + fmt(mean(msOn)) + "," + fmt(mean(msOff)) + "," + fmt(median(errOn)) + "," +
+           fmt(mean(cpuOff)) + "," + fmt(mean(backOn)) + "," + fmt(mean(backOff)) + "," + fmt(median(errOn)) + "," +
            fmt(median(errOff)) + "," + fmt(mean(dMean), "%.3f") + "," + fmt(mean(dAbove), "%.4f") + ",\"" + leftText +
            "\"\n";
     md += "| " + sc + ": " + k.name + " | " + std::to_string(nf) + " / " + std::to_string(nb) + " | " +
-          fmt(mean(cpuOn)) + " / " + fmt(mean(cpuOff)) + " | " + fmt(mean(msOn)) + " / " + fmt(mean(msOff)) + " | " +
-          fmt(median(errOn)) + "° / " + fmt(median(errOff)) + "° | " + fmt(mean(dMean), "%.3f") + " / " +
+          fmt(mean(cpuOn)) + " / " + fmt(mean(cpuOff)) + " | " + fmt(mean(backOn)) + " / " + fmt(mean(backOff)) +
+          " | " + fmt(median(errOn)) + "° / " + fmt(median(errOff)) + "° | " + fmt(mean(dMean), "%.3f") + " / " +
           fmt(100 * mean(dAbove), "%.2f") + " % | " + (leftText.empty() ? "nothing" : leftText) + " |\n";
   }
   // The daemon's whole CPU (user + system, seconds: the study's `time` of each replay, DIR/cpu.txt), per frame.

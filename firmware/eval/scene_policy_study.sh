@@ -2,25 +2,19 @@
 # The scene policy's savings and costs (docs/scene-policy.md): each scenario's 30-s field session replayed by
 # facelightd with --scene-policy on and off (every frame as fast as possible, the drawn frames kept), each replay
 # measured by facelight-eval session, the two compared per kind of scene by facelight-eval scene-policy.
-#   firmware/eval/scene_policy_study.sh [SCENARIO...]     (default: clear passing-cloud shade low-sun lamp night)
-# Needs build/ (./run build). Sessions are made as ./run demo makes them (build/demo/sessions/, by their arguments);
-# the result: build/scene-policy/rows.csv and rows.md; each run's log, drawn frames and report beside them.
+#   ./run scene-policy [SCENARIO...]          (default: clear passing-cloud shade low-sun lamp night; makes the sessions)
+#   firmware/eval/scene_policy_study.sh SCENARIO=SESSION_DIR...     (what ./run scene-policy calls; needs build/)
+# The result: build/scene-policy/rows.csv, rows.md and summary.txt; each run's log and report beside them.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$here"
-scenarios=("$@")
-[ ${#scenarios[@]} -gt 0 ] || scenarios=(clear passing-cloud shade low-sun lamp night)
+[ $# -gt 0 ] || { sed -n 2,7p "$0" >&2; exit 2; }
 out="$here/build/scene-policy"
-mkdir -p "$out" build/demo/sessions
+mkdir -p "$out"
 rm -f "$out/rows.csv" "$out/rows.md" "$out/summary.txt"
-for sc in "${scenarios[@]}"; do
-  args=(--scenario "$sc")
-  [ "$sc" = clear ] && args=()  # the default session (./run demo's)
-  key="$(printf '%s\n' "${args[@]}" | sha1sum | cut -c1-12)"
-  session="build/demo/sessions/$key"
-  echo "scene-policy: $sc: the session ($session)" >&2
-  build/firmware/sim/facelight-sim session --out "$session" --data "$here/../shared/data/yaleb-dev" \
-    --cache "$here/build/sim-cache" "${args[@]}" >&2
+for pair in "$@"; do
+  sc="${pair%%=*}" session="${pair#*=}"
+  [ -f "$session/session.flrec" ] || { echo "scene-policy: $pair: no session there" >&2; exit 2; }
   for mode in on off; do
     run="$out/$sc-$mode"
     rm -rf "$run"

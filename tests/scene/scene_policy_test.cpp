@@ -22,7 +22,6 @@ BackFacts sunny() {
   f.light = BackLight::Sun;
   f.lightKindChanged = false;
   f.lightMoved_deg = 2.0;
-  f.sceneMoved = true;
   return f;
 }
 
@@ -37,7 +36,6 @@ TEST(ScenePolicy, ClearSunMovingDrawsEverything) {
 TEST(ScenePolicy, ASteadySunLeavesOutTheSkyProjectionAndTheShadowRedraw) {
   BackFacts f = sunny();
   f.lightMoved_deg = 0.3;
-  f.sceneMoved = false;
   const BackPlan p = planBack(f, {});
   EXPECT_FALSE(p.reprojectSky);
   EXPECT_TRUE(p.sun && p.sunShadow && p.reuseShadowMap);
@@ -109,19 +107,17 @@ TEST(ScenePolicy, OffKeepsEverythingInEveryScene) {
   ScenePolicySettings off;
   off.enabled = false;
   for (bool marker : {false, true})
-    for (BackLight l : {BackLight::None, BackLight::Diffuse, BackLight::Sun})
-      for (bool moved : {false, true}) {
-        BackFacts f;
-        f.marker = marker;
-        f.light = l;
-        f.lightKindChanged = false;
-        f.lightMoved_deg = 0;
-        f.sceneMoved = moved;
-        const BackPlan p = planBack(f, off);
-        EXPECT_TRUE(p.drawFind && p.reprojectSky);
-        EXPECT_FALSE(p.reuseShadowMap);
-        EXPECT_TRUE(p.leftOut.empty());
-      }
+    for (BackLight l : {BackLight::None, BackLight::Diffuse, BackLight::Sun}) {
+      BackFacts f;
+      f.marker = marker;
+      f.light = l;
+      f.lightKindChanged = false;
+      f.lightMoved_deg = 0;
+      const BackPlan p = planBack(f, off);
+      EXPECT_TRUE(p.drawFind && p.reprojectSky);
+      EXPECT_FALSE(p.reuseShadowMap);
+      EXPECT_TRUE(p.leftOut.empty());
+    }
   FrontFacts still;
   still.turnRate_dps = 0.0;
   still.faceTracked = true;

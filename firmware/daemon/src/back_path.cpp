@@ -99,7 +99,6 @@ BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint3
   facts.light = sun ? scene::BackLight::Sun : front ? scene::BackLight::Diffuse : scene::BackLight::None;
   facts.lightKindChanged = !lightSet_ || sun.has_value() != lastSun_.has_value();
   facts.lightMoved_deg = sun && lastSun_ ? radToDeg(angleBetween(*sun, *lastSun_)) : 0.0;
-  facts.sceneMoved = facts.lightKindChanged || facts.lightMoved_deg > settings_.scenePolicy.relightAbove_deg;
   const scene::BackPlan plan = scene::planBack(facts, settings_.scenePolicy);
   renderer_->setReuseShadowMap(plan.reuseShadowMap);
   r.leftOut = plan.leftOut;

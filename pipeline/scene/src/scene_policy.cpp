@@ -28,7 +28,8 @@ BackPlan planBack(const BackFacts& f, const ScenePolicySettings& s) {
     p.reprojectSky = false;
     p.leftOut.emplace_back("sky projection");
   }
-  if (p.sunShadow && !f.sceneMoved) p.leftOut.emplace_back("shadow map redraw");
+  // The find stands still in the marker frame and the drawn sun changes only when re-projected: the map stays.
+  if (p.sunShadow && !p.reprojectSky) p.leftOut.emplace_back("shadow map redraw");
   return p;
 }
 

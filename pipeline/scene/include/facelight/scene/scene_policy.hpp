@@ -47,7 +47,6 @@ struct BackFacts {
   BackLight light = BackLight::None;
   bool lightKindChanged = true;  ///< from the light last applied (or none applied yet)
   double lightMoved_deg = 0;     ///< with Sun and the last applied one Sun: the angle between them
-  bool sceneMoved = true;        ///< the sun or the find moved in the world frame since the last shadow map
 };
 
 struct BackPlan {
