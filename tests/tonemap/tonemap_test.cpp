@@ -102,6 +102,29 @@ TEST(Reinhard, MillionToOneFrame) {
   EXPECT_NEAR(out[3], 1.0f, 1e-6f) << "the brightest pixel is the white point";
 }
 
+TEST(Reinhard, StrideMeasuresEveryKthPixelOfEveryKthRow) {
+  // 5x5 frame: the pixels with x and y both even are 2, the rest 50. Stride 2 samples exactly the 9 even ones.
+  std::vector<float> px;
+  for (int y = 0; y < 5; ++y)
+    for (int x = 0; x < 5; ++x) {
+      const float l = (x % 2 == 0 && y % 2 == 0) ? 2.0f : 50.0f;
+      px.insert(px.end(), {l, l, l});
+    }
+  auto full = measure(view(px, 5, 5), 1e-4);
+  auto one = measure(view(px, 5, 5), 1e-4, 1);
+  auto two = measure(view(px, 5, 5), 1e-4, 2);
+  auto huge = measure(view(px, 5, 5), 1e-4, 1 << 30);
+  ASSERT_TRUE(full.ok() && one.ok() && two.ok() && huge.ok());
+  EXPECT_EQ(one->logAverage, full->logAverage) << "stride 1 is the full frame, bit for bit";
+  EXPECT_EQ(one->finitePixels, 25u);
+  EXPECT_EQ(two->finitePixels, 9u);
+  EXPECT_NEAR(two->logAverage, 2.0 + 1e-4, 1e-12);
+  EXPECT_NEAR(two->maxLuminance, 2.0, 1e-12) << "the 50s are never sampled";
+  EXPECT_EQ(huge->finitePixels, 1u) << "a stride beyond the frame samples pixel (0, 0) alone";
+  EXPECT_FALSE(measure(view(px, 5, 5), 1e-4, 0).ok());
+  EXPECT_FALSE(measure(view(px, 5, 5), 1e-4, -2).ok());
+}
+
 TEST(Reinhard, RejectsBadInput) {
   const auto px = grayRow({1.0f});
   std::vector<float> out(3);

@@ -26,15 +26,18 @@ Status HdrImageView::validate() const {
 
 double luminance(const Vec3& rgb) { return 0.2126 * rgb.x() + 0.7152 * rgb.y() + 0.0722 * rgb.z(); }
 
-Result<FrameStats> measure(const HdrImageView& img, double delta) {
+Result<FrameStats> measure(const HdrImageView& img, double delta, int stride) {
   if (auto s = img.validate(); !s) return s.error();
   if (!(delta > 0) || !std::isfinite(delta)) return makeError("tonemap: delta must be finite and > 0");
+  if (stride < 1) return makeError("tonemap: stride " + std::to_string(stride) + " must be >= 1");
   FrameStats st;
   // Log sum in double with Kahan compensation (numerics.md §4: 1e-12 relative over 8.3 Mpx).
   double sum = 0, comp = 0;
-  for (int y = 0; y < img.height; ++y) {
-    const float* row = img.data + static_cast<std::size_t>(y) * img.strideFloats;
-    for (int x = 0; x < img.width; ++x) {
+  // Indices in size_t: y + stride cannot overflow for any int stride.
+  const auto k = static_cast<std::size_t>(stride), w = static_cast<std::size_t>(img.width);
+  for (std::size_t y = 0; y < static_cast<std::size_t>(img.height); y += k) {
+    const float* row = img.data + y * img.strideFloats;
+    for (std::size_t x = 0; x < w; x += k) {
       const float* p = row + 3 * x;
       if (std::isnan(p[0]) || std::isnan(p[1]) || std::isnan(p[2])) {
         ++st.nanPixels;

@@ -58,8 +58,10 @@ struct ReinhardUniforms {
 };
 
 [[nodiscard]] double luminance(const Vec3& rgb);
-/// Statistics of a frame. Errors: an invalid view.
-[[nodiscard]] Result<FrameStats> measure(const HdrImageView& img, double delta = 1e-4);
+/// Statistics of a frame. `stride` k > 1 measures every k-th pixel of every k-th row (from (0, 0)), about N/k²
+/// samples: the log-average and the largest luminance are then estimates, and the counts are of the samples
+/// (facelight-stageeval tonemap measures the error this costs). Errors: an invalid view, δ <= 0, stride < 1.
+[[nodiscard]] Result<FrameStats> measure(const HdrImageView& img, double delta = 1e-4, int stride = 1);
 /// Validates params (key > 0, δ > 0, white >= 0 or ∞) and turns stats into uniforms.
 [[nodiscard]] Result<ReinhardUniforms> uniformsFor(const FrameStats& stats, const ReinhardParams& params);
 
