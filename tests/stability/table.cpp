@@ -98,7 +98,8 @@ int collect(const std::string& dir, const std::vector<std::string>& outputs) {
     std::ofstream out(path);
     const bool csv = path.size() >= 4 && path.compare(path.size() - 4, 4, ".csv") == 0;
     for (std::size_t i = 0; i < std::size(kColumns); ++i)
-      out << (csv ? (i ? "," : "") : "| ") << kColumns[i] << (csv ? "" : " ");
+      out << (csv ? (i ? "," : "") : "| ") << (csv ? csvField(kColumns[i]) : std::string(kColumns[i]))
+          << (csv ? "" : " ");  // "error, double" holds a comma: quoted in the CSV
     out << (csv ? "\n" : "|\n");
     if (!csv) {
       for (std::size_t i = 0; i < std::size(kColumns); ++i) out << "|---";
