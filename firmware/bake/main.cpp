@@ -1,5 +1,6 @@
 // facelight-bake MODEL --bands N --samples S -o OUT.flprt
 // facelight-bake report [--model arch] [--out-dir docs/reports]   (report.cpp)
+//   also the bands x samples sweep: [--sweep-bands 1,2,3] [--sweep-samples 256,4096] [--sweep-only]
 //   MODEL: a glTF / OBJ / PLY file (assimp), or a procedural site model: column_drum, arch, wall_stretch.
 // Splits each pass over vertex ranges across threads (the result does not depend on the split: tests/prt) and
 // draws a progress bar on stderr.
@@ -54,13 +55,26 @@ int main(int argc, char** argv) {
   app.add_option("--y-up", yUp, "the file is y-up (glTF, most OBJ): rotate to z-up")->capture_default_str();
   app.add_option("-o,--output", out, "the .flprt asset to write");
   facelight::bake::ReportOptions ro;
-  CLI::App* report = app.add_subcommand("report", "transfer error of SH order 1..8 vs brute force, bake/frame time");
+  CLI::App* report = app.add_subcommand(
+      "report", "transfer error of SH order 1..8 vs brute force, bake/frame time; error vs bake CPU, bands x samples");
   report->add_option("--model", ro.model, "column_drum | arch | wall_stretch")->capture_default_str();
   report->add_option("--reference-samples", ro.referenceSamples)->capture_default_str();
   report->add_option("--bake-samples", ro.bakeSamples)->capture_default_str();
   report->add_option("--frames", ro.frames)->capture_default_str();
   report->add_option("--out-dir", ro.outDir, "where the .md, .csv and .png go")->capture_default_str();
+  report->add_option("--sweep-bands", ro.sweepBands, "bands L of the bands x samples sweep (prt_bake_sweep.csv)")
+      ->delimiter(',')
+      ->capture_default_str();
+  report->add_option("--sweep-samples", ro.sweepSamples, "directions per vertex of the sweep")
+      ->delimiter(',')
+      ->capture_default_str();
+  report->add_option("--sweep-reference-samples", ro.sweepReferenceSamples, "the sweep's brute-force reference")
+      ->capture_default_str();
+  report->add_option("--sweep-repeats", ro.sweepRepeats, "bakes per setting (the CPU time is their median)")
+      ->capture_default_str();
+  report->add_flag("--sweep-only", ro.sweepOnly, "only the sweep (no prt_order_report.*)");
   CLI11_PARSE(app, argc, argv);
+  for (int i = 0; i < argc; ++i) ro.commandLine += (i ? " " : "") + std::string(i ? argv[i] : "facelight-bake");
   if (report->parsed()) return facelight::bake::runReport(ro);
   if (model.empty() || out.empty()) {
     std::fprintf(stderr, "facelight-bake: MODEL and -o OUT are required (or use the 'report' subcommand)\n");
