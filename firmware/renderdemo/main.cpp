@@ -1,11 +1,13 @@
 // facelight-renderdemo: one frame of a site model on the marker, lit by the sky, over a background, to PNG.
 //   facelight-renderdemo --model arch --sun-azimuth 135 --sun-elevation 40 -o arch.png
 //   facelight-renderdemo --model assets/models/arch.flprt --background site.jpg -o out.png
+//   facelight-renderdemo --sweep OUT_DIR [--sweep-size smoke|report]   (sweep.cpp: back_render.csv, .md)
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 
 #include "facelight/render/scene_presets.hpp"
+#include "sweep.hpp"
 
 int main(int argc, char** argv) {
   using namespace facelight;
@@ -35,7 +37,22 @@ int main(int argc, char** argv) {
   app.add_option("--camera-azimuth", s.cameraAzimuth_deg, "degrees clockwise from north")->capture_default_str();
   app.add_flag("--lambert", lambert, "plain Lambert shading instead of transfer (comparison)");
   app.add_option("-o,--output", out, "PNG to write")->capture_default_str();
+  renderdemo::SweepOptions sweep;
+  app.add_option("--sweep", sweep.outDir,
+                 "instead of one picture: the back path's render at each renderer setting against the best, error and "
+                 "CPU per frame, in DIR/back_render.{csv,md} (a fixed scene; the options above are not used)");
+  app.add_option("--sweep-size", sweep.size, "smoke (tiny pictures, 2 frames) | report (the daemon's sizes)")
+      ->capture_default_str();
+  app.add_option("--sweep-frames", sweep.frames,
+                 "timed frames per setting and pass (0: the size's, smoke 2 x 1 pass, report 10 x 2)")
+      ->capture_default_str();
+  app.add_flag("--sweep-pictures", sweep.writePictures, "also write each setting's picture (back_render_NN.png)");
   CLI11_PARSE(app, argc, argv);
+  if (!sweep.outDir.empty()) {
+    for (int i = 0; i < argc; ++i)
+      sweep.commandLine += (i ? " " : "") + std::string(i ? argv[i] : "facelight-renderdemo");
+    return renderdemo::runRenderSweep(sweep);
+  }
   auto k = prt::transferKindFromString(kind);
   if (!k) {
     std::fprintf(stderr, "facelight-renderdemo: %s\n", k.error().message.c_str());
