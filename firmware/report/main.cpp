@@ -129,6 +129,7 @@ int main(int argc, char** argv) {
   }
 
   std::string index, summaryStages, summaryOther, partsCsv = "part,outcome,wall_s\n", failures;
+  std::string partsMd = "| part | input and size | wall time |\n|---|---|---|\n";
   const auto t0 = std::chrono::steady_clock::now();
   std::size_t k = 0, selected = 0;
   for (const auto& p : all) selected += only.empty() || std::count(only.begin(), only.end(), p.id) ? 1 : 0;
@@ -142,6 +143,7 @@ int main(int argc, char** argv) {
     if (!run) {
       std::fprintf(stderr, "facelight-report: %s FAILED: %s\n", p.id.c_str(), run.error().message.c_str());
       partsCsv += p.id + ",failed,\n";
+      partsMd += "| " + p.id + " | FAILED | |\n";
       failures += "- **" + p.id + " failed**: " + run.error().message + "\n";
       if (!keepGoing) return 1;
       continue;
@@ -149,6 +151,7 @@ int main(int argc, char** argv) {
     if (run->skipped) {
       std::fprintf(stderr, "facelight-report: %s skipped: %s\n", p.id.c_str(), run->skipReason.c_str());
       partsCsv += p.id + ",skipped,\n";
+      partsMd += "| " + p.id + " | skipped: " + run->skipReason + " | |\n";
       index += "## " + p.title + "\n\nSkipped: " + run->skipReason + ".\n\n";
       continue;
     }
@@ -156,6 +159,7 @@ int main(int argc, char** argv) {
     char wall[32];
     std::snprintf(wall, sizeof wall, "%.1f", run->wallSeconds);
     partsCsv += p.id + ",ok," + wall + "\n";
+    partsMd += "| " + p.id + " | " + p.size + " | " + wall + " s |\n";
     for (const auto& t : run->output.stages) {
       if (!writeFile(outDir / (t.id + ".csv"), toCsv(t)) || !writePlot(t, outDir / (t.id + ".png"))) {
         std::fprintf(stderr, "facelight-report: cannot write %s/%s.csv or .png\n", outDir.c_str(), t.id.c_str());
@@ -186,14 +190,19 @@ int main(int argc, char** argv) {
                         " Every time is CPU time on one core unless its column says otherwise; each part's own "
                         "output and log are in its folder.\n\n";
   if (!failures.empty()) indexMd += "## Failed parts\n\n" + failures + "\n";
-  indexMd += "## Summary\n\n" + head + summaryStages + "\n" + summaryOther + "\n" + index;
+  indexMd +=
+      "## Summary\n\n" + head + summaryStages + "\n" + summaryOther + "\n" + index + "## The parts\n\n" + partsMd;
   std::string summaryMd =
       "# The report\n\nThe short version of `./run report` (facelight-report; the full report, with every stage's "
       "table, picture and command, is build/report/index.md). " +
       made +
       "\n\nEach stage: the shipped default, and the two ends of the Pareto front (error @ CPU ms per call on one "
       "core).\n\n" +
-      head + summaryStages + "\n" + summaryOther;
+      head + summaryStages + "\n" + summaryOther +
+      "\n## The parts, their inputs and sizes\n\nEach part is one of the project's tools at the size below "
+      "(firmware/report/parts.cpp; `facelight-report --list`); tests/report runs every part at a smoke size and "
+      "fails when a command or a column it reads has gone.\n\n" +
+      partsMd;
   if (!writeFile(outDir / "index.md", indexMd) || !writeFile(outDir / "summary.md", summaryMd) ||
       !writeFile(outDir / "parts.csv", partsCsv)) {
     std::fprintf(stderr, "facelight-report: cannot write into %s\n", outDir.c_str());

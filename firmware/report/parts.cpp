@@ -466,8 +466,8 @@ Part transfer() {
   p.read = [](const Context&, const fs::path& dir) -> Result<PartOutput> {
     FL_TRY(bake, commonFormat(dir / "prt_bake_sweep.csv",
                               stage("transfer_bake", "Transfer baking: bands x samples per vertex",
-                                    "highest SH band L, stratified directions per vertex", "",
-                                    "CPU ms per bake (whole model, one thread)",
+                                    "highest SH band L, stratified directions per vertex",
+                                    "relative RMS transfer error", "CPU ms per bake (whole model, one thread)",
                                     "Against a brute-force bake with many more samples.")));
     FL_TRY(csv, Table::read(dir / "prt_order_report.csv"));
     FL_CHECK(csv.require({"order", "coefficients", "rel_rms_error", "frame_ms"}));
@@ -516,7 +516,8 @@ Part backRender() {
   p.read = [](const Context&, const fs::path& dir) -> Result<PartOutput> {
     FL_TRY(t, commonFormat(dir / "back_render.csv",
                            stage("back_render", "Back path render: the picture against the best setting",
-                                 "the renderer's options the daemon sets (back_render.md)", "",
+                                 "the renderer's options the daemon sets (back_render.md)",
+                                 "RMS picture difference, 8-bit sRGB levels",
                                  "CPU ms per frame (render thread, llvmpipe on it)")));
     return PartOutput{{t}, {}, {}};
   };
@@ -604,27 +605,27 @@ Part scenePolicy() {
         FL_TRY(v, csv.text(r, col));
         row += " " + v + " |";
       }
+      // Empty where the kind of scene has no such frames (no front frames without a marker, no error without a
+      // face): shown as a dash.
+      auto cell = [](const std::string& v) { return v.empty() ? std::string("–") : v; };
       for (auto [on, off] :
            {std::pair{"front_cpu_ms_on", "front_cpu_ms_off"}, std::pair{"back_cpu_ms_on", "back_cpu_ms_off"},
             std::pair{"world_err_median_on", "world_err_median_off"}}) {
-        FL_TRY(a, csv.number(r, on));
-        FL_TRY(b, csv.number(r, off));
-        char cell[64];
-        std::snprintf(cell, sizeof cell, " %.2f / %.2f |", a, b);
-        row += cell;
+        FL_TRY(a, csv.text(r, on));
+        FL_TRY(b, csv.text(r, off));
+        row += " " + cell(a) + " / " + cell(b) + " |";
       }
       FL_TRY(left, csv.text(r, "left_out"));
       out.markdown += row + " " + left + " |\n";
       FL_TRY(kind, csv.text(r, "kind"));
       if (kind == "whole session") {
         FL_TRY(sc, csv.text(r, "scenario"));
-        FL_TRY(bOn, csv.number(r, "back_cpu_ms_on"));
-        FL_TRY(bOff, csv.number(r, "back_cpu_ms_off"));
-        FL_TRY(eOn, csv.number(r, "world_err_median_on"));
-        FL_TRY(eOff, csv.number(r, "world_err_median_off"));
-        char line[200];
-        std::snprintf(line, sizeof line, "%s%s: back %.1f -> %.1f ms per frame, world error %.2f -> %.2f deg",
-                      summary.empty() ? "" : "; ", sc.c_str(), bOff, bOn, eOff, eOn);
+        FL_TRY(bOn, csv.text(r, "back_cpu_ms_on"));
+        FL_TRY(bOff, csv.text(r, "back_cpu_ms_off"));
+        FL_TRY(eOn, csv.text(r, "world_err_median_on"));
+        FL_TRY(eOff, csv.text(r, "world_err_median_off"));
+        const std::string line = (summary.empty() ? "" : "; ") + sc + ": back " + cell(bOff) + " -> " + cell(bOn) +
+                                 " ms per frame, world error " + cell(eOff) + " -> " + cell(eOn) + " deg";
         summary += line;
       }
     }
@@ -679,16 +680,17 @@ const std::vector<Part>& parts() {
     v.push_back(ahrs());
     v.push_back(sun());
     v.push_back(tags());
-    v.push_back(
-        stageEval("pose-filter", "pose-filter", "pose_filter.csv",
-                  stage("pose_filter", "Marker pose filter",
-                        "the filter's process noise and gate (pose_filter.md); no filter", "", "CPU ms per update"),
-                  "a synthetic hand-held trajectory at 30 Hz with noise, dropouts and outliers"));
+    v.push_back(stageEval(
+        "pose-filter", "pose-filter", "pose_filter.csv",
+        stage("pose_filter", "Marker pose filter", "the filter's process noise and gate (pose_filter.md); no filter",
+              "rotation RMS against truth, deg", "CPU ms per update"),
+        "a synthetic hand-held trajectory at 30 Hz with noise, dropouts and outliers"));
     v.push_back(shProjection());
     v.push_back(transfer());
     v.push_back(stageEval("tonemap", "tonemap", "tonemap.csv",
                           stage("tonemap", "Tone mapping (Reinhard global)",
-                                "the statistics' pixel stride, white point (tonemap.md)", "", "CPU ms per frame"),
+                                "the statistics' pixel stride, white point, float or double sums (tonemap.md)",
+                                "RMS display error against the double reference, 0-1", "CPU ms per frame"),
                           "the HDR probes resampled to 1280x720 and a 1e6:1 synthetic frame"));
     v.push_back(backRender());
     v.push_back(presets());

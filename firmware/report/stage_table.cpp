@@ -164,13 +164,13 @@ std::string defaultStanding(const StageTable& t) {
   const auto front = paretoFront(t.points);
   const auto d = std::find_if(t.points.begin(), t.points.end(), [](const Point& p) { return p.isDefault; });
   if (d == t.points.end()) return "no default marked";
-  if (front[static_cast<std::size_t>(d - t.points.begin())]) return "the shipped default is on the Pareto front";
+  if (front[static_cast<std::size_t>(d - t.points.begin())]) return "The shipped default is on the Pareto front";
   // The dominating point closest in time.
   const Point* best = nullptr;
   for (const auto& p : t.points)
     if (p.cpuMs <= d->cpuMs && p.error <= d->error && (p.cpuMs < d->cpuMs || p.error < d->error))
       if (!best || std::fabs(p.cpuMs - d->cpuMs) < std::fabs(best->cpuMs - d->cpuMs)) best = &p;
-  return "the shipped default is dominated by `" + best->setting + "` (" + num(best->error) + " at " +
+  return "The shipped default is dominated by `" + best->setting + "` (" + num(best->error) + " at " +
          num(best->cpuMs) + " ms against " + num(d->error) + " at " + num(d->cpuMs) + " ms)";
 }
 
@@ -219,8 +219,10 @@ bool writePlot(const StageTable& t, const std::filesystem::path& png) {
   std::vector<double> xt;
   if (logX) {
     for (double d = std::floor(x0); d <= x1; d += 1)
-      for (double k : {1.0, 2.0, 5.0})
-        if (const double v = std::pow(10.0, d) * k; std::log10(v) >= x0 && std::log10(v) <= x1) xt.push_back(v);
+      for (double k : {1.0, 2.0, 5.0})  // 2 and 5 only where the axis spans few decades (else the labels collide)
+        if (const double v = std::pow(10.0, d) * k;
+            std::log10(v) >= x0 && std::log10(v) <= x1 && (k == 1.0 || x1 - x0 < 2.5))
+          xt.push_back(v);
   } else {
     for (int k = 0; k <= 5; ++k) xt.push_back(x0 + (x1 - x0) * k / 5);
   }
@@ -253,7 +255,7 @@ bool writePlot(const StageTable& t, const std::filesystem::path& png) {
     const cv::Point c{X(p.cpuMs), Y(p.error)};
     cv::circle(img, c, 4, front[i] ? green : blue, cv::FILLED);
     if (p.isDefault) cv::circle(img, c, 11, red, 2);
-    if (t.points.size() <= 40 || front[i] || p.isDefault)
+    if (t.points.size() <= 12 || front[i] || p.isDefault)  // a crowded plot labels the front and the default
       cv::putText(img, p.setting, {c.x + 7, c.y - 6}, cv::FONT_HERSHEY_SIMPLEX, 0.33, p.isDefault ? red : black);
   }
   cv::putText(img, "green: Pareto front   red ring: shipped default", {L + 6, H - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45,

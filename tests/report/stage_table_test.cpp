@@ -97,10 +97,10 @@ TEST(ReportTable, ValidatesOneDefaultFiniteNumbersUniqueSettings) {
 
 TEST(ReportTable, SaysWhereTheDefaultStands) {
   StageTable t = handTable();
-  EXPECT_EQ(defaultStanding(t), "the shipped default is on the Pareto front");
+  EXPECT_EQ(defaultStanding(t), "The shipped default is on the Pareto front");
   t.points[1].isDefault = false;
   t.points[2].isDefault = true;  // c: dominated by b (the nearest in time of those that dominate it)
-  EXPECT_EQ(defaultStanding(t), "the shipped default is dominated by `b` (5.00 at 2.00 ms against 6.00 at 3.00 ms)");
+  EXPECT_EQ(defaultStanding(t), "The shipped default is dominated by `b` (5.00 at 2.00 ms against 6.00 at 3.00 ms)");
 }
 
 TEST(ReportTable, WritesCsvMarkdownAndPicture) {
