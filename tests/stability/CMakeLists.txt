@@ -3,9 +3,9 @@
 # rows into rows/; stability_table (the fixture's cleanup, after every case) joins them into table.md and table.csv
 # here, and into $FACELIGHT_STABILITY_TABLE when set.
 add_executable(stability_test table.cpp motion_rows.cpp light_rows.cpp tonemap_rows.cpp sh_rows.cpp sky_rows.cpp
-                              geo_rows.cpp)
+                              geo_rows.cpp photometry_rows.cpp)
 target_link_libraries(stability_test PRIVATE facelight_motion facelight_light facelight_tonemap facelight_output
-                                             facelight_sh facelight_sky facelight_geo GTest::gtest)
+                                             facelight_sh facelight_sky facelight_geo facelight_photometry GTest::gtest)
 set(rows "${CMAKE_CURRENT_BINARY_DIR}/rows")
 gtest_discover_tests(stability_test DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 300 LABELS stability ENVIRONMENT "FACELIGHT_STABILITY_ROWS=${rows}"
