@@ -1,7 +1,6 @@
 # facelightd (the unit's daemon) and facelightctl (its diagnostics client); facelight_daemon holds their parts so
 # the tests drive the same threads from recordings (hardware-in-the-loop replay).
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
-include(GNUInstallDirs)
 
 add_library(facelight_daemon STATIC
   src/daemon.cpp
@@ -34,18 +33,10 @@ target_link_libraries(facelight_daemon_back PUBLIC facelight_core facelight_trac
   facelight_scene)
 
 add_executable(facelightd src/facelightd.cpp)
+# The face model's default: the installed data folder, or the checkout's assets/ run from the build tree.
 target_link_libraries(facelightd PRIVATE facelight_daemon facelight_daemon_back facelight_recording CLI11::CLI11
-                                         facelight_build_paths)
-target_compile_definitions(facelightd PRIVATE
-  FACELIGHT_INSTALLED_FACE_MODEL="${CMAKE_INSTALL_FULL_DATADIR}/facelight/face_model.flfm"
-  FACELIGHT_SOURCE_FACE_MODEL=${FACELIGHT_SOURCE_FACE_MODEL_CALL})
+                                         facelight_install_paths facelight_version)
 
 add_executable(facelightctl src/facelightctl.cpp)
 target_link_libraries(facelightctl PRIVATE facelight_daemon CLI11::CLI11)
-
-install(TARGETS facelightd DESTINATION ${CMAKE_INSTALL_SBINDIR})
-install(TARGETS facelightctl DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES ${CMAKE_SOURCE_DIR}/assets/face_model.flfm DESTINATION ${CMAKE_INSTALL_DATADIR}/facelight)
-install(FILES ${CMAKE_SOURCE_DIR}/systemd/facelightd.service DESTINATION lib/systemd/system)
-install(FILES ${CMAKE_SOURCE_DIR}/systemd/facelight.sysusers.conf DESTINATION lib/sysusers.d RENAME facelight.conf)
-install(FILES ${CMAKE_SOURCE_DIR}/systemd/facelight.tmpfiles.conf DESTINATION lib/tmpfiles.d RENAME facelight.conf)
+# Installed by package/CMakeLists.txt (docs/package.md).

@@ -518,7 +518,7 @@ TEST(FacelightdTool, SystemdAcceptsTheUnitAndItsUsers) {
   std::ifstream in(kSource / "systemd/facelightd.service");
   std::stringstream s;
   s << in.rdbuf();
-  const std::string unit = std::regex_replace(s.str(), std::regex("/usr/sbin/facelightd"), FACELIGHTD);
+  const std::string unit = std::regex_replace(s.str(), std::regex("/usr/bin/facelightd"), FACELIGHTD);
   const fs::path dir = temp("unit");
   fs::create_directories(dir);
   std::ofstream(dir / "facelightd.service") << unit;

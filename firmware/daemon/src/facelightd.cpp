@@ -47,7 +47,9 @@
 #include "facelight/drivers/recording/imu_replay_source.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 #include "facelight/drivers/recording/replay.hpp"
+#include "facelight/install_paths.hpp"
 #include "facelight/render/scene_presets.hpp"
+#include "facelight/version.hpp"
 
 namespace {
 
@@ -90,11 +92,8 @@ std::optional<std::string> wholeNumber(const std::string& option, const std::str
   return std::nullopt;
 }
 
-std::string defaultFaceModel() {
-  for (const char* p : {FACELIGHT_INSTALLED_FACE_MODEL, FACELIGHT_SOURCE_FACE_MODEL})
-    if (std::filesystem::exists(p)) return p;
-  return FACELIGHT_INSTALLED_FACE_MODEL;
-}
+/// The installed /usr/share/facelight/face_model.flfm; the checkout's assets/ when run from the build tree.
+std::string defaultFaceModel() { return (facelight_build_paths::dataDir() / "face_model.flfm").string(); }
 
 std::string defaultSocket() {
   if (const char* d = std::getenv("RUNTIME_DIRECTORY"); d && *d) return std::string(d) + "/diag.sock";
@@ -453,6 +452,7 @@ int main(int argc, char** argv) {
               userFaceFramesText = std::to_string(userFaceFrames);
   bool noUserLearning = false;
   CLI::App app{"facelightd: the light of the scene from the user's face, in world directions"};
+  app.set_version_flag("--version", std::string("facelightd ") + facelight_version::text());
   app.add_option("--board", boardFile, "board file (board/README.md): live front camera and IMU");
   app.add_option("--replay", replayFile, "a recording (facelight-record): its front stream and IMU, as hardware");
   app.add_option("--replay-pace", replayPace, "recorded (real time, --replay-speed) | fast")->capture_default_str();
