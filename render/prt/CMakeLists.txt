@@ -1,5 +1,6 @@
 # facelight_prt: precomputed radiance transfer — per-vertex SH transfer vectors (diffuse unshadowed, shadowed by ray
-# casting, one or more interreflection bounces) and the versioned binary asset format (.flprt).
+# casting, one or more interreflection bounces), the versioned binary asset format (.flprt, versions 1 and 2) and the
+# find placement (find.toml: a find's pose in the marker layout's frame, and its checks).
 #
 # Ray casting uses Embree 3 (Debian: libembree-dev). FACELIGHT_WITH_EMBREE=OFF, or Embree absent, builds the
 # portable brute-force caster instead (O(triangles) per ray: fine for tests and small models, slow for big ones).
@@ -23,9 +24,13 @@ add_library(facelight_prt STATIC
   ${facelight_prt_caster}
   src/transfer.cpp
   src/prt_asset.cpp
+  src/find_placement.cpp
 )
 target_include_directories(facelight_prt PUBLIC include)
 target_link_libraries(facelight_prt PUBLIC facelight_core facelight_mesh facelight_sh)
+# The find placement TOML (find_placement.hpp). Debian: libtomlplusplus-dev.
+find_package(tomlplusplus 3 REQUIRED)
+target_link_libraries(facelight_prt PRIVATE tomlplusplus::tomlplusplus)
 if(facelight_prt_caster STREQUAL "src/ray_caster_embree.cpp")
   target_link_libraries(facelight_prt PRIVATE embree)
 endif()

@@ -25,6 +25,20 @@ Status validate(const Mesh& m) {
     if (!std::isfinite(n) || std::fabs(n - 1.0f) > 1e-3f)
       return makeError(who + "normal " + std::to_string(i) + " has length " + std::to_string(n) + ", not 1");
   }
+  if (!m.uvs.empty() && m.uvs.size() != m.positions.size())
+    return makeError(who + std::to_string(m.uvs.size()) + " uvs for " + std::to_string(m.positions.size()) +
+                     " positions");
+  for (std::size_t i = 0; i < m.uvs.size(); ++i) {
+    if (!m.uvs[i].allFinite()) return makeError(who + "uv " + std::to_string(i) + " is not finite");
+  }
+  if (!m.colours.empty() && m.colours.size() != m.positions.size())
+    return makeError(who + std::to_string(m.colours.size()) + " colours for " + std::to_string(m.positions.size()) +
+                     " positions");
+  for (std::size_t i = 0; i < m.colours.size(); ++i) {
+    const Vec3f& c = m.colours[i];
+    if (!(c.minCoeff() >= 0.0f && c.maxCoeff() <= 1.0f))
+      return makeError(who + "colour " + std::to_string(i) + " is outside [0, 1]");
+  }
   for (int c = 0; c < 3; ++c) {
     if (!(m.albedo[c] >= 0.0f && m.albedo[c] <= 1.0f))
       return makeError(who + "albedo channel " + std::to_string(c) + " = " + std::to_string(m.albedo[c]) +
@@ -50,7 +64,17 @@ void computeVertexNormals(Mesh& m) {
 }
 
 void append(Mesh& a, const Mesh& b) {
+  if (b.positions.empty()) return;
+  const bool first = a.positions.empty();
   const auto base = static_cast<std::uint32_t>(a.positions.size());
+  if (!first && (a.uvs.empty() || b.uvs.empty()))
+    a.uvs.clear();
+  else
+    a.uvs.insert(a.uvs.end(), b.uvs.begin(), b.uvs.end());
+  if (!first && (a.colours.empty() || b.colours.empty()))
+    a.colours.clear();
+  else
+    a.colours.insert(a.colours.end(), b.colours.begin(), b.colours.end());
   a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
   a.normals.insert(a.normals.end(), b.normals.begin(), b.normals.end());
   a.indices.reserve(a.indices.size() + b.indices.size());

@@ -34,6 +34,10 @@ Status validate(const BakeSettings& s) {
     return makeError("bake settings: interreflected transfer needs bounces >= 1, got " + std::to_string(s.bounces));
   if (!std::isfinite(s.rayOffset) || s.rayOffset < 0)
     return makeError("bake settings: rayOffset " + std::to_string(s.rayOffset) + " must be finite and >= 0");
+  for (std::size_t i = 0; i < s.vertexAlbedo.size(); ++i) {
+    if (!(s.vertexAlbedo[i].minCoeff() >= 0.0f && s.vertexAlbedo[i].maxCoeff() <= 1.0f))
+      return makeError("bake settings: vertex albedo " + std::to_string(i) + " outside [0, 1]");
+  }
   return {};
 }
 
@@ -74,13 +78,24 @@ TransferBaker::TransferBaker(const mesh::Mesh& m, const BakeSettings& s, std::un
   if (s.kind == TransferKind::Interreflected) {
     prev_.assign(3 * n, 0.0f);
     next_.assign(3 * n, 0.0f);
+    if (s.excludeReceiverAlbedo) excluded_.assign(3 * n, 0.0f);
   }
+}
+
+float TransferBaker::albedoAt(std::size_t v, std::size_t ch) const {
+  const int c = static_cast<int>(ch);
+  if (!settings_.vertexAlbedo.empty()) return settings_.vertexAlbedo[v][c];
+  if (!mesh_.colours.empty()) return mesh_.colours[v][c];
+  return mesh_.albedo[c];
 }
 
 Result<std::unique_ptr<TransferBaker>> TransferBaker::create(const mesh::Mesh& m, const BakeSettings& s,
                                                              RayBackend backend) {
   if (Status st = validate(s); !st) return st.error();
   if (Status st = mesh::validate(m); !st) return makeError("transfer bake: " + st.error().message);
+  if (!s.vertexAlbedo.empty() && s.vertexAlbedo.size() != m.vertexCount())
+    return makeError("transfer bake: " + std::to_string(s.vertexAlbedo.size()) + " vertex albedos for " +
+                     std::to_string(m.vertexCount()) + " vertices");
   std::unique_ptr<RayCaster> caster;
   if (s.kind != TransferKind::Unshadowed) {
     auto c = makeRayCaster(m, backend);
@@ -149,10 +164,13 @@ std::uint64_t TransferBaker::runBounce(std::size_t first, std::size_t last) {
       }
     }
     for (std::size_t ch = 0; ch < 3; ++ch) {
-      const double rho = mesh_.albedo[static_cast<int>(ch)];
+      const double rho = albedoAt(v, ch);
       for (std::size_t i = 0; i < nc; ++i) {
         const double direct = rho * direct_[v * nc + i];
         next_[(v * 3 + ch) * nc + i] = static_cast<float>(direct + rho * w * acc[ch * nc + i]);
+        // What arrives (direct + bounced), without the receiver's ρ.
+        if (!excluded_.empty())
+          excluded_[(v * 3 + ch) * nc + i] = static_cast<float>(direct_[v * nc + i] + w * acc[ch * nc + i]);
       }
     }
   }
@@ -165,8 +183,7 @@ void TransferBaker::endPass(int pass) {
   if (pass == 0) {
     for (std::size_t v = 0; v < mesh_.vertexCount(); ++v) {
       for (std::size_t ch = 0; ch < 3; ++ch) {
-        for (std::size_t i = 0; i < nc; ++i)
-          prev_[(v * 3 + ch) * nc + i] = mesh_.albedo[static_cast<int>(ch)] * direct_[v * nc + i];
+        for (std::size_t i = 0; i < nc; ++i) prev_[(v * 3 + ch) * nc + i] = albedoAt(v, ch) * direct_[v * nc + i];
       }
     }
   } else {
@@ -184,7 +201,8 @@ TransferSet TransferBaker::result() const {
   if (settings_.kind == TransferKind::Interreflected) {
     t.channels = 3;
     t.bounces = settings_.bounces;
-    t.coeffs = prev_;
+    t.coeffs = excluded_.empty() ? prev_ : excluded_;
+    t.receiverAlbedoIncluded = excluded_.empty();
   } else {
     t.channels = 1;
     t.coeffs = direct_;
@@ -219,7 +237,7 @@ Vec3 shade(const TransferSet& t, std::size_t vertex, const std::array<std::vecto
     const std::size_t n = std::min(nc, light[static_cast<std::size_t>(c)].size());
     double sum = 0;
     for (std::size_t i = 0; i < n; ++i) sum += static_cast<double>(tr[i]) * light[static_cast<std::size_t>(c)][i];
-    out[c] = t.channels == 3 ? sum : albedo[c] * sum;
+    out[c] = t.channels == 3 && t.receiverAlbedoIncluded ? sum : albedo[c] * sum;
   }
   return out;
 }

@@ -10,26 +10,36 @@
 
 namespace facelight::mesh {
 
+using Vec2f = Eigen::Vector2f;
+
 struct Mesh {
   std::string name;
   std::vector<Vec3f> positions;        ///< metres, model frame
   std::vector<Vec3f> normals;          ///< unit, one per position
   std::vector<std::uint32_t> indices;  ///< three per triangle, counter-clockwise seen from the front (outside)
   Vec3f albedo{0.6f, 0.55f, 0.48f};    ///< diffuse reflectance per colour channel, in [0, 1]
+  /// Texture coordinates, empty or one per position: OpenGL's convention, (0, 0) the first texel row of the texture
+  /// as uploaded (the bottom of the picture), u right, v up. Vertices on a UV seam are split (same position, own uv).
+  std::vector<Vec2f> uvs{};
+  /// Linear-light RGB reflectance per vertex in [0, 1], empty or one per position (a scan's vertex colours; they
+  /// replace `albedo` where present).
+  std::vector<Vec3f> colours{};
 
   [[nodiscard]] std::size_t vertexCount() const { return positions.size(); }
   [[nodiscard]] std::size_t triangleCount() const { return indices.size() / 3; }
 };
 
 /// Rejects: no triangles, an index count not a multiple of 3, an index out of range, a normal count different from
-/// the position count, non-finite positions, normals that are not unit (|‖n‖−1| > 1e-3), albedo outside [0, 1].
+/// the position count, non-finite positions, normals that are not unit (|‖n‖−1| > 1e-3), albedo outside [0, 1],
+/// uvs or colours neither empty nor one per position, non-finite uvs, colours outside [0, 1].
 [[nodiscard]] Status validate(const Mesh& m);
 
 /// Area-weighted vertex normals from the triangles (vertices shared by triangles are smoothed; split vertices keep
 /// hard edges). Vertices that belong to no triangle or only to degenerate ones get +z.
 void computeVertexNormals(Mesh& m);
 
-/// Appends `b` to `a` (indices offset). The albedo of `a` is kept.
+/// Appends `b` to `a` (indices offset). The albedo of `a` is kept. Uvs (colours) are kept when both have them and
+/// dropped when either has none.
 void append(Mesh& a, const Mesh& b);
 
 /// Applies a rigid transform to positions and normals.

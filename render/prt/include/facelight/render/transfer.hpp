@@ -43,9 +43,15 @@ struct BakeSettings {
   std::uint64_t seed = 1;   ///< of the jitter
   int bounces = 1;          ///< interreflection bounces (Interreflected only), >= 1
   float rayOffset = 1e-4f;  ///< shadow-ray origin offset along n, fraction of the mesh's bounding radius
+  /// Interreflected only: the albedo of each vertex for the bounces (a scan's texture sampled at its uvs); empty:
+  /// the mesh's vertex colours where it has them, else its uniform albedo.
+  std::vector<Vec3f> vertexAlbedo{};
+  /// Interreflected only: leave the receiving vertex's own albedo out of the stored coefficients (the renderer
+  /// multiplies the albedo it samples there: texture, vertex colour); the bounced light keeps its albedo.
+  bool excludeReceiverAlbedo = false;
 };
 /// Rejects maxBand outside [0, kMaxTransferBand], fewer than 4 samples, bounces < 1 for Interreflected, a
-/// non-finite or negative offset.
+/// non-finite or negative offset, a vertex albedo outside [0, 1].
 [[nodiscard]] Status validate(const BakeSettings& s);
 
 struct TransferSet {
@@ -55,6 +61,9 @@ struct TransferSet {
   std::uint32_t samples = 0;  ///< directions actually used (a square)
   std::uint64_t seed = 0;
   int bounces = 0;
+  /// 3 channels: the receiving vertex's albedo is in the coefficients (true: v1 assets, the procedural models) or
+  /// left to the renderer, which multiplies the albedo it samples (false: v2 scans; the bounces keep theirs).
+  bool receiverAlbedoIncluded = true;
   std::size_t vertexCount = 0;
   std::vector<float> coeffs;  ///< [vertex][channel][coefficient]
 
@@ -122,6 +131,8 @@ class TransferBaker {
   std::vector<float> direct_;  // 1 channel, no albedo
   std::vector<float> prev_;    // 3 channels, albedo included (interreflection)
   std::vector<float> next_;
+  std::vector<float> excluded_;  // 3 channels without the receiver's albedo (excludeReceiverAlbedo)
+  [[nodiscard]] float albedoAt(std::size_t v, std::size_t ch) const;
 };
 
 /// Progress callback: (vertices done over all passes, total).
@@ -134,7 +145,8 @@ using BakeProgress = std::function<void(std::size_t done, std::size_t total)>;
 
 /// Outgoing radiance of vertex v for lighting coefficients `light[c]` (model frame, radiance, (L+1)² each,
 /// L >= the transfer's band: extra light bands are ignored, missing ones count as 0). The CPU twin of the
-/// renderer's vertex shader. `albedo` is used only for 1-channel transfer.
+/// renderer's vertex shader. `albedo` (the vertex's: uniform, vertex colour or texel) is used for 1-channel
+/// transfer and for 3-channel transfer without the receiver's albedo.
 [[nodiscard]] Vec3 shade(const TransferSet& t, std::size_t vertex, const std::array<std::vector<double>, 3>& light,
                          const Vec3f& albedo);
 
