@@ -1,37 +1,23 @@
-// facelight-bake MODEL --bands N --samples S -o OUT.flprt
+// facelight-bake MODEL --bands N --samples S -o OUT.flprt     a procedural site model (column_drum, arch,
+//   wall_stretch): version-1 asset, as before
+// facelight-bake SCAN -o find.flprt [--triangles N] [--texture PX] [--unit m|cm|mm] [--up auto|y|z] [--place F]
+//   [--report F.json] [--max-file-mib M]: a scanned find (glTF / OBJ / PLY through assimp) with its colour,
+//   simplified, texture mipmapped, baked: version-2 asset (scan.cpp)
+// facelight-bake --make-test-scan DIR: the deterministic textured test vessel as .glb, .obj(+mtl+png), .ply
 // facelight-bake report [--model arch] [--out-dir docs/reports]   (report.cpp)
 //   also the bands x samples sweep: [--sweep-bands 1,2,3] [--sweep-samples 256,4096] [--sweep-only]
-//   MODEL: a glTF / OBJ / PLY file (assimp), or a procedural site model: column_drum, arch, wall_stretch.
 // Splits each pass over vertex ranges across threads (the result does not depend on the split: tests/prt) and
 // draws a progress bar on stderr.
-#include <unistd.h>
-
 #include <CLI/CLI.hpp>
-#include <atomic>
-#include <chrono>
 #include <cstdio>
 #include <thread>
 
-#include "facelight/render/mesh_import.hpp"
+#include "bake_loop.hpp"
 #include "facelight/render/prt_asset.hpp"
 #include "facelight/render/scene_presets.hpp"
 #include "facelight/render/transfer.hpp"
 #include "report.hpp"
-
-namespace {
-
-void drawBar(std::size_t done, std::size_t total, double seconds, std::uint64_t rays, bool tty) {
-  const int width = 40;
-  const double f = total == 0 ? 1.0 : static_cast<double>(done) / static_cast<double>(total);
-  const int fill = static_cast<int>(f * width);
-  std::string bar(static_cast<std::size_t>(fill), '#');
-  bar.resize(width, ' ');
-  std::fprintf(stderr, "%s[%s] %5.1f%%  %zu/%zu vertex passes  %.2f Mrays/s%s", tty ? "\r" : "", bar.c_str(), 100.0 * f,
-               done, total, seconds > 0 ? static_cast<double>(rays) / seconds / 1e6 : 0.0, tty ? "" : "\n");
-  std::fflush(stderr);
-}
-
-}  // namespace
+#include "scan.hpp"
 
 int main(int argc, char** argv) {
   using namespace facelight;
@@ -41,8 +27,13 @@ int main(int argc, char** argv) {
   s.samples = 4096;
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   bool yUp = true;
-  CLI::App app{"Bake per-vertex SH transfer (PRT) of a model into a .flprt asset"};
-  app.add_option("model", model, "glTF/OBJ/PLY file, or column_drum | arch | wall_stretch");
+  bake::ScanOptions so;
+  std::string unit = "m", up = "auto", makeTestScan;
+  std::size_t maxFileMib = 1024, testScanTriangles = 20000;
+  int testScanTexture = 1024;
+  bool noLockBorder = false, keepOrigin = false;
+  CLI::App app{"Bake per-vertex SH transfer (PRT) of a model or a scanned find into a .flprt asset"};
+  app.add_option("model", model, "a glTF/OBJ/PLY scan, or column_drum | arch | wall_stretch");
   app.add_option("--bands", s.maxBand, "highest SH band L ((L+1)^2 coefficients)")->capture_default_str();
   app.add_option("--samples", s.samples, "directions per vertex (rounded down to a square)")->capture_default_str();
   app.add_option("--kind", kind, "unshadowed | shadowed | interreflected")->capture_default_str();
@@ -52,8 +43,27 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--threads", threads, "worker threads")->capture_default_str();
   app.add_option("--backend", backend, "best | embree | brute-force")->capture_default_str();
-  app.add_option("--y-up", yUp, "the file is y-up (glTF, most OBJ): rotate to z-up")->capture_default_str();
+  CLI::Option* yUpOpt =
+      app.add_option("--y-up", yUp, "(old spelling of --up y / --up z) the file is y-up: rotate to z-up");
   app.add_option("-o,--output", out, "the .flprt asset to write");
+  // A scan's options.
+  app.add_option("--triangles", so.triangles, "scan: the triangle budget (meshoptimizer)")->capture_default_str();
+  app.add_option("--texture", so.texturePx, "scan: the texture's longer side at most PX texels (mips below)")
+      ->capture_default_str();
+  CLI::Option* unitOpt = app.add_option("--unit", unit, "scan: the file's unit, m | cm | mm")->capture_default_str();
+  app.add_option("--up", up, "scan: the file's up axis, auto (glTF: y; OBJ, PLY: y, said) | y | z")
+      ->capture_default_str();
+  app.add_option("--max-file-mib", maxFileMib, "scan: refuse a file above this size before reading it")
+      ->capture_default_str();
+  app.add_option("--report", so.report, "scan: write the numbers (times, peak memory, errors) as JSON here");
+  app.add_option("--place", so.place, "scan: check this find.toml against the asset (written as a template if absent)");
+  app.add_flag("--no-lock-border", noLockBorder, "scan: let the simplifier move the open border");
+  app.add_flag("--keep-origin", keepOrigin, "scan: keep the file's origin (default: x, y centred, base on z = 0)");
+  app.add_option("--error-samples", so.errorSamples, "scan: points per direction of the sampled distance")
+      ->capture_default_str();
+  app.add_option("--make-test-scan", makeTestScan, "write the test vessel (.glb, .obj+.mtl+.png, .ply) to DIR");
+  app.add_option("--test-scan-triangles", testScanTriangles, "the test vessel's triangles")->capture_default_str();
+  app.add_option("--test-scan-texture", testScanTexture, "the test vessel's texture size")->capture_default_str();
   facelight::bake::ReportOptions ro;
   CLI::App* report = app.add_subcommand(
       "report", "transfer error of SH order 1..8 vs brute force, bake/frame time; error vs bake CPU, bands x samples");
@@ -76,6 +86,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   for (int i = 0; i < argc; ++i) ro.commandLine += (i ? " " : "") + std::string(i ? argv[i] : "facelight-bake");
   if (report->parsed()) return facelight::bake::runReport(ro);
+  if (!makeTestScan.empty()) return bake::runMakeTestScan(makeTestScan, testScanTriangles, testScanTexture);
   if (model.empty() || out.empty()) {
     std::fprintf(stderr, "facelight-bake: MODEL and -o OUT are required (or use the 'report' subcommand)\n");
     return 2;
@@ -97,10 +108,32 @@ int main(int argc, char** argv) {
     return 2;
   }
   Result<mesh::Mesh> m = gl::siteModel(model);
-  if (!m) m = mesh::importMesh(model, yUp);
   if (!m) {
-    std::fprintf(stderr, "facelight-bake: %s\n", m.error().message.c_str());
-    return 1;
+    // A scan: glTF / OBJ / PLY.
+    auto u = mesh::unitFromString(unit);
+    auto a = mesh::upAxisFromString(up);
+    if (!u || !a) {
+      std::fprintf(stderr, "facelight-bake: %s\n", (!u ? u.error() : a.error()).message.c_str());
+      return 2;
+    }
+    so.input = model;
+    so.output = out;
+    so.import.unit = *u;
+    so.import.unitGiven = unitOpt->count() > 0;
+    so.import.up = *a;
+    if (yUpOpt->count() > 0 && up == "auto") so.import.up = yUp ? mesh::UpAxis::Y : mesh::UpAxis::Z;
+    so.import.maxFileBytes = static_cast<std::uint64_t>(maxFileMib) << 20;
+    so.bake = s;
+    so.threads = threads;
+    so.backend = rb;
+    so.lockBorder = !noLockBorder;
+    so.recentre = !keepOrigin;
+    so.commandLine = ro.commandLine;
+    if (so.triangles == 0 || so.texturePx < 1) {
+      std::fprintf(stderr, "facelight-bake: --triangles and --texture must be at least 1\n");
+      return 2;
+    }
+    return bake::runScanBake(so);
   }
   auto baker = prt::TransferBaker::create(*m, s, rb);
   if (!baker) {
@@ -113,50 +146,15 @@ int main(int argc, char** argv) {
       stderr, "facelight-bake: '%s': %zu vertices, %zu triangles, %s transfer, band %d, %zu samples, %s, %u threads\n",
       model.c_str(), n, m->triangleCount(), std::string(prt::toString(s.kind)).c_str(), s.maxBand, b.samples().size(),
       s.kind == prt::TransferKind::Unshadowed ? "no rays" : std::string(b.backend()).c_str(), threads);
-  const bool tty = ::isatty(2) != 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  std::atomic<std::uint64_t> rays{0};
-  std::atomic<std::size_t> done{0};
-  const std::size_t total = n * static_cast<std::size_t>(b.passes());
-  const std::size_t chunk = 64;
-  for (int pass = 0; pass < b.passes(); ++pass) {
-    std::atomic<std::size_t> next{0};
-    auto work = [&] {
-      for (;;) {
-        const std::size_t first = next.fetch_add(chunk);
-        if (first >= n) return;
-        rays += b.run(pass, first, first + chunk);
-        done += std::min(chunk, n - first);
-      }
-    };
-    std::vector<std::thread> pool;
-    for (unsigned i = 1; i < threads; ++i) pool.emplace_back(work);
-    // The main thread works too, and redraws the bar between its chunks.
-    auto lastDraw = std::chrono::steady_clock::now();
-    for (;;) {
-      const std::size_t first = next.fetch_add(chunk);
-      if (first >= n) break;
-      rays += b.run(pass, first, first + chunk);
-      done += std::min(chunk, n - first);
-      const auto now = std::chrono::steady_clock::now();
-      if (now - lastDraw > std::chrono::milliseconds(tty ? 100 : 2000)) {
-        drawBar(done, total, std::chrono::duration<double>(now - t0).count(), rays, tty);
-        lastDraw = now;
-      }
-    }
-    for (auto& t : pool) t.join();
-    b.endPass(pass);
-  }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  drawBar(total, total, seconds, rays, tty);
-  if (tty) std::fprintf(stderr, "\n");
+  const bake::BakeRun run = bake::runBake(b, threads);
+  const double seconds = run.seconds;
   prt::PrtAsset asset{std::move(m.value()), b.result()};
-  if (Status st = prt::writeAsset(asset, out); !st) {
+  if (Status st = prt::writeAsset(asset, out, prt::kAssetVersionV1); !st) {
     std::fprintf(stderr, "facelight-bake: %s\n", st.error().message.c_str());
     return 1;
   }
   std::printf("wrote %s: %zu vertices, band %d, %d channel(s), %.3f s, %llu rays (%.2f Mrays/s)\n", out.c_str(), n,
-              s.maxBand, asset.transfer.channels, seconds, static_cast<unsigned long long>(rays.load()),
-              seconds > 0 ? static_cast<double>(rays.load()) / seconds / 1e6 : 0.0);
+              s.maxBand, asset.transfer.channels, seconds, static_cast<unsigned long long>(run.rays),
+              seconds > 0 ? static_cast<double>(run.rays) / seconds / 1e6 : 0.0);
   return 0;
 }
