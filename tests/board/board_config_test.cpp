@@ -90,6 +90,7 @@ TEST(BoardFiles, DevkitValues) {
   EXPECT_EQ(b.gpio.leds.at("status").line, "GPIO23");
   EXPECT_EQ(b.display.connector, "DSI-1");
   EXPECT_EQ(b.resolve(b.front.calibration), kBoardDir + "/calibration/devkit_front.yaml");
+  EXPECT_EQ(b.quality.preset, QualityPreset::Default);
 }
 
 TEST(BoardFiles, DevkitMountsMeanWhatTheySay) {
@@ -174,6 +175,11 @@ TEST(BoardParser, ErrorsNameFileLineAndKey) {
        "already used by gpio.buttons.record", "snapshot = {"},
       {"display rotation", "rotation_deg = 0", "rotation_deg = 45", "display.rotation_deg", "0, 90, 180 or 270"},
       {"schema", "schema = 1", "schema = 2", "schema", "out of range"},
+      {"unknown preset", "preset = \"default\"", "preset = \"turbo\"", "quality.preset",
+       "\"turbo\" is not one of eco, default, best"},
+      {"preset case", "preset = \"default\"", "preset = \"Eco\"", "quality.preset", "is not one of"},
+      {"preset type", "preset = \"default\"", "preset = 1", "quality.preset", "must be a string"},
+      {"quality typo", "preset = \"default\"", "presets = \"eco\"", "quality.presets", "unknown key"},
   };
   for (const auto& c : cases) {
     std::string broken = text;
@@ -192,6 +198,35 @@ TEST(BoardParser, ErrorsNameFileLineAndKey) {
           << c.what << ": expected line " << line << " in " << msg;
     }
   }
+}
+
+TEST(BoardParser, TheQualityPresetIsOptionalAndNamed) {
+  const std::string text = devkitText();
+  const std::string table = "\n[quality]";
+  const auto pos = text.find(table);
+  ASSERT_NE(pos, std::string::npos) << "the devkit sets its preset explicitly";
+  // Without the table (an older board file): the default preset.
+  Result<BoardConfig> absent = parseBoardConfig(text.substr(0, pos) + "\n", "board/devkit.toml");
+  ASSERT_TRUE(absent.ok()) << absent.error().message;
+  EXPECT_EQ(absent->quality.preset, QualityPreset::Default);
+  // An empty table: the default too.
+  Result<BoardConfig> empty = parseBoardConfig(text.substr(0, pos) + "\n[quality]\n", "board/devkit.toml");
+  ASSERT_TRUE(empty.ok()) << empty.error().message;
+  EXPECT_EQ(empty->quality.preset, QualityPreset::Default);
+  for (QualityPreset p : kQualityPresets) {
+    const std::string name = qualityPresetName(p);
+    Result<BoardConfig> b =
+        parseBoardConfig(text.substr(0, pos) + "\n[quality]\npreset = \"" + name + "\"\n", "board/devkit.toml");
+    ASSERT_TRUE(b.ok()) << name << ": " << b.error().message;
+    EXPECT_EQ(b->quality.preset, p) << name;
+    EXPECT_EQ(parseQualityPreset(name), p);
+  }
+  EXPECT_EQ(qualityPresetNames(), "eco, default, best");
+  EXPECT_FALSE(parseQualityPreset("").has_value());
+  EXPECT_FALSE(parseQualityPreset("best ").has_value());
+  Result<BoardConfig> notTable = parseBoardConfig("quality = \"eco\"\n" + text.substr(0, pos), "b.toml");
+  ASSERT_FALSE(notTable.ok());
+  EXPECT_NE(notTable.error().message.find("'quality': must be a table"), std::string::npos) << notTable.error().message;
 }
 
 TEST(BoardParser, SyntaxErrorsAndMissingTables) {

@@ -14,6 +14,8 @@ if(NOT FACELIGHT_UNIT_TESTS_ONLY)
   add_dependencies(facelightd_tool_test facelightd facelightctl)
   # The back path on EGL surfaceless (llvmpipe): marker → renderer → output.
   facelight_add_test(back_path_test SOURCES back_path_test.cpp LIBS facelight_daemon_back opencv_core)
+  # The quality presets' table (firmware/daemon quality_preset.hpp) against the paths' own defaults.
+  facelight_add_test(quality_preset_test SOURCES quality_preset_test.cpp LIBS facelight_daemon facelight_daemon_back)
 endif()
 
 facelight_add_benchmark(bench_daemon SOURCES bench_daemon.cpp LIBS facelight_daemon facelight_recording opencv_imgcodecs)

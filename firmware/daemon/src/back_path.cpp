@@ -32,7 +32,7 @@ Result<std::unique_ptr<BackPath>> BackPath::create(BackPathSettings settings, st
   if (!asset) return makeError("back path: model '" + p->settings_.model + "': " + asset.error().message);
   p->asset_ = std::move(*asset);
   if (Status s = p->output_->beginFrame(); !s) return makeError("back path: " + s.error().message);
-  auto r = gl::Renderer::create(p->output_->width(), p->output_->height());
+  auto r = gl::Renderer::create(p->output_->width(), p->output_->height(), p->settings_.renderer);
   if (!r) return makeError("back path: " + r.error().message);
   p->renderer_ = std::move(*r);
   auto id = p->renderer_->addObject(p->asset_);

@@ -641,6 +641,7 @@ std::string Daemon::statusJson() const {
                        {"age_ms", w.started ? ms(now - w.last) : -1.0}});
   j["workers"] = std::move(workers);
   j["scene_policy"] = front_->settings().scenePolicy.enabled ? "on" : "off";  // what frames leave out: their left_out
+  j["preset"] = settings_.preset;  // the knobs the paths run with (quality_preset.hpp)
   j["estimates"] = estimates_.load();
   j["faces"] = faces_.load();
   j["front"] = {{"source", sources_.front ? sources_.front->name() : std::string("(none)")},

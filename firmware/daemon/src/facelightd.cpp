@@ -41,6 +41,7 @@
 #include "facelight/daemon/live_sources.hpp"
 #include "facelight/daemon/notify.hpp"
 #include "facelight/daemon/panel.hpp"
+#include "facelight/daemon/quality_preset.hpp"
 #include "facelight/drivers/buttons.hpp"
 #include "facelight/drivers/clock.hpp"
 #include "facelight/drivers/gpio.hpp"
@@ -106,8 +107,10 @@ std::string defaultSocket() {
 // again so the file keeps whole lines (where it cannot be, not a regular file, nothing more is written).
 class JsonLog {
  public:
-  explicit JsonLog(std::string path)
+  /// `preset`: the quality preset's name, in every line (`"preset"`, as the status has it).
+  JsonLog(std::string path, std::string preset)
       : path_(std::move(path)),
+        preset_(std::move(preset)),
         fd_(::open(path_.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOCTTY, 0644)),
         openErrno_(errno) {}
   /// Why the file could not be opened; nullopt when it was.
@@ -115,7 +118,11 @@ class JsonLog {
     if (fd_.valid()) return std::nullopt;
     return std::strerror(openErrno_);
   }
-  void write(const daemon::FrontResult& r) { writeLine(daemon::dumpJson(daemon::estimateJson(r))); }
+  void write(const daemon::FrontResult& r) { write(daemon::estimateJson(r)); }
+  void write(nlohmann::json j) {
+    j["preset"] = preset_;
+    writeLine(daemon::dumpJson(j));
+  }
   void writeLine(const std::string& text) FL_EXCLUDES(mutex_) {  // the estimation and the render threads both write
     const std::string line = text + '\n';
     Lock lock(mutex_);
@@ -160,6 +167,7 @@ class JsonLog {
   }
 
   const std::string path_;
+  const std::string preset_;
   const drivers::UniqueFd fd_;
   const int openErrno_;
   Mutex mutex_;
@@ -250,6 +258,7 @@ struct BackOptions {
   std::string find = "column_drum";
   std::string calibrationFile;  ///< OpenCV YAML; empty: a nominal 60° pinhole (said on stderr)
   int width = 0, height = 0;    ///< the back frames' size (the board's, or the recording's back stream)
+  daemon::PresetKnobs knobs;    ///< the quality preset's (quality_preset.hpp)
 };
 
 /// A whole text file (the board file, a tag layout, a calibration); nullopt when it cannot be opened or read.
@@ -335,6 +344,11 @@ Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFac
   bs.T_device_front = front.T_device_front;
   bs.T_device_back = front.T_device_back;
   bs.scenePolicy = front.scenePolicy;
+  bs.detector.decimate = o.knobs.tagDecimate;
+  bs.bakeBand = o.knobs.bakeBand;
+  bs.bakeSamples = o.knobs.bakeSamples;
+  bs.renderer.maxBand = o.knobs.renderBand;
+  bs.renderer.shadowMapSize = o.knobs.shadowMapSize;
   bs.model = o.find;
   const std::vector<std::string> names = gl::siteModelNames();
   if (std::find(names.begin(), names.end(), o.find) == names.end() && !std::filesystem::is_regular_file(o.find))
@@ -468,8 +482,16 @@ int main(int argc, char** argv) {
   app.add_option("--estimates", stopAfterText, "stop after this many estimates (0: run until stopped)");
   app.add_option("--log-json", logFile, "append one JSON line per estimate");
   app.add_option("--input-gamma", inputGamma, "camera encoding (default: 2.2 live, 1 for a replay)");
-  app.add_option("--detect-every", detectEveryText, "full face detection every N frames, tracking between")
+  app.add_option("--detect-every", detectEveryText,
+                 "full face detection every N frames, tracking between (default: the preset's)")
       ->capture_default_str();
+  std::string presetName;
+  std::vector<std::string> presetNames;
+  for (board::QualityPreset p : board::kQualityPresets) presetNames.emplace_back(board::qualityPresetName(p));
+  app.add_option("--preset", presetName,
+                 "the quality preset, eco | default | best (docs/daemon.md, \"Quality presets\"); default: the board "
+                 "file's [quality] preset, for a replay default; explicit options (--detect-every) win over it")
+      ->check(CLI::IsMember(presetNames));
   app.add_option("--snapshot-dir", snapshotDir,
                  "where `facelightctl snapshot` writes front.png (default: the socket's folder; '' turns it off)");
   app.add_option("--record-dir", recordDir,
@@ -546,11 +568,10 @@ int main(int argc, char** argv) {
     ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
   };
-  front.tracker.detectEvery = detectEvery;
-  front.scenePolicy.enabled = scenePolicy == "on";
-  front.scenePolicy.detectEvery = detectEvery;
-  front.scenePolicy.detectEveryStill = std::max(detectEvery, front.scenePolicy.detectEveryStill);
-  front.scenePolicy.detectEveryFast = std::min(detectEvery, front.scenePolicy.detectEveryFast);
+  // The quality preset: --preset, else the board file's, else (a replay) default; applied below, once it is known.
+  std::optional<board::QualityPreset> preset;
+  std::string presetFrom = "--preset";
+  if (app.count("--preset")) preset = board::parseQualityPreset(presetName);
   front.user.enabled = !noUserLearning;
   front.calibrateWithSun = !noSunCalibration;
   front.user.learnShape = userShapeFrames > 0;
@@ -594,6 +615,10 @@ int main(int argc, char** argv) {
     settings.clock = daemon::WallClock::system();
     settings.deliveredAt = [](Timestamp s) -> std::optional<Timestamp> { return s; };  // live: V4L2's monotonic stamps
     openPanel(*board, panelHardware);
+    if (!preset) {
+      preset = board->quality.preset;
+      presetFrom = "the board's [quality]";
+    }
     origin = "board " + board->name;
     recordingMeta["board_file"] = boardFile;
     recordingMeta["board_toml"] = *text;  // the mounts and calibrations a replay of it needs
@@ -676,6 +701,26 @@ int main(int argc, char** argv) {
     origin = "replay " + replayFile;
     recordingMeta["replayed_from"] = replayFile;
   }
+  if (!preset) presetFrom = "no --preset: a replay's default";
+  const board::QualityPreset quality = preset.value_or(board::QualityPreset::Default);
+  const daemon::PresetKnobs knobs = daemon::presetKnobs(quality);
+  settings.preset = board::qualityPresetName(quality);
+  std::fprintf(stderr, "facelightd: quality preset %s (%s)\n", settings.preset.c_str(), presetFrom.c_str());
+  // An explicit --detect-every N wins over the preset's cadences: N, and the daemon's own rule for the scene policy's
+  // held-still and fast cadences (max(N, 30), min(N, 5)), as without presets.
+  const bool explicitCadence = app.count("--detect-every") > 0;
+  const scene::ScenePolicySettings cadence;
+  if (!explicitCadence) detectEvery = knobs.detectEvery;
+  front.tracker.detectEvery = detectEvery;
+  front.scenePolicy.enabled = scenePolicy == "on";
+  front.scenePolicy.detectEvery = detectEvery;
+  front.scenePolicy.detectEveryStill =
+      std::max(detectEvery, explicitCadence ? cadence.detectEveryStill : knobs.detectEveryStill);
+  front.scenePolicy.detectEveryFast =
+      std::min(detectEvery, explicitCadence ? cadence.detectEveryFast : knobs.detectEveryFast);
+  front.scenePolicy.relightAbove_deg = knobs.relightAbove_deg;
+  front.preprocess.resize = knobs.detectScale;
+  back.knobs = knobs;
   if (!siteArgs.empty()) {
     auto site = parseSite(siteArgs);
     if (!site) return fail(site.error().message);
@@ -708,9 +753,9 @@ int main(int argc, char** argv) {
 
   std::unique_ptr<JsonLog> log;
   if (!logFile.empty()) {
-    log = std::make_unique<JsonLog>(logFile);
+    log = std::make_unique<JsonLog>(logFile, settings.preset);
     if (auto e = log->openError()) return fail("--log-json '" + logFile + "': cannot write: " + *e);
-    settings.backLog = [&log](const nlohmann::json& j) { log->writeLine(daemon::dumpJson(j)); };
+    settings.backLog = [&log](const nlohmann::json& j) { log->write(j); };
   }
   daemon::Daemon d(
       std::move(sources), std::move(*path), settings,

@@ -386,7 +386,49 @@ DisplayConfig readDisplay(Reader& r, const toml::table& root) {
   return d;
 }
 
+QualityConfig readQuality(Reader& r, const toml::table& root) {
+  QualityConfig q;
+  const toml::node* n = r.node(root, "quality", "", false);
+  if (!n) return q;  // absent: the default preset
+  if (!n->is_table()) {
+    r.fail(n->source(), "quality", "must be a table");
+    return q;
+  }
+  const toml::table& t = *n->as_table();
+  r.allowOnly(t, "quality", {"preset"});
+  const toml::node* p = r.node(t, "preset", "quality", false);
+  if (!p || r.failed()) return q;
+  const std::string name = r.string(t, "preset", "quality");
+  if (r.failed()) return q;
+  if (const auto preset = parseQualityPreset(name))
+    q.preset = *preset;
+  else
+    r.fail(p->source(), "quality.preset", "\"" + name + "\" is not one of " + qualityPresetNames());
+  return q;
+}
+
 }  // namespace
+
+const char* qualityPresetName(QualityPreset p) {
+  switch (p) {
+    case QualityPreset::Eco: return "eco";
+    case QualityPreset::Default: return "default";
+    case QualityPreset::Best: return "best";
+  }
+  return "?";
+}
+
+std::optional<QualityPreset> parseQualityPreset(std::string_view name) {
+  for (QualityPreset p : kQualityPresets)
+    if (name == qualityPresetName(p)) return p;
+  return std::nullopt;
+}
+
+std::string qualityPresetNames() {
+  std::string out;
+  for (QualityPreset p : kQualityPresets) out += (out.empty() ? "" : ", ") + std::string(qualityPresetName(p));
+  return out;
+}
 
 Mat3 AxisMap::matrix() const {
   Mat3 m = Mat3::Zero();
@@ -429,7 +471,7 @@ Result<BoardConfig> parseBoardConfig(std::string_view tomlText, std::string_view
   Reader r(file);
   BoardConfig b;
   b.sourceName = file;
-  r.allowOnly(root, "", {"schema", "name", "description", "cameras", "imu", "gpio", "display"});
+  r.allowOnly(root, "", {"schema", "name", "description", "cameras", "imu", "gpio", "display", "quality"});
   b.schema = static_cast<int>(r.integer(root, "schema", "", 1, 1));
   b.name = r.string(root, "name", "");
   b.description = r.string(root, "description", "", false);
@@ -441,6 +483,7 @@ Result<BoardConfig> parseBoardConfig(std::string_view tomlText, std::string_view
   b.imu = readImu(r, root);
   b.gpio = readGpio(r, root);
   b.display = readDisplay(r, root);
+  b.quality = readQuality(r, root);
   if (r.failed()) return r.error();
   return b;
 }

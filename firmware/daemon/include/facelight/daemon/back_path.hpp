@@ -44,6 +44,9 @@ struct BackPathSettings {
   scene::ScenePolicySettings scenePolicy;
   int bakeBand = 3;  ///< a procedural model's transfer, baked at create()
   int bakeSamples = 256;
+  /// The renderer's shadow map size and SH bands (the quality preset's: quality_preset.hpp). Its reuseShadowMap is
+  /// the scene policy's, set per frame.
+  gl::RendererOptions renderer;
 };
 
 class BackPath final : public BackStage {

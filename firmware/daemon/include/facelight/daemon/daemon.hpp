@@ -90,6 +90,8 @@ struct DaemonSettings {
   /// bound only guards against a hung thread. A first frame under the sanitizers on a busy CI machine took > 2 s.
   Duration losslessWait = std::chrono::seconds(60);
   std::string imuUnavailable;  ///< why there is no IMU source (reported in the status), if there is none
+  /// The quality preset the paths were set up with (quality_preset.hpp), reported in the status as `preset`.
+  std::string preset = "default";
   /// Where a `snapshot` request writes front.png (empty: snapshots are refused), and how long the request waits for
   /// the estimation thread to draw its next frame.
   std::filesystem::path snapshotDir;

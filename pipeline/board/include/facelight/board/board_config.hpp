@@ -5,6 +5,7 @@
 // Frames: the device frame is the one in core/sensors.hpp (x right, y up, z out of the screen towards the user).
 // Mounts are T_device_sensor (conventions.hpp: maps sensor-frame points into the device frame).
 #include <array>
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <string>
@@ -74,6 +75,22 @@ struct DisplayConfig {
   int rotation_deg = 0;  ///< 0, 90, 180, 270
 };
 
+/// The unit's quality preset (`[quality] preset`, board/README.md): a named set of the daemon's knobs that trades the
+/// world sun's accuracy against CPU (the table is firmware/daemon's presetKnobs; docs/daemon.md "Quality presets").
+enum class QualityPreset : std::uint8_t { Eco, Default, Best };
+inline constexpr std::array<QualityPreset, 3> kQualityPresets{QualityPreset::Eco, QualityPreset::Default,
+                                                              QualityPreset::Best};
+/// "eco", "default", "best".
+[[nodiscard]] const char* qualityPresetName(QualityPreset p);
+/// The preset of that exact (lower-case) name; nullopt for any other text.
+[[nodiscard]] std::optional<QualityPreset> parseQualityPreset(std::string_view name);
+/// The names in order for messages: "eco, default, best".
+[[nodiscard]] std::string qualityPresetNames();
+
+struct QualityConfig {
+  QualityPreset preset = QualityPreset::Default;  ///< absent table or key: Default (today's behaviour)
+};
+
 struct BoardConfig {
   int schema = 1;
   std::string name;
@@ -84,6 +101,7 @@ struct BoardConfig {
   ImuConfig imu;
   GpioConfig gpio;
   DisplayConfig display;
+  QualityConfig quality;
   /// Calibration path of a camera resolved against the board file's folder (pure string work).
   [[nodiscard]] std::string resolve(const std::string& relativePath) const;
 };
