@@ -93,6 +93,23 @@ TEST(BoardFiles, DevkitValues) {
   EXPECT_EQ(b.quality.preset, QualityPreset::Default);
 }
 
+TEST(BoardFiles, CameraPhotometryDefaultsToAnUnknownResponse) {
+  const BoardConfig b = devkit();
+  EXPECT_EQ(b.front.response, "unknown");
+  EXPECT_DOUBLE_EQ(b.front.fNumber, 2.0);
+  EXPECT_DOUBLE_EQ(b.front.calibration_cds_m2, 1.2);
+  std::string text = devkitText();
+  const std::string at = "fps = 30\ncalibration = \"calibration/devkit_front.yaml\"";
+  text.replace(text.find(at), at.size(),
+               "fps = 30\nresponse = \"gamma 2.2\"\nf_number = 2.4\ncalibration_cds_m2 = 0.6\n"
+               "calibration = \"calibration/devkit_front.yaml\"");
+  auto p = parseBoardConfig(text, "x.toml");
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  EXPECT_EQ(p->front.response, "gamma 2.2");
+  EXPECT_DOUBLE_EQ(p->front.fNumber, 2.4);
+  EXPECT_DOUBLE_EQ(p->front.calibration_cds_m2, 0.6);
+}
+
 TEST(BoardFiles, DevkitMountsMeanWhatTheySay) {
   const BoardConfig b = devkit();
   // The front camera's optical axis (+z_camera) points at the user (+z_device), the back one away from them.
@@ -149,6 +166,12 @@ TEST(BoardParser, ErrorsNameFileLineAndKey) {
       {"typo", "fps = 30\ncalibration = \"calibration/devkit_front.yaml\"",
        "fsp = 30\ncalibration = \"calibration/devkit_front.yaml\"", "cameras.front.fsp", "unknown key"},
       {"driver", "driver = \"v4l2\"", "driver = \"gstreamer\"", "cameras.front.driver", "not one of"},
+      {"response", "fps = 30\ncalibration = \"calibration/devkit_front.yaml\"",
+       "fps = 30\nresponse = \"gamma two\"\ncalibration = \"calibration/devkit_front.yaml\"", "cameras.front.response",
+       "not one of"},
+      {"f-number", "fps = 30\ncalibration = \"calibration/devkit_front.yaml\"",
+       "fps = 30\nf_number = 0\ncalibration = \"calibration/devkit_front.yaml\"", "cameras.front.f_number",
+       "out of range"},
       {"fourcc", "format = \"YUYV\"", "format = \"YUV\"", "cameras.front.format", "FourCC"},
       {"node", "node = \"/dev/v4l/by-path/platform-fe801000.csi-video-index0\"", "node = \"video0\"",
        "cameras.front.node", "/dev/"},

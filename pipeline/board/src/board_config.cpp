@@ -4,6 +4,7 @@
 
 #include <Eigen/SVD>
 #include <cmath>
+#include <cstdlib>
 #include <initializer_list>
 #include <set>
 #include <tuple>
@@ -246,7 +247,9 @@ CameraConfig readCamera(Reader& r, const toml::table& cams, std::string_view whi
   const std::string path = "cameras." + std::string(which);
   const toml::table* t = r.table(cams, which, "cameras");
   if (!t) return c;
-  r.allowOnly(*t, path, {"node", "driver", "format", "width", "height", "fps", "calibration", "mount"});
+  r.allowOnly(*t, path,
+              {"node", "driver", "format", "width", "height", "fps", "calibration", "mount", "response", "f_number",
+               "calibration_cds_m2"});
   c.node = r.string(*t, "node", path);
   if (!r.failed() && c.node.rfind("/dev/", 0) != 0)
     r.fail(t->get("node")->source(), path + ".node", "must be a device path under /dev/");
@@ -268,6 +271,21 @@ CameraConfig readCamera(Reader& r, const toml::table& cams, std::string_view whi
     if (!yaml) r.fail(t->get("calibration")->source(), path + ".calibration", "must name an OpenCV .yaml/.yml file");
   }
   c.T_device_camera = readMount(r, *t, path);
+  if (t->contains("response")) {
+    c.response = r.string(*t, "response", path);
+    const std::string& v = c.response;
+    bool ok = v == "srgb" || v == "linear" || v == "unknown";
+    if (!ok && v.rfind("gamma ", 0) == 0) {
+      char* end = nullptr;
+      const double g = std::strtod(v.c_str() + 6, &end);
+      ok = end && *end == '\0' && std::isfinite(g) && g >= 0.1 && g <= 10;
+    }
+    if (!r.failed() && !ok)
+      r.fail(t->get("response")->source(), path + ".response",
+             "\"" + v + "\" is not one of srgb, linear, \"gamma <0.1-10>\", unknown");
+  }
+  c.fNumber = r.number(*t, "f_number", path, 0.5, 64, 2.0, false);
+  c.calibration_cds_m2 = r.number(*t, "calibration_cds_m2", path, 1e-6, 1e6, 1.2, false);
   return c;
 }
 

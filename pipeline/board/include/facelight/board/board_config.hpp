@@ -32,6 +32,12 @@ struct CameraConfig {
   double fps = 0;
   std::string calibration;  ///< OpenCV calibration YAML, resolved against the board file's folder
   Iso3 T_device_camera = Iso3::Identity();
+  /// Photometry (docs/photometry.md §1, §8): the pixels' response "srgb", "linear", "gamma <γ>" (γ in [0.1, 10]) or
+  /// "unknown" (the default: no absolute light is derived); the lens's f-number; the sensor constant C, the
+  /// luminance·time/N² (cd·s/m²) that brings a unity-gain pixel to full scale (default 1.2: ISO 100, saturation-based).
+  std::string response = "unknown";
+  double fNumber = 2.0;
+  double calibration_cds_m2 = 1.2;
 };
 
 struct MagnetometerConfig {
