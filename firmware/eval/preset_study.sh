@@ -4,7 +4,8 @@
 # frames written as scene_policy_study.sh writes them, then removed), each replay measured by facelight-eval session.
 #   ./run presets                                 (makes the default session, then calls this)
 #   firmware/eval/preset_study.sh SESSION_DIR     (what ./run presets calls; needs build/, or BUILD=DIR)
-# The result: build/presets/presets.csv (BUILD/presets/ with BUILD set), one row per preset:
+# The result: build/presets/presets.csv (BUILD/presets/ with BUILD set; OUT=DIR writes into DIR; FACELIGHT_BUILD is
+# BUILD, as facelight-report sets it), one row per preset:
 #   setting               the preset's name
 #   is_default            1 for default
 #   world_sun_median_deg  facelight-eval session's `clear` median_deg: the unit's sun turned into the world by the
@@ -17,11 +18,11 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$here"
-[ $# -eq 1 ] || { sed -n 2,18p "$0" >&2; exit 2; }
+[ $# -eq 1 ] || { sed -n 2,19p "$0" >&2; exit 2; }
 session="$1"
 [ -f "$session/session.flrec" ] || { echo "presets: $session: no session there" >&2; exit 2; }
-build="${BUILD:-build}"
-out="$build/presets"
+build="${FACELIGHT_BUILD:-${BUILD:-build}}"
+out="${OUT:-$build/presets}"
 mkdir -p "$out"
 rm -f "$out/presets.csv"
 echo "setting,is_default,world_sun_median_deg,world_sun_p90_deg,cpu_ms_per_frame,frames" >"$out/presets.csv.part"
