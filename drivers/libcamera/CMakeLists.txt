@@ -12,9 +12,12 @@ if(NOT LIBCAMERA_FOUND)
 endif()
 message(STATUS "facelight: libcamera ${LIBCAMERA_VERSION} backend enabled")
 add_library(facelight_libcamera STATIC
+  src/libcamera_backend.cpp
   src/libcamera_capture.cpp
+  src/fake_camera.cpp
 )
 target_include_directories(facelight_libcamera PUBLIC include)
 # libcamera's headers are third-party: their warnings are not ours.
-target_include_directories(facelight_libcamera SYSTEM PRIVATE ${LIBCAMERA_INCLUDE_DIRS})
-target_link_libraries(facelight_libcamera PUBLIC facelight_camera facelight_core PRIVATE PkgConfig::LIBCAMERA)
+# The seam (camera_backend.hpp) speaks libcamera's types, so its users see the headers too (as system headers).
+target_include_directories(facelight_libcamera SYSTEM PUBLIC ${LIBCAMERA_INCLUDE_DIRS})
+target_link_libraries(facelight_libcamera PUBLIC facelight_camera facelight_core PkgConfig::LIBCAMERA)

@@ -1,8 +1,9 @@
 #include "facelight/drivers/libcamera/libcamera_capture.hpp"
 
-#include <libcamera/libcamera.h>
 #include <sys/mman.h>
+#include <time.h>
 
+#include <cmath>
 #include <cstring>
 #include <deque>
 #include <map>
@@ -14,26 +15,6 @@ namespace facelight::drivers::libcam {
 namespace lc = libcamera;
 
 namespace {
-
-/// libcamera allows one CameraManager per process: every capture shares it while any is alive.
-std::shared_ptr<lc::CameraManager> sharedManager(std::string* error) {
-  static struct {
-    Mutex mutex;
-    std::weak_ptr<lc::CameraManager> manager FL_GUARDED_BY(mutex);
-  } shared;
-  Lock lock(shared.mutex);
-  if (auto cm = shared.manager.lock()) return cm;
-  auto cm = std::shared_ptr<lc::CameraManager>(new lc::CameraManager(), [](lc::CameraManager* p) {
-    p->stop();
-    delete p;
-  });
-  if (int r = cm->start(); r < 0) {
-    *error = std::string("libcamera: CameraManager::start: ") + std::strerror(-r);
-    return nullptr;
-  }
-  shared.manager = cm;
-  return cm;
-}
 
 std::optional<lc::PixelFormat> toLibcamera(std::uint32_t code) {
   switch (code) {
@@ -48,37 +29,63 @@ std::optional<lc::PixelFormat> toLibcamera(std::uint32_t code) {
   }
 }
 
-struct Mapping {
-  std::uint8_t* base = nullptr;
-  std::size_t length = 0;
+std::int64_t clockNs(clockid_t id) {
+  timespec ts{};
+  ::clock_gettime(id, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+/// The mmap'd planes of every buffer, unmapped when the last holder goes.
+struct Mappings {
+  struct Plane {
+    std::uint8_t* base = nullptr;  ///< already includes the plane's offset
+    std::size_t length = 0;
+    int fd = -1;
+    std::size_t offset = 0;
+  };
+  std::vector<std::vector<Plane>> buffers;  ///< by cookie
+  std::vector<std::pair<void*, std::size_t>> unmaps;
+  Mappings() = default;
+  Mappings(const Mappings&) = delete;
+  Mappings& operator=(const Mappings&) = delete;
+  ~Mappings() {
+    for (auto& [addr, len] : unmaps) ::munmap(addr, len);
+  }
 };
 
 }  // namespace
 
+Timestamp boottimeToMonotonic(std::int64_t boottime_ns) {
+  const std::int64_t offset = clockNs(CLOCK_BOOTTIME) - clockNs(CLOCK_MONOTONIC);
+  return Timestamp{Duration{boottime_ns - offset}};
+}
+
 struct LibcameraCapture::Impl {
-  std::shared_ptr<lc::CameraManager> cm;
-  std::shared_ptr<lc::Camera> camera;
-  std::unique_ptr<lc::CameraConfiguration> config;
-  lc::Stream* stream = nullptr;
-  std::unique_ptr<lc::FrameBufferAllocator> allocator;
-  std::vector<std::unique_ptr<lc::Request>> requests;
-  std::map<const lc::FrameBuffer*, std::vector<Mapping>> maps;  // per plane (base already includes the offset)
-  std::vector<std::pair<void*, std::size_t>> unmaps;
+  // Declared first, destroyed last: the camera is stopped, freed and released (handle) before the maps go.
+  Mappings maps;
+  std::unique_ptr<CameraHandle> handle;
   Mutex mutex;
   CondVar cv;
-  std::deque<lc::Request*> completed FL_GUARDED_BY(mutex);
+  std::deque<Completion> completed FL_GUARDED_BY(mutex);
   std::size_t queued FL_GUARDED_BY(mutex) = 0;
   bool running FL_GUARDED_BY(mutex) = false;
   bool disconnected FL_GUARDED_BY(mutex) = false;
   lc::ControlList pending FL_GUARDED_BY(mutex);  ///< applied with the next queued request
-  bool acquired = false;
 
-  void onCompleted(lc::Request* r) {
+  Impl() = default;
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+  ~Impl() {
+    stopCamera();
+    handle.reset();  // stop (no-op now), requests, allocator, release
+  }
+
+  void onCompleted(Completion c) {
     {
       Lock lock(mutex);
       if (queued > 0) --queued;
-      if (r->status() == lc::Request::RequestCancelled) return;
-      completed.push_back(r);
+      if (c.status == lc::Request::RequestCancelled || !running) return;
+      completed.push_back(std::move(c));
     }
     cv.notifyOne();
   }
@@ -89,16 +96,13 @@ struct LibcameraCapture::Impl {
     }
     cv.notifyAll();
   }
-  /// Re-queues a request whose frame was released (any thread).
-  void requeue(lc::Request* r) {
+  /// Queues the request of buffer `cookie` with the pending controls (any thread).
+  void requeue(std::uint64_t cookie) {
     Lock lock(mutex);
     if (!running || disconnected) return;
-    r->reuse(lc::Request::ReuseBuffers);
-    if (!pending.empty()) {
-      r->controls().merge(pending);
-      pending.clear();
-    }
-    if (camera->queueRequest(r) == 0) ++queued;
+    lc::ControlList controls = pending;
+    pending.clear();
+    if (handle->queue(cookie, controls) == 0) ++queued;
   }
   void stopCamera() {
     bool was;
@@ -107,179 +111,191 @@ struct LibcameraCapture::Impl {
       was = running;
       running = false;
       completed.clear();
-      queued = 0;
     }
-    if (was) camera->stop();
+    if (was) handle->stop();  // cancelled requests complete in here (ignored: not running)
+    Lock lock(mutex);
+    queued = 0;
   }
-  ~Impl() {
-    stopCamera();
-    if (camera) {
-      camera->requestCompleted.disconnect(this);
-      camera->disconnected.disconnect(this);
-    }
-    requests.clear();
-    for (auto& [addr, len] : unmaps) ::munmap(addr, len);
-    if (allocator && stream) allocator->free(stream);
-    allocator.reset();
-    if (camera && acquired) camera->release();
-    camera.reset();
-    cm.reset();
+  Status startCamera(const lc::ControlList* controls, std::size_t buffers) {
+    if (int r = handle->start(controls); r < 0) return makeError(std::string("start: ") + std::strerror(-r));
+    Lock lock(mutex);
+    running = true;
+    for (std::size_t i = 0; i < buffers; ++i)
+      if (handle->queue(i, lc::ControlList()) == 0) ++queued;
+    return {};
   }
 };
 
-Result<std::vector<std::string>> listCameras() {
-  std::string err;
-  auto cm = sharedManager(&err);
-  if (!cm) return makeError(err);
+Result<std::vector<std::string>> listCameras(std::shared_ptr<CameraBackend> backend) {
+  if (!backend) backend = libcameraBackend();
+  auto cams = backend->cameras();
+  if (!cams) return cams.error();
   std::vector<std::string> out;
-  for (const auto& c : cm->cameras()) {
-    std::string model;
-    if (auto m = c->properties().get(lc::properties::Model)) model = " (" + *m + ")";
-    out.push_back(c->id() + model);
-  }
+  for (const auto& c : *cams) out.push_back(c.id + (c.model.empty() ? "" : " (" + c.model + ")"));
   return out;
 }
 
-LibcameraCapture::LibcameraCapture(LibcameraConfig config) : config_(std::move(config)) {}
+LibcameraCapture::LibcameraCapture(LibcameraConfig config) : config_(std::move(config)) {
+  if (!config_.backend) config_.backend = libcameraBackend();
+}
 
 LibcameraCapture::~LibcameraCapture() { stop(); }
 
 std::string LibcameraCapture::name() const {
-  return "libcamera " + (config_.cameraId.empty() ? std::string("(first camera)") : config_.cameraId) + " [" +
+  return "libcamera " + (config_.cameraId.empty() ? std::string("(the only camera)") : config_.cameraId) + " [" +
          config_.stream + "]";
 }
 
 Status LibcameraCapture::start() {
   if (impl_) return {};
-  if (config_.bufferCount < 2 || config_.width <= 0 || config_.height <= 0 || config_.stallTimeout.count() <= 0)
-    return makeError(name() + ": invalid configuration (buffers >= 2, positive size and stall timeout)");
+  disconnected_ = false;
+  return open();
+}
+
+Status LibcameraCapture::open() {
+  if (config_.bufferCount < 2 || config_.width <= 0 || config_.height <= 0 || config_.stallTimeout.count() <= 0 ||
+      !(config_.fps >= 0 && config_.fps <= 1000))
+    return makeError(name() + ": invalid configuration (buffers >= 2, positive size and stall timeout, fps 0-1000)");
   const auto pf = toLibcamera(config_.fourcc);
   if (!pf) return makeError(name() + ": format " + fourccToString(config_.fourcc) + " has no libcamera equivalent");
+  auto cams = config_.backend->cameras();
+  if (!cams) return makeError(name() + ": " + cams.error().message);
+  auto entry = selectCamera(*cams, config_.cameraId);
+  if (!entry) return makeError(name() + ": " + entry.error().message);
+  chosen_ = entry->id + (entry->model.empty() ? "" : " (" + entry->model + ")");
+  auto handle = config_.backend->acquire(entry->id);
+  if (!handle) return makeError(name() + ": " + handle.error().message);
   auto impl = std::make_shared<Impl>();
-  std::string err;
-  impl->cm = sharedManager(&err);
-  if (!impl->cm) return makeError(err);
-  const auto cams = impl->cm->cameras();
-  if (cams.empty()) return makeError(name() + ": libcamera sees no camera");
-  impl->camera = config_.cameraId.empty() ? cams.front() : impl->cm->get(config_.cameraId);
-  if (!impl->camera) {
-    std::string ids;
-    for (const auto& c : cams) ids += (ids.empty() ? "" : ", ") + c->id();
-    return makeError(name() + ": no such camera; libcamera sees: " + ids);
-  }
-  if (int r = impl->camera->acquire(); r < 0)
-    return makeError(name() + ": acquire: " + std::strerror(-r) + " (in use by another process?)");
-  impl->acquired = true;
-  impl->config = impl->camera->generateConfiguration({lc::StreamRole::VideoRecording});
-  if (!impl->config || impl->config->empty()) return makeError(name() + ": no configuration for video recording");
-  lc::StreamConfiguration& sc = impl->config->at(0);
-  sc.pixelFormat = *pf;
-  sc.size = {static_cast<unsigned>(config_.width), static_cast<unsigned>(config_.height)};
-  sc.bufferCount = config_.bufferCount;
-  if (impl->config->validate() == lc::CameraConfiguration::Invalid)
-    return makeError(name() + ": configuration " + sc.toString() + " is invalid for this camera");
-  if (sc.pixelFormat != *pf)
-    return makeError(name() + ": asked for " + pf->toString() + ", the camera offers " + sc.pixelFormat.toString());
-  if (int r = impl->camera->configure(impl->config.get()); r < 0)
-    return makeError(name() + ": configure " + sc.toString() + ": " + std::strerror(-r));
-  impl->stream = sc.stream();
-  impl->allocator = std::make_unique<lc::FrameBufferAllocator>(impl->camera);
-  if (int r = impl->allocator->allocate(impl->stream); r < 0)
-    return makeError(name() + ": allocate buffers: " + std::strerror(-r));
+  impl->handle = std::move(*handle);
+
+  const lc::Size wanted(static_cast<unsigned>(config_.width), static_cast<unsigned>(config_.height));
+  const StreamOutcome sc = impl->handle->validate({*pf, wanted, config_.bufferCount});
+  const std::string asked = pf->toString() + " " + wanted.toString();
+  if (sc.status == lc::CameraConfiguration::Invalid)
+    return makeError(name() + ": " + chosen_ + " refuses " + asked + "; it offers " + describeOffer(sc.offered));
+  if (sc.pixelFormat != *pf || sc.size != wanted)
+    return makeError(name() + ": " + chosen_ + " does not give " + asked + " (it would give " +
+                     sc.pixelFormat.toString() + " " + sc.size.toString() + "); it offers " +
+                     describeOffer(sc.offered));
+  if (int r = impl->handle->configure(); r < 0)
+    return makeError(name() + ": configure " + asked + ": " + std::strerror(-r));
+  auto buffers = impl->handle->allocate();
+  if (!buffers) return makeError(name() + ": " + buffers.error().message);
+  if (buffers->empty()) return makeError(name() + ": the allocator gave no buffers");
 
   // Map every buffer's planes (planes of one buffer often share one dmabuf at different offsets).
-  const auto& buffers = impl->allocator->buffers(impl->stream);
-  for (const auto& buf : buffers) {
+  for (const auto& buf : *buffers) {
     std::map<int, std::pair<std::uint8_t*, std::size_t>> byFd;
-    for (const auto& p : buf->planes()) {
-      const int fd = p.fd.get();
-      const std::size_t end = std::size_t{p.offset} + p.length;
-      auto& e = byFd[fd];
-      e.second = std::max(e.second, end);
+    for (const auto& p : buf) {
+      auto& e = byFd[p.fd];
+      e.second = std::max(e.second, p.offset + p.length);
     }
     for (auto& [fd, e] : byFd) {
       void* m = ::mmap(nullptr, e.second, PROT_READ, MAP_SHARED, fd, 0);
       if (m == MAP_FAILED)
         return makeError(name() + ": mmap of a " + std::to_string(e.second) + "-byte buffer: " + std::strerror(errno));
-      impl->unmaps.emplace_back(m, e.second);
+      impl->maps.unmaps.emplace_back(m, e.second);
       e.first = static_cast<std::uint8_t*>(m);
     }
-    auto& planes = impl->maps[buf.get()];
-    for (const auto& p : buf->planes()) planes.push_back({byFd[p.fd.get()].first + p.offset, p.length});
-    std::unique_ptr<lc::Request> req = impl->camera->createRequest(impl->requests.size());
-    if (!req || req->addBuffer(impl->stream, buf.get()) < 0) return makeError(name() + ": cannot build a request");
-    impl->requests.push_back(std::move(req));
+    auto& planes = impl->maps.buffers.emplace_back();
+    for (const auto& p : buf) planes.push_back({byFd[p.fd].first + p.offset, p.length, p.fd, p.offset});
   }
 
   // The format as the camera gives it.
   FrameFormat ff;
   ff.width = static_cast<int>(sc.size.width);
   ff.height = static_cast<int>(sc.size.height);
-  const std::size_t nplanes = buffers.front()->planes().size();
+  const std::size_t nplanes = buffers->front().size();
   if (sc.pixelFormat == lc::formats::NV12) {
-    ff.fourcc = nplanes > 1 ? fourcc::kNv12M : fourcc::kNv12;
-    if (nplanes > 1)
-      ff.planes = {{sc.stride, sc.stride * sc.size.height}, {sc.stride, sc.stride * ((sc.size.height + 1) / 2)}};
-    else
+    // Two planes of one dmabuf, UV right after Y: the single-buffer NV12 layout; else two separate planes.
+    const auto& b0 = impl->maps.buffers.front();
+    const bool contiguous =
+        nplanes == 2 && b0[0].fd == b0[1].fd && b0[1].offset == b0[0].offset + std::size_t{sc.stride} * sc.size.height;
+    if (nplanes == 1 || contiguous) {
+      ff.fourcc = fourcc::kNv12;
       ff.planes = {{sc.stride, sc.frameSize}};
+    } else {
+      ff.fourcc = fourcc::kNv12M;
+      ff.planes = {{sc.stride, sc.stride * sc.size.height}, {sc.stride, sc.stride * ((sc.size.height + 1) / 2)}};
+    }
   } else {
     ff.fourcc = config_.fourcc;
-    ff.planes = {{isCompressed(ff.fourcc) ? 0u : sc.stride, sc.frameSize}};
+    ff.planes = {{isCompressed(ff.fourcc) ? 0U : sc.stride, sc.frameSize}};
   }
   if (Status s = ff.validate(); !s) return makeError(name() + ": " + s.error().message);
   format_ = ff;
 
-  impl->camera->requestCompleted.connect(impl.get(), &Impl::onCompleted);
-  impl->camera->disconnected.connect(impl.get(), &Impl::onDisconnected);
-  impl_ = impl;
-  if (Status s = setControls(config_.controls); !s) {
-    impl_.reset();
-    return s;
-  }
+  Impl* raw = impl.get();
+  impl->handle->setHandlers([raw](Completion c) { raw->onCompleted(std::move(c)); }, [raw] { raw->onDisconnected(); });
+  // The board's controls and frame rate go with start().
   lc::ControlList initial;
-  {
-    Lock lock(impl->mutex);
-    initial = impl->pending;
-    impl->pending.clear();
+  const LibcameraControls& c = config_.controls;
+  if (c.autoExposure) initial.set(lc::controls::AeEnable, *c.autoExposure);
+  if (c.exposure_us) {
+    if (*c.exposure_us <= 0) return makeError(name() + ": exposure must be positive");
+    initial.set(lc::controls::ExposureTime, *c.exposure_us);
   }
-  if (int r = impl->camera->start(initial.empty() ? nullptr : &initial); r < 0) {
-    impl_.reset();
-    return makeError(name() + ": start: " + std::strerror(-r));
+  if (c.analogueGain) {
+    if (!(*c.analogueGain >= 1.0F)) return makeError(name() + ": analogue gain must be >= 1");
+    initial.set(lc::controls::AnalogueGain, *c.analogueGain);
   }
-  {
-    Lock lock(impl->mutex);
-    impl->running = true;
-    for (auto& req : impl->requests)
-      if (impl->camera->queueRequest(req.get()) == 0) ++impl->queued;
+  if (c.autoWhiteBalance) initial.set(lc::controls::AwbEnable, *c.autoWhiteBalance);
+  if (c.colourGains) {
+    const float g[2] = {(*c.colourGains)[0], (*c.colourGains)[1]};
+    if (!(g[0] > 0 && g[1] > 0)) return makeError(name() + ": colour gains must be positive");
+    initial.set(lc::controls::ColourGains, lc::Span<const float, 2>(g));
   }
+  if (config_.fps > 0) {
+    const auto d = static_cast<std::int64_t>(std::llround(1e6 / config_.fps));
+    const std::int64_t limits[2] = {d, d};
+    initial.set(lc::controls::FrameDurationLimits, lc::Span<const std::int64_t, 2>(limits));
+  }
+  if (Status s = impl->startCamera(initial.empty() ? nullptr : &initial, impl->maps.buffers.size()); !s)
+    return makeError(name() + ": " + s.error().message);
+  tracker_.reset();
+  impl_ = std::move(impl);
   return {};
 }
 
 void LibcameraCapture::stop() {
   if (impl_) impl_->stopCamera();
-  impl_.reset();  // held frames keep the rest alive
+  impl_.reset();  // held frames keep the rest alive; the last one releases the camera
 }
 
 Status LibcameraCapture::setControls(const ControlSettings& c) {
   if (!impl_) return makeError(name() + ": setControls before start()");
   if (c.whiteBalance_K)
-    return makeError(name() + ": libcamera 0.0.3 cannot set a white-balance temperature (only AwbEnable/ColourGains)");
+    return makeError(name() + ": libcamera 0.0.3 cannot set a white-balance temperature (AwbEnable + ColourGains)");
+  if (c.exposure_us && *c.exposure_us <= 0) return makeError(name() + ": exposure must be positive");
   Lock lock(impl_->mutex);
   if (c.autoExposure) impl_->pending.set(lc::controls::AeEnable, *c.autoExposure);
-  if (c.exposure_us) {
-    if (*c.exposure_us <= 0) return makeError(name() + ": exposure must be positive");
-    impl_->pending.set(lc::controls::ExposureTime, *c.exposure_us);
-  }
+  if (c.exposure_us) impl_->pending.set(lc::controls::ExposureTime, *c.exposure_us);
   if (c.gain) impl_->pending.set(lc::controls::AnalogueGain, static_cast<float>(*c.gain));
   if (c.autoWhiteBalance) impl_->pending.set(lc::controls::AwbEnable, *c.autoWhiteBalance);
   return {};
 }
 
+NextFrame LibcameraCapture::reconnect() {
+  const auto now = std::chrono::steady_clock::now();
+  if (now - lastReconnectTry_ < config_.reconnectInterval)
+    return {NextStatus::Disconnected, {}, name() + ": camera disconnected"};
+  lastReconnectTry_ = now;
+  if (Status s = open(); !s) return {NextStatus::Disconnected, {}, name() + ": camera disconnected"};
+  disconnected_ = false;
+  log_.record({SourceEventKind::Reconnected, monotonicNow(), 1, name() + ": " + chosen_ + " streams again"});
+  return {NextStatus::Timeout, {}, {}};
+}
+
 NextFrame LibcameraCapture::next(std::chrono::milliseconds timeout) {
+  if (!impl_ && disconnected_) {
+    NextFrame r = reconnect();
+    if (!impl_) return r;
+  }
   if (!impl_) return {NextStatus::Failed, {}, name() + ": next() before start()"};
   Impl& im = *impl_;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   int restarts = 0;
+  bool exhaustedReported = false;
   for (;;) {
     Lock lock(im.mutex);
     const auto stallAt = std::chrono::steady_clock::now() + config_.stallTimeout;
@@ -287,74 +303,81 @@ NextFrame LibcameraCapture::next(std::chrono::milliseconds timeout) {
                           [&]() FL_REQUIRES(im.mutex) { return !im.completed.empty() || im.disconnected; });
     if (im.disconnected) {
       lock.unlock();
-      log_.record({SourceEventKind::Disconnected, monotonicNow(), 1, name() + ": camera disconnected"});
-      stop();
+      log_.record({SourceEventKind::Disconnected, monotonicNow(), 1, name() + ": " + chosen_ + " disconnected"});
+      stop();  // stop, free, release now; mapped planes stay while frames are held
+      disconnected_ = true;
+      lastReconnectTry_ = std::chrono::steady_clock::now();
       return {NextStatus::Disconnected, {}, name() + ": camera disconnected"};
     }
     if (im.completed.empty()) {
       const bool starved = im.queued == 0;
       lock.unlock();
       if (std::chrono::steady_clock::now() >= deadline) return {NextStatus::Timeout, {}, {}};
-      if (starved) continue;  // consumers hold every buffer: back-pressure, not a stall
+      if (starved) {
+        if (!exhaustedReported)
+          log_.record({SourceEventKind::PoolExhausted, monotonicNow(), 1, name() + ": every buffer is held"});
+        exhaustedReported = true;
+        continue;  // consumers hold every buffer: back-pressure, not a stall
+      }
       log_.record({SourceEventKind::Stall, monotonicNow(), 1,
                    name() + ": no frame for " + std::to_string(config_.stallTimeout.count()) + " ms"});
       if (++restarts > config_.maxRestarts) return {NextStatus::Failed, {}, name() + ": camera stalled"};
       im.stopCamera();
-      if (int r = im.camera->start(); r < 0)
-        return {NextStatus::Failed, {}, name() + ": restart: " + std::strerror(-r)};
-      {
-        Lock relock(im.mutex);
-        im.running = true;
-        for (auto& req : im.requests) {
-          req->reuse(lc::Request::ReuseBuffers);
-          if (im.camera->queueRequest(req.get()) == 0) ++im.queued;
-        }
-      }
+      if (Status s = im.startCamera(nullptr, im.maps.buffers.size()); !s)
+        return {NextStatus::Failed, {}, name() + ": restart: " + s.error().message};
       log_.record({SourceEventKind::StreamRestarted, monotonicNow(), 1, name() + ": stop/start after a stall"});
       continue;
     }
-    lc::Request* r = im.completed.front();
+    Completion r = std::move(im.completed.front());
     im.completed.pop_front();
     lock.unlock();
-    const lc::FrameBuffer* buf = r->buffers().begin()->second;
-    const lc::FrameMetadata& md = buf->metadata();
-    std::shared_ptr<Impl> keep = impl_;
-    if (md.status != lc::FrameMetadata::FrameSuccess) {
+    if (r.cookie >= im.maps.buffers.size()) continue;
+    if (r.frameStatus != lc::FrameMetadata::FrameSuccess) {
       log_.record({SourceEventKind::CorruptFrame, monotonicNow(), 1,
-                   name() + " frame #" + std::to_string(md.sequence) + ": completed with an error"});
-      im.requeue(r);
+                   name() + " frame #" + std::to_string(r.sequence) + ": completed with an error"});
+      im.requeue(r.cookie);
       continue;
     }
     FrameInfo fi;
     fi.stream = config_.stream;
     fi.format = format_;
-    fi.sequence = md.sequence;
-    const auto ts = r->metadata().get(lc::controls::SensorTimestamp);
-    fi.stamp = Timestamp{Duration{ts ? *ts : static_cast<std::int64_t>(md.timestamp)}};
-    if (auto v = r->metadata().get(lc::controls::ExposureTime)) fi.controls.exposure_us = *v;
-    if (auto v = r->metadata().get(lc::controls::AnalogueGain)) fi.controls.analogueGain = *v;
-    if (auto v = r->metadata().get(lc::controls::ColourTemperature)) fi.controls.whiteBalance_K = *v;
-    if (auto v = r->metadata().get(lc::controls::AeEnable)) fi.controls.autoExposure = *v;
-    if (auto v = r->metadata().get(lc::controls::AwbEnable)) fi.controls.autoWhiteBalance = *v;
+    fi.sequence = r.sequence;
+    const auto ts = r.metadata.get(lc::controls::SensorTimestamp);
+    const std::int64_t sensor_ns = ts ? *ts : static_cast<std::int64_t>(r.timestamp_ns);
+    fi.stamp =
+        config_.sensorClock == SensorClock::Boottime ? boottimeToMonotonic(sensor_ns) : Timestamp{Duration{sensor_ns}};
+    if (auto v = r.metadata.get(lc::controls::ExposureTime)) fi.controls.exposure_us = *v;
+    if (auto v = r.metadata.get(lc::controls::AnalogueGain)) fi.controls.analogueGain = *v;
+    if (auto v = r.metadata.get(lc::controls::ColourTemperature)) fi.controls.whiteBalance_K = *v;
+    if (auto v = r.metadata.get(lc::controls::AeEnable)) fi.controls.autoExposure = *v;
+    if (auto v = r.metadata.get(lc::controls::AwbEnable)) fi.controls.autoWhiteBalance = *v;
     std::vector<FramePlane> planes;
-    const auto& maps = im.maps.at(buf);
-    const auto mdPlanes = md.planes();
-    for (std::size_t p = 0; p < maps.size() && p < format_.planes.size(); ++p) {
-      const std::size_t used =
-          p < mdPlanes.size() ? std::min<std::size_t>(mdPlanes[p].bytesused, maps[p].length) : maps[p].length;
-      planes.push_back(
-          {maps[p].base, used, format_.planes[p].stride, buf->planes()[p].fd.get(), buf->planes()[p].offset});
+    const auto& maps = im.maps.buffers[r.cookie];
+    if (format_.planes.size() == 1 && maps.size() == 2) {  // NV12 in one buffer: Y then UV, one view
+      std::size_t used = 0;
+      for (std::size_t p = 0; p < 2; ++p) used += p < r.bytesUsed.size() ? r.bytesUsed[p] : maps[p].length;
+      planes.push_back({maps[0].base, std::min(used, maps[0].length + maps[1].length), format_.planes[0].stride,
+                        maps[0].fd, maps[0].offset});
+    } else {
+      for (std::size_t p = 0; p < maps.size() && p < format_.planes.size(); ++p) {
+        const std::size_t used =
+            p < r.bytesUsed.size() ? std::min<std::size_t>(r.bytesUsed[p], maps[p].length) : maps[p].length;
+        planes.push_back({maps[p].base, used, format_.planes[p].stride, maps[p].fd, maps[p].offset});
+      }
     }
     if (isCompressed(format_.fourcc) &&
         (planes[0].bytesUsed < 4 || planes[0].data[0] != 0xFF || planes[0].data[1] != 0xD8)) {
       log_.record({SourceEventKind::CorruptFrame, fi.stamp, 1, name() + ": MJPEG frame without SOI marker"});
-      im.requeue(r);
+      im.requeue(r.cookie);
       continue;
     }
+    (void)tracker_.observe(fi.sequence, fi.stamp, name(), log_);
     log_.countFrame();
+    std::shared_ptr<Impl> keep = impl_;
+    const std::uint64_t cookie = r.cookie;
     return {NextStatus::Frame,
             Frame::make(
-                std::move(fi), std::move(planes), [keep, r] { keep->requeue(r); }, keep),
+                std::move(fi), std::move(planes), [keep, cookie] { keep->requeue(cookie); }, keep),
             {}};
   }
 }
