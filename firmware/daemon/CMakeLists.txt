@@ -8,6 +8,7 @@ add_library(facelight_daemon STATIC
   src/front_path.cpp
   src/health.cpp
   src/light_hold.cpp
+  src/check_board.cpp
   src/live_sources.cpp
   src/notify.cpp
   src/panel.cpp
@@ -21,6 +22,14 @@ target_link_libraries(facelight_daemon PUBLIC facelight_core facelight_camera fa
   facelight_geo facelight_motion facelight_board facelight_datasets facelight_v4l2 facelight_i2c facelight_imu facelight_gpio
   facelight_tracking facelight_recording facelight_scene
   nlohmann_json::nlohmann_json opencv_imgcodecs Threads::Threads PRIVATE PkgConfig::SYSTEMD)
+# The cameras' libcamera driver where it is built (drivers/libcamera); without it a board's libcamera camera is an
+# error naming the missing libcamera-dev.
+if(TARGET facelight_libcamera)
+  target_link_libraries(facelight_daemon PUBLIC facelight_libcamera)
+  target_compile_definitions(facelight_daemon PRIVATE FACELIGHT_HAVE_LIBCAMERA=1)
+else()
+  target_compile_definitions(facelight_daemon PRIVATE FACELIGHT_HAVE_LIBCAMERA=0)
+endif()
 
 if(FACELIGHT_UNIT_TESTS_ONLY)
   return()

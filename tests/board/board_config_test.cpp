@@ -78,7 +78,10 @@ TEST(BoardFiles, DevkitValues) {
   EXPECT_EQ(b.name, "devkit");
   EXPECT_EQ(b.front.width, 1280);
   EXPECT_EQ(b.back.height, 1080);
-  EXPECT_EQ(b.front.fourcc, "YUYV");
+  EXPECT_EQ(b.front.fourcc, "NV12");  // the ISP's YUV: the CSI modules go through libcamera
+  EXPECT_EQ(b.front.driver, "libcamera");
+  EXPECT_EQ(b.front.camera, "i2c0mux/i2c@1/imx219");
+  EXPECT_TRUE(b.front.node.empty());
   EXPECT_EQ(b.imu.bus, "/dev/i2c-1");
   EXPECT_EQ(b.imu.address, 0x68);
   EXPECT_EQ(b.imu.chip, "icm20948");
@@ -165,16 +168,16 @@ TEST(BoardParser, ErrorsNameFileLineAndKey) {
       {"odd size", "width = 1280", "width = 1281", "cameras.front.width", "even"},
       {"typo", "fps = 30\ncalibration = \"calibration/devkit_front.yaml\"",
        "fsp = 30\ncalibration = \"calibration/devkit_front.yaml\"", "cameras.front.fsp", "unknown key"},
-      {"driver", "driver = \"v4l2\"", "driver = \"gstreamer\"", "cameras.front.driver", "not one of"},
+      {"driver", "driver = \"libcamera\"", "driver = \"gstreamer\"", "cameras.front.driver", "not one of"},
       {"response", "fps = 30\ncalibration = \"calibration/devkit_front.yaml\"",
        "response = \"gamma two\"\nfps = 30\ncalibration = \"calibration/devkit_front.yaml\"", "cameras.front.response",
        "not one of"},
       {"f-number", "fps = 30\ncalibration = \"calibration/devkit_front.yaml\"",
        "f_number = 0\nfps = 30\ncalibration = \"calibration/devkit_front.yaml\"", "cameras.front.f_number",
        "out of range"},
-      {"fourcc", "format = \"YUYV\"", "format = \"YUV\"", "cameras.front.format", "FourCC"},
-      {"node", "node = \"/dev/v4l/by-path/platform-fe801000.csi-video-index0\"", "node = \"video0\"",
-       "cameras.front.node", "/dev/"},
+      {"fourcc", "format = \"NV12\"", "format = \"YUV\"", "cameras.front.format", "FourCC"},
+      {"node with libcamera", "camera = \"i2c0mux/i2c@1/imx219\"", "node = \"/dev/video0\"", "cameras.front.node",
+       "driver libcamera takes camera"},
       {"calibration", "calibration = \"calibration/devkit_front.yaml\"", "calibration = \"front.json\"",
        "cameras.front.calibration", "yaml"},
       {"i2c address", "address = 0x68", "address = 0x80", "imu.address", "out of range"},

@@ -34,6 +34,7 @@
 #include "facelight/board/board_config.hpp"
 #include "facelight/core/sync.hpp"
 #include "facelight/daemon/back_path.hpp"
+#include "facelight/daemon/check_board.hpp"
 #include "facelight/daemon/daemon.hpp"
 #include "facelight/daemon/diagnostics.hpp"
 #include "facelight/daemon/front_path.hpp"
@@ -468,6 +469,11 @@ int main(int argc, char** argv) {
   CLI::App app{"facelightd: the light of the scene from the user's face, in world directions"};
   app.set_version_flag("--version", std::string("facelightd ") + facelight_version::text());
   app.add_option("--board", boardFile, "board file (board/README.md): live front camera and IMU");
+  std::string checkBoardFile;
+  app.add_option("--check-board", checkBoardFile,
+                 "open every device FILE names (a frame per camera, a second of IMU, each GPIO line, the display), "
+                 "print what answered and how to fix the rest, exit 0 / 1 (missing) / 2 (bad file); also under the "
+                 "unit's sandbox where systemd runs");
   app.add_option("--replay", replayFile, "a recording (facelight-record): its front stream and IMU, as hardware");
   app.add_option("--replay-pace", replayPace, "recorded (real time, --replay-speed) | fast")->capture_default_str();
   app.add_option("--replay-speed", replaySpeed, "with --replay-pace recorded (0.001 to 1000)")->capture_default_str();
@@ -537,6 +543,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;  // --help: 0; any refusal: the usage status
   }
+  if (!checkBoardFile.empty()) return daemon::runCheckBoard(checkBoardFile, true);
   // Every number of the command line, finite and in its range, before anything starts: exit 2 naming the option.
   constexpr std::uint64_t kMaxInt = std::numeric_limits<int>::max();
   for (const auto& problem : {

@@ -8,31 +8,74 @@
 #include "facelight/drivers/retrying_i2c_bus.hpp"
 #include "facelight/drivers/v4l2/capture.hpp"
 #include "facelight/drivers/v4l2/io.hpp"
+#if FACELIGHT_HAVE_LIBCAMERA
+#include "facelight/drivers/libcamera/libcamera_capture.hpp"
+#endif
 
 namespace facelight::daemon {
 
-Result<std::unique_ptr<drivers::FrameSource>> openCamera(const board::BoardConfig& board, CameraSide side) {
+namespace {
+
+drivers::ControlSettings v4l2Controls(const board::CameraControlsConfig& c) {
+  drivers::ControlSettings s;
+  s.autoExposure = c.autoExposure;
+  if (c.exposure_us) s.exposure_us = static_cast<std::int32_t>(std::lround(*c.exposure_us));
+  if (c.gain) s.gain = static_cast<std::int32_t>(std::lround(*c.gain));
+  s.autoWhiteBalance = c.autoWhiteBalance;
+  if (c.whiteBalance_K) s.whiteBalance_K = *c.whiteBalance_K;
+  return s;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<drivers::FrameSource>> openCamera(const board::BoardConfig& board, CameraSide side,
+                                                         const CameraBackends& backends) {
   const bool front = side == CameraSide::Front;
   const board::CameraConfig& c = front ? board.front : board.back;
   const std::string name = front ? "front" : "back";
   const std::string where = board.sourceName + ": cameras." + name;
-  if (c.driver != "v4l2")
-    return makeError(where + ": driver '" + c.driver + "': facelightd drives the cameras through V4L2 only");
   if (c.fourcc.size() != 4) return makeError(where + ": format '" + c.fourcc + "' is not a fourcc");
+  const std::uint32_t code = drivers::makeFourcc(c.fourcc[0], c.fourcc[1], c.fourcc[2], c.fourcc[3]);
+  if (c.driver == "libcamera") {
+#if FACELIGHT_HAVE_LIBCAMERA
+    drivers::libcam::LibcameraConfig cfg;
+    cfg.cameraId = c.camera;
+    cfg.stream = name;
+    cfg.fourcc = code;
+    cfg.width = c.width;
+    cfg.height = c.height;
+    cfg.fps = c.fps;
+    const board::CameraControlsConfig& k = c.controls;
+    cfg.controls.autoExposure = k.autoExposure;
+    if (k.exposure_us) cfg.controls.exposure_us = static_cast<std::int32_t>(std::lround(*k.exposure_us));
+    if (k.gain) cfg.controls.analogueGain = static_cast<float>(*k.gain);
+    cfg.controls.autoWhiteBalance = k.autoWhiteBalance;
+    if (k.colourGains)
+      cfg.controls.colourGains =
+          std::array<float, 2>{static_cast<float>((*k.colourGains)[0]), static_cast<float>((*k.colourGains)[1])};
+    cfg.backend = backends.libcamera;
+    return std::unique_ptr<drivers::FrameSource>(std::make_unique<drivers::libcam::LibcameraCapture>(cfg));
+#else
+    return makeError(where + ": driver 'libcamera': this facelightd was built without libcamera (libcamera-dev)");
+#endif
+  }
+  if (c.driver != "v4l2") return makeError(where + ": driver '" + c.driver + "' is not one of v4l2, libcamera");
   drivers::v4l2::V4l2Config cfg;
   cfg.device = c.node;
   cfg.stream = name;
-  cfg.fourcc = drivers::makeFourcc(c.fourcc[0], c.fourcc[1], c.fourcc[2], c.fourcc[3]);
+  cfg.fourcc = code;
   cfg.width = c.width;
   cfg.height = c.height;
   cfg.fps = static_cast<std::uint32_t>(std::lround(c.fps));
+  cfg.controls = v4l2Controls(c.controls);
   if (Status s = drivers::v4l2::validate(cfg); !s) return makeError(where + ": " + s.error().message);
   return std::unique_ptr<drivers::FrameSource>(
-      std::make_unique<drivers::v4l2::V4l2Capture>(drivers::v4l2::linuxV4l2Io(), cfg));
+      std::make_unique<drivers::v4l2::V4l2Capture>(backends.v4l2 ? backends.v4l2 : drivers::v4l2::linuxV4l2Io(), cfg));
 }
 
 Result<std::unique_ptr<drivers::ImuSource>> openImu(const board::BoardConfig& board, LiveHardware& hw) {
   const board::ImuConfig& c = board.imu;
+  if (!c.present()) return makeError(board.sourceName + ": the board has no IMU (imu.chip = \"none\")");
   const std::string where = board.sourceName + ": imu (" + c.chip + " on " + c.bus + ")";
   LiveHardware h;
   h.clock = std::make_unique<drivers::MonotonicClock>();

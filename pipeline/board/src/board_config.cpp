@@ -242,20 +242,79 @@ AxisMap readAxes(Reader& r, const toml::table& t, const std::string& path) {
   return *m;
 }
 
+/// `[cameras.*.controls]`: exposure_us and gain "auto" or a number, white_balance "auto", kelvin (V4L2) or
+/// [red, blue] gains (libcamera).
+CameraControlsConfig readControls(Reader& r, const toml::table& cam, const std::string& camPath, bool lcam) {
+  CameraControlsConfig c;
+  const toml::node* n = r.node(cam, "controls", camPath, false);
+  if (!n || r.failed()) return c;
+  const std::string path = camPath + ".controls";
+  if (!n->is_table()) {
+    r.fail(n->source(), path, "must be a table");
+    return c;
+  }
+  const toml::table& t = *n->as_table();
+  r.allowOnly(t, path, {"exposure_us", "gain", "white_balance"});
+  auto autoOr = [&](std::string_view key, double lo, double hi) -> std::optional<double> {
+    const toml::node* v = t.get(key);
+    if (!v || r.failed()) return std::nullopt;
+    if (v->is_string() && **v->as_string() == "auto") return std::nullopt;
+    if (!v->is_number()) {
+      r.fail(v->source(), Reader::join(path, key), "must be \"auto\" or a number");
+      return std::nullopt;
+    }
+    return r.number(t, key, path, lo, hi);
+  };
+  c.exposure_us = autoOr("exposure_us", 1, 10e6);
+  c.gain = autoOr("gain", lcam ? 1.0 : 0.0, lcam ? 64.0 : 1e6);
+  c.autoExposure = !c.exposure_us;
+  if (!r.failed() && c.gain && c.autoExposure)
+    r.fail(t.get("gain")->source(), path + ".gain", "a fixed gain needs a fixed exposure_us (the AE sets both)");
+  if (const toml::node* wb = t.get("white_balance"); wb && !r.failed()) {
+    const std::string key = path + ".white_balance";
+    if (wb->is_string() && **wb->as_string() == "auto") {
+    } else if (lcam && wb->is_array()) {
+      const std::vector<double> g = r.numbers(*wb, key, 2);
+      if (!r.failed() && (g[0] <= 0 || g[1] <= 0 || g[0] > 32 || g[1] > 32))
+        r.fail(wb->source(), key, "red and blue gains must be in (0, 32]");
+      if (!r.failed()) c.colourGains = std::array<double, 2>{g[0], g[1]};
+    } else if (!lcam && wb->is_integer()) {
+      c.whiteBalance_K = static_cast<int>(r.integer(t, "white_balance", path, 1000, 20000));
+    } else {
+      r.fail(wb->source(), key,
+             lcam ? "must be \"auto\" or [red, blue] gains (libcamera 0.0.3 sets no colour temperature)"
+                  : "must be \"auto\" or a colour temperature in kelvin");
+    }
+    c.autoWhiteBalance = !c.colourGains && !c.whiteBalance_K;
+  }
+  return c;
+}
+
 CameraConfig readCamera(Reader& r, const toml::table& cams, std::string_view which) {
   CameraConfig c;
   const std::string path = "cameras." + std::string(which);
   const toml::table* t = r.table(cams, which, "cameras");
   if (!t) return c;
   r.allowOnly(*t, path,
-              {"node", "driver", "format", "width", "height", "fps", "calibration", "mount", "response", "f_number",
-               "calibration_cds_m2"});
-  c.node = r.string(*t, "node", path);
-  if (!r.failed() && c.node.rfind("/dev/", 0) != 0)
-    r.fail(t->get("node")->source(), path + ".node", "must be a device path under /dev/");
+              {"node", "camera", "driver", "format", "width", "height", "fps", "calibration", "mount", "response",
+               "f_number", "calibration_cds_m2", "controls"});
   c.driver = r.string(*t, "driver", path);
   if (!r.failed() && c.driver != "v4l2" && c.driver != "libcamera")
     r.fail(t->get("driver")->source(), path + ".driver", "\"" + c.driver + "\" is not one of v4l2, libcamera");
+  // V4L2 names a device node; libcamera a camera (its id, sensor model or a part of its id), never a node.
+  const bool lcam = c.driver == "libcamera";
+  const char* other = lcam ? "node" : "camera";
+  if (!r.failed() && t->contains(other))
+    r.fail(t->get(other)->source(), path + "." + other,
+           lcam ? "driver libcamera takes camera (its id, sensor model or a part of its id), not a node"
+                : "driver v4l2 takes node (a /dev path), not a libcamera camera");
+  if (lcam) {
+    c.camera = r.string(*t, "camera", path);
+  } else {
+    c.node = r.string(*t, "node", path);
+    if (!r.failed() && c.node.rfind("/dev/", 0) != 0)
+      r.fail(t->get("node")->source(), path + ".node", "must be a device path under /dev/");
+  }
   c.fourcc = r.string(*t, "format", path);
   if (!r.failed() && c.fourcc.size() != 4)
     r.fail(t->get("format")->source(), path + ".format", "\"" + c.fourcc + "\" is not a 4-character FourCC");
@@ -286,6 +345,7 @@ CameraConfig readCamera(Reader& r, const toml::table& cams, std::string_view whi
   }
   c.fNumber = r.number(*t, "f_number", path, 0.5, 64, 2.0, false);
   c.calibration_cds_m2 = r.number(*t, "calibration_cds_m2", path, 1e-6, 1e6, 1.2, false);
+  c.controls = readControls(r, *t, path, lcam);
   return c;
 }
 
@@ -298,6 +358,11 @@ ImuConfig readImu(Reader& r, const toml::table& root) {
   ImuConfig imu;
   const toml::table* t = r.table(root, "imu", "");
   if (!t) return imu;
+  if (const toml::node* chip = t->get("chip"); chip && chip->is_string() && **chip->as_string() == "none") {
+    r.allowOnly(*t, "imu", {"chip"});  // no IMU: nothing else to say
+    imu.chip = "none";
+    return imu;
+  }
   r.allowOnly(*t, "imu",
               {"bus", "address", "chip", "rate_hz", "accel_range_g", "gyro_range_dps", "axes", "magnetometer",
                "interrupt_line", "mount"});
@@ -310,7 +375,7 @@ ImuConfig readImu(Reader& r, const toml::table& root) {
   imu.address = i2cAddress(r, *t, "imu");
   imu.chip = r.string(*t, "chip", "imu");
   if (!r.failed() && imu.chip != "icm20948" && imu.chip != "lsm6dsox" && imu.chip != "bno055")
-    r.fail(t->get("chip")->source(), "imu.chip", "\"" + imu.chip + "\" is not one of icm20948, lsm6dsox, bno055");
+    r.fail(t->get("chip")->source(), "imu.chip", "\"" + imu.chip + "\" is not one of icm20948, lsm6dsox, bno055, none");
   imu.rate_hz = r.number(*t, "rate_hz", "imu", 1, 8000);
   imu.accelRange_g = r.number(*t, "accel_range_g", "imu", 2, 16);
   imu.gyroRange_dps = r.number(*t, "gyro_range_dps", "imu", 125, 4000);
@@ -393,7 +458,7 @@ DisplayConfig readDisplay(Reader& r, const toml::table& root) {
   DisplayConfig d;
   const toml::table* t = r.table(root, "display", "");
   if (!t) return d;
-  r.allowOnly(*t, "display", {"connector", "width", "height", "refresh_hz", "rotation_deg"});
+  r.allowOnly(*t, "display", {"connector", "width", "height", "refresh_hz", "rotation_deg", "gpu"});
   d.connector = r.string(*t, "connector", "display");
   d.width = static_cast<int>(r.integer(*t, "width", "display", 16, 16384));
   d.height = static_cast<int>(r.integer(*t, "height", "display", 16, 16384));
@@ -401,6 +466,7 @@ DisplayConfig readDisplay(Reader& r, const toml::table& root) {
   d.rotation_deg = static_cast<int>(r.integer(*t, "rotation_deg", "display", 0, 270, 0, false));
   if (!r.failed() && d.rotation_deg % 90 != 0)
     r.fail(t->get("rotation_deg")->source(), "display.rotation_deg", "must be 0, 90, 180 or 270");
+  d.gpu = r.boolean(*t, "gpu", "display", true);
   return d;
 }
 

@@ -23,9 +23,20 @@ struct AxisMap {
   [[nodiscard]] Mat3 matrix() const;  ///< M with v_device = M · v_chip (det +1, validated)
 };
 
+/// `[cameras.*.controls]`: automatic or fixed exposure, gain and white balance (absent: all automatic).
+struct CameraControlsConfig {
+  bool autoExposure = true;           ///< exposure_us = "auto" (gain then follows the AE too)
+  std::optional<double> exposure_us;  ///< fixed exposure time, microseconds
+  std::optional<double> gain;         ///< fixed gain: linear analogue gain (libcamera), device units (V4L2)
+  bool autoWhiteBalance = true;       ///< white_balance = "auto"
+  std::optional<int> whiteBalance_K;  ///< fixed colour temperature (V4L2 WHITE_BALANCE_TEMPERATURE)
+  std::optional<std::array<double, 2>> colourGains;  ///< fixed red, blue gains (libcamera ColourGains)
+};
+
 struct CameraConfig {
-  std::string node;    ///< V4L2 device node, e.g. /dev/video0 or a /dev/v4l/by-path link
+  std::string node;    ///< V4L2 device node, e.g. /dev/video0 or a /dev/v4l/by-path link (driver v4l2)
   std::string driver;  ///< "v4l2" or "libcamera"
+  std::string camera;  ///< libcamera camera: its id, sensor model (imx219) or a part of its id (driver libcamera)
   std::string fourcc;  ///< pixel format, 4 characters (YUYV, NV12, MJPG, ...)
   int width = 0;       ///< pixels
   int height = 0;
@@ -38,6 +49,9 @@ struct CameraConfig {
   std::string response = "unknown";
   double fNumber = 2.0;
   double calibration_cds_m2 = 1.2;
+  CameraControlsConfig controls;
+  /// "the node" or "libcamera camera X" for messages.
+  [[nodiscard]] std::string device() const { return driver == "libcamera" ? "libcamera camera " + camera : node; }
 };
 
 struct MagnetometerConfig {
@@ -49,7 +63,8 @@ struct MagnetometerConfig {
 struct ImuConfig {
   std::string bus;   ///< /dev/i2c-N
   int address = 0;   ///< 7-bit I2C address
-  std::string chip;  ///< "icm20948", "lsm6dsox" or "bno055"
+  std::string chip;  ///< "icm20948", "lsm6dsox", "bno055", or "none" (no IMU: every other key absent)
+  [[nodiscard]] bool present() const { return chip != "none"; }
   double rate_hz = 0;
   double accelRange_g = 0;
   double gyroRange_dps = 0;
@@ -79,6 +94,9 @@ struct DisplayConfig {
   int height = 0;
   double refresh_hz = 0;
   int rotation_deg = 0;  ///< 0, 90, 180, 270
+  /// Whether the board has a GPU driver Mesa renders with (`gpu`, default true). False: Mesa falls back to llvmpipe,
+  /// whose JIT needs writable+executable memory, so the service must run with MemoryDenyWriteExecute=no.
+  bool gpu = true;
 };
 
 /// The unit's quality preset (`[quality] preset`, board/README.md): a named set of the daemon's knobs that trades the
