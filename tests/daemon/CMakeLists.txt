@@ -12,6 +12,13 @@ if(NOT FACELIGHT_UNIT_TESTS_ONLY)
   facelight_program_paths(facelightd_tool_test FACELIGHTD facelightd FACELIGHTCTL facelightctl)
   target_include_directories(facelightd_tool_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(facelightd_tool_test facelightd facelightctl)
+  # facelightd --check-board: the check against the fake V4L2 device and the fake libcamera, and the program here.
+  if(TARGET facelight_libcamera)
+    facelight_add_test(check_board_test SOURCES check_board_test.cpp
+      LIBS facelight_daemon facelight_libcamera facelight_v4l2 facelight_recording)
+    facelight_program_paths(check_board_test FACELIGHTD facelightd)
+    add_dependencies(check_board_test facelightd)
+  endif()
   # The back path on EGL surfaceless (llvmpipe): marker → renderer → output.
   facelight_add_test(back_path_test SOURCES back_path_test.cpp LIBS facelight_daemon_back opencv_core)
   # The quality presets' table (firmware/daemon quality_preset.hpp) against the paths' own defaults.

@@ -16,13 +16,19 @@ namespace facelight::daemon {
 
 namespace {
 
+/// Only what the board fixes: "auto" leaves a UVC camera as it starts (automatic), and a camera without one of the
+/// controls is not refused for a control nobody asked for.
 drivers::ControlSettings v4l2Controls(const board::CameraControlsConfig& c) {
   drivers::ControlSettings s;
-  s.autoExposure = c.autoExposure;
-  if (c.exposure_us) s.exposure_us = static_cast<std::int32_t>(std::lround(*c.exposure_us));
-  if (c.gain) s.gain = static_cast<std::int32_t>(std::lround(*c.gain));
-  s.autoWhiteBalance = c.autoWhiteBalance;
-  if (c.whiteBalance_K) s.whiteBalance_K = *c.whiteBalance_K;
+  if (!c.autoExposure) {
+    s.autoExposure = false;
+    if (c.exposure_us) s.exposure_us = static_cast<std::int32_t>(std::lround(*c.exposure_us));
+    if (c.gain) s.gain = static_cast<std::int32_t>(std::lround(*c.gain));
+  }
+  if (!c.autoWhiteBalance) {
+    s.autoWhiteBalance = false;
+    if (c.whiteBalance_K) s.whiteBalance_K = *c.whiteBalance_K;
+  }
   return s;
 }
 
