@@ -11,6 +11,7 @@ void deleteVertexArray(GLuint n) { glDeleteVertexArrays(1, &n); }
 void deleteFramebuffer(GLuint n) { glDeleteFramebuffers(1, &n); }
 void deleteProgram(GLuint n) { glDeleteProgram(n); }
 void deleteTransformFeedback(GLuint n) { glDeleteTransformFeedbacks(1, &n); }
+void deleteRenderbuffer(GLuint n) { glDeleteRenderbuffers(1, &n); }
 
 Buffer makeBuffer() {
   GLuint n = 0;
@@ -36,6 +37,11 @@ TransformFeedback makeTransformFeedback() {
   GLuint n = 0;
   glGenTransformFeedbacks(1, &n);
   return TransformFeedback(n);
+}
+Renderbuffer makeRenderbuffer() {
+  GLuint n = 0;
+  glGenRenderbuffers(1, &n);
+  return Renderbuffer(n);
 }
 
 namespace {

@@ -40,6 +40,7 @@ void deleteVertexArray(GLuint n);
 void deleteFramebuffer(GLuint n);
 void deleteProgram(GLuint n);
 void deleteTransformFeedback(GLuint n);
+void deleteRenderbuffer(GLuint n);
 
 using Buffer = Name<deleteBuffer>;
 using Texture = Name<deleteTexture>;
@@ -47,12 +48,14 @@ using VertexArray = Name<deleteVertexArray>;
 using Framebuffer = Name<deleteFramebuffer>;
 using Program = Name<deleteProgram>;
 using TransformFeedback = Name<deleteTransformFeedback>;
+using Renderbuffer = Name<deleteRenderbuffer>;
 
 [[nodiscard]] Buffer makeBuffer();
 [[nodiscard]] Texture makeTexture();
 [[nodiscard]] VertexArray makeVertexArray();
 [[nodiscard]] Framebuffer makeFramebuffer();
 [[nodiscard]] TransformFeedback makeTransformFeedback();
+[[nodiscard]] Renderbuffer makeRenderbuffer();
 
 /// Compiles and links; `name` labels errors (with the info log). `feedbackVaryings` (may be null) are captured
 /// interleaved by transform feedback.

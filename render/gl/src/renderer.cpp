@@ -10,6 +10,7 @@
 #include "facelight/render/sh.hpp"
 #include "facelight/render/sh_filter.hpp"
 #include "facelight/render/sh_rotation.hpp"
+#include "facelight/render/texture.hpp"
 #include "facelight/render/tonemap_glsl.hpp"
 #include "gl_objects.hpp"
 #include "shaders.hpp"
@@ -67,6 +68,11 @@ struct GpuObject {
   int channels = 1;
   int texelsPerChannel = 1;
   Vec3f albedo;
+  // A scan's albedo per fragment (usesSurfaceAlbedo): 0 uniform, 1 vertex colours, 2 texture.
+  bool surfaceAlbedo = false;
+  int albedoSource = 0;
+  bool skyTimesAlbedo = false;  ///< the transfer left the receiver's albedo out: the fragment multiplies it
+  Texture albedoTex;
   mesh::Bounds bounds;
   Iso3 T_world_object = Iso3::Identity();
   bool visible = true;
@@ -82,6 +88,12 @@ struct Renderer::Impl {
   int width = 0, height = 0;
   RendererOptions options;
   Program background, object, lambert, ground, depth, feedback;
+  Program objectAlbedo, lambertAlbedo;  // SURFACE_ALBEDO: a scan's texture or vertex colours
+  // Multisampling (options.samples > 1): the main pass's framebuffer, made for the target's colour format.
+  int samples = 1;
+  detail::Framebuffer msaaFbo;
+  detail::Renderbuffer msaaColour, msaaDepth;
+  GLenum msaaFormat = GL_NONE;
   VertexArray emptyVao;
   Texture bgTex0, bgTex1;
   int bgFormat = 0;
@@ -110,6 +122,12 @@ struct Renderer::Impl {
 
 Renderer::Renderer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Renderer::~Renderer() = default;
+int Renderer::samples() const { return impl_->samples; }
+
+bool usesSurfaceAlbedo(const prt::PrtAsset& a) {
+  const bool textured = !a.texture.empty() && !a.mesh.uvs.empty();
+  return textured || !a.mesh.colours.empty() || (a.transfer.channels == 3 && !a.transfer.receiverAlbedoIncluded);
+}
 
 Result<std::unique_ptr<Renderer>> Renderer::create(int width, int height, const RendererOptions& o) {
   if (width <= 0 || height <= 0) return makeError("renderer: bad framebuffer size");
@@ -126,6 +144,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(int width, int height, const 
   impl->options.maxBand = std::clamp(o.maxBand, 0, kMaxRenderBand);
   const std::string h = shaders::kHeader;
   const std::string lambertDefine = "#define LAMBERT 1\n";
+  const std::string albedoDefine = "#define SURFACE_ALBEDO 1\n";
   const std::string tonemapGlsl(tonemap::kReinhardGlslFunction);
   const char* varyings[] = {"v_sky"};
   struct Spec {
@@ -140,6 +159,10 @@ Result<std::unique_ptr<Renderer>> Renderer::create(int width, int height, const 
        false},
       {&impl->lambert, "lambert", h + lambertDefine + shaders::kObjectVs,
        h + shaders::kSunVisibility + tonemapGlsl + shaders::kObjectFs, false},
+      {&impl->objectAlbedo, "object (surface albedo)", h + albedoDefine + shaders::kObjectVs,
+       h + albedoDefine + shaders::kSunVisibility + tonemapGlsl + shaders::kObjectFs, false},
+      {&impl->lambertAlbedo, "lambert (surface albedo)", h + lambertDefine + albedoDefine + shaders::kObjectVs,
+       h + albedoDefine + shaders::kSunVisibility + tonemapGlsl + shaders::kObjectFs, false},
       {&impl->ground, "ground", h + shaders::kGroundVs, h + shaders::kSunVisibility + shaders::kGroundFs, false},
       {&impl->depth, "depth", h + shaders::kDepthVs, h + shaders::kDepthFs, false},
       {&impl->feedback, "feedback", h + shaders::kObjectVs, h + shaders::kFeedbackFs, true},
@@ -148,6 +171,13 @@ Result<std::unique_ptr<Renderer>> Renderer::create(int width, int height, const 
     auto p = detail::buildProgram(s.name, s.vs, s.fs, s.feedback ? varyings : nullptr, s.feedback ? 1 : 0);
     if (!p) return makeError("renderer: " + p.error().message);
     *s.out = std::move(p.value());
+  }
+  if (o.samples < 1 || o.samples > 64)
+    return makeError("renderer: samples " + std::to_string(o.samples) + " outside 1..64");
+  if (o.samples > 1) {
+    GLint maxSamples = 0;
+    glGetIntegerv(GL_MAX_SAMPLES, &maxSamples);
+    impl->samples = std::max(1, std::min(o.samples, static_cast<int>(maxSamples)));
   }
   impl->emptyVao = detail::makeVertexArray();
   impl->bgTex0 = detail::makeTexture();
@@ -262,12 +292,33 @@ Result<ObjectId> Renderer::addObject(const prt::PrtAsset& a) {
   o.albedo = m.albedo;
   o.bounds = mesh::bounds(m);
   o.asset = a;
+  o.surfaceAlbedo = usesSurfaceAlbedo(a);
+  const bool textured = !a.texture.empty() && !m.uvs.empty();
+  o.albedoSource = textured ? 2 : !m.colours.empty() ? 1 : 0;
+  o.skyTimesAlbedo = t.channels == 1 || !t.receiverAlbedoIncluded;
+  if (textured) {
+    if (Status s = mesh::validate(a.texture); !s) return makeError("renderer: '" + m.name + "': " + s.error().message);
+    GLint maxTex = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &maxTex);
+    if (a.texture.levels[0].width > maxTex || a.texture.levels[0].height > maxTex)
+      return makeError("renderer: '" + m.name + "': its " + std::to_string(a.texture.levels[0].width) + "x" +
+                       std::to_string(a.texture.levels[0].height) + " texture is above the GPU's " +
+                       std::to_string(maxTex));
+  }
+  // Vertex layout: position, normal (the procedural models', 24 bytes, as always); with a surface albedo also
+  // uv and colour (44 bytes; zeros where the asset has none).
+  const int floatsPerVertex = o.surfaceAlbedo ? 11 : 6;
   std::vector<float> interleaved;
-  interleaved.reserve(6 * m.vertexCount());
+  interleaved.reserve(static_cast<std::size_t>(floatsPerVertex) * m.vertexCount());
   for (std::size_t i = 0; i < m.vertexCount(); ++i) {
     for (int k = 0; k < 3; ++k) interleaved.push_back(m.positions[i][k]);
     for (int k = 0; k < 3; ++k) interleaved.push_back(m.normals[i][k]);
+    if (o.surfaceAlbedo) {
+      for (int k = 0; k < 2; ++k) interleaved.push_back(m.uvs.empty() ? 0.0f : m.uvs[i][k]);
+      for (int k = 0; k < 3; ++k) interleaved.push_back(m.colours.empty() ? 0.0f : m.colours[i][k]);
+    }
   }
+  const GLsizei stride = floatsPerVertex * 4;
   o.vao = detail::makeVertexArray();
   o.vbo = detail::makeBuffer();
   o.ibo = detail::makeBuffer();
@@ -275,9 +326,15 @@ Result<ObjectId> Renderer::addObject(const prt::PrtAsset& a) {
   glBindBuffer(GL_ARRAY_BUFFER, o.vbo.get());
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(interleaved.size() * 4), interleaved.data(), GL_STATIC_DRAW);
   glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 24, nullptr);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, nullptr);
   glEnableVertexAttribArray(1);
-  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<const void*>(12));
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(12));
+  if (o.surfaceAlbedo) {
+    glEnableVertexAttribArray(2);
+    glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(24));
+    glEnableVertexAttribArray(3);
+    glVertexAttribPointer(3, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(32));
+  }
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, o.ibo.get());
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(m.indices.size() * 4), m.indices.data(),
                GL_STATIC_DRAW);
@@ -308,6 +365,26 @@ Result<ObjectId> Renderer::addObject(const prt::PrtAsset& a) {
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
   glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, kTransferTexWidth, static_cast<GLsizei>(rows), 0, GL_RGBA, GL_FLOAT,
                tex.data());
+  if (textured) {
+    // The albedo texture: 8-bit sRGB as GL_SRGB8 (sampling decodes to linear light before filtering), its whole
+    // mip chain as the asset carries it (built in linear light by facelight-bake), trilinear.
+    o.albedoTex = detail::makeTexture();
+    glBindTexture(GL_TEXTURE_2D, o.albedoTex.get());
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+    const auto& levels = a.texture.levels;
+    for (std::size_t l = 0; l < levels.size(); ++l)
+      glTexImage2D(GL_TEXTURE_2D, static_cast<GLint>(l), GL_SRGB8, levels[l].width, levels[l].height, 0, GL_RGB,
+                   GL_UNSIGNED_BYTE, levels[l].rgb.data());
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_BASE_LEVEL, 0);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, static_cast<GLint>(levels.size()) - 1);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    const GLint wrap = a.texture.repeat ? GL_REPEAT : GL_CLAMP_TO_EDGE;
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, wrap);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, wrap);
+  }
   if (Status s = detail::checkGl("object upload"); !s) return makeError("renderer: " + s.error().message);
   impl_->objects.push_back(std::move(o));
   impl_->dirty = true;
@@ -433,6 +510,27 @@ void setTransferUniforms(const Program& p, const GpuObject& o, const sh::CoeffsR
   glUniform3f(loc(p, "u_albedo"), o.albedo.x(), o.albedo.y(), o.albedo.z());
 }
 
+/// The surface-albedo uniforms of one object (its program is a SURFACE_ALBEDO one).
+void setSurfaceAlbedoUniforms(const Program& p, const GpuObject& o, bool lambert) {
+  glUniform1i(loc(p, "u_albedoSource"), o.albedoSource);
+  glUniform1i(loc(p, "u_skyTimesAlbedo"), lambert || o.skyTimesAlbedo ? 1 : 0);
+  glActiveTexture(GL_TEXTURE4);
+  glBindTexture(GL_TEXTURE_2D, o.albedoTex.get());
+  glUniform1i(loc(p, "u_albedoTex"), 4);
+}
+
+/// The colour format of `framebuffer`'s first colour buffer, for a multisampled twin a blit can resolve into (the
+/// formats must match: OpenGL ES 3.0 §4.3.3).
+GLenum colourFormatOf(GLuint framebuffer) {
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer);
+  const GLenum attachment = framebuffer == 0 ? GL_BACK : GL_COLOR_ATTACHMENT0;
+  GLint red = 0, alpha = 0;
+  glGetFramebufferAttachmentParameteriv(GL_FRAMEBUFFER, attachment, GL_FRAMEBUFFER_ATTACHMENT_RED_SIZE, &red);
+  glGetFramebufferAttachmentParameteriv(GL_FRAMEBUFFER, attachment, GL_FRAMEBUFFER_ATTACHMENT_ALPHA_SIZE, &alpha);
+  if (red == 5) return GL_RGB565;
+  return alpha > 0 ? GL_RGBA8 : GL_RGB8;
+}
+
 }  // namespace
 
 Status Renderer::render(unsigned framebuffer) {
@@ -491,8 +589,39 @@ Status Renderer::render(unsigned framebuffer) {
     I.shadowViewProj = lightVP;
     if (I.options.reuseShadowMap) I.shadowKey = std::move(key);
   }
-  // Main pass.
-  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer);
+  // Main pass: into the target, or into the multisampled framebuffer resolved into it at the end.
+  GLuint mainFbo = framebuffer;
+  if (I.samples > 1) {
+    const GLenum format = colourFormatOf(framebuffer);
+    if (format != I.msaaFormat) {
+      I.msaaFbo = detail::makeFramebuffer();
+      I.msaaColour = detail::makeRenderbuffer();
+      I.msaaDepth = detail::makeRenderbuffer();
+      glBindRenderbuffer(GL_RENDERBUFFER, I.msaaColour.get());
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, I.samples, format, I.width, I.height);
+      glBindRenderbuffer(GL_RENDERBUFFER, I.msaaDepth.get());
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, I.samples, GL_DEPTH24_STENCIL8, I.width, I.height);
+      glBindRenderbuffer(GL_RENDERBUFFER, 0);
+      glBindFramebuffer(GL_FRAMEBUFFER, I.msaaFbo.get());
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, I.msaaColour.get());
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, I.msaaDepth.get());
+      if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+        I.msaaFbo = {};
+        I.msaaFormat = GL_NONE;
+        glBindFramebuffer(GL_FRAMEBUFFER, framebuffer);
+        return makeError("renderer: the " + std::to_string(I.samples) + "x multisampled framebuffer is incomplete");
+      }
+      I.msaaFormat = format;
+      // What the implementation made (it may round the count up: llvmpipe draws 2 as 4).
+      GLint made = 0;
+      glBindRenderbuffer(GL_RENDERBUFFER, I.msaaColour.get());
+      glGetRenderbufferParameteriv(GL_RENDERBUFFER, GL_RENDERBUFFER_SAMPLES, &made);
+      glBindRenderbuffer(GL_RENDERBUFFER, 0);
+      if (made > 1) I.samples = made;
+    }
+    mainFbo = I.msaaFbo.get();
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, mainFbo);
   glViewport(0, 0, I.width, I.height);
   glDepthMask(GL_TRUE);
   glClearColor(0, 0, 0, 1);
@@ -558,21 +687,28 @@ Status Renderer::render(unsigned framebuffer) {
   glEnable(GL_CULL_FACE);
   glCullFace(GL_BACK);
   const bool lambert = I.options.shading == ShadingModel::Lambert;
-  const Program& prog = lambert ? I.lambert : I.object;
-  glUseProgram(prog.get());
-  glUniformMatrix4fv(loc(prog, "u_viewProj"), 1, GL_FALSE, viewProj.data());
-  setSunUniforms(prog, 0.01f);
-  glUniform1i(loc(prog, "u_sunOn"), sunOn ? 1 : 0);
-  glUniform3f(loc(prog, "u_sunDir"), static_cast<float>(sunDir.x()), static_cast<float>(sunDir.y()),
-              static_cast<float>(sunDir.z()));
-  glUniform3f(loc(prog, "u_sunE"), static_cast<float>(L.sunIrradiance.x()), static_cast<float>(L.sunIrradiance.y()),
-              static_cast<float>(L.sunIrradiance.z()));
-  glUniform1f(loc(prog, "uTmScale"), static_cast<float>(I.tone.key / std::max(I.tone.logAverage, 1e-12)));
-  glUniform1f(loc(prog, "uTmInvWhite2"), static_cast<float>(1.0 / (I.tone.white * I.tone.white)));
-  glUniform1i(loc(prog, "uTmSrgb"), 1);
+  // The frame's uniforms, set once per program used (a scan's surface albedo has its own).
+  const Program* current = nullptr;
   for (std::size_t id = 0; id < I.objects.size(); ++id) {
     const auto& o = I.objects[id];
     if (!o.visible) continue;
+    const Program& prog =
+        o.surfaceAlbedo ? (lambert ? I.lambertAlbedo : I.objectAlbedo) : (lambert ? I.lambert : I.object);
+    if (current != &prog) {
+      current = &prog;
+      glUseProgram(prog.get());
+      glUniformMatrix4fv(loc(prog, "u_viewProj"), 1, GL_FALSE, viewProj.data());
+      setSunUniforms(prog, 0.01f);
+      glUniform1i(loc(prog, "u_sunOn"), sunOn ? 1 : 0);
+      glUniform3f(loc(prog, "u_sunDir"), static_cast<float>(sunDir.x()), static_cast<float>(sunDir.y()),
+                  static_cast<float>(sunDir.z()));
+      glUniform3f(loc(prog, "u_sunE"), static_cast<float>(L.sunIrradiance.x()), static_cast<float>(L.sunIrradiance.y()),
+                  static_cast<float>(L.sunIrradiance.z()));
+      glUniform1f(loc(prog, "uTmScale"), static_cast<float>(I.tone.key / std::max(I.tone.logAverage, 1e-12)));
+      glUniform1f(loc(prog, "uTmInvWhite2"), static_cast<float>(1.0 / (I.tone.white * I.tone.white)));
+      glUniform1i(loc(prog, "uTmSrgb"), 1);
+    }
+    if (o.surfaceAlbedo) setSurfaceAlbedoUniforms(prog, o, lambert);
     const Eigen::Matrix4f model = o.T_world_object.matrix().cast<float>();
     glUniformMatrix4fv(loc(prog, "u_model"), 1, GL_FALSE, model.data());
     if (lambert) {
@@ -593,6 +729,16 @@ Status Renderer::render(unsigned framebuffer) {
   glBindVertexArray(0);
   glDisable(GL_CULL_FACE);
   glDisable(GL_DEPTH_TEST);
+  if (mainFbo != framebuffer) {
+    // The resolve: every pixel's samples averaged into the target (a blit from a multisampled framebuffer).
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, mainFbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer);
+    glBlitFramebuffer(0, 0, I.width, I.height, 0, 0, I.width, I.height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    // The samples are not needed after it: a tiled GPU then need not write them back to memory.
+    const GLenum attachments[] = {GL_COLOR_ATTACHMENT0, GL_DEPTH_STENCIL_ATTACHMENT};
+    glInvalidateFramebuffer(GL_READ_FRAMEBUFFER, 2, attachments);
+    glBindFramebuffer(GL_FRAMEBUFFER, framebuffer);
+  }
   ++stats_.framesRendered;
   I.dirty = false;
   return detail::checkGl("render");
@@ -661,12 +807,22 @@ ToneMapping estimateToneMapping(const prt::PrtAsset& a, const Iso3& T_world_obje
   const double delta = 1e-4;
   double sumLog = 0;
   std::size_t count = 0;
+  // A scan's albedo at a vertex: its colour, or its texture at a level whose texel is about a triangle's size.
+  const bool surface = usesSurfaceAlbedo(a);
+  const bool textured = !a.texture.empty() && !a.mesh.uvs.empty();
+  const std::size_t level = textured ? std::min<std::size_t>(a.texture.levels.size() - 1, 3) : 0;
+  auto albedoAt = [&](std::size_t v) -> Vec3f {
+    if (!surface) return a.mesh.albedo;
+    if (textured) return mesh::sampleLinear(a.texture.levels[level], a.mesh.uvs[v], a.texture.repeat);
+    return a.mesh.colours.empty() ? a.mesh.albedo : a.mesh.colours[v];
+  };
   for (std::size_t v = 0; v < n; v += step) {
-    Vec3 L = lighting.band() >= 0 ? prt::shade(a.transfer, v, ch, a.mesh.albedo) : Vec3::Zero();
+    const Vec3f albedo = albedoAt(v);
+    Vec3 L = lighting.band() >= 0 ? prt::shade(a.transfer, v, ch, albedo) : Vec3::Zero();
     L = L.cwiseMax(0.0);
     if (light.sunEnabled) {
       const double ndl = std::max(0.0, a.mesh.normals[v].cast<double>().dot(sunObj));
-      L += (a.mesh.albedo.cast<double>().cwiseProduct(light.sunIrradiance)) * (ndl / kPi);
+      L += (albedo.cast<double>().cwiseProduct(light.sunIrradiance)) * (ndl / kPi);
     }
     const double lw = luminance(L);
     sumLog += std::log(delta + (std::isfinite(lw) ? lw : 0.0));

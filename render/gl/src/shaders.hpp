@@ -55,6 +55,13 @@ void main() {
 inline constexpr const char* kObjectVs = R"(
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
+#ifdef SURFACE_ALBEDO
+layout(location = 2) in vec2 a_uv;
+layout(location = 3) in vec3 a_colour;
+uniform int u_albedoSource;  // 0 the uniform albedo, 1 the vertex colours, 2 the texture (sampled per fragment)
+out vec2 v_uv;
+out vec3 v_albedo;  // the vertex colour or the uniform albedo (unused with the texture)
+#endif
 uniform mat4 u_model;
 uniform mat4 u_viewProj;
 uniform vec3 u_albedo;
@@ -78,7 +85,13 @@ void main() {
   vec4 pw = u_model * vec4(a_position, 1.0);
   v_posW = pw.xyz;
   v_normalW = mat3(u_model) * a_normal;
-#ifdef LAMBERT
+#ifdef SURFACE_ALBEDO
+  v_uv = a_uv;
+  v_albedo = u_albedoSource == 1 ? a_colour : u_albedo;
+#endif
+#if defined(LAMBERT) && defined(SURFACE_ALBEDO)
+  v_sky = u_ambient;  // the fragment multiplies its albedo
+#elif defined(LAMBERT)
   v_sky = u_albedo * u_ambient;
 #else
   int base = gl_VertexID * u_channels * u_texelsPerChannel;
@@ -88,7 +101,9 @@ void main() {
       vec4 t = transferTexel(base + k);
       acc += vec3(dot(t, u_light[k]), dot(t, u_light[21 + k]), dot(t, u_light[42 + k]));
     }
-    acc *= u_albedo;
+#ifndef SURFACE_ALBEDO
+    acc *= u_albedo;  // with a surface albedo the fragment multiplies it (u_skyTimesAlbedo)
+#endif
   } else {
     for (int c = 0; c < 3; ++c) {
       float s = 0.0;
@@ -121,11 +136,25 @@ float sunVisibility(vec3 p, vec3 n) {
 }
 )";
 
+// SURFACE_ALBEDO (a scan's colour: texture, vertex colours, or 3-channel transfer without the receiver's albedo):
+// the albedo per fragment — the texture (GL_SRGB8, mipmapped: the sampler returns linear light) at v_uv, or the
+// interpolated vertex colour / uniform albedo — multiplies the sky's radiance where the transfer left it out
+// (u_skyTimesAlbedo) and the sun's. Without it the source is the procedural models' as it always was.
 inline constexpr const char* kObjectFs = R"(
 uniform vec3 u_albedo;
 uniform int u_sunOn;
 uniform vec3 u_sunDir;
 uniform vec3 u_sunE;
+#ifdef SURFACE_ALBEDO
+uniform int u_albedoSource;
+uniform int u_skyTimesAlbedo;
+uniform sampler2D u_albedoTex;
+in vec2 v_uv;
+in vec3 v_albedo;
+#define ALBEDO albedo
+#else
+#define ALBEDO u_albedo
+#endif
 in vec3 v_sky;
 in vec3 v_normalW;
 in vec3 v_posW;
@@ -133,9 +162,13 @@ out vec4 o_colour;
 void main() {
   vec3 n = normalize(v_normalW);
   vec3 L = max(v_sky, vec3(0.0));  // clamp SH ringing (numerics.md §2 pitfalls)
+#ifdef SURFACE_ALBEDO
+  vec3 albedo = u_albedoSource == 2 ? texture(u_albedoTex, v_uv).rgb : v_albedo;
+  if (u_skyTimesAlbedo != 0) L *= albedo;
+#endif
   if (u_sunOn != 0) {
     float ndl = max(dot(n, u_sunDir), 0.0);
-    if (ndl > 0.0) L += u_albedo * (1.0 / 3.14159265358979) * u_sunE * ndl * sunVisibility(v_posW, n);
+    if (ndl > 0.0) L += ALBEDO * (1.0 / 3.14159265358979) * u_sunE * ndl * sunVisibility(v_posW, n);
   }
   // Reinhard et al. 2002 eq. 2 and 4 on the luminance, then sRGB: render/tonemap's GLSL twin of its CPU operator
   // (tonemap_glsl.hpp, pasted in before this source), so there is one tone-mapping formula in the project.

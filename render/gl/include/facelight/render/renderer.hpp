@@ -16,6 +16,15 @@
 //          HDR radiance per fragment, with the log-average taken over the object's vertices (thesis eq. 4.7),
 //          then sRGB encoding. The camera picture is already display-referred and is not tone mapped.
 //   Lambert mode (benchmark baseline): no transfer; the vertex shader uses albedo·(E_sky,DC + sun) only.
+//   albedo — a procedural model's (an asset without uvs, colours or an excluded receiver albedo: every version-1
+//          asset) is its uniform albedo, applied in the vertex shader as always. A scan's (version 2) is per
+//          fragment: its texture (uploaded as GL_SRGB8 with its mip chain, sampled GL_LINEAR_MIPMAP_LINEAR, so the
+//          GPU decodes to linear light and filters there), else its interpolated vertex colours, else the uniform
+//          albedo; it multiplies the sky radiance where the transfer left the albedo out (1 channel, or 3 channels
+//          with PrtAsset's transfer.receiverAlbedoIncluded false) and always the sun's.
+//   multisampling — RendererOptions::samples > 1: the main pass (picture, ground, finds) is drawn into a
+//          multisampled renderbuffer framebuffer (colour in the target's format, depth 24) and resolved into the
+//          target by glBlitFramebuffer; the samples are clamped to GL_MAX_SAMPLES (1 where it has none).
 //
 // Threading: render thread only, with the output's GLES 3 context current (Output::beginFrame()).
 #include <cstdint>
@@ -62,6 +71,9 @@ struct RendererOptions {
   /// those stay bit-identical it is kept from the last frame instead of re-rendered (exact; what a moving camera over
   /// a still scene leaves out). false: the shadow pass runs every frame.
   bool reuseShadowMap = true;
+  /// Samples per pixel of the main pass (1: none, the default; 4: 4× MSAA resolved by a blit). Clamped to the
+  /// context's GL_MAX_SAMPLES; Renderer::samples() says what was used.
+  int samples = 1;
 };
 
 struct RenderStats {
@@ -117,6 +129,9 @@ class Renderer {
   [[nodiscard]] sh::CoeffsRgb objectLighting(ObjectId id);
 
   [[nodiscard]] const RenderStats& stats() const { return stats_; }
+  /// The samples per pixel the main pass is drawn with (RendererOptions::samples clamped to GL_MAX_SAMPLES; after the
+  /// first frame, what the implementation made of it: GL_RENDERBUFFER_SAMPLES, which may be more).
+  [[nodiscard]] int samples() const;
 
  private:
   struct Impl;
@@ -126,10 +141,15 @@ class Renderer {
 };
 
 /// Reinhard parameters for an object: L̄w = exp(mean log(δ + Lw)) over (up to `maxVertices`, evenly strided)
-/// vertices' radiance from the CPU twin (sky transfer + unshadowed sun), thesis eq. 4.7; δ = 1e-4.
+/// vertices' radiance from the CPU twin (sky transfer + unshadowed sun), thesis eq. 4.7; δ = 1e-4. A scan's albedo
+/// per vertex: its vertex colour, or its texture at the vertex's uv (the mip level of about a triangle's size).
 [[nodiscard]] ToneMapping estimateToneMapping(const prt::PrtAsset& asset, const Iso3& T_world_object,
                                               const SceneLight& light, double key = 0.18,
                                               std::size_t maxVertices = 4096);
+
+/// Whether the renderer draws `a` with a per-fragment albedo (texture, vertex colours, or 3-channel transfer without
+/// the receiver's albedo); false for every version-1 asset (drawn exactly as before).
+[[nodiscard]] bool usesSurfaceAlbedo(const prt::PrtAsset& a);
 
 /// The sky lighting in the object frame: rotated by R_world_objectᵀ and truncated to `maxBand`.
 [[nodiscard]] sh::CoeffsRgb lightingInObjectFrame(const sh::CoeffsRgb& worldSky, const Mat3& R_world_object,
