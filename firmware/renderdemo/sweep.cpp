@@ -13,8 +13,9 @@
 // their defaults (shadow map 2048, transfer shading, shadow catcher on, shadow-map reuse decided per frame by the
 // scene policy), the sky through gl::skyLight with skyBand −1 (render/sky's plan: sun → bands 0..2 of sky plus the
 // directional sun with its shadow pass), a procedural find's transfer baked at create() at band 3 with 256
-// directions, the output at the back camera's frame size (640x360 in the simulated sessions). There is no MSAA
-// anywhere (the surfaceless FBO and the KMS surface are single-sampled).
+// directions, the output at the back camera's frame size (640x360 in the simulated sessions), one sample per pixel
+// (RendererOptions::samples = 1). The rows samples=2 and samples=4 draw the main pass multisampled (a renderbuffer
+// framebuffer resolved by glBlitFramebuffer into the output's), their cost includes the resolve.
 #include "sweep.hpp"
 
 #include <GLES3/gl3.h>
@@ -39,6 +40,19 @@
 #include "facelight/render/transfer.hpp"
 
 namespace facelight::renderdemo {
+
+double threadCpuMs() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n == 0 ? 0.0 : n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 namespace {
 
 constexpr const char* kModel = "column_drum";  // facelightd --find's default
@@ -66,6 +80,7 @@ struct Setting {
   bool shadowCatcher = true;
   gl::ShadingModel shading = gl::ShadingModel::Transfer;
   int width = 640, height = 360;
+  int samples = 1;  ///< RendererOptions::samples
 };
 
 struct Diff {
@@ -81,19 +96,8 @@ struct Row {
   std::vector<double> cpuSamples, wallSamples;  ///< per timed frame, over the passes
   double cpuMs = 0, cpuMsMax = 0, wallMs = 0, lightCpuMs = 0;
   std::uint64_t shadowPasses = 0;  ///< drawn, over the passes (each pass's first frame is untimed)
+  int samplesUsed = 1;             ///< Renderer::samples(): what the context gave
 };
-
-double threadCpuMs() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n == 0 ? 0.0 : n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 void summarise(Row& row) {
   row.cpuMs = median(row.cpuSamples);
@@ -195,6 +199,12 @@ std::vector<Setting> settingsFor(const Sizes& z) {
     s.name = "shading=lambert";
     out.push_back(s);
   }
+  for (int n : {2, 4}) {
+    Setting s = def;
+    s.samples = n;
+    s.name = "samples=" + std::to_string(n);
+    out.push_back(s);
+  }
   for (const auto& [w, h] : z.resolutions) {
     Setting s = def;
     s.width = w;
@@ -256,8 +266,10 @@ Result<Row> renderSetting(const Setting& s, const prt::PrtAsset& asset, int fram
   ro.shading = s.shading;
   ro.shadowCatcher = s.shadowCatcher;
   ro.reuseShadowMap = s.shadowPass == ShadowPass::Reused;
+  ro.samples = s.samples;
   auto r = gl::Renderer::create(s.width, s.height, ro);
   if (!r) return r.error();
+  row.samplesUsed = (*r)->samples();
   auto id = (*r)->addObject(asset);
   if (!id) return id.error();
   (*r)->setObjectPose(*id, Iso3::Identity());
@@ -314,6 +326,7 @@ Result<Row> renderSetting(const Setting& s, const prt::PrtAsset& asset, int fram
   }
   summarise(row);
   row.shadowPasses = (*r)->stats().shadowPasses;
+  row.samplesUsed = (*r)->samples();
   return row;
 }
 
@@ -428,19 +441,21 @@ int runRenderSweep(const SweepOptions& o) {
     std::ofstream csv(o.outDir / "back_render.csv");
     csv << "setting,is_default,error,error_unit,cpu_ms,width,height,sky_bands,transfer_bands,bands_drawn,"
            "bake_samples,shadow_map,shadow_pass,shadow_catcher,shading,is_reference,error_same_size,mean_abs_error,"
-           "max_abs_error,share_over_8,share_over_8_same_size,cpu_ms_max,wall_ms,light_cpu_ms,frames,shadow_passes\n";
+           "max_abs_error,share_over_8,share_over_8_same_size,cpu_ms_max,wall_ms,light_cpu_ms,frames,shadow_passes,"
+           "samples\n";
     char line[600];
     for (const auto& r : rows) {
       const Setting& s = r.s;
       std::snprintf(line, sizeof line,
                     "%s,%d,%.4f,8-bit sRGB RMS,%.3f,%d,%d,%s,%d,%d,%d,%d,%s,%s,%s,%d,%.4f,%.4f,%d,%.6f,%.6f,%.3f,%.3f,"
-                    "%.4f,%d,%llu\n",
+                    "%.4f,%d,%llu,%d\n",
                     s.name.c_str(), s.isDefault ? 1 : 0, r.diff.rms, r.cpuMs, s.width, s.height,
                     s.skyBand < 0 ? "plan" : std::to_string(s.skyBand).c_str(), s.transferBand, r.skyBandUsed,
                     s.bakeSamples, s.shadowMapSize, toString(s.shadowPass), s.shadowCatcher ? "on" : "off",
                     s.shading == gl::ShadingModel::Lambert ? "lambert" : "transfer", s.isReference ? 1 : 0,
                     r.diffSameSize.rms, r.diff.meanAbs, r.diff.maxAbs, r.diff.share8, r.diffSameSize.share8, r.cpuMsMax,
-                    r.wallMs, r.lightCpuMs, z.frames * z.passes, static_cast<unsigned long long>(r.shadowPasses));
+                    r.wallMs, r.lightCpuMs, z.frames * z.passes, static_cast<unsigned long long>(r.shadowPasses),
+                    r.samplesUsed);
       csv << line;
     }
   }
@@ -457,7 +472,8 @@ int runRenderSweep(const SweepOptions& o) {
        << (o.size == "smoke" ? " (smoke size; the daemon draws at the back frame's 640x360)" : " = the back frame")
        << "). The timed frames run the shadow pass every frame (a frame whose sun or find moved); "
        << "`shadow_pass=reused` is the scene policy's frame with the sun and the find still (the map kept, exact). "
-       << "No MSAA: the renderer and its outputs have none.\n\n"
+       << "One sample per pixel but in the samples=N rows (N-x MSAA, resolved by a blit; `samples` in the CSV is "
+       << "what the context gave).\n\n"
        << "Reference (`is_reference`): sky and transfer band " << gl::kMaxRenderBand << " baked with "
        << z.referenceSamples << " directions, shadow map 4096, " << sizeName(z.refWidth, z.refHeight) << ". Error: RMS "
        << "over pixels and R, G, B of the 8-bit sRGB picture minus the reference's (0-255), the reference resampled "

@@ -3,6 +3,7 @@
 // error against CPU time per frame over the settings the renderer exposes, in OUT_DIR/back_render.{csv,md}.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace facelight::renderdemo {
 
@@ -13,6 +14,11 @@ struct SweepOptions {
   bool writePictures = false;  ///< every setting's picture as OUT_DIR/back_render_NN.png
   std::string commandLine;     ///< written at the top of back_render.md
 };
+
+/// The calling thread's CPU clock (CLOCK_THREAD_CPUTIME_ID) in ms: what the sweeps time a frame with.
+[[nodiscard]] double threadCpuMs();
+/// The median (0 for none).
+[[nodiscard]] double median(std::vector<double> v);
 
 /// Sets LP_NUM_THREADS=0 in the environment before any EGL display is opened: llvmpipe then rasterises on the calling
 /// thread, whose CPU clock is the time measured. Returns the process's exit code.

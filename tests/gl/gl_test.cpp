@@ -9,6 +9,7 @@
 // Tolerance: llvmpipe is deterministic on one machine, but rasterisation rules at edges and float rounding differ
 // between LLVM versions and vector widths: at most 1% of pixels may differ by more than 8 levels, and the mean
 // absolute difference must stay below 1 level.
+#include <GLES3/gl3.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -22,6 +23,8 @@
 #include "facelight/render/renderer.hpp"
 #include "facelight/render/scene_presets.hpp"
 #include "facelight/render/sh_filter.hpp"
+#include "facelight/render/test_scan.hpp"
+#include "facelight/render/texture.hpp"
 
 namespace fg = facelight::gl;
 namespace fo = facelight::output;
@@ -443,4 +446,155 @@ TEST_F(GlTest, RejectsBadLightAndHandlesSunBelowHorizon) {
   ASSERT_TRUE(r_->setLight(dark).ok());
   const auto& g = draw();
   EXPECT_NEAR(int(g.pixels[(static_cast<std::size_t>(height_ - 2) * width_ + 2) * 4]), 128, 1);
+}
+
+// ---- a scan's albedo (version-2 assets) and multisampling
+// ------------------------------------------------------------
+
+namespace {
+
+fo::RgbaFrame drawDemo(const fg::DemoScene& s, const fp::PrtAsset& a) {
+  auto f = fg::renderDemo(s, a);
+  EXPECT_TRUE(f.ok()) << f.error().message;
+  return f.ok() ? *f : fo::RgbaFrame{};
+}
+
+fg::DemoScene smallSunnyScene() {
+  fg::DemoScene s;
+  s.width = 160;
+  s.height = 90;
+  s.cameraDistance_m = 3;
+  s.cameraTargetHeight_m = 0.3;
+  return s;
+}
+
+/// A texture of one sRGB colour, with its mips.
+fm::TextureMips flatTexture(const Vec3f& linear) {
+  fm::TextureImage t;
+  t.width = t.height = 4;
+  for (int i = 0; i < 16; ++i)
+    for (int c = 0; c < 3; ++c)
+      t.rgb.push_back(static_cast<std::uint8_t>(std::lround(255.0f * fm::linearToSrgb(linear[c]))));
+  return fm::buildMips(t);
+}
+
+}  // namespace
+
+TEST(GlSurfaceAlbedo, VertexColoursOrAFlatTextureOfTheAlbedoDrawAsTheUniformAlbedo) {
+  // Oracle: the procedural path (the albedo multiplied per vertex in the vertex shader) — a scan whose every colour
+  // is that albedo, given as vertex colours or as a texture, multiplies it per fragment: the same picture but for
+  // rounding (the texture's 8-bit sRGB quantisation of the albedo: < 0.3 %).
+  const fp::PrtAsset plain = bake(fm::columnDrum(), fp::TransferKind::Shadowed, 2, 64);
+  EXPECT_FALSE(fg::usesSurfaceAlbedo(plain));
+  fp::PrtAsset coloured = plain;
+  coloured.mesh.colours.assign(plain.mesh.vertexCount(), plain.mesh.albedo);
+  fp::PrtAsset textured = plain;
+  textured.mesh.uvs.assign(plain.mesh.vertexCount(), fm::Vec2f(0.3f, 0.6f));
+  textured.texture = flatTexture(plain.mesh.albedo);
+  EXPECT_TRUE(fg::usesSurfaceAlbedo(coloured));
+  EXPECT_TRUE(fg::usesSurfaceAlbedo(textured));
+  const auto s = smallSunnyScene();
+  const auto a = drawDemo(s, plain), b = drawDemo(s, coloured), c = drawDemo(s, textured);
+  double above = 0;
+  EXPECT_LT(pixelMeanAbs(a, b, &above), 0.2);
+  EXPECT_LT(above, 0.001);
+  EXPECT_LT(pixelMeanAbs(a, c, &above), 0.6);
+  EXPECT_LT(above, 0.001);
+}
+
+TEST(GlSurfaceAlbedo, ReceiverAlbedoLeftOutOfTheTransferIsMultipliedBack) {
+  // An interreflected bake with the receiver's albedo in its 3 channels against one without it (the renderer
+  // multiplies the vertex colour = the albedo back): the same picture but for rounding.
+  const auto drum = fm::columnDrum();
+  fp::BakeSettings bs;
+  bs.kind = fp::TransferKind::Interreflected;
+  bs.maxBand = 2;
+  bs.samples = 64;
+  auto in = fp::bakeTransfer(drum, bs);
+  ASSERT_TRUE(in.ok());
+  bs.excludeReceiverAlbedo = true;
+  auto out = fp::bakeTransfer(drum, bs);
+  ASSERT_TRUE(out.ok());
+  fp::PrtAsset included{drum, *in};
+  fp::PrtAsset excluded{drum, *out};
+  excluded.transfer.receiverAlbedoIncluded = false;
+  excluded.mesh.colours.assign(drum.vertexCount(), drum.albedo);
+  ASSERT_EQ(excluded.transfer.channels, 3);
+  EXPECT_FALSE(fg::usesSurfaceAlbedo(included));
+  EXPECT_TRUE(fg::usesSurfaceAlbedo(excluded));
+  const auto s = smallSunnyScene();
+  double above = 0;
+  EXPECT_LT(pixelMeanAbs(drawDemo(s, included), drawDemo(s, excluded), &above), 0.2);
+  EXPECT_LT(above, 0.001);
+}
+
+TEST(GlSurfaceAlbedo, TheScansTextureIsSampledInItsChannelOrder) {
+  // The test vessel is terracotta (red over blue); with its texture's red and blue swapped it is drawn blue over red.
+  fm::TestScanParams p = fm::testScanParamsFor(2000);
+  p.texturePx = 128;
+  fm::TestScan scan = fm::makeTestScan(p);
+  scan.mesh.colours.clear();
+  fp::PrtAsset a = bake(scan.mesh, fp::TransferKind::Shadowed, 2, 64);
+  a.texture = fm::buildMips(scan.texture);
+  fp::PrtAsset swapped = a;
+  for (auto& level : swapped.texture.levels)
+    for (std::size_t i = 0; i + 2 < level.rgb.size(); i += 3) std::swap(level.rgb[i], level.rgb[i + 2]);
+  fg::DemoScene s = smallSunnyScene();
+  s.backgroundColour = Vec3(0.5, 0.5, 0.5);
+  fg::frameFind(s, fm::bounds(a.mesh), Iso3::Identity());
+  const auto f = drawDemo(s, a), g = drawDemo(s, swapped);
+  ASSERT_EQ(f.pixels.size(), g.pixels.size());
+  double r1 = 0, b1 = 0, r2 = 0, b2 = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i + 3 < f.pixels.size(); i += 4) {
+    if (f.pixels[i] == g.pixels[i] && f.pixels[i + 2] == g.pixels[i + 2]) continue;  // background, ground, black
+    r1 += f.pixels[i];
+    b1 += f.pixels[i + 2];
+    r2 += g.pixels[i];
+    b2 += g.pixels[i + 2];
+    ++n;
+  }
+  ASSERT_GT(n, 500u) << "the vessel is not in the picture";
+  EXPECT_GT(r1 / n, b1 / n + 40);
+  EXPECT_GT(b2 / n, r2 / n + 40);
+}
+
+TEST(GlMultisampling, FourSamplesChangeOnlyTheEdgesAndOneIsTodaysPicture) {
+  const fp::PrtAsset a = bake(fm::columnDrum(), fp::TransferKind::Shadowed, 2, 64);
+  fg::DemoScene s = smallSunnyScene();
+  const auto one = drawDemo(s, a);
+  s.samples = 1;
+  EXPECT_EQ(drawDemo(s, a).pixels, one.pixels);
+  {
+    auto o = fo::SurfacelessOutput::create({16, 16, std::nullopt, false});
+    ASSERT_TRUE(o.ok());
+    ASSERT_TRUE((*o)->beginFrame().ok());
+    GLint maxSamples = 0;
+    glGetIntegerv(GL_MAX_SAMPLES, &maxSamples);
+    if (maxSamples < 4) GTEST_SKIP() << "the context has GL_MAX_SAMPLES " << maxSamples;
+    fg::RendererOptions ro;
+    ro.samples = 4;
+    auto r = fg::Renderer::create(16, 16, ro);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    ASSERT_TRUE((*r)->render((*o)->drawFramebuffer()).ok());
+    EXPECT_EQ((*r)->samples(), 4);
+    fg::RendererOptions bad;
+    bad.samples = 0;
+    EXPECT_FALSE(fg::Renderer::create(16, 16, bad).ok());
+  }
+  s.samples = 4;
+  const auto four = drawDemo(s, a);
+  ASSERT_EQ(four.pixels.size(), one.pixels.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < one.pixels.size(); i += 4)
+    for (int c = 0; c < 3; ++c)
+      if (std::abs(int(one.pixels[i + c]) - int(four.pixels[i + c])) > 2) {
+        ++differ;
+        break;
+      }
+  const double share = static_cast<double>(differ) / static_cast<double>(one.pixels.size() / 4);
+  EXPECT_GT(share, 0.002) << "4x MSAA changed nothing";
+  EXPECT_LT(share, 0.15) << "4x MSAA changed more than the edges";
+  double ignored = 0;
+  EXPECT_LT(pixelMeanAbs(one, four, &ignored), 2.0);
 }

@@ -37,11 +37,60 @@ Result<SceneLight> skyLight(const SkyLightOptions& o, std::string* reason) {
 
 }  // namespace facelight::gl
 
+#include "facelight/render/find_placement.hpp"
 #include "facelight/render/transfer.hpp"
 
 namespace facelight::gl {
 
+Result<DrawnFind> demoFind(const DemoScene& s) {
+  if (!s.model.ends_with(".toml")) {
+    auto a = demoAsset(s);
+    if (!a) return a.error();
+    return DrawnFind{std::move(*a), Iso3::Identity(), {}};
+  }
+  auto f = prt::loadFind(s.model);
+  if (!f) return f.error();
+  DrawnFind out;
+  out.asset = std::move(f->asset);
+  const auto& p = f->placement;
+  if (p.scale != 1.0)
+    for (auto& v : out.asset.mesh.positions) v *= static_cast<float>(p.scale);
+  out.T_marker_object = Iso3::Identity();
+  out.T_marker_object.linear() = p.rotation.normalized().toRotationMatrix();
+  out.T_marker_object.translation() = p.translation_m;
+  if (!p.name.empty()) out.asset.mesh.name = p.name;
+  for (const auto& issue : f->issues) out.notes.push_back(issue.message);
+  return out;
+}
+
+void frameFind(DemoScene& s, const mesh::Bounds& b, const Iso3& T) {
+  Vec3 lo = Vec3::Constant(1e30), hi = Vec3::Constant(-1e30);
+  for (int k = 0; k < 8; ++k) {
+    const Vec3 corner((k & 1) ? b.max.x() : b.min.x(), (k & 2) ? b.max.y() : b.min.y(),
+                      (k & 4) ? b.max.z() : b.min.z());
+    const Vec3 w = T * corner;
+    lo = lo.cwiseMin(w);
+    hi = hi.cwiseMax(w);
+  }
+  const Vec3 c = 0.5 * (lo + hi);
+  const double radius = std::max(0.5 * (hi - lo).norm(), 1e-3);
+  const double halfH = degToRad(s.horizontalFov_deg) / 2;
+  const double halfV = std::atan(std::tan(halfH) * s.height / std::max(s.width, 1));
+  const double distance = radius / std::sin(std::min(halfH, halfV)) / 0.8;
+  const double pitch = degToRad(15.0);
+  s.cameraTargetX_m = c.x();
+  s.cameraTargetY_m = c.y();
+  s.cameraTargetHeight_m = c.z();
+  s.cameraDistance_m = distance * std::cos(pitch);
+  s.cameraHeight_m = c.z() + distance * std::sin(pitch);
+}
+
 Result<prt::PrtAsset> demoAsset(const DemoScene& s) {
+  if (s.model.ends_with(".toml")) {
+    auto f = demoFind(s);
+    if (!f) return f.error();
+    return std::move(f->asset);
+  }
   if (s.model.ends_with(".flprt")) return prt::readAsset(s.model);
   auto m = siteModel(s.model);
   if (!m) return m.error();
@@ -56,8 +105,10 @@ Result<prt::PrtAsset> demoAsset(const DemoScene& s) {
 
 Camera demoCamera(const DemoScene& s) {
   const double az = degToRad(s.cameraAzimuth_deg);
-  const Vec3 eye(s.cameraDistance_m * std::sin(az), s.cameraDistance_m * std::cos(az), s.cameraHeight_m);
-  return lookAt(eye, Vec3(0, 0, s.cameraTargetHeight_m), s.width, s.height, degToRad(s.horizontalFov_deg));
+  const Vec3 eye(s.cameraTargetX_m + s.cameraDistance_m * std::sin(az),
+                 s.cameraTargetY_m + s.cameraDistance_m * std::cos(az), s.cameraHeight_m);
+  return lookAt(eye, Vec3(s.cameraTargetX_m, s.cameraTargetY_m, s.cameraTargetHeight_m), s.width, s.height,
+                degToRad(s.horizontalFov_deg));
 }
 
 Result<output::RgbaFrame> renderDemo(const DemoScene& s, const prt::PrtAsset& asset, const ImageView* background) {
@@ -76,14 +127,15 @@ Result<output::RgbaFrame> renderDemo(const DemoScene& s, const prt::PrtAsset& as
   if (!light) return light.error();
   RendererOptions ro;
   ro.shading = s.shading;
+  ro.samples = s.samples;
   auto r = Renderer::create(s.width, s.height, ro);
   if (!r) return r.error();
   auto id = (*r)->addObject(asset);
   if (!id) return id.error();
-  (*r)->setObjectPose(*id, Iso3::Identity());
+  (*r)->setObjectPose(*id, s.pose);
   (*r)->setCamera(demoCamera(s));
   if (Status st = (*r)->setLight(*light); !st) return st.error();
-  (*r)->setToneMapping(estimateToneMapping(asset, Iso3::Identity(), *light));
+  (*r)->setToneMapping(estimateToneMapping(asset, s.pose, *light));
   if (background != nullptr) {
     if (Status st = (*r)->setBackground(*background); !st) return st.error();
   } else {

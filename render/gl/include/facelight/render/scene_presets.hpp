@@ -32,7 +32,7 @@ namespace facelight::gl {
 
 /// One complete demo scene: a site model on the marker at the origin, a camera looking at it, the sky.
 struct DemoScene {
-  std::string model = "arch";   ///< a site model name, or a .flprt asset path
+  std::string model = "arch";   ///< a site model name, a .flprt asset path, or a find.toml (its placement: `pose`)
   double sunAzimuth_deg = 135;  ///< clockwise from north
   double sunElevation_deg = 40;
   bool overcast = false;
@@ -48,8 +48,27 @@ struct DemoScene {
   double cameraTargetHeight_m = 1.1;  ///< the camera looks at (0, 0, this)
   double cameraAzimuth_deg = 200;     ///< where the camera stands, clockwise from north
   double horizontalFov_deg = 60;
+  double cameraTargetX_m = 0;  ///< the camera looks at (this, cameraTargetY_m, cameraTargetHeight_m)
+  double cameraTargetY_m = 0;
   ShadingModel shading = ShadingModel::Transfer;
+  int samples = 1;               ///< RendererOptions::samples (4: 4x MSAA)
+  Iso3 pose = Iso3::Identity();  ///< the find's pose on the marker (a find.toml's placement: demoFind)
 };
+
+/// A find ready to draw: its asset and where it stands in the marker layout's frame.
+struct DrawnFind {
+  prt::PrtAsset asset;
+  Iso3 T_marker_object = Iso3::Identity();
+  std::vector<std::string> notes;  ///< what the placement checks said (a find.toml's), one line each
+};
+/// The scene's model as a find: a site model (baked now), a .flprt (at the identity pose), or a find.toml
+/// (prt::loadFind: its asset at its placement; a scale other than 1 is applied to the mesh's positions, which leaves
+/// shadowed and unshadowed transfer as they are).
+[[nodiscard]] Result<DrawnFind> demoFind(const DemoScene& s);
+
+/// Points the scene's camera at a find: at the centre of its placed bounds, from the scene's azimuth, 15° above it,
+/// at the distance where its bounding sphere fills about 80 % of the narrower field of view.
+void frameFind(DemoScene& s, const mesh::Bounds& objectBounds, const Iso3& T_marker_object);
 
 /// The model's transfer asset: read from a .flprt path, or baked now for a procedural model.
 [[nodiscard]] Result<prt::PrtAsset> demoAsset(const DemoScene& s);
