@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <opencv2/imgproc.hpp>
 
@@ -24,22 +25,50 @@ Result<std::unique_ptr<BackPath>> BackPath::create(BackPathSettings settings, st
   auto tracker = tracking::MarkerTracker::create(p->settings_.layout, p->settings_.camera, p->settings_.tracker);
   if (!tracker) return makeError("back path: " + tracker.error().message);
   p->tracker_.emplace(std::move(*tracker));
-  gl::DemoScene scene;
-  scene.model = p->settings_.model;
-  scene.bakeBand = p->settings_.bakeBand;
-  scene.bakeSamples = p->settings_.bakeSamples;
-  auto asset = gl::demoAsset(scene);
-  if (!asset) return makeError("back path: model '" + p->settings_.model + "': " + asset.error().message);
-  p->asset_ = std::move(*asset);
+  const std::vector<std::string> names =
+      p->settings_.finds.empty() ? std::vector<std::string>{p->settings_.model} : p->settings_.finds;
+  for (const auto& name : names) {
+    gl::DemoScene scene;
+    scene.model = name;
+    scene.bakeBand = p->settings_.bakeBand;
+    scene.bakeSamples = p->settings_.bakeSamples;
+    auto find = gl::demoFind(scene);
+    if (!find) return makeError("back path: model '" + name + "': " + find.error().message);
+    for (const auto& note : find->notes)
+      std::fprintf(stderr, "facelightd: find '%s': %s\n", name.c_str(), note.c_str());
+    Find f;
+    f.asset = std::move(find->asset);
+    // A find.toml carries its own pose; a site model or a .flprt stands at T_marker_object.
+    f.T_marker_object = name.ends_with(".toml") ? find->T_marker_object : p->settings_.T_marker_object;
+    p->finds_.push_back(std::move(f));
+  }
   if (Status s = p->output_->beginFrame(); !s) return makeError("back path: " + s.error().message);
   auto r = gl::Renderer::create(p->output_->width(), p->output_->height(), p->settings_.renderer);
   if (!r) return makeError("back path: " + r.error().message);
   p->renderer_ = std::move(*r);
-  auto id = p->renderer_->addObject(p->asset_);
-  if (!id) return makeError("back path: " + id.error().message);
-  p->object_ = *id;
-  p->renderer_->setObjectPose(p->object_, p->settings_.T_marker_object);
+  for (auto& f : p->finds_) {
+    auto id = p->renderer_->addObject(f.asset);
+    if (!id) return makeError("back path: " + id.error().message);
+    f.object = *id;
+    p->renderer_->setObjectPose(f.object, f.T_marker_object);
+  }
   return p;
+}
+
+gl::ToneMapping BackPath::toneMapping(const gl::SceneLight& light) const {
+  if (finds_.size() == 1) return gl::estimateToneMapping(finds_[0].asset, finds_[0].T_marker_object, light);
+  // Several finds, one global operator: the log-average over all of them (each find's, weighted by its vertices).
+  gl::ToneMapping t;
+  double sumLog = 0, weight = 0;
+  for (const auto& f : finds_) {
+    const gl::ToneMapping one = gl::estimateToneMapping(f.asset, f.T_marker_object, light);
+    const auto w = static_cast<double>(std::max<std::size_t>(f.asset.mesh.vertexCount(), 1));
+    sumLog += w * std::log(one.logAverage);
+    weight += w;
+    t.key = one.key;
+  }
+  t.logAverage = std::exp(sumLog / weight);
+  return t;
 }
 
 BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
@@ -76,7 +105,7 @@ BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint3
   } else {
     r.note = "marker: " + dets.error().message;
   }
-  renderer_->setObjectVisible(object_, r.markerFound);
+  for (const auto& f : finds_) renderer_->setObjectVisible(f.object, r.markerFound);
   // The light in the marker frame (only with a marker: its pose is the rotation into the ground frame).
   std::optional<Vec3> sun;
   if (r.markerFound && front && front->valid && !front->lights.empty() && !front->overcast &&
@@ -109,7 +138,7 @@ BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint3
     so.turbidity = settings_.turbidity;
     auto light = gl::skyLight(so);
     if (light && renderer_->setLight(*light).ok()) {
-      renderer_->setToneMapping(gl::estimateToneMapping(asset_, settings_.T_marker_object, *light));
+      renderer_->setToneMapping(toneMapping(*light));
       lastSun_ = sun;
       lightSet_ = true;
     } else {

@@ -256,7 +256,8 @@ struct BackOptions {
   std::string kmsConnector;
   std::string markerLayoutFile;
   std::vector<double> marker{0, 0.16};  ///< ID, SIZE_M of a single tag36h11
-  std::string find = "column_drum";
+  /// --find: each a site model, a .flprt or a find.toml
+  std::vector<std::string> finds{"column_drum"};
   std::string calibrationFile;  ///< OpenCV YAML; empty: a nominal 60° pinhole (said on stderr)
   int width = 0, height = 0;    ///< the back frames' size (the board's, or the recording's back stream)
   daemon::PresetKnobs knobs;    ///< the quality preset's (quality_preset.hpp)
@@ -350,10 +351,12 @@ Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFac
   bs.bakeSamples = o.knobs.bakeSamples;
   bs.renderer.maxBand = o.knobs.renderBand;
   bs.renderer.shadowMapSize = o.knobs.shadowMapSize;
-  bs.model = o.find;
+  if (o.finds.size() == 1) bs.model = o.finds[0];  // one find: as always (at the marker's origin, or its toml's pose)
+  if (o.finds.size() != 1 || o.finds[0].ends_with(".toml")) bs.finds = o.finds;
   const std::vector<std::string> names = gl::siteModelNames();
-  if (std::find(names.begin(), names.end(), o.find) == names.end() && !std::filesystem::is_regular_file(o.find))
-    return makeError("--find '" + o.find + "': neither a site model (column_drum, arch, wall_stretch) nor a file");
+  for (const auto& f : o.finds)
+    if (std::find(names.begin(), names.end(), f) == names.end() && !std::filesystem::is_regular_file(f))
+      return makeError("--find '" + f + "': neither a site model (column_drum, arch, wall_stretch) nor a file");
   if (!o.markerLayoutFile.empty()) {
     const auto text = readText(o.markerLayoutFile);
     if (!text) return makeError("--marker-layout '" + o.markerLayoutFile + "': cannot read");
@@ -535,7 +538,10 @@ int main(int argc, char** argv) {
                  "for a replay)");
   app.add_option("--marker-layout", back.markerLayoutFile, "tag layout TOML (pipeline/tracking/tag_pose.hpp)");
   app.add_option("--marker", back.marker, "ID,SIZE_M: a single tag36h11 marker (default 0,0.16)")->delimiter(',');
-  app.add_option("--find", back.find, "the virtual find: a site model name or a .flprt file")->capture_default_str();
+  app.add_option("--find", back.finds,
+                 "the virtual find: a site model name, a .flprt file, or a find.toml (its asset at its placement in "
+                 "the marker layout's frame); repeat for several finds at once")
+      ->capture_default_str();
   app.add_option("--back-calibration", back.calibrationFile,
                  "back-camera intrinsics (OpenCV YAML; live default: the board's)");
   try {

@@ -18,6 +18,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "facelight/daemon/back_stage.hpp"
 #include "facelight/render/output.hpp"
@@ -35,7 +36,10 @@ struct BackPathSettings {
   tracking::MarkerTrackerSettings tracker;
   std::string model = "column_drum";        ///< a site model name (gl::siteModelNames) or a .flprt path
   Iso3 T_marker_object = Iso3::Identity();  ///< where the find stands in the marker (ground) frame
-  Iso3 T_device_front = Iso3::Identity();   ///< board mounts
+  /// Several finds at once, each a site model name or a .flprt (at T_marker_object) or a find.toml (prt::loadFind:
+  /// its asset at its placement in the marker layout's frame); empty: `model` alone (the default).
+  std::vector<std::string> finds;
+  Iso3 T_device_front = Iso3::Identity();  ///< board mounts
   Iso3 T_device_back = Iso3::Identity();
   double turbidity = 3.0;      ///< Preetham's, for the clear sky
   double minConfidence = 0.3;  ///< as SunFusionSettings::minConfidence: below, the sky is overcast
@@ -73,8 +77,13 @@ class BackPath final : public BackStage {
   std::unique_ptr<tracking::AprilTagDetector> detector_;
   std::optional<tracking::MarkerTracker> tracker_;
   std::unique_ptr<gl::Renderer> renderer_;
-  prt::PrtAsset asset_;
-  gl::ObjectId object_ = 0;
+  struct Find {
+    prt::PrtAsset asset;
+    Iso3 T_marker_object = Iso3::Identity();
+    gl::ObjectId object = 0;
+  };
+  std::vector<Find> finds_;
+  [[nodiscard]] gl::ToneMapping toneMapping(const gl::SceneLight& light) const;
   std::optional<Vec3> lastSun_;  // the light last set (nullopt: overcast), so an unchanged one is not re-projected
   bool lightSet_ = false;
   bool captureNext_ = false;
