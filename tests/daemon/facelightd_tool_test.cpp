@@ -396,7 +396,8 @@ TEST(FacelightdTool, BadCommandLinesAndAbsentHardwareGetClearErrors) {
                  temp("board.sock").string());
   EXPECT_EQ(o.rc, 1);
   EXPECT_NE(o.text.find("running without the IMU"), std::string::npos) << o.text;
-  EXPECT_NE(o.text.find("platform-fe801000.csi-video-index0"), std::string::npos) << o.text;
+  EXPECT_NE(o.text.find("libcamera i2c0mux/i2c@1/imx219"), std::string::npos)
+      << o.text;  // the CSI camera, by libcamera
 }
 
 // Every number of the command line is finite and in its range, or facelightd exits 2 naming the option and the range
@@ -493,10 +494,19 @@ TEST(FacelightdTool, ASigtermDuringTheStartEndsItCleanly) {
   // Until main's first instruction (exec and the dynamic loader: 20-50 ms here, more on a loaded machine) SIGTERM
   // still has its default action, which no code of facelightd can change: send it as soon as the mask shows it
   // blocked, at the very start of main, before the command line is parsed and the models load.
+  // The mask alone is not proof that main runs: a library's constructor may block every signal for a moment while
+  // it starts its threads (liblttng-ust, which Debian's libcamera pulls in, does) and then restore the mask. Main's
+  // first lines block SIGTERM and open the signalfd: wait for both.
   auto sigtermBlocked = [&] {
+    bool blocked = false;
     std::ifstream status("/proc/" + std::to_string(d.pid) + "/status");
     for (std::string line; std::getline(status, line);)
-      if (line.rfind("SigBlk:", 0) == 0) return ((std::stoull(line.substr(7), nullptr, 16) >> (SIGTERM - 1)) & 1) != 0;
+      if (line.rfind("SigBlk:", 0) == 0)
+        blocked = ((std::stoull(line.substr(7), nullptr, 16) >> (SIGTERM - 1)) & 1) != 0;
+    if (!blocked) return false;
+    std::error_code ec;
+    for (const auto& fd : fs::directory_iterator("/proc/" + std::to_string(d.pid) + "/fd", ec))
+      if (fs::read_symlink(fd.path(), ec).string() == "anon_inode:[signalfd]") return true;
     return false;
   };
   while (!sigtermBlocked() && std::chrono::steady_clock::now() - started < std::chrono::seconds(2))
