@@ -34,11 +34,20 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 namespace {
 
-constexpr int kFormatVersion = 3;  // of the generator's output: part of the session hash
+constexpr int kFormatVersion = 4;  // of the generator's output: part of the session hash
 constexpr int kFrontW = 640, kFrontH = 480, kBackW = 640, kBackH = 360;
 constexpr double kFrontF = 500, kBackF = 520;                    // pixels: ~65° and ~63° horizontal fields of view
 constexpr Duration kBackOffset = std::chrono::milliseconds(11);  // the cameras are not synchronised
 constexpr double kGamma = 2.2;
+// The front camera's photometry (docs/field-session.md, "Photometry"): a lens at f/2.0 and a sensor whose unity-gain
+// full scale is reached by 1.2 cd·s/m² × N²/t (ISO 100 by the ISO 12232 saturation-based speed: C = 78/(0.65·S));
+// the skin's luminous albedo is 0.4 at the subject's median albedo (photometry::AlbedoPrior's mean). With the sky's
+// radiance in kcd/m² and the sun in klux (render/sky), a face pixel's linear level is exactly
+//   255 · (ρ·E/π) · t·g / (N²·C),   ρ = 0.4 · albedo / median(albedo)
+// and a sky pixel's 255 · L · t·g/(N²·C): the recorded pixels are scene luminance through the recorded exposure.
+constexpr double kFrontFNumber = 2.0;
+constexpr double kFrontCalibration_cds_m2 = 1.2;
+constexpr double kSkinAlbedo = 0.4;
 constexpr int kChunk = 24;  // frames rendered at once (memory: ~5 MB a frame pair)
 
 std::uint64_t fnv1a(std::string_view s) {
@@ -112,10 +121,13 @@ tracking::CameraIntrinsics intrinsics(int w, int h, double f) {
   return c;
 }
 
-// Auto exposure as a webcam's: the exposure value X (levels per scene unit) moves a third of the way (in log) to the
-// one that puts the meter at its target each frame; X is split into an exposure time (≤ 16 ms) and an analogue gain
-// (1 … 16). The sensor's sensitivity (levels per scene unit per ms at unity gain) is the camera's, fixed from a
-// daylight reference (renderers below): a dusk or a night scene is as dark as the exposure limits leave it.
+// Auto exposure as a webcam's: the exposure value X (levels per scene unit) moves 35 % of the way (in log) to the one
+// that puts the meter at its target each frame (a first-order loop: ~2.3 frames' time constant, a step is 90 % done
+// after 5 frames; UVC webcams and libcamera's AGC damp alike); X is split into an exposure time (whole microseconds,
+// 0.05 … 16 ms) and an analogue gain (1 … 16). The sensor's sensitivity (levels per scene unit per ms at unity gain)
+// is the camera's: the front's from its photometry (kFrontFNumber, kFrontCalibration_cds_m2), the back's from a
+// daylight reference (renderers below); a dusk or a night scene is as dark as the exposure limits leave it. The
+// front meters the face (face-priority metering: its 90th percentile of linear levels at 140, highlights kept).
 struct AutoExposure {
   double target = 140;  // linear levels of the meter
   double sensitivity = 1;
@@ -132,7 +144,8 @@ struct AutoExposure {
       x *= std::pow(want / x, 0.35);
     }
     Setting s;
-    s.exposure_ms = std::clamp(x / sensitivity, 0.05, 16.0);
+    // Whole microseconds, as the frame's controls record them (the gain takes up the remainder).
+    s.exposure_ms = std::floor(std::clamp(x / sensitivity, 0.05, 16.0) * 1000) / 1000;
     s.gain = std::clamp(x / (sensitivity * s.exposure_ms), 1.0, 16.0);
     s.x = sensitivity * s.exposure_ms * s.gain;
     return s;
@@ -198,6 +211,8 @@ struct FrameJob {
   Vec3 sunEnu{0, 0, 1};
   bool sunVisibleFace = false, sunVisibleGround = false;
   double sunIlluminance = 0;
+  double sunClearIlluminance = 0;  // klux: the sun's before cloud and shade
+  double skyHorizontal = 0;        // klux: the sky's on a horizontal plane
   std::optional<sky::Sky> sky;
   std::optional<Vec3> lampDir_enu;  // from the head
   double lampIlluminance = 0;       // klux at the head
@@ -344,7 +359,8 @@ const char* kTruthColumns =
     "stream,sequence,stamp_ns,t_s,motion,face_in_view,weather,sun_visible,qwd_w,qwd_x,qwd_y,qwd_z,sun_enu_x,"
     "sun_enu_y,sun_enu_z,sun_elevation_deg,sun_azimuth_deg,sun_front_x,sun_front_y,sun_front_z,sun_head_x,sun_head_y,"
     "sun_head_z,lamp_enu_x,lamp_enu_y,lamp_enu_z,lamp_front_x,lamp_front_y,lamp_front_z,qch_w,qch_x,qch_y,qch_z,"
-    "marker_cam_x,marker_cam_y,marker_cam_z,qmc_w,qmc_x,qmc_y,qmc_z";
+    "marker_cam_x,marker_cam_y,marker_cam_z,qmc_w,qmc_x,qmc_y,qmc_z,sun_lux,sun_clear_lux,sky_horizontal_lux,"
+    "exposure_us,analogue_gain";
 
 std::string truthRow(const Scene& sc, const char* stream, const FrameJob& j) {
   const PlanState& s = j.state;
@@ -376,6 +392,11 @@ std::string truthRow(const Scene& sc, const char* stream, const FrameJob& j) {
     r << vec(T.translation()) << ',' << quat(Quat(T.linear()).normalized());
   else
     r << ",,,,,,";
+  // The light in lux (render/sky's sun in klux on a plane facing it, its sky's horizontal illuminance) and the
+  // frame's exposure as recorded.
+  const bool sunHere = std::string(stream) == "front" ? j.sunVisibleFace : j.sunVisibleGround;
+  r << ',' << num(sunHere ? 1000 * j.sunIlluminance : 0.0) << ',' << num(1000 * j.sunClearIlluminance) << ','
+    << num(1000 * j.skyHorizontal) << ',' << std::lround(j.exposure.exposure_ms * 1000) << ',' << num(j.exposure.gain);
   return r.str();
 }
 
@@ -387,6 +408,19 @@ json cameraJson(const tracking::CameraIntrinsics& c, const std::string& calibrat
   return {{"width", c.width}, {"height", c.height}, {"fx", c.fx},
           {"fy", c.fy},       {"cx", c.cx},         {"cy", c.cy},
           {"gamma", kGamma},  {"fourcc", "MJPG"},   {"calibration", calibration}};
+}
+
+// The front camera with its photometry (the board keys' names: board/README.md): a replay's absolute light needs it.
+json frontCameraJson(const tracking::CameraIntrinsics& c) {
+  json j = cameraJson(c, "front_camera.yaml");
+  char g[32];
+  std::snprintf(g, sizeof g, "gamma %.3g", kGamma);
+  j["response"] = g;
+  j["f_number"] = kFrontFNumber;
+  j["calibration_cds_m2"] = kFrontCalibration_cds_m2;
+  j["colour"] = false;  // grey: luminance only, no white balance
+  j["skin_albedo"] = kSkinAlbedo;
+  return j;
 }
 
 // OpenCV's calibration YAML (what facelight-calibrate writes and tracking::parseCalibrationYaml reads): the exact
@@ -586,8 +620,7 @@ int generateSession(const GenerateOptions& o) {
       {"started", {{"stamp_ns", start.sinceEpoch.count()}, {"utc", utcText}}},
       {"board_file", o.board},
       {"board_toml", *boardText},
-      {"cameras",
-       {{"front", cameraJson(sc.frontCam, "front_camera.yaml")}, {"back", cameraJson(sc.backCam, "back_camera.yaml")}}},
+      {"cameras", {{"front", frontCameraJson(sc.frontCam)}, {"back", cameraJson(sc.backCam, "back_camera.yaml")}}},
       {"marker", {{"family", "tag36h11"}, {"id", sc.ground.tags.at(0).id}, {"size_m", sc.ground.tags.at(0).tagSize_m}}},
       {"face_model", "face_model.flfm"},
       {"face_model_is", modelSaid}};
@@ -640,10 +673,13 @@ int generateSession(const GenerateOptions& o) {
   const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::ofstream truth(out / "truth.csv");
   truth << "# facelight-session-truth 1\n" << kTruthColumns << "\n";
-  // The cameras' sensitivities: the subject's face (its 90th-percentile albedo) under 60 klux, and a grey ground of
-  // albedo 0.25 under 60 klux (radiance 0.25·60/π, metered ×2.8), each exposed to its target in 2 ms at unity gain.
+  // The back camera's sensitivity: a grey ground of albedo 0.25 under 60 klux (radiance 0.25·60/π, metered ×2.8)
+  // exposed to its target in 2 ms at unity gain (not photometric yet: issue 28's back half).
   AutoExposure frontAe, backAe;
-  frontAe.sensitivity = frontAe.target / (percentile(albedo, 0.9) * 60.0 * 2.0);
+  // The front's is its photometry's: a face pixel of albedo a under E klux reads a·E·x levels (the face renderer's
+  // units), which must be 255·(0.4·a/median)·1000·E/π · t·g/(N²·C): per ms at unity gain, x = that / (a·E·t_ms).
+  frontAe.sensitivity =
+      255.0 * kSkinAlbedo / (percentile(albedo, 0.5) * kPi * kFrontFNumber * kFrontFNumber * kFrontCalibration_cds_m2);
   backAe.sensitivity = backAe.target / (0.25 * 60.0 / kPi * 2.8 * 2.0);
   std::size_t nextImu = 0;
   datasets::ProgressBar bar("session frames", static_cast<std::size_t>(frames));
@@ -675,6 +711,8 @@ int generateSession(const GenerateOptions& o) {
         if (!l) return fail(l.error().message);
         j.sunEnu = l->sunEnu;
         j.sunIlluminance = l->sunIlluminance;
+        j.sunClearIlluminance = l->sunIlluminance;
+        j.skyHorizontal = sky::luminanceOf(l->sky.skyHorizontalIlluminance());
         j.sunVisibleGround = l->sunUp && j.state.cloud < 0.5;
         j.sunVisibleFace = j.sunVisibleGround && !j.state.shaded;
         j.sky = std::move(l->sky);

@@ -83,8 +83,14 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
     return Quat(std::stod(row[col(p + "_w")]), std::stod(row[col(p + "_x")]), std::stod(row[col(p + "_y")]),
                 std::stod(row[col(p + "_z")]));
   };
+  // The front camera's photometry as the replay reads it (cameras.front: response, f-number, calibration).
+  const auto& fc = tj["cameras"]["front"];
+  EXPECT_EQ(fc["response"], "gamma 2.2");
+  EXPECT_DOUBLE_EQ(fc["f_number"].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(fc["calibration_cds_m2"].get<double>(), 1.2);
   std::size_t rows = 0, front = 0, withHead = 0, inView = 0;
   std::vector<std::int64_t> frontStamps;
+  std::vector<std::pair<std::int32_t, double>> frontControls;
   while (std::getline(csv, line)) {
     const auto row = split(line);
     ASSERT_EQ(row.size(), names.size()) << line;
@@ -95,9 +101,22 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
     // The truth is written with %.9g: nine significant digits.
     EXPECT_LT((R_device_front.transpose() * (q.normalized().conjugate() * sunEnu) - sunFront).norm(), 1e-8) << line;
     EXPECT_NEAR(std::asin(sunEnu.z()), degToRad(std::stod(row[col("sun_elevation_deg")])), 1e-8);
+    // The sun's illuminance: render/sky's clear sun (a 2-s session at the default morning: ~80 klux at ~42°) where
+    // it reaches the user, else 0; the sky's some 10-40 klux.
+    const double sunLux = std::stod(row[col("sun_lux")]), clearLux = std::stod(row[col("sun_clear_lux")]);
+    EXPECT_GT(clearLux, 50000) << line;
+    EXPECT_LT(clearLux, 110000) << line;
+    EXPECT_TRUE(sunLux == 0 || sunLux == clearLux) << line;
+    EXPECT_EQ(sunLux > 0, row[col("sun_visible")] == "1") << line;
+    EXPECT_GT(std::stod(row[col("sky_horizontal_lux")]), 5000) << line;
     if (row[col("stream")] != "front") continue;
     ++front;
     frontStamps.push_back(std::stoll(row[col("stamp_ns")]));
+    frontControls.emplace_back(std::stoi(row[col("exposure_us")]), std::stod(row[col("analogue_gain")]));
+    // A sunlit face at f/2 and ISO 100: a fraction of a millisecond at about unity gain.
+    EXPECT_GE(frontControls.back().first, 50) << line;
+    EXPECT_LT(frontControls.back().first, 2000) << line;
+    EXPECT_GE(frontControls.back().second, 1.0) << line;
     if (row[col("face_in_view")] == "1") ++inView;
     if (row[col("qch_w")].empty()) continue;
     ++withHead;
@@ -111,9 +130,19 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
   auto reader = drivers::recording::RecordingReader::open((tmp / "one" / "session.flrec").string());
   ASSERT_TRUE(reader) << reader.error().message;
   std::vector<std::int64_t> recorded;
+  std::vector<std::pair<std::int32_t, double>> controls;
   for (std::size_t i : (*reader)->recordsOfType(drivers::recording::RecordType::Frame))
-    if (auto f = (*reader)->frame((*reader)->records()[i]); f && f->info.stream == "front")
+    if (auto f = (*reader)->frame((*reader)->records()[i]); f && f->info.stream == "front") {
       recorded.push_back(f->info.stamp.sinceEpoch.count());
+      ASSERT_TRUE(f->info.controls.exposure_us && f->info.controls.analogueGain);
+      controls.emplace_back(*f->info.controls.exposure_us, *f->info.controls.analogueGain);
+    }
   EXPECT_EQ(recorded, frontStamps);
+  // The truth's exposure is the recording's frame controls (the gain to the truth's nine digits).
+  ASSERT_EQ(controls.size(), frontControls.size());
+  for (std::size_t i = 0; i < controls.size(); ++i) {
+    EXPECT_EQ(controls[i].first, frontControls[i].first) << i;
+    EXPECT_NEAR(controls[i].second, frontControls[i].second, 1e-8) << i;
+  }
   fs::remove_all(tmp);
 }
