@@ -261,6 +261,7 @@ struct BackOptions {
   std::string calibrationFile;  ///< OpenCV YAML; empty: a nominal 60° pinhole (said on stderr)
   int width = 0, height = 0;    ///< the back frames' size (the board's, or the recording's back stream)
   daemon::PresetKnobs knobs;    ///< the quality preset's (quality_preset.hpp)
+  int samples = 1;              ///< --samples: the renderer's samples per pixel (gl::RendererOptions::samples)
 };
 
 /// A whole text file (the board file, a tag layout, a calibration); nullopt when it cannot be opened or read.
@@ -351,6 +352,8 @@ Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFac
   bs.bakeSamples = o.knobs.bakeSamples;
   bs.renderer.maxBand = o.knobs.renderBand;
   bs.renderer.shadowMapSize = o.knobs.shadowMapSize;
+  if (o.samples < 1 || o.samples > 16) return makeError("--samples " + std::to_string(o.samples) + ": 1 to 16");
+  bs.renderer.samples = o.samples;
   if (o.finds.size() == 1) bs.model = o.finds[0];  // one find: as always (at the marker's origin, or its toml's pose)
   if (o.finds.size() != 1 || o.finds[0].ends_with(".toml")) bs.finds = o.finds;
   const std::vector<std::string> names = gl::siteModelNames();
@@ -538,6 +541,10 @@ int main(int argc, char** argv) {
                  "for a replay)");
   app.add_option("--marker-layout", back.markerLayoutFile, "tag layout TOML (pipeline/tracking/tag_pose.hpp)");
   app.add_option("--marker", back.marker, "ID,SIZE_M: a single tag36h11 marker (default 0,0.16)")->delimiter(',');
+  app.add_option("--samples", back.samples,
+                 "the back path's samples per pixel: 4 draws the find with 4x MSAA (render/gl/README.md: +21 % of "
+                 "the back frame's CPU on llvmpipe); 1 none")
+      ->capture_default_str();
   app.add_option("--find", back.finds,
                  "the virtual find: a site model name, a .flprt file, or a find.toml (its asset at its placement in "
                  "the marker layout's frame); repeat for several finds at once")
