@@ -4,9 +4,14 @@
 #include "facelight/daemon/back_path.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
+#include "facelight/render/scene_presets.hpp"
+#include "facelight/render/transfer.hpp"
 #include "facelight/tracking/synthetic.hpp"
 
 using namespace facelight;
@@ -200,4 +205,73 @@ TEST(BackPath, RefusesWhatItCannotDrawWith) {
   auto q = BackPath::create(bs, std::move(*o2));
   ASSERT_FALSE(q.ok());
   EXPECT_NE(q.error().message.find("no_such_model"), std::string::npos) << q.error().message;
+}
+
+TEST(BackPath, SeveralFindsEachStandAtTheirPlacementInTheMarkersFrame) {
+  // column_drum at the marker's origin and an arch from a find.toml 1 m along the marker's x: both are drawn (more of
+  // the picture changes than with the drum alone, and where the arch stands); a find.toml whose asset is missing
+  // is refused, naming it.
+  const Scene s = tagScene();
+  const output::SurfacelessOutput* out = nullptr;
+  auto single = makePath(s, &out);
+  if (!single) GTEST_SKIP() << "no EGL surfaceless display here";
+  const LightEstimate front = sunIn(s.T_cam_tag.linear() * Vec3(0.3, -0.4, 0.87).normalized());
+  ASSERT_TRUE(single->process(tracking::viewOf(s.gray), at(1), 1, &front, std::nullopt).presented);
+  const output::RgbaFrame alone = out->lastFrame();
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("fl-back-finds-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  auto arch = gl::siteModel("arch");
+  ASSERT_TRUE(arch.ok());
+  prt::BakeSettings b;
+  b.samples = 16;
+  auto t = prt::bakeTransfer(*arch, b);
+  ASSERT_TRUE(t.ok());
+  ASSERT_TRUE(prt::writeAsset(prt::PrtAsset{*arch, *t}, dir / "arch.flprt").ok());
+  {
+    std::ofstream toml(dir / "find.toml");
+    toml << "name = \"arch 1\"\nasset = \"arch.flprt\"\n[pose]\ntranslation_m = [1.0, 0, 0]\n"
+            "rotation_rpy_deg = [0, 0, 90]\nscale = 0.5\n";
+  }
+  output::SurfacelessOptions oo;
+  oo.width = s.camera.width;
+  oo.height = s.camera.height;
+  auto o = output::SurfacelessOutput::create(oo);
+  ASSERT_TRUE(o.ok());
+  const output::SurfacelessOutput* out2 = o->get();
+  BackPathSettings bs;
+  bs.camera = s.camera;
+  bs.layout = tracking::singleTagLayout(0, kTag);
+  bs.bakeSamples = 64;
+  bs.finds = {"column_drum", (dir / "find.toml").string()};
+  auto both = BackPath::create(bs, std::move(*o));
+  ASSERT_TRUE(both.ok()) << both.error().message;
+  const BackResult r = (*both)->process(tracking::viewOf(s.gray), at(1), 1, &front, std::nullopt);
+  ASSERT_TRUE(r.presented) << r.note;
+  const output::RgbaFrame& two = out2->lastFrame();
+  const int changedAlone = changedPixels(alone, s.gray, 6), changedTwo = changedPixels(two, s.gray, 6);
+  EXPECT_GT(changedTwo, changedAlone + 640 * 480 / 200) << changedAlone << " vs " << changedTwo;
+  // Where the arch stands (x = 1 m on the marker's ground, 0.1 m up): the two pictures differ there.
+  const Vec3 p = s.T_cam_tag * Vec3(1.0, 0, 0.1);
+  const int u = static_cast<int>(s.camera.fx * p.x() / p.z() + s.camera.cx);
+  const int v = static_cast<int>(s.camera.fy * p.y() / p.z() + s.camera.cy);
+  ASSERT_TRUE(u >= 0 && u < 640 && v >= 0 && v < 480) << u << "," << v;
+  int differ = 0;
+  for (int y = std::max(0, v - 10); y < std::min(480, v + 10); ++y)
+    for (int x = std::max(0, u - 10); x < std::min(640, u + 10); ++x) {
+      const std::size_t i = (static_cast<std::size_t>(y) * 640 + x) * 4;
+      differ += std::abs(int(alone.pixels[i]) - int(two.pixels[i])) > 6;
+    }
+  EXPECT_GT(differ, 40);
+  {
+    std::ofstream toml(dir / "bad.toml");
+    toml << "asset = \"missing.flprt\"\n";
+  }
+  auto o3 = output::SurfacelessOutput::create(oo);
+  ASSERT_TRUE(o3.ok());
+  bs.finds = {(dir / "bad.toml").string()};
+  auto bad = BackPath::create(bs, std::move(*o3));
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("missing.flprt"), std::string::npos) << bad.error().message;
+  std::filesystem::remove_all(dir);
 }
