@@ -18,7 +18,7 @@ add_library(facelight_daemon STATIC
   src/wall_clock.cpp
 )
 target_include_directories(facelight_daemon PUBLIC include)
-target_link_libraries(facelight_daemon PUBLIC facelight_core facelight_camera facelight_face facelight_light
+target_link_libraries(facelight_daemon PUBLIC facelight_core facelight_camera facelight_face facelight_light facelight_photometry
   facelight_geo facelight_motion facelight_board facelight_datasets facelight_v4l2 facelight_i2c facelight_imu facelight_gpio
   facelight_tracking facelight_recording facelight_scene
   nlohmann_json::nlohmann_json opencv_imgcodecs Threads::Threads PRIVATE PkgConfig::SYSTEMD)

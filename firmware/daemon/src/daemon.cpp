@@ -93,6 +93,30 @@ nlohmann::json estimateJson(const FrontResult& r) {
   if (r.headingOffset_deg)
     j["heading_check"] = {
         {"offset_deg", *r.headingOffset_deg}, {"sigma_deg", r.headingOffsetSigma_deg}, {"updates", r.headingUpdates}};
+  if (r.faceFound) {
+    // Absolute light (issue 28; photometry::absoluteFaceLight): the direct light's illuminance on a plane facing it,
+    // the ambient's mean luminance (L_00·Y_00) and SH, 1-σ; null with the reason where the response is unknown.
+    if (const auto& a = r.absolute.light) {
+      j["sun_lux"] = a->directIlluminance_lux.value;
+      j["sun_lux_sigma"] = a->directIlluminance_lux.sigma;
+      j["ambient_cd_m2"] = a->ambientL00_cdm2.value * 0.28209479177387814;
+      j["ambient_cd_m2_sigma"] = a->ambientL00_cdm2.sigma * 0.28209479177387814;
+      j["ambient_sh_cd_m2"] = a->ambientLuminance_cdm2;
+      if (a->directCct.cct_K > 0) {
+        j["cct_K"] = a->directCct.cct_K;
+      } else {
+        j["cct_K"] = nullptr;
+        j["cct_unknown"] = "grey front camera: no colour";
+      }
+      j["absolute_note"] = a->note;
+    } else {
+      j["sun_lux"] = nullptr;
+      j["sun_lux_sigma"] = nullptr;
+      j["ambient_cd_m2"] = nullptr;
+      j["cct_K"] = nullptr;
+      j["absolute_light_unknown"] = r.absolute.unknownWhy;
+    }
+  }
   return j;
 }
 
@@ -431,7 +455,9 @@ void Daemon::estimateLoop() {
       in.deltaT_s = geo::estimateDeltaT_s(in.utc.year, in.utc.month);
       site = in;
     }
-    FrontResult r = front_->process(view, stamp, frame->sequence(), orientation, site);
+    const drivers::FrameControls& c = frame->controls();
+    FrontResult r = front_->process(view, stamp, frame->sequence(), orientation, site,
+                                    {c.exposure_us, c.analogueGain, c.whiteBalance_K});
     if (snapshotWanted_.exchange(false)) {  // drawn from the frame's own picture, before its buffer goes back
       Snapshot shot{{}, stamp, frame->sequence(), snapshotCaption(r), {}};
       if (auto img = drawFrontSnapshot(view, r))

@@ -282,8 +282,9 @@ struct RecordingMeta {
   std::optional<geo::CivilTime> startUtc;
   std::optional<Timestamp> startStamp;
   std::optional<double> frontGamma;
-  std::string backCalibration;  // resolved against the recording's folder
-  std::string faceModel;        // likewise
+  std::optional<daemon::FrontPhotometry> frontPhotometry;  // cameras.front.response, f_number, calibration_cds_m2
+  std::string backCalibration;                             // resolved against the recording's folder
+  std::string faceModel;                                   // likewise
   std::optional<std::vector<double>> marker;
 };
 
@@ -326,6 +327,14 @@ Result<RecordingMeta> recordingMetadata(const drivers::recording::RecordingReade
         const double g = c["front"]["gamma"].get<double>();
         if (!(g >= 0.5 && g <= 4)) return bad("cameras.front.gamma", "outside [0.5, 4]");
         m.frontGamma = g;
+      }
+      if (c.contains("front") && c["front"].contains("response")) {
+        const auto& f = c["front"];
+        auto p = daemon::frontPhotometryFromKeys(f["response"].get<std::string>(), f.value("f_number", 2.0),
+                                                 f.value("calibration_cds_m2", 1.2), "the recording's metadata");
+        if (!p) return bad("cameras.front", p.error().message);
+        p->colour = f.value("colour", false);
+        m.frontPhotometry = std::move(*p);
       }
       if (c.contains("back") && c["back"].contains("calibration"))
         m.backCalibration = (dir / c["back"]["calibration"].get<std::string>()).string();
@@ -610,6 +619,10 @@ int main(int argc, char** argv) {
     front.T_device_front = board->front.T_device_camera;
     front.T_device_back = board->back.T_device_camera;
     front.inputGamma = inputGamma > 0 ? inputGamma : 2.2;
+    auto photometry = daemon::frontPhotometryFromKeys(board->front.response, board->front.fNumber,
+                                                      board->front.calibration_cds_m2, "board " + board->name);
+    if (!photometry) return fail(boardFile + ": cameras.front: " + photometry.error().message);
+    front.photometry = std::move(*photometry);
     auto cam = daemon::openCamera(*board, daemon::CameraSide::Front);
     if (!cam) return fail(cam.error().message);
     sources.front = std::move(*cam);
@@ -676,6 +689,15 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "facelightd: the recording's site %.5f,%.5f,%.0f\n", siteArgs[0], siteArgs[1], siteArgs[2]);
     }
     if (inputGamma <= 0 && meta->frontGamma) inputGamma = *meta->frontGamma;
+    if (meta->frontPhotometry) {
+      front.photometry = *meta->frontPhotometry;
+    } else if (meta->board) {
+      auto p = daemon::frontPhotometryFromKeys(meta->board->front.response, meta->board->front.fNumber,
+                                               meta->board->front.calibration_cds_m2, "the recording's board");
+      if (p) front.photometry = std::move(*p);
+    } else {
+      front.photometry.unknownWhy = "the recording names no front camera response";
+    }
     if (back.calibrationFile.empty() && !meta->backCalibration.empty()) back.calibrationFile = meta->backCalibration;
     if (!app.count("--face-model") && !meta->faceModel.empty()) {
       faceModelFile = meta->faceModel;

@@ -1,5 +1,7 @@
 #include "facelight/daemon/front_path.hpp"
 
+#include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 
@@ -14,6 +16,75 @@ Result<light::FaceModel> loadFaceModelFile(const std::string& path) {
   auto m = light::parseFaceModel(bytes);
   if (!m) return makeError("face model '" + path + "': " + m.error().message);
   return m;
+}
+
+Result<FrontPhotometry> frontPhotometryFromKeys(const std::string& response, double fNumber, double calibration_cds_m2,
+                                                const std::string& source) {
+  FrontPhotometry p;
+  p.source = source;
+  if (!(std::isfinite(fNumber) && fNumber > 0)) return makeError("f_number " + std::to_string(fNumber) + " is not > 0");
+  p.fNumber = fNumber;
+  p.calibration.saturation_cds_m2 = calibration_cds_m2;
+  if (Status s = p.calibration.validate(); !s) return makeError("calibration_cds_m2: " + s.error().message);
+  photometry::PixelEncoding enc;
+  enc.bits = 8;
+  if (response == "unknown" || response.empty()) {
+    p.unknownWhy = source + ": the front camera's response is unknown (board key cameras.front.response)";
+    return p;
+  }
+  if (response == "srgb") {
+    enc.response = photometry::CameraResponse::srgb();
+  } else if (response == "linear") {
+    enc.response = photometry::CameraResponse::linear();
+  } else if (response.rfind("gamma ", 0) == 0) {
+    char* end = nullptr;
+    const double g = std::strtod(response.c_str() + 6, &end);
+    auto r = photometry::CameraResponse::gamma(end && *end == '\0' ? g : -1);
+    if (!r) return makeError("response '" + response + "': " + r.error().message);
+    enc.response = *r;
+  } else {
+    return makeError("response '" + response + "' is not one of srgb, linear, \"gamma <g>\", unknown");
+  }
+  p.encoding = enc;
+  return p;
+}
+
+FrontAbsoluteLight absoluteFrontLight(const LightEstimate& e, const FrameExposure& x, const FrontPhotometry& p) {
+  FrontAbsoluteLight out;
+  if (!p.encoding) {
+    out.unknownWhy = p.unknownWhy.empty() ? "the front camera's response is unknown" : p.unknownWhy;
+    return out;
+  }
+  if (!e.valid) {
+    out.unknownWhy = "no estimate";
+    return out;
+  }
+  auto exposure = photometry::exposureFromControls(x.exposure_us, x.analogueGain, 1.0, p.fNumber);
+  if (!exposure) {
+    out.unknownWhy = "exposure: " + exposure.error().message;
+    return out;
+  }
+  // The fit's levels are 255 · the linearised code (ShadingSettings::prepare); its first light is the direct one.
+  constexpr int kNominalSamples = 2000;  // the fit's face samples (order of magnitude: its σ is ~1/20 the albedo's)
+  photometry::FaceShadingFit fit;
+  fit.directIntensity = e.lights.empty() ? 0.0 : std::max(0.0, e.lights.front().intensity);
+  fit.ambient = e.ambient.channel[1];
+  fit.levelsFullScale = 255;
+  if (auto s = photometry::intensitySigmaFromResidual(e.residualRms, kNominalSamples)) fit.directIntensitySigma = *s;
+  if (auto s = photometry::intensitySigmaFromResidual(e.residualRms, kNominalSamples, 0.2821)) fit.ambientSigma = *s;
+  fit.lightColour = e.lightColour;
+  fit.colourKnown = p.colour && e.colourKnown;
+  photometry::WhiteBalanceGains wb;
+  if (fit.colourKnown && x.whiteBalance_K) {
+    if (auto g = photometry::whiteBalanceGainsForCct(*x.whiteBalance_K)) wb = *g;
+  }
+  auto a = photometry::absoluteFaceLight(fit, *exposure, p.calibration, p.albedo, wb);
+  if (!a) {
+    out.unknownWhy = "absolute light: " + a.error().message;
+    return out;
+  }
+  out.light = std::move(*a);
+  return out;
 }
 
 Result<std::unique_ptr<FrontPath>> FrontPath::create(std::shared_ptr<const face::DlibLandmarkModel> landmarks,
@@ -149,12 +220,13 @@ void FrontPath::chooseUnitLight(FrontResult& r, const geo::FrameChain* chain) {
 
 FrontResult FrontPath::process(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
                                const std::optional<geo::DeviceOrientation>& orientation,
-                               const std::optional<geo::SpaInput>& site) {
+                               const std::optional<geo::SpaInput>& site, const FrameExposure& exposure) {
   // The stages' times: face and the estimator's are measured inside; "world" is the rest of the frame (the user, the
   // frames, the sun, the compass check).
   auto now = [this] { return settings_.clock ? settings_.clock() : 0.0; };
   const double t0 = now();
   FrontResult r = readFrame(image, stamp, sequence, orientation, site);
+  if (r.faceFound) r.absolute = absoluteFrontLight(r.front, exposure, settings_.photometry);
   double inside = 0;
   for (const StageTiming& t : r.front.timings) inside += t.ms;
   r.front.timings.push_back({"world", std::max(0.0, now() - t0 - inside)});

@@ -22,9 +22,46 @@
 #include "facelight/geo/sun_fusion.hpp"
 #include "facelight/light/face_model.hpp"
 #include "facelight/light/shading_estimator.hpp"
+#include "facelight/photometry/face_light.hpp"
 #include "facelight/scene/scene_policy.hpp"
 
 namespace facelight::daemon {
+
+/// The front camera's photometry (board keys response, f_number, calibration_cds_m2, or a replay's metadata): what
+/// turns the shading fit's relative intensity into lux (photometry::absoluteFaceLight). Without a known response the
+/// light stays relative and the log says why.
+struct FrontPhotometry {
+  std::optional<photometry::PixelEncoding> encoding;  ///< nullopt: the response is unknown
+  double fNumber = 2.0;
+  photometry::SensorCalibration calibration{1.2};
+  photometry::AlbedoPrior albedo;
+  bool colour = false;     ///< a colour front camera (its frames' WB gains un-balance the light's RGB)
+  std::string source;      ///< where it came from ("board devkit", "the recording's metadata")
+  std::string unknownWhy;  ///< with no encoding: why ("board devkit: response unknown")
+};
+
+/// From the board's keys (board/README.md): response "srgb", "linear", "gamma <γ>" or "unknown" (→ no encoding and
+/// `unknownWhy`), 8-bit codes. Errors: an unparsable response, an f-number or calibration that is not finite and > 0.
+[[nodiscard]] Result<FrontPhotometry> frontPhotometryFromKeys(const std::string& response, double fNumber,
+                                                              double calibration_cds_m2, const std::string& source);
+
+/// One frame's exposure as its controls recorded it (drivers::FrameControls, field by field).
+struct FrameExposure {
+  std::optional<std::int32_t> exposure_us;
+  std::optional<double> analogueGain;
+  std::optional<std::int32_t> whiteBalance_K;
+};
+
+/// The absolute light of a frame: the values, or why there are none.
+struct FrontAbsoluteLight {
+  std::optional<photometry::AbsoluteFaceLight> light;
+  std::string unknownWhy;  ///< when !light
+};
+
+/// photometry::absoluteFaceLight on one estimate: the shading fit's first light and grey ambient through the frame's
+/// exposure. Pure (front_path_test pins it).
+[[nodiscard]] FrontAbsoluteLight absoluteFrontLight(const LightEstimate& e, const FrameExposure& x,
+                                                    const FrontPhotometry& p);
 
 struct FrontPathSettings {
   face::TrackerOptions tracker;  ///< detect every 10th frame, landmark refit between (facelight-faceeval track)
@@ -38,6 +75,7 @@ struct FrontPathSettings {
   light::ShadingSettings shading;
   /// The camera's encoding: 2.2 for an sRGB-encoded stream (a webcam), 1 for linear sensor data (Yale B).
   double inputGamma = 2.2;
+  FrontPhotometry photometry;
   Iso3 T_device_front = Iso3::Identity();  ///< board mounts (BoardConfig::front/back.T_device_camera)
   Iso3 T_device_back = Iso3::Identity();
   geo::SunFusionSettings fusion;
@@ -90,6 +128,7 @@ struct FrontResult {
   std::optional<double> headingOffset_deg;  ///< the compass check's estimate, once it has one
   double headingOffsetSigma_deg = 0;
   std::size_t headingUpdates = 0;
+  FrontAbsoluteLight absolute;  ///< the light in lux and cd/m² (issue 28), or why not
 };
 [[nodiscard]] const char* unitStateName(FrontResult::UnitState s);
 /// "face", "face+ephemeris-elevation", "ephemeris+heading" ("" for None).
@@ -102,9 +141,10 @@ class FrontPath {
 
   /// One frame. `orientation`: the device's at the frame's stamp (nullopt: not known yet, e.g. the AHRS has not
   /// aligned); `site`: the observer and the frame's UTC (nullopt: no clock or no site configured).
+  /// `exposure`: the frame's controls (absolute light needs them).
   [[nodiscard]] FrontResult process(const ImageView& image, Timestamp stamp, std::uint32_t sequence,
                                     const std::optional<geo::DeviceOrientation>& orientation,
-                                    const std::optional<geo::SpaInput>& site);
+                                    const std::optional<geo::SpaInput>& site, const FrameExposure& exposure = {});
 
   [[nodiscard]] const FrontPathSettings& settings() const { return settings_; }
   [[nodiscard]] const UserLearner& user() const { return *user_; }

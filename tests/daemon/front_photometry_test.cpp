@@ -1,0 +1,85 @@
+// The front path's absolute light (issue 28): the board's (or a recording's) photometry keys, and the shading fit's
+// relative intensity through a frame's exposure into lux — the simulator's own arithmetic (firmware/sim: a face pixel
+// of the prior's albedo facing E lux reads 255·(0.4·E/π)·t·g/(N²·C) levels) run backwards exactly.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "facelight/daemon/front_path.hpp"
+
+namespace facelight::daemon {
+namespace {
+
+LightEstimate estimateWith(double intensity, double ambientL00) {
+  LightEstimate e;
+  e.valid = true;
+  e.lights.push_back({Vec3(0, 0, -1), intensity, 0.05, 0.9});
+  for (auto& c : e.ambient.channel) c[0] = ambientL00;
+  e.residualRms = 2;
+  return e;
+}
+
+TEST(FrontPhotometry, TheBoardKeysGiveTheResponseOrSayItIsUnknown) {
+  auto unknown = frontPhotometryFromKeys("unknown", 2.0, 1.2, "board devkit");
+  ASSERT_TRUE(unknown.ok());
+  EXPECT_FALSE(unknown->encoding.has_value());
+  EXPECT_NE(unknown->unknownWhy.find("board devkit"), std::string::npos);
+  auto g = frontPhotometryFromKeys("gamma 2.2", 2.4, 0.6, "the recording's metadata");
+  ASSERT_TRUE(g.ok()) << g.error().message;
+  ASSERT_TRUE(g->encoding.has_value());
+  EXPECT_EQ(g->encoding->response.kind(), photometry::ResponseKind::Gamma);
+  EXPECT_DOUBLE_EQ(g->encoding->response.gammaValue(), 2.2);
+  EXPECT_DOUBLE_EQ(g->fNumber, 2.4);
+  EXPECT_DOUBLE_EQ(g->calibration.saturation_cds_m2, 0.6);
+  EXPECT_EQ(frontPhotometryFromKeys("srgb", 2, 1.2, "b")->encoding->response.kind(), photometry::ResponseKind::Srgb);
+  EXPECT_FALSE(frontPhotometryFromKeys("gamma two", 2, 1.2, "b").ok());
+  EXPECT_FALSE(frontPhotometryFromKeys("log", 2, 1.2, "b").ok());
+  EXPECT_FALSE(frontPhotometryFromKeys("srgb", 0, 1.2, "b").ok());
+  EXPECT_FALSE(frontPhotometryFromKeys("srgb", 2, -1, "b").ok());
+}
+
+TEST(FrontPhotometry, TheFitsIntensityThroughTheExposureIsTheSimulatorsIlluminance) {
+  auto p = frontPhotometryFromKeys("gamma 2.2", 2.0, 1.2, "test");
+  ASSERT_TRUE(p.ok());
+  const double E = 82000, L = 22000;  // lux facing the sun; the ambient's L_00 in cd/m²
+  const FrameExposure x{250, 1.25, std::nullopt};
+  const double k = 250e-6 * 1.25 / (2.0 * 2.0 * 1.2);
+  // The levels the simulator renders for a face pixel of the prior's albedo (relative albedo 1) facing the sun.
+  const double s = 255 * (0.4 * E / kPi) * k, ambient = 255 * (0.4 * L / kPi) * k;
+  const FrontAbsoluteLight a = absoluteFrontLight(estimateWith(s, ambient), x, *p);
+  ASSERT_TRUE(a.light.has_value()) << a.unknownWhy;
+  EXPECT_NEAR(a.light->directIlluminance_lux.value / E, 1.0, 1e-12);
+  EXPECT_NEAR(a.light->ambientL00_cdm2.value / L, 1.0, 1e-12);
+  // The albedo prior's 25 % dominates the 1-σ (docs/photometry.md §2).
+  EXPECT_NEAR(a.light->albedoRelSigma, 0.25, 1e-12);
+  EXPECT_GT(a.light->directIlluminance_lux.sigma, 0.25 * E);
+  EXPECT_LT(a.light->directIlluminance_lux.sigma, 0.26 * E);
+  EXPECT_EQ(a.light->directCct.cct_K, 0);  // grey: no colour
+  // Twice the exposure, the same scene: the pixels (and the fit) twice as bright, the same lux.
+  const FrontAbsoluteLight b = absoluteFrontLight(estimateWith(2 * s, 2 * ambient), {500, 1.25, std::nullopt}, *p);
+  ASSERT_TRUE(b.light.has_value());
+  EXPECT_NEAR(b.light->directIlluminance_lux.value / E, 1.0, 1e-12);
+}
+
+TEST(FrontPhotometry, WithoutTheResponseOrTheExposureTheLightStaysRelativeAndSaysWhy) {
+  auto unknown = frontPhotometryFromKeys("unknown", 2.0, 1.2, "board devkit");
+  const FrontAbsoluteLight a = absoluteFrontLight(estimateWith(100, 10), {250, 1.0, std::nullopt}, *unknown);
+  EXPECT_FALSE(a.light.has_value());
+  EXPECT_NE(a.unknownWhy.find("response is unknown"), std::string::npos);
+  auto p = frontPhotometryFromKeys("srgb", 2.0, 1.2, "b");
+  const FrontAbsoluteLight b = absoluteFrontLight(estimateWith(100, 10), {std::nullopt, 1.0, std::nullopt}, *p);
+  EXPECT_FALSE(b.light.has_value());
+  EXPECT_NE(b.unknownWhy.find("exposure"), std::string::npos);
+  LightEstimate invalid;
+  EXPECT_EQ(absoluteFrontLight(invalid, {250, 1.0, std::nullopt}, *p).unknownWhy, "no estimate");
+  // No direct light (overcast): 0 lux, the ambient still absolute.
+  LightEstimate overcast = estimateWith(0, 10);
+  overcast.lights.clear();
+  const FrontAbsoluteLight c = absoluteFrontLight(overcast, {250, 1.0, std::nullopt}, *p);
+  ASSERT_TRUE(c.light.has_value()) << c.unknownWhy;
+  EXPECT_EQ(c.light->directIlluminance_lux.value, 0);
+  EXPECT_GT(c.light->ambientL00_cdm2.value, 0);
+}
+
+}  // namespace
+}  // namespace facelight::daemon
