@@ -25,6 +25,7 @@
 #include "facelight/datasets/progress.hpp"
 #include "facelight/drivers/recording/reader.hpp"
 #include "facelight/face/image_convert.hpp"
+#include "facelight/photometry/daylight.hpp"
 
 namespace facelight::eval {
 namespace {
@@ -212,6 +213,11 @@ Result<std::vector<TruthRow>> parseTruthCsv(const std::string& text, const std::
         r.marker_cam = Vec3((*m)[0], (*m)[1], (*m)[2]);
     std::optional<std::vector<double>> qmc;
     if (hasQmc) qmc = optional({"qmc_w", "qmc_x", "qmc_y", "qmc_z"});
+    for (auto [c, out] : {std::pair{"sun_lux", &r.sun_lux}, std::pair{"sun_clear_lux", &r.sun_clear_lux},
+                          std::pair{"sky_horizontal_lux", &r.sky_horizontal_lux}})
+      if (has(c))
+        if (auto v = optional({c}))
+          if (((*out = (*v)[0]), !(**out >= 0)) && bad.empty()) bad = c;
     if (!bad.empty()) return makeError(at + "column '" + bad + "': '" + field(bad.c_str()) + "' is not valid");
     if (r.motion.empty()) return makeError(at + "no motion");
     if (r.weather.empty()) return makeError(at + "no weather");
@@ -388,6 +394,11 @@ void measureFront(FrameResult& f, const SessionTruth& t) {
     }
     if (strongest) f.faceOnly_deg = deg(R_world_device * t.R_device_front * strongest->normalized(), r.sun_enu);
   }
+  if (const json* lux = member(j, "sun_lux"); lux && lux->is_number()) {
+    f.sunLux = lux->get<double>();
+    if (r.sun_lux && *r.sun_lux > 0 && f.sunLux > 0) f.sunLuxErr_stops = std::log2(f.sunLux / *r.sun_lux);
+  }
+  f.sunLuxUnknown = member(j, "absolute_light_unknown") != nullptr;
   if (const json* tm = member(j, "timings_ms"); tm && tm->is_object()) {
     double sum = 0;
     for (const auto& [stage, v] : tm->items())
@@ -510,6 +521,58 @@ std::vector<ChangeResult> changes(const SessionTruth& t, const std::vector<Frame
 }
 
 // ---- the report -----------------------------------------------------------------------------------------------------
+
+PhotometricSegment photometricOf(const std::string& name, const std::vector<const FrameResult*>& frames) {
+  PhotometricSegment s;
+  s.name = name;
+  std::vector<double> err, absErr, vsClear;
+  for (const FrameResult* f : frames) {
+    if (!f->log || !f->face) continue;
+    ++s.frames;
+    if (f->sunLuxUnknown) ++s.unknown;
+    if (f->sunLux == 0) ++s.noDirect;
+    if (std::isfinite(f->sunLuxErr_stops)) err.push_back(f->sunLuxErr_stops), absErr.push_back(std::abs(err.back()));
+    const TruthRow& t = *f->truth;
+    if (t.sun_lux && *t.sun_lux == 0 && t.sun_clear_lux && *t.sun_clear_lux > 0 && std::isfinite(f->sunLux))
+      vsClear.push_back(std::log2(std::max(f->sunLux, 1.0) / *t.sun_clear_lux));
+  }
+  s.n = err.size();
+  s.signedMedian_stops = quantile(err, 0.5);
+  s.absMedian_stops = quantile(absErr, 0.5);
+  s.absP90_stops = quantile(absErr, 0.9);
+  s.vsClearSunMedian_stops = quantile(vsClear, 0.5);
+  return s;
+}
+
+PhotometricResult photometricOf(const SessionTruth& t, const std::vector<FrameResult>& frames) {
+  PhotometricResult p;
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<const FrameResult*>> groups;
+  std::vector<const FrameResult*> clear;
+  std::vector<double> ies;
+  for (const FrameResult& f : frames) {
+    const TruthRow& r = *f.truth;
+    if (r.stream != Stream::Front) continue;
+    if (r.sun_lux) p.truthHasLux = true;
+    if (f.log && f.sunLuxUnknown && p.unknownWhy.empty())
+      if (const json* w = member(f.log->j, "absolute_light_unknown"); w && w->is_string())
+        p.unknownWhy = w->get<std::string>();
+    if (r.sun_clear_lux && *r.sun_clear_lux > 0)
+      if (auto c = photometry::clearSkyIlluminance(elevationFromEnu(r.sun_enu)); c && c->directNormal_lux > 0)
+        ies.push_back(std::log2(c->directNormal_lux / *r.sun_clear_lux));
+    if (!r.faceInView) continue;
+    const std::string name = r.sunVisible ? r.motion : r.weather;
+    if (!r.sunVisible && r.weather == "night") continue;
+    if (!groups.count(name)) order.push_back(name);
+    groups[name].push_back(&f);
+    if (r.sunVisible) clear.push_back(&f);
+  }
+  for (const auto& name : order) p.segments.push_back(photometricOf(name, groups[name]));
+  p.clear = photometricOf("clear", clear);
+  p.iesVsTruth_stops = quantile(ies, 0.5);
+  (void)t;
+  return p;
+}
 
 std::string latencyText(const ChangeResult& c) {
   if (!c.note.empty()) return c.note;
@@ -709,6 +772,7 @@ SessionEvaluation evaluateSession(const SessionTruth& t, const SessionLog& log) 
   e.backCpu = costStats(backCpu);
   e.latency = costStats(latency);
   for (const auto& [stage, v] : stages) e.stageMedian_ms[stage] = quantile(v, 0.5);
+  e.photometric = photometricOf(t, e.frames);
   return e;
 }
 
@@ -763,6 +827,33 @@ std::string sessionMarkdown(const SessionEvaluation& e, const std::string& comma
         std::to_string(e.markerInView) + " (found on " + std::to_string(e.markerFoundInView) + " of those); " +
         std::to_string(e.presented) + " back frames presented" +
         (e.drawnFiles ? ", " + std::to_string(*e.drawnFiles) + " drawn images in --drawn" : "") + ".\n" + by;
+
+  {
+    const PhotometricResult& p = e.photometric;
+    md += "### Photometric: the sun's illuminance, stops (log2 estimate / truth)\n\n";
+    if (!p.truthHasLux) {
+      md += "not measured: the truth has no sun_lux (a session made before facelight-sim's format 4)\n" + by;
+    } else {
+      md +=
+          "| segment | frames | n | signed median | |err| median | |err| p90 | unknown | no direct light | covered: "
+          "vs clear sun |\n|---|---|---|---|---|---|---|---|---|\n";
+      auto prow = [&](const PhotometricSegment& s) {
+        md += "| " + s.name + " | " + std::to_string(s.frames) + " | " + std::to_string(s.n) + " | " +
+              cell(s.signedMedian_stops) + " | " + cell(s.absMedian_stops) + " | " + cell(s.absP90_stops) + " | " +
+              std::to_string(s.unknown) + " | " + std::to_string(s.noDirect) + " | " + cell(s.vsClearSunMedian_stops) +
+              " |\n";
+      };
+      for (const auto& s : p.segments) prow(s);
+      prow(p.clear);
+      md +=
+          "\nclear = sun visible, face in view (goal: |err| median ≤ 0.5 stop). Motion segments hold their clear "
+          "frames; cloud/shade (the sun covered) compare the unit's sun_lux with the clear sun's. The ephemeris's "
+          "IES clear sky against the rendered sun: " +
+          cell(p.iesVsTruth_stops) + " stops." +
+          (p.unknownWhy.empty() ? std::string() : " Absolute light unknown: " + p.unknownWhy + ".") +
+          " Grey card exposure and ΔE2000: not measured (the back path is not photometric yet).\n" + by;
+    }
+  }
 
   md += "### Cost\n\n| measure | n | median | p95 | mean |\n|---|---|---|---|---|\n";
   auto cost = [&](const std::string& name, const CostStats& s) {
@@ -838,6 +929,31 @@ nlohmann::json sessionJson(const SessionEvaluation& e) {
   j["cpu_ms"] = {{"front", {{"median", num(e.frontCpu.median)}, {"p95", num(e.frontCpu.p95)}, {"stages", stages}}},
                  {"back", {{"median", num(e.backCpu.median)}, {"p95", num(e.backCpu.p95)}}}};
   if (e.drawnFiles) j["drawn_files"] = *e.drawnFiles;
+  {
+    const PhotometricResult& p = e.photometric;
+    auto pseg = [](const PhotometricSegment& s) {
+      return json{{"name", s.name},
+                  {"frames", s.frames},
+                  {"n", s.n},
+                  {"sun_lux_err_stops_median", num(s.signedMedian_stops)},
+                  {"sun_lux_abs_err_stops_median", num(s.absMedian_stops)},
+                  {"sun_lux_err_stops_p90", num(s.absP90_stops)},
+                  {"unknown", s.unknown},
+                  {"no_direct", s.noDirect},
+                  {"covered_sun_lux_vs_clear_stops_median", num(s.vsClearSunMedian_stops)}};
+    };
+    json pj = pseg(p.clear);
+    pj.erase("name");
+    pj["truth_has_lux"] = p.truthHasLux;
+    if (!p.unknownWhy.empty()) pj["absolute_light_unknown"] = p.unknownWhy;
+    pj["ies_clear_sky_vs_truth_stops"] = num(p.iesVsTruth_stops);
+    pj["segments"] = json::array();
+    for (const auto& s : p.segments) pj["segments"].push_back(pseg(s));
+    pj["card_exposure_err_stops_median"] = nullptr;
+    pj["card_deltaE_median"] = nullptr;
+    pj["card_not_measured"] = "not measured: the back path is not photometric yet";
+    j["photometric"] = std::move(pj);
+  }
   return j;
 }
 

@@ -24,6 +24,11 @@
 //                    not clear. n counts the frames with a world error; `frames` the front rows with a log line.
 //   clear            front rows with sun_visible 1 and face_in_view 1; face_found = the fraction of those with a
 //                    front line whose `face` is true (dropped frames are not in the denominator).
+//   photometric      per front line with a numeric sun_lux > 0 where the truth's sun_lux > 0 (sun visible) and the
+//                    face in view: log2(sun_lux / truth sun_lux), signed median, |·| median and p90, over the clear
+//                    frames and per motion segment; where the sun is covered (cloud, shade) the unit's sun_lux
+//                    against the truth's clear sun. The back half (a grey card's exposure and ΔE2000) is not
+//                    measured: the JSON says so with nulls.
 //   quantiles        linear between order statistics: q(p) = v[⌊p(n−1)⌋] + frac · (v[⌈p(n−1)⌉] − v[⌊p(n−1)⌋]).
 //
 // Change latencies. An event at t_s happens at stamp first_stamp + (t_s − first_t_s) · 1e9 (first_*: the first truth
@@ -118,6 +123,9 @@ struct TruthRow {
   Vec3 sun_enu = Vec3::UnitZ();
   std::optional<Vec3> marker_cam;    ///< the back camera's position in the marker frame (m), marker in view
   std::optional<Quat> q_marker_cam;  ///< R_marker_backcam
+  /// Photometric truth (optional columns of truth.csv version 1): the direct sun at the user in lux on a plane
+  /// facing it (0 when covered or shaded), the clear sun's before cloud and shade, the sky's horizontal illuminance.
+  std::optional<double> sun_lux, sun_clear_lux, sky_horizontal_lux;
 };
 
 struct TimeSegment {
@@ -172,6 +180,9 @@ struct FrameResult {
   bool markerFound = false, sunLit = false;
   double drawnVsTruth_deg = NAN, drawnVsReported_deg = NAN, markerPos_pct = NAN, markerRot_deg = NAN;
   double ms = NAN, latency_ms = NAN;
+  // photometric (front): the log's sun_lux, its error against the truth's in stops (log2 estimate/truth)
+  double sunLux = NAN, sunLuxErr_stops = NAN;
+  bool sunLuxUnknown = false;  ///< the line says absolute_light_unknown
 };
 
 struct ErrorStats {
@@ -201,6 +212,28 @@ struct CostStats {
   double median = NAN, p95 = NAN, mean = NAN;
 };
 
+/// The photometric rows (issue 28): the unit's sun_lux against the truth's sun_lux, in stops (log2 estimate/truth),
+/// over front frames with the sun visible, the face in view and a positive sun_lux in the log line.
+struct PhotometricSegment {
+  std::string name;
+  std::size_t frames = 0;    ///< front rows of the segment with a log line and the face found
+  std::size_t n = 0;         ///< with an error
+  std::size_t unknown = 0;   ///< lines saying absolute_light_unknown
+  std::size_t noDirect = 0;  ///< lines with sun_lux 0 (the fit found no direct light)
+  double signedMedian_stops = NAN, absMedian_stops = NAN, absP90_stops = NAN;
+  /// Where the sun is covered (truth sun_lux 0): the unit's sun_lux against the clear sun's, in stops (median).
+  double vsClearSunMedian_stops = NAN;
+};
+struct PhotometricResult {
+  bool truthHasLux = false;                  ///< truth.csv carries sun_lux
+  PhotometricSegment clear;                  ///< sun visible, face in view, all clear frames of the session
+  std::vector<PhotometricSegment> segments;  ///< the motion segments' clear frames, then `cloud` / `shade` (covered)
+  std::string unknownWhy;                    ///< the first absolute_light_unknown reason
+  /// The ephemeris reference: the IES clear-sky sun (photometry::clearSkyIlluminance at the truth's elevation)
+  /// against the truth's clear sun, stops (median over the front rows): how good a prior the ephemeris is here.
+  double iesVsTruth_stops = NAN;
+};
+
 struct SessionEvaluation {
   std::string scenario, utc;
   nlohmann::json site;
@@ -217,6 +250,7 @@ struct SessionEvaluation {
   std::size_t droppedFront = 0, droppedBack = 0, unmatchedFront = 0, unmatchedBack = 0, duplicates = 0;
   std::size_t skippedLines = 0, presented = 0;
   std::optional<std::size_t> drawnFiles;  ///< --drawn: image files found
+  PhotometricResult photometric;
 };
 
 /// Joins and measures. `truth` and `log` must outlive the result (frames point into them).

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -20,6 +21,7 @@
 
 #include "facelight/daemon/front_path.hpp"
 #include "facelight/drivers/recording/writer.hpp"
+#include "facelight/photometry/daylight.hpp"
 
 namespace facelight::eval {
 namespace {
@@ -620,6 +622,77 @@ TEST(SessionEval, TheSubcommandTakesItsOptions) {
   SessionOptions o2;
   addSessionCommand(app2, o2);
   EXPECT_THROW(app2.parse(std::vector<std::string>{"d/s", "--session", "session"}), CLI::RequiredError);  // no --log
+}
+
+// The photometric rows on a hand-made truth and log: 6 clear front frames whose logged sun_lux is the truth's 80 klux
+// times 2^{0.5, −0.25, 0.1, −1, 0.3, 0}, then 4 covered frames (truth 0 lux, the clear sun 80 klux) logging 10 klux
+// three times and "absolute_light_unknown" once.
+TEST(SessionEval, PhotometricSunLuxInStops) {
+  std::string csv =
+      "# facelight-session-truth 1\n"
+      "stream,sequence,stamp_ns,t_s,motion,face_in_view,weather,sun_visible,qwd_w,qwd_x,qwd_y,qwd_z,sun_enu_x,"
+      "sun_enu_y,sun_enu_z,sun_lux,sun_clear_lux,sky_horizontal_lux,exposure_us,analogue_gain\n";
+  const double errs[6] = {0.5, -0.25, 0.1, -1, 0.3, 0};
+  std::string log;
+  for (int k = 0; k < 10; ++k) {
+    const bool clear = k < 6;
+    const std::int64_t stamp = 1000000000 + k * 33333333LL;
+    csv += "front," + std::to_string(k) + "," + std::to_string(stamp) + "," + g(k / 30.0) + ",still,1," +
+           (clear ? "clear,1" : "cloud,0") + ",1,0,0,0,0,0.6,0.8," + (clear ? "80000" : "0") + ",80000,20000,200,1\n";
+    json j{{"kind", "front"}, {"stamp_ns", stamp}, {"sequence", k}, {"face", true}};
+    if (clear)
+      j["sun_lux"] = 80000 * std::exp2(errs[k]);
+    else if (k == 9)
+      j["sun_lux"] = nullptr, j["absolute_light_unknown"] = "board x: the front camera's response is unknown";
+    else
+      j["sun_lux"] = 10000.0;
+    log += j.dump() + "\n";
+  }
+  auto truth = parseSessionTruth(csv, truthJson());
+  ASSERT_TRUE(truth.ok()) << truth.error().message;
+  ASSERT_TRUE(truth->rows[0].sun_lux.has_value());
+  EXPECT_DOUBLE_EQ(*truth->rows[0].sun_lux, 80000);
+  auto l = parseSessionLog(log);
+  ASSERT_TRUE(l.ok()) << l.error().message;
+  const SessionEvaluation e = evaluateSession(*truth, *l);
+  const PhotometricResult& p = e.photometric;
+  EXPECT_TRUE(p.truthHasLux);
+  EXPECT_EQ(p.clear.n, 6u);
+  EXPECT_NEAR(p.clear.signedMedian_stops, 0.05, 1e-12);  // sorted −1, −0.25, 0, 0.1, 0.3, 0.5
+  EXPECT_NEAR(p.clear.absMedian_stops, 0.275, 1e-12);    // 0, 0.1, 0.25, 0.3, 0.5, 1
+  EXPECT_NEAR(p.clear.absP90_stops, 0.75, 1e-12);        // between 0.5 and 1 at 4.5
+  ASSERT_EQ(p.segments.size(), 2u);
+  EXPECT_EQ(p.segments[0].name, "still");
+  EXPECT_EQ(p.segments[1].name, "cloud");
+  EXPECT_EQ(p.segments[1].n, 0u);
+  EXPECT_EQ(p.segments[1].unknown, 1u);
+  EXPECT_NEAR(p.segments[1].vsClearSunMedian_stops, -3, 1e-12);
+  EXPECT_EQ(p.unknownWhy, "board x: the front camera's response is unknown");
+  // The IES clear sky at 53.13° against the 80 klux rendered: log2(E_IES / 80000).
+  auto ies = photometry::clearSkyIlluminance(std::asin(0.8));
+  ASSERT_TRUE(ies.ok());
+  EXPECT_NEAR(p.iesVsTruth_stops, std::log2(ies->directNormal_lux / 80000), 1e-12);
+
+  const json js = sessionJson(e);
+  ASSERT_TRUE(js.contains("photometric"));
+  const json& pj = js["photometric"];
+  EXPECT_NEAR(pj["sun_lux_err_stops_median"].get<double>(), 0.05, 1e-12);
+  EXPECT_NEAR(pj["sun_lux_err_stops_p90"].get<double>(), 0.75, 1e-12);
+  EXPECT_TRUE(pj["card_exposure_err_stops_median"].is_null());
+  EXPECT_TRUE(pj["card_deltaE_median"].is_null());
+  EXPECT_EQ(pj["card_not_measured"], "not measured: the back path is not photometric yet");
+  EXPECT_EQ(pj["segments"].size(), 2u);
+  const std::string md = sessionMarkdown(e, "test");
+  EXPECT_NE(md.find("### Photometric"), std::string::npos);
+
+  // A truth without the columns: not measured, said.
+  auto old = parseSessionTruth(truthCsv(), truthJson());
+  ASSERT_TRUE(old.ok());
+  auto oldLog = parseSessionLog(logText());
+  ASSERT_TRUE(oldLog.ok());
+  const SessionEvaluation eo = evaluateSession(*old, *oldLog);
+  EXPECT_FALSE(eo.photometric.truthHasLux);
+  EXPECT_NE(sessionMarkdown(eo, "test").find("not measured: the truth has no sun_lux"), std::string::npos);
 }
 
 }  // namespace
