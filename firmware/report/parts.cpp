@@ -524,6 +524,27 @@ Part backRender() {
   return p;
 }
 
+Part scanBudget() {
+  Part p;
+  p.id = "scan-budget";
+  p.title = "A scanned find's budget";
+  p.size = "the test vessel simplified to triangles x bands x texture, against its unsimplified band-6 self";
+  p.commands = [](const Context& c, const fs::path& dir) {
+    return std::vector<Command>{{{c.program("facelight-renderdemo").string(), "--scan-sweep", dir.string(),
+                                  "--scan-sweep-size", pick(c, "smoke", "report")},
+                                 {{"LP_NUM_THREADS=0"}}}};
+  };
+  p.read = [](const Context&, const fs::path& dir) -> Result<PartOutput> {
+    FL_TRY(t, commonFormat(dir / "scan_budget.csv",
+                           stage("scan_budget", "A scanned find: triangles, bands, texture",
+                                 "facelight-bake's --triangles, --bands, --texture (scan_budget.md)",
+                                 "RMS picture difference, 8-bit sRGB levels",
+                                 "CPU ms per frame (render thread, llvmpipe on it)")));
+    return PartOutput{{t}, {}, {}};
+  };
+  return p;
+}
+
 // The whole unit on a simulated field session, per preset; and the scene policy on against off.
 std::string session(const fs::path& dir) { return (dir / "session").string(); }
 Command makeSession(const Context& c, const fs::path& dir, const std::string& scenario) {
@@ -693,6 +714,7 @@ const std::vector<Part>& parts() {
                                 "RMS display error against the double reference, 0-1", "CPU ms per frame"),
                           "the HDR probes resampled to 1280x720 and a 1e6:1 synthetic frame"));
     v.push_back(backRender());
+    v.push_back(scanBudget());
     v.push_back(presets());
     v.push_back(scenePolicy());
     v.push_back(stability());
