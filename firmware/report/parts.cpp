@@ -503,46 +503,44 @@ Part stageEval(const char* id, const char* sub, const char* file, StageTable t, 
   return p;
 }
 
-Part backRender() {
+/// A facelight-renderdemo sweep: `flag` DIR `sizeFlag` smoke|report writes `csv` in the common format.
+Part renderdemoSweep(std::string id, std::string title, std::string size, std::string flag, std::string sizeFlag,
+                     std::string csv, StageTable t) {
   Part p;
-  p.id = "back-render";
-  p.title = "The back path's render as a whole";
-  p.size = "one scene (the arch under a clear sun) at the renderer's settings, against the best";
-  p.commands = [](const Context& c, const fs::path& dir) {
-    return std::vector<Command>{{{c.program("facelight-renderdemo").string(), "--sweep", dir.string(), "--sweep-size",
-                                  pick(c, "smoke", "report")},
-                                 {{"LP_NUM_THREADS=0"}}}};
+  p.id = std::move(id);
+  p.title = std::move(title);
+  p.size = std::move(size);
+  p.commands = [flag, sizeFlag](const Context& c, const fs::path& dir) {
+    return std::vector<Command>{
+        {{c.program("facelight-renderdemo").string(), flag, dir.string(), sizeFlag, pick(c, "smoke", "report")},
+         {{"LP_NUM_THREADS=0"}}}};
   };
-  p.read = [](const Context&, const fs::path& dir) -> Result<PartOutput> {
-    FL_TRY(t, commonFormat(dir / "back_render.csv",
-                           stage("back_render", "Back path render: the picture against the best setting",
-                                 "the renderer's options the daemon sets (back_render.md)",
-                                 "RMS picture difference, 8-bit sRGB levels",
-                                 "CPU ms per frame (render thread, llvmpipe on it)")));
-    return PartOutput{{t}, {}, {}};
+  p.read = [csv, t](const Context&, const fs::path& dir) -> Result<PartOutput> {
+    FL_TRY(table, commonFormat(dir / csv, t));
+    return PartOutput{{table}, {}, {}};
   };
   return p;
 }
 
+Part backRender() {
+  return renderdemoSweep(
+      "back-render", "The back path's render as a whole",
+      "one scene (the arch under a clear sun) at the renderer's settings, against the best", "--sweep", "--sweep-size",
+      "back_render.csv",
+      stage("back_render", "Back path render: the picture against the best setting",
+            "the renderer's options the daemon sets (back_render.md)", "RMS picture difference, 8-bit sRGB levels",
+            "CPU ms per frame (render thread, llvmpipe on it)"));
+}
+
 Part scanBudget() {
-  Part p;
-  p.id = "scan-budget";
-  p.title = "A scanned find's budget";
-  p.size = "the test vessel simplified to triangles x bands x texture, against its unsimplified band-6 self";
-  p.commands = [](const Context& c, const fs::path& dir) {
-    return std::vector<Command>{{{c.program("facelight-renderdemo").string(), "--scan-sweep", dir.string(),
-                                  "--scan-sweep-size", pick(c, "smoke", "report")},
-                                 {{"LP_NUM_THREADS=0"}}}};
-  };
-  p.read = [](const Context&, const fs::path& dir) -> Result<PartOutput> {
-    FL_TRY(t, commonFormat(dir / "scan_budget.csv",
-                           stage("scan_budget", "A scanned find: triangles, bands, texture",
-                                 "facelight-bake's --triangles, --bands, --texture (scan_budget.md)",
-                                 "RMS picture difference, 8-bit sRGB levels",
-                                 "CPU ms per frame (render thread, llvmpipe on it)")));
-    return PartOutput{{t}, {}, {}};
-  };
-  return p;
+  return renderdemoSweep(
+      "scan-budget", "A scanned find's budget",
+      "the test vessel simplified to triangles x bands x texture, against its unsimplified band-6 "
+      "self",
+      "--scan-sweep", "--scan-sweep-size", "scan_budget.csv",
+      stage("scan_budget", "A scanned find: triangles, bands, texture",
+            "facelight-bake's --triangles, --bands, --texture (scan_budget.md)",
+            "RMS picture difference, 8-bit sRGB levels", "CPU ms per frame (render thread, llvmpipe on it)"));
 }
 
 // The whole unit on a simulated field session, per preset; and the scene policy on against off.
