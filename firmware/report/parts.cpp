@@ -525,8 +525,8 @@ Part renderdemoSweep(std::string id, std::string title, std::string size, std::s
 Part backRender() {
   return renderdemoSweep(
       "back-render", "The back path's render as a whole",
-      "one scene (the arch under a clear sun) at the renderer's settings, against the best", "--sweep", "--sweep-size",
-      "back_render.csv",
+      "one scene (column_drum under a clear sun) at the renderer's settings, against the best", "--sweep",
+      "--sweep-size", "back_render.csv",
       stage("back_render", "Back path render: the picture against the best setting",
             "the renderer's options the daemon sets (back_render.md)", "RMS picture difference, 8-bit sRGB levels",
             "CPU ms per frame (render thread, llvmpipe on it)"));
