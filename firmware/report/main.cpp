@@ -65,8 +65,9 @@ std::string num(double v) {
   return b;
 }
 
-// The summary's line for one stage: the default and the front's ends.
-std::string summaryRow(const StageTable& t) {
+// The summary's line for one stage: the default and the front's ends; `link`: the title links to the stage's section
+// (index.md has the sections, summary.md — docs/report.md — does not).
+std::string summaryRow(const StageTable& t, bool link) {
   const auto front = paretoFront(t.points);
   const Point* d = nullptr;
   const Point* fastest = nullptr;
@@ -79,8 +80,9 @@ std::string summaryRow(const StageTable& t) {
     if (!best || p.error < best->error) best = &p;
   }
   auto cell = [](const Point* p) { return p ? "`" + p->setting + "` " + num(p->error) + " @ " + num(p->cpuMs) : ""; };
-  return "| [" + t.title + "](#" + t.id + ") | " + t.errorLabel + " / " + t.timeLabel + " | " + cell(d) + " | " +
-         cell(fastest) + " | " + cell(best) + " | " + std::to_string(t.points.size()) + " |\n";
+  return "| " + (link ? "[" + t.title + "](#" + t.id + ")" : t.title) + " | " + t.errorLabel + " / " + t.timeLabel +
+         " | " + cell(d) + " | " + cell(fastest) + " | " + cell(best) + " | " + std::to_string(t.points.size()) +
+         " |\n";
 }
 
 }  // namespace
@@ -128,7 +130,7 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  std::string index, summaryStages, summaryOther, partsCsv = "part,outcome,wall_s\n", failures;
+  std::string index, indexStages, summaryStages, summaryOther, partsCsv = "part,outcome,wall_s\n", failures;
   std::string partsMd = "| part | input and size | wall time |\n|---|---|---|\n";
   const auto t0 = std::chrono::steady_clock::now();
   std::size_t k = 0, selected = 0;
@@ -166,7 +168,8 @@ int main(int argc, char** argv) {
         return 1;
       }
       index += "<a id=\"" + t.id + "\"></a>\n\n" + toMarkdown(t, t.id + ".png");
-      summaryStages += summaryRow(t);
+      indexStages += summaryRow(t, true);
+      summaryStages += summaryRow(t, false);
     }
     if (!run->output.markdown.empty()) index += "## " + p.title + "\n\n" + run->output.markdown + "\n";
     if (!run->output.summary.empty()) summaryOther += "- " + run->output.summary + "\n";
@@ -191,7 +194,7 @@ int main(int argc, char** argv) {
                         "output and log are in its folder.\n\n";
   if (!failures.empty()) indexMd += "## Failed parts\n\n" + failures + "\n";
   indexMd +=
-      "## Summary\n\n" + head + summaryStages + "\n" + summaryOther + "\n" + index + "## The parts\n\n" + partsMd;
+      "## Summary\n\n" + head + indexStages + "\n" + summaryOther + "\n" + index + "## The parts\n\n" + partsMd;
   std::string summaryMd =
       "# The report\n\nThe short version of `./run report` (facelight-report; the full report, with every stage's "
       "table, picture and command, is build/report/index.md). " +
