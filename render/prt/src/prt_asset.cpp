@@ -69,6 +69,28 @@ void readTransferHeader(std::span<const std::uint8_t> in, TransferSet& tr) {
   tr.seed = get<std::uint64_t>(in, 56);
 }
 
+/// The header fields both versions share (bytes 0..72: magic, version, header size, transfer, mesh counts, albedo,
+/// seed, the mesh's fingerprint), readTransferHeader's mirror; the checksum at 72 and a v2's fields from 80 are the
+/// caller's.
+void writeSharedHeader(std::vector<std::uint8_t>& out, const PrtAsset& a, std::uint32_t version,
+                       std::uint32_t headerBytes) {
+  const auto& m = a.mesh;
+  const auto& t = a.transfer;
+  std::memcpy(out.data(), kMagic, 8);
+  put<std::uint32_t>(out, 8, version);
+  put<std::uint32_t>(out, 12, headerBytes);
+  put<std::uint32_t>(out, 16, static_cast<std::uint32_t>(t.kind));
+  put<std::uint32_t>(out, 20, static_cast<std::uint32_t>(t.maxBand));
+  put<std::uint32_t>(out, 24, static_cast<std::uint32_t>(t.channels));
+  put<std::uint32_t>(out, 28, static_cast<std::uint32_t>(m.vertexCount()));
+  put<std::uint32_t>(out, 32, static_cast<std::uint32_t>(m.triangleCount()));
+  put<std::uint32_t>(out, 36, t.samples);
+  put<std::uint32_t>(out, 40, static_cast<std::uint32_t>(t.bounces));
+  for (int c = 0; c < 3; ++c) put<float>(out, 44 + 4 * static_cast<std::size_t>(c), m.albedo[c]);
+  put<std::uint64_t>(out, 56, t.seed);
+  put<std::uint64_t>(out, 64, mesh::fingerprint(m));
+}
+
 Status checkForEncode(const PrtAsset& a) {
   const auto& m = a.mesh;
   const auto& t = a.transfer;
@@ -89,19 +111,7 @@ Result<std::vector<std::uint8_t>> encodeV1(const PrtAsset& a) {
   const auto& m = a.mesh;
   const auto& t = a.transfer;
   std::vector<std::uint8_t> out(kAssetHeaderBytes, 0);
-  std::memcpy(out.data(), kMagic, 8);
-  put<std::uint32_t>(out, 8, kAssetVersionV1);
-  put<std::uint32_t>(out, 12, kAssetHeaderBytes);
-  put<std::uint32_t>(out, 16, static_cast<std::uint32_t>(t.kind));
-  put<std::uint32_t>(out, 20, static_cast<std::uint32_t>(t.maxBand));
-  put<std::uint32_t>(out, 24, static_cast<std::uint32_t>(t.channels));
-  put<std::uint32_t>(out, 28, static_cast<std::uint32_t>(m.vertexCount()));
-  put<std::uint32_t>(out, 32, static_cast<std::uint32_t>(m.triangleCount()));
-  put<std::uint32_t>(out, 36, t.samples);
-  put<std::uint32_t>(out, 40, static_cast<std::uint32_t>(t.bounces));
-  for (int c = 0; c < 3; ++c) put<float>(out, 44 + 4 * static_cast<std::size_t>(c), m.albedo[c]);
-  put<std::uint64_t>(out, 56, t.seed);
-  put<std::uint64_t>(out, 64, mesh::fingerprint(m));
+  writeSharedHeader(out, a, kAssetVersionV1, kAssetHeaderBytes);
   putArray(out, m.positions.data(), 12 * m.positions.size());
   putArray(out, m.normals.data(), 12 * m.normals.size());
   putArray(out, m.indices.data(), 4 * m.indices.size());
@@ -205,19 +215,7 @@ Result<std::vector<std::uint8_t>> encodeV2(const PrtAsset& a) {
   if (!a.texture.empty()) flags |= kFlagTexture;
   if (t.channels == 3 && !t.receiverAlbedoIncluded) flags |= kFlagNoReceiverAlbedo;
   std::vector<std::uint8_t> out(kAssetHeaderBytesV2, 0);
-  std::memcpy(out.data(), kMagic, 8);
-  put<std::uint32_t>(out, 8, 2);
-  put<std::uint32_t>(out, 12, kAssetHeaderBytesV2);
-  put<std::uint32_t>(out, 16, static_cast<std::uint32_t>(t.kind));
-  put<std::uint32_t>(out, 20, static_cast<std::uint32_t>(t.maxBand));
-  put<std::uint32_t>(out, 24, static_cast<std::uint32_t>(t.channels));
-  put<std::uint32_t>(out, 28, static_cast<std::uint32_t>(m.vertexCount()));
-  put<std::uint32_t>(out, 32, static_cast<std::uint32_t>(m.triangleCount()));
-  put<std::uint32_t>(out, 36, t.samples);
-  put<std::uint32_t>(out, 40, static_cast<std::uint32_t>(t.bounces));
-  for (int c = 0; c < 3; ++c) put<float>(out, 44 + 4 * static_cast<std::size_t>(c), m.albedo[c]);
-  put<std::uint64_t>(out, 56, t.seed);
-  put<std::uint64_t>(out, 64, mesh::fingerprint(m));
+  writeSharedHeader(out, a, 2, kAssetHeaderBytesV2);
   put<std::uint32_t>(out, 80, flags);
   put<std::uint32_t>(out, 84, static_cast<std::uint32_t>(m.name.size()));
   if (!a.texture.empty()) {
