@@ -84,19 +84,6 @@ struct Row {
   double error = 0, cpuMs = 0, cpuMsMax = 0, bakeS = 0;
 };
 
-double rmsDiff(const cv::Mat& a, const cv::Mat& b) {
-  double se = 0;
-  for (int y = 0; y < a.rows; ++y) {
-    const auto* p = a.ptr<std::uint8_t>(y);
-    const auto* q = b.ptr<std::uint8_t>(y);
-    for (int x = 0; x < a.cols * 3; ++x) {
-      const double d = static_cast<double>(p[x]) - static_cast<double>(q[x]);
-      se += d * d;
-    }
-  }
-  return std::sqrt(se / (3.0 * static_cast<double>(a.total())));
-}
-
 /// Draws `asset` `frames` + 1 times (the first untimed); returns the last picture (RGB) and fills the row's times.
 /// `tone`: the reference's exposure, every row is drawn with it (a row's error is its picture's, not another
 /// log-average over another set of vertices); `ownTone`: estimated from `asset` into `tone` (the reference).
@@ -243,7 +230,7 @@ int runScanSweep(const ScanSweepOptions& o) {
         prt::PrtAsset asset{m, *t, textureOf(px)};
         auto picture = draw(asset, band, scene, plan.frames, row, tone, false);
         if (!picture) return fail(picture.error().message);
-        row.error = rmsDiff(*picture, reference);
+        row.error = comparePictures(*picture, reference).rms;
         std::fprintf(stderr, "%-40s error %7.3f  cpu %7.2f ms/frame\n", row.name.c_str(), row.error, row.cpuMs);
         rows.push_back(row);
       }

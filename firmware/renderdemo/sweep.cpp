@@ -83,10 +83,7 @@ struct Setting {
   int samples = 1;  ///< RendererOptions::samples
 };
 
-struct Diff {
-  double rms = 0, meanAbs = 0, share8 = 0;
-  int maxAbs = 0;
-};
+using Diff = PictureDiff;
 
 struct Row {
   Setting s;
@@ -331,6 +328,8 @@ Result<Row> renderSetting(const Setting& s, const prt::PrtAsset& asset, int fram
 }
 
 }  // namespace
+
+PictureDiff comparePictures(const cv::Mat& picture, const cv::Mat& reference) { return compare(picture, reference); }
 
 int runRenderSweep(const SweepOptions& o) {
   if (o.size != "smoke" && o.size != "report") {

@@ -2,6 +2,7 @@
 // facelight-renderdemo --sweep OUT_DIR [--sweep-size smoke|report] (sweep.cpp): the back path's render as a whole,
 // error against CPU time per frame over the settings the renderer exposes, in OUT_DIR/back_render.{csv,md}.
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,14 @@ struct SweepOptions {
 [[nodiscard]] double threadCpuMs();
 /// The median (0 for none).
 [[nodiscard]] double median(std::vector<double> v);
+
+/// Two 8-bit RGB pictures' difference in sRGB levels: RMS and mean over pixels and channels, the largest, and the
+/// share of pixels with a channel more than 8 levels off. The reference is area-resampled to the picture's size.
+struct PictureDiff {
+  double rms = 0, meanAbs = 0, share8 = 0;
+  int maxAbs = 0;
+};
+[[nodiscard]] PictureDiff comparePictures(const cv::Mat& picture, const cv::Mat& reference);
 
 /// Sets LP_NUM_THREADS=0 in the environment before any EGL display is opened: llvmpipe then rasterises on the calling
 /// thread, whose CPU clock is the time measured. Returns the process's exit code.
