@@ -8,6 +8,7 @@ add_library(facelight_photometry STATIC
   src/colour.cpp
   src/daylight.cpp
   src/response_recovery.cpp
+  src/marker_reference.cpp
 )
 target_include_directories(facelight_photometry PUBLIC include)
 target_link_libraries(facelight_photometry PUBLIC facelight_core)

@@ -3,4 +3,4 @@
 # Dalal's 34 pairs, the clear-sky sun against the Kasten–Young and IES formulas (and render/sky's spectral model),
 # the shadow ratio and the Debevec–Malik recovery on a synthetic bracket.
 facelight_add_test(photometry_test SOURCES response_test.cpp colour_test.cpp face_light_test.cpp daylight_test.cpp
-                   recovery_test.cpp LIBS facelight_photometry facelight_sky)
+                   recovery_test.cpp marker_reference_test.cpp LIBS facelight_photometry facelight_sky)
