@@ -598,3 +598,98 @@ TEST(GlMultisampling, FourSamplesChangeOnlyTheEdgesAndOneIsTodaysPicture) {
   double ignored = 0;
   EXPECT_LT(pixelMeanAbs(one, four, &ignored), 2.0);
 }
+
+// The camera's own mapping (issue 28): a find's top face under a known sun reads the code a camera of that exposure
+// and encoding writes for its radiance (ρ/π·E), an auto-exposure step moves it by the step through the encoding, a
+// too-long exposure clips to 255, and the shadow catcher's ratio goes through the same encoding.
+TEST_F(GlTest, CameraMappingExposesTheFindAsTheCameraWould) {
+  fm::Mesh slab = fm::box(Vec3f(-1, -1, 0), Vec3f(1, 1, 0.1f));
+  slab.albedo = Vec3f(0.18f, 0.18f, 0.18f);
+  const auto a = bake(std::move(slab), fp::TransferKind::Shadowed, 2, 64);
+  ASSERT_TRUE(r_->addObject(a).ok());
+  fg::SceneLight l;
+  l.sky = facelight::sh::CoeffsRgb::zeros(2);  // no sky: the top face's radiance is the sun's alone
+  l.sunDirection = Vec3(0, 0, 1);
+  l.sunIrradiance = Vec3(50, 40, 30);  // klux-like units
+  l.sunShadows = false;
+  ASSERT_TRUE(r_->setLight(l).ok());
+  const fg::Camera cam = fg::lookAt(Vec3(0, -2, 5), Vec3(0, 0, 0.1), width_, height_, 1.0);
+  r_->setCamera(cam);
+  r_->setBackgroundColour(Vec3(0.5, 0.5, 0.5));
+  const Vec3 p = cam.T_camera_world * Vec3(0, 0, 0.1);
+  const auto u = static_cast<std::size_t>(std::lround(cam.fx * p.x() / p.z() + cam.cx));
+  const auto v = static_cast<std::size_t>(std::lround(cam.fy * p.y() / p.z() + cam.cy));
+  auto codesAtCentre = [&] {
+    const auto& f = draw();
+    const std::size_t i = (v * static_cast<std::size_t>(width_) + u) * 4;
+    return Vec3(f.pixels[i], f.pixels[i + 1], f.pixels[i + 2]);
+  };
+  const Vec3 radiance = Vec3(50, 40, 30) * 0.18 / facelight::kPi;
+  fg::ToneMapping t;
+  fg::CameraMapping cm;
+  cm.signalPerRadiance = 0.25;  // the red channel at 0.716 of full scale
+  cm.gamma = 2.2;
+  cm.whiteBalance = Vec3(1.0, 1.0, 1.2);
+  t.camera = cm;
+  r_->setToneMapping(t);
+  const Vec3 expect = 255.0 * fg::cameraDisplay(cm, radiance);
+  for (int c = 0; c < 3; ++c)
+    EXPECT_NEAR(expect[c], 255.0 * std::pow(0.25 * radiance[c] * cm.whiteBalance[c], 1 / 2.2), 1e-9);
+  const Vec3 got = codesAtCentre();
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], expect[c], 1.0) << "channel " << c;
+  // Half the exposure: every channel 2^(−1/2.2) of its code (within a code's rounding).
+  cm.signalPerRadiance = 0.125;
+  t.camera = cm;
+  r_->setToneMapping(t);
+  const Vec3 half = codesAtCentre();
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(half[c], got[c] * std::pow(0.5, 1 / 2.2), 1.5) << "channel " << c;
+  // Four times too long: clipped white.
+  cm.signalPerRadiance = 1.0;
+  t.camera = cm;
+  r_->setToneMapping(t);
+  EXPECT_EQ(codesAtCentre(), Vec3(255, 255, 255));
+  // A linear camera, the sRGB curve.
+  cm.signalPerRadiance = 0.25;
+  cm.gamma = 1.0;
+  t.camera = cm;
+  r_->setToneMapping(t);
+  EXPECT_NEAR(codesAtCentre()[1], 255.0 * 0.25 * radiance[1], 1.0);
+  cm.srgb = true;
+  t.camera = cm;
+  r_->setToneMapping(t);
+  EXPECT_NEAR(codesAtCentre()[1], 255.0 * fg::cameraDisplay(cm, radiance)[1], 1.0);
+  EXPECT_DOUBLE_EQ(fg::shadowRatioExponent(cm), 1 / 2.2);
+  cm.srgb = false;
+  EXPECT_DOUBLE_EQ(fg::shadowRatioExponent(cm), 1.0);
+  EXPECT_DOUBLE_EQ(fg::shadowRatioExponent(std::nullopt), 1 / 2.2);
+  // NaN radiance is black, negative ringing clamps to 0.
+  EXPECT_EQ(fg::cameraDisplay(cm, Vec3(std::numeric_limits<double>::quiet_NaN(), 1, 1)), Vec3::Zero());
+  EXPECT_EQ(fg::cameraDisplay(cm, Vec3(-1, 0, 0)), Vec3::Zero());
+}
+
+// Through a linear camera the shadow catcher darkens the picture by the ratio itself.
+TEST_F(GlTest, ShadowCatcherRatioGoesThroughTheCamerasEncoding) {
+  const auto a = bake(fm::box(Vec3f(-0.5f, -0.5f, 0), Vec3f(0.5f, 0.5f, 2)), fp::TransferKind::Shadowed, 2, 256);
+  ASSERT_TRUE(r_->addObject(a).ok());
+  fg::SceneLight l;
+  l.sky = facelight::sh::CoeffsRgb::zeros(2);
+  for (int c = 0; c < 3; ++c) l.sky.channel[static_cast<std::size_t>(c)][0] = 2.0 * std::sqrt(facelight::kPi) * 0.2;
+  l.sunDirection = Vec3(1, 0, 1).normalized();
+  l.sunIrradiance = Vec3(5, 5, 5);
+  ASSERT_TRUE(r_->setLight(l).ok());
+  fg::ToneMapping t;
+  fg::CameraMapping cm;
+  cm.signalPerRadiance = 0.1;
+  cm.gamma = 1.0;
+  t.camera = cm;
+  r_->setToneMapping(t);
+  const fg::Camera cam = fg::lookAt(Vec3(-1, -7, 4), Vec3(-1, 0, 0), width_, height_, 1.2);
+  r_->setCamera(cam);
+  r_->setBackgroundColour(Vec3(0.6, 0.6, 0.6));
+  const Vec3 p = cam.T_camera_world * Vec3(-1.5, 0, 0);
+  const auto u = static_cast<std::size_t>(std::lround(cam.fx * p.x() / p.z() + cam.cx));
+  const auto v = static_cast<std::size_t>(std::lround(cam.fy * p.y() / p.z() + cam.cy));
+  const auto& f = draw();
+  const double ratio = (facelight::kPi * 0.2) / (5.0 * std::sqrt(0.5) + facelight::kPi * 0.2);
+  EXPECT_NEAR(f.pixels[(v * static_cast<std::size_t>(width_) + u) * 4 + 1], 0.6 * 255 * ratio, 3);
+}

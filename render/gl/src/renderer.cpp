@@ -674,6 +674,7 @@ Status Renderer::render(unsigned framebuffer) {
     }
     glUniform1f(loc(I.ground, "u_sunCosE"), static_cast<float>(shadows ? sunCos : 0.0));
     glUniform1f(loc(I.ground, "u_skyE"), static_cast<float>(std::max(skyE, 0.0)));  // no shadows: ratio 1
+    glUniform1f(loc(I.ground, "u_ratioExponent"), static_cast<float>(shadowRatioExponent(I.tone.camera)));
     glEnable(GL_BLEND);
     glBlendFunc(GL_DST_COLOR, GL_ZERO);
     glEnable(GL_POLYGON_OFFSET_FILL);
@@ -707,6 +708,13 @@ Status Renderer::render(unsigned framebuffer) {
       glUniform1f(loc(prog, "uTmScale"), static_cast<float>(I.tone.key / std::max(I.tone.logAverage, 1e-12)));
       glUniform1f(loc(prog, "uTmInvWhite2"), static_cast<float>(1.0 / (I.tone.white * I.tone.white)));
       glUniform1i(loc(prog, "uTmSrgb"), 1);
+      const CameraMapping cam = I.tone.camera.value_or(CameraMapping{});
+      glUniform1i(loc(prog, "u_camOn"), I.tone.camera ? 1 : 0);
+      glUniform1f(loc(prog, "u_camScale"), static_cast<float>(cam.signalPerRadiance));
+      glUniform3f(loc(prog, "u_camWb"), static_cast<float>(cam.whiteBalance.x()),
+                  static_cast<float>(cam.whiteBalance.y()), static_cast<float>(cam.whiteBalance.z()));
+      glUniform1i(loc(prog, "u_camSrgb"), cam.srgb ? 1 : 0);
+      glUniform1f(loc(prog, "u_camInvGamma"), static_cast<float>(1.0 / std::max(cam.gamma, 0.1)));
     }
     if (o.surfaceAlbedo) setSurfaceAlbedoUniforms(prog, o, lambert);
     const Eigen::Matrix4f model = o.T_world_object.matrix().cast<float>();
@@ -791,6 +799,22 @@ Result<std::vector<Vec3f>> Renderer::vertexSkyRadiance(ObjectId id) {
   glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, 0);
   if (Status s = detail::checkGl("transform feedback"); !s) return makeError("renderer: " + s.error().message);
   return result;
+}
+
+Vec3 cameraDisplay(const CameraMapping& m, const Vec3& radiance) {
+  if (radiance.hasNaN()) return Vec3::Zero();
+  Vec3 out;
+  for (int c = 0; c < 3; ++c) {
+    const double sig = std::clamp(m.signalPerRadiance * m.whiteBalance[c] * std::max(radiance[c], 0.0), 0.0, 1.0);
+    out[c] = m.srgb ? (sig <= 0.0031308 ? 12.92 * sig : 1.055 * std::pow(sig, 1.0 / 2.4) - 0.055)
+                    : std::pow(sig, 1.0 / std::max(m.gamma, 0.1));
+  }
+  return out;
+}
+
+double shadowRatioExponent(const std::optional<CameraMapping>& m) {
+  if (!m || m->srgb) return 1.0 / 2.2;
+  return 1.0 / std::max(m->gamma, 0.1);
 }
 
 ToneMapping estimateToneMapping(const prt::PrtAsset& a, const Iso3& T_world_object, const SceneLight& light, double key,

@@ -159,6 +159,19 @@ in vec3 v_sky;
 in vec3 v_normalW;
 in vec3 v_posW;
 out vec4 o_colour;
+// The back camera's own mapping (renderer.hpp CameraMapping; cameraDisplay() is the CPU twin): exposure and white
+// balance to the sensor's signal, clipped, then its encoding.
+uniform int u_camOn;
+uniform float u_camScale;
+uniform vec3 u_camWb;
+uniform int u_camSrgb;
+uniform float u_camInvGamma;
+vec3 facelightCamera(vec3 L) {
+  if (any(isnan(L))) return vec3(0.0);
+  vec3 s = clamp(u_camScale * u_camWb * max(L, vec3(0.0)), 0.0, 1.0);
+  if (u_camSrgb == 1) return vec3(facelightSrgb(s.r), facelightSrgb(s.g), facelightSrgb(s.b));
+  return pow(s, vec3(u_camInvGamma));
+}
 void main() {
   vec3 n = normalize(v_normalW);
   vec3 L = max(v_sky, vec3(0.0));  // clamp SH ringing (numerics.md §2 pitfalls)
@@ -172,7 +185,8 @@ void main() {
   }
   // Reinhard et al. 2002 eq. 2 and 4 on the luminance, then sRGB: render/tonemap's GLSL twin of its CPU operator
   // (tonemap_glsl.hpp, pasted in before this source), so there is one tone-mapping formula in the project.
-  o_colour = vec4(facelightReinhard(L), 1.0);
+  // With the camera's mapping (a photometric back camera) the find is exposed as the picture behind it was.
+  o_colour = vec4(u_camOn != 0 ? facelightCamera(L) : facelightReinhard(L), 1.0);
 }
 )";
 
@@ -188,13 +202,14 @@ void main() {
 inline constexpr const char* kGroundFs = R"(
 uniform float u_sunCosE;  // luminance of E_sun · cos θ on the ground
 uniform float u_skyE;     // luminance of the sky irradiance on the ground
+uniform float u_ratioExponent;  // the picture's encoding: 1/γ (renderer.hpp shadowRatioExponent)
 in vec3 v_posW;
 out vec4 o_colour;
 void main() {
   float v = sunVisibility(v_posW, vec3(0.0, 0.0, 1.0));
   float total = u_sunCosE + u_skyE;
   float ratio = total > 0.0 ? (u_sunCosE * v + u_skyE) / total : 1.0;
-  o_colour = vec4(vec3(pow(ratio, 1.0 / 2.2)), 1.0);  // multiplied into the display-referred picture
+  o_colour = vec4(vec3(pow(ratio, u_ratioExponent)), 1.0);  // multiplied into the display-referred picture
 }
 )";
 

@@ -11,10 +11,13 @@
 //          ground irradiance the virtual objects leave, (E_sun cosθ V_sun + E_sky)/(E_sun cosθ + E_sky), so the
 //          real ground darkens where the virtual object's shadow falls (differential rendering, Debevec 1998, with
 //          sky occlusion of the ground ignored). The ratio is applied to the display-referred picture as
-//          ratio^(1/2.2).
+//          ratio^(1/γ) of the picture's encoding (shadowRatioExponent: 1/2.2 unless a camera mapping says).
 //   tone mapping — last: Reinhard et al. 2002 global operator (eq. 2 and 4, luminance Rec. 709) on the object's
 //          HDR radiance per fragment, with the log-average taken over the object's vertices (thesis eq. 4.7),
-//          then sRGB encoding. The camera picture is already display-referred and is not tone mapped.
+//          then sRGB encoding — or, with ToneMapping::camera set (a photometric back camera, issue 28), the
+//          camera's own mapping: its exposure and white balance to the sensor's signal, clipped, then its
+//          encoding, so the find reads what a real surface of its albedo under that light reads in the picture.
+//          The camera picture is already display-referred and is not tone mapped.
 //   Lambert mode (benchmark baseline): no transfer; the vertex shader uses albedo·(E_sky,DC + sun) only.
 //   albedo — a procedural model's (an asset without uvs, colours or an excluded receiver albedo: every version-1
 //          asset) is its uniform albedo, applied in the vertex shader as always. A scan's (version 2) is per
@@ -29,6 +32,7 @@
 // Threading: render thread only, with the output's GLES 3 context current (Output::beginFrame()).
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "facelight/core/image.hpp"
@@ -54,12 +58,34 @@ struct SceneLight {
 
 enum class ShadingModel { Transfer, Lambert };
 
+/// The back camera's own mapping of scene radiance to its pixels (issue 28), for drawing a find as the camera exposed
+/// the ground behind it: the sensor's linear signal s = clamp(signalPerRadiance · wb ⊙ L, 0, 1) (exposure time, gains,
+/// f-number and sensor constant folded into one factor: photometry::signalPerLuminance in the light's units), then
+/// the camera's encoding (a power law e = s^(1/γ), or the sRGB curve). cameraDisplay() is its CPU twin.
+struct CameraMapping {
+  double signalPerRadiance = 0;  ///< full-scale signal per unit of the light's radiance (> 0)
+  Vec3 whiteBalance{1, 1, 1};    ///< the camera's white-balance gains on its R, G, B (green 1)
+  bool srgb = false;             ///< the IEC 61966-2-1 curve; false: the power law of `gamma`
+  double gamma = 2.2;            ///< e = s^(1/γ) (1: a linear camera)
+  friend bool operator==(const CameraMapping&, const CameraMapping&) = default;
+};
+
 struct ToneMapping {
   double key = 0.18;        ///< Reinhard's a
   double logAverage = 1.0;  ///< L̄w (set by estimateToneMapping or by hand)
   double white = 1e30;      ///< L_white in scaled luminance units (1e30: eq. 3, no burn-out)
+  /// Set: the finds are drawn through the camera's own mapping instead of Reinhard (the picture behind them is the
+  /// camera's), and the shadow catcher's ratio is applied to the picture through the same encoding (ratio^(1/γ);
+  /// sRGB: ratio^(1/2.2), its usual power-law fit, within 1 % of the curve's slope over mid-tones).
+  std::optional<CameraMapping> camera;
   friend bool operator==(const ToneMapping&, const ToneMapping&) = default;
 };
+
+/// The display value (0..1, R G B) of a linear radiance through a camera mapping, as the renderer's fragment shader
+/// computes it (NaN → 0; the negative part of an SH ringing clamped to 0). Pure.
+[[nodiscard]] Vec3 cameraDisplay(const CameraMapping& m, const Vec3& radiance);
+/// The exponent the shadow catcher's ratio is applied with to a picture of this encoding (1/γ, sRGB 1/2.2).
+[[nodiscard]] double shadowRatioExponent(const std::optional<CameraMapping>& m);
 
 struct RendererOptions {
   int shadowMapSize = 2048;
