@@ -1,8 +1,8 @@
 // Oracles for the ground renderer (firmware/synth/ground_render.hpp): the Lambert sun term on a flat ground, the
 // tag's geometry against tracking's projection and detector, a stone's shadow where the analytic ray puts it, the
 // trench wall's shadow line and the pit's opening view factor against the closed form for a parallel rectangle, the
-// SH sky irradiance and radiance against render/sh, a lamp's inverse square, and bit-identical output under any
-// split of the rows.
+// SH sky irradiance and radiance against render/sh, a grey card's radiance against the closed form in the open and
+// in a stone's shadow, a lamp's inverse square, and bit-identical output under any split of the rows.
 #include "facelight/synth/ground_render.hpp"
 
 #include <gtest/gtest.h>
@@ -352,6 +352,149 @@ TEST(GroundRender, SkyAmbientIsTheShIrradianceOfTheSky) {
   const ShRgb ref = sh::toShRgb(sky::projectSky(overcast, sky::fullPlan(overcast, 2)).skyRadiance);
   for (std::size_t k = 0; k < 3; ++k)
     for (std::size_t i = 0; i < 9; ++i) EXPECT_DOUBLE_EQ(over.skyRadiance.channel[k][i], ref.channel[k][i]);
+}
+
+// The point where pixel (u, v)'s ray meets the ground z = 0 (the ray must look down).
+Vec3 groundPoint(const CameraIntrinsics& cam, const Iso3& T, double u, double v) {
+  const Ray r = pixelRay(cam, T, u, v);
+  return r.origin - r.origin.z() / r.direction.z() * r.direction;
+}
+
+/// Is the marker-frame ground point inside the card, `margin` metres in from its edges?
+bool insideCard(const GroundCard& c, const Vec3& p, double margin) {
+  const double dx = p.x() - c.centre.x(), dy = p.y() - c.centre.y();
+  const double xc = std::cos(c.yaw) * dx + std::sin(c.yaw) * dy, yc = -std::sin(c.yaw) * dx + std::cos(c.yaw) * dy;
+  return std::abs(xc) < 0.5 * c.size_m - margin && std::abs(yc) < 0.5 * c.size_m - margin;
+}
+
+// A grey card in the open (no stones): every pixel wholly on it is 0.18/π · (E_sun cos θ + E_sky(up)) — the sun's
+// Lambert term and the sky's SH irradiance on an upward plane (render/sh's evalIrradiance, not the renderer's), the
+// openness 1 — and the soil around it is not the card.
+TEST(GroundRender, GreyCardInTheOpenIsLambertUnderSunAndSky) {
+  const Vec3 sun = Vec3(0.5, -0.4, 0.6).normalized();
+  const GroundLighting light = *skyLighting(sun, 3.0, 0.0);
+  ASSERT_TRUE(light.sunVisible);
+  GroundScene scene = flatScene(Vec3(0.3, 0.25, 0.2));
+  GroundCard card;
+  card.centre = Vec2(0.1, -0.05);
+  card.yaw = 0.3;
+  scene.cards.push_back(card);
+  ASSERT_DOUBLE_EQ(card.albedo.x(), 0.18);  // the default: a neutral 18 % grey
+  ASSERT_DOUBLE_EQ(card.size_m, 0.20);
+  const CameraIntrinsics cam = camera640();
+  const Iso3 T = lookAt(Vec3(0.3, -1.2, 1.1), Vec3(0.1, -0.05, 0));
+  const cv::Mat img = *renderGround(scene, light, cam, T, {});
+  const Vec3 up(0, 0, 1);
+  Vec3 expected;
+  for (std::size_t k = 0; k < 3; ++k)
+    expected[static_cast<int>(k)] =
+        0.18 / kPi *
+        (light.sunIrradiance[static_cast<int>(k)] * sun.z() + sh::evalIrradiance(light.skyRadiance.channel[k], up));
+  int onCard = 0, offCard = 0;
+  for (int v = 0; v < cam.height; v += 3)
+    for (int u = 0; u < cam.width; u += 3) {
+      if (pixelRay(cam, T, u, v - 0.5).direction.z() >= -1e-3) continue;
+      bool whole = true, none = true;
+      for (const double du : {-0.5, 0.5})
+        for (const double dv : {-0.5, 0.5}) {
+          const Vec3 p = groundPoint(cam, T, u + du, v + dv);
+          whole = whole && insideCard(card, p, 1e-4);
+          none = none && !insideCard(card, p, -1e-4);
+        }
+      const Vec3 got = rgbAt(img, u, v);
+      if (whole) {
+        ++onCard;
+        for (int k = 0; k < 3; ++k) ASSERT_NEAR(got[k], expected[k], 1e-5 * expected[k]) << u << "," << v;
+      } else if (none) {
+        ++offCard;
+        ASSERT_GT(std::abs(got.x() - expected.x()), 0.05 * expected.x()) << "the soil (0.3 red) is not the card";
+      }
+    }
+  EXPECT_GT(onCard, 300);
+  EXPECT_GT(offCard, 3000);
+  // The corners: counter-clockwise from (−h, −h) turned by the yaw.
+  const auto c = cardCornersInMarker(card);
+  EXPECT_NEAR((c[0] - Vec3(0.1, -0.05, 0)).norm(), 0.1 * std::sqrt(2.0), 1e-12);
+  EXPECT_GT((c[1] - c[0]).cross(c[2] - c[1]).z(), 0);
+  EXPECT_NEAR((c[1] - c[0]).normalized().dot(Vec3(std::cos(0.3), std::sin(0.3), 0)), 1, 1e-12);
+}
+
+// A card in a stone's shadow gets the sky term alone, 0.18/π · E_sky(up) · O, O the stone's documented openness
+// 1 − (n·ŵ)(r/|w|)² · (fraction above ground); its mirror image on the sun's side gets the sun's Lambert term too.
+TEST(GroundRender, GreyCardInAStonesShadowGetsOnlyTheSky) {
+  const double e = degToRad(25);
+  const Vec3 sun(std::cos(e), 0, std::sin(e));
+  const GroundLighting light = *skyLighting(sun, 3.0, 0.0);
+  ASSERT_TRUE(light.sunVisible);
+  GroundScene scene = flatScene(Vec3::Constant(0.3));
+  GroundStone stone;
+  stone.centre = Vec3(0, 0, 0.06);
+  stone.radii = Vec3::Constant(0.1);
+  scene.stones.push_back(stone);
+  GroundCard shaded, lit;
+  shaded.size_m = lit.size_m = 0.06;
+  shaded.centre = Vec2(-0.22, 0);  // the shadow's ellipse: x ∈ [−0.37, 0.11], |y| < 0.1 (centre −0.06/tan e)
+  lit.centre = Vec2(0.22, 0);
+  scene.cards = {shaded, lit};
+  const CameraIntrinsics cam = camera640();
+  const Iso3 T = lookAt(Vec3(0, 0, 1.5), Vec3(0, 0, 0), Vec3::UnitY());
+  GroundRenderSettings rs;
+  rs.supersample = 1;  // the openness exact at the pixel's one sample
+  const cv::Mat img = *renderGround(scene, light, cam, T, rs);
+  const double above = (0.06 + 0.1) / 0.2;
+  int checked[2] = {0, 0};
+  for (int v = 0; v < cam.height; ++v)
+    for (int u = 0; u < cam.width; ++u) {
+      const Vec3 p = groundPoint(cam, T, u, v);
+      for (int which = 0; which < 2; ++which) {
+        const GroundCard& c = which == 0 ? shaded : lit;
+        if (!insideCard(c, p, 1e-4)) continue;
+        const Vec3 w = stone.centre - p;
+        const double openness = 1 - (w.z() / w.norm()) * (0.01 / w.squaredNorm()) * above;
+        const Vec3 got = rgbAt(img, u, v);
+        for (std::size_t k = 0; k < 3; ++k) {
+          const int i = static_cast<int>(k);
+          const double skyTerm = sh::evalIrradiance(light.skyRadiance.channel[k], Vec3::UnitZ()) * openness;
+          const double want = 0.18 / kPi * (skyTerm + (which == 1 ? light.sunIrradiance[i] * std::sin(e) : 0.0));
+          ASSERT_NEAR(got[i], want, 1e-5 * want) << (which == 0 ? "shaded " : "lit ") << u << "," << v;
+        }
+        ++checked[which];
+      }
+    }
+  EXPECT_GT(checked[0], 200);
+  EXPECT_GT(checked[1], 200);
+}
+
+// The default site: its one real card (0.20 m, 0.18 grey) and the virtual card's spot mirrored about the tag, both
+// clear of the stones (by their largest radius), the tag and the trench, for many seeds.
+TEST(GroundRender, DefaultSiteKeepsTheCardSpotsClear) {
+  const GroundCard real = defaultRealCard(), virt = defaultVirtualCard();
+  EXPECT_DOUBLE_EQ(real.size_m, virt.size_m);
+  EXPECT_DOUBLE_EQ(real.centre.x(), -virt.centre.x());
+  EXPECT_DOUBLE_EQ(real.centre.y(), virt.centre.y());
+  EXPECT_EQ(real.albedo, Vec3::Constant(0.18));
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    const GroundScene s = *defaultSiteScene(seed);
+    ASSERT_EQ(s.cards.size(), 1u);
+    EXPECT_EQ(s.cards[0].centre, real.centre);
+    EXPECT_DOUBLE_EQ(s.cards[0].size_m, 0.20);
+    EXPECT_GE(s.stones.size(), 3u);
+    for (const GroundCard& c : {real, virt}) {
+      const double reach = 0.5 * std::sqrt(2.0) * c.size_m;  // the card's half diagonal
+      EXPECT_GT(c.centre.norm() - reach, 0.5 * 0.16 * 10 / 8 * std::sqrt(2.0)) << "clear of the tag's white border";
+      EXPECT_LT(c.centre.y() + reach, s.trench.y0) << "clear of the trench";
+      for (const GroundStone& st : s.stones)
+        EXPECT_GT((st.centre.head<2>() - c.centre).norm(), reach + st.radii.maxCoeff() + 0.05) << "seed " << seed;
+    }
+  }
+  // A bad card is refused.
+  GroundScene bad = flatScene(Vec3::Constant(0.3));
+  bad.cards.push_back(real);
+  bad.cards.back().size_m = 0;
+  EXPECT_FALSE(renderGround(bad, {}, camera640(), lookAt(Vec3(0, -1, 1), Vec3(0, 0, 0))).ok());
+  bad.cards.back().size_m = 0.2;
+  bad.cards.back().albedo = Vec3(0.2, 1.5, 0.2);
+  EXPECT_FALSE(renderGround(bad, {}, camera640(), lookAt(Vec3(0, -1, 1), Vec3(0, 0, 0))).ok());
 }
 
 // A point lamp over the ground: E = I cos θ / d² under it, and a stone between shadows it.

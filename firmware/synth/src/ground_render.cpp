@@ -127,6 +127,12 @@ struct PTag {
   std::size_t step = 0;
 };
 
+struct PCard {
+  Vec2 centre;
+  double cosYaw = 1, sinYaw = 0, half = 0;
+  Vec3 albedo;
+};
+
 struct PitExit {
   double t = kInf;
   int face = -1;  // 0: wall x0 (normal +x), 1: wall x1 (−x), 2: wall y0 (+y), 3: wall y1 (−y), 4: floor (+z), 5: top
@@ -166,6 +172,7 @@ struct Prepared {
   double x0 = 0, x1 = 0, y0 = 0, y1 = 0, depth = 0, pitScale = 1;
   std::vector<PStone> stones;
   std::vector<PTag> tags;
+  std::vector<PCard> cards;
   // light
   bool sun = false;
   Vec3 l, eSun;
@@ -344,6 +351,19 @@ struct Prepared {
     return -1;
   }
 
+  // The albedo of the last card holding the ground point (x, y) into `albedo`; false when no card is there.
+  [[nodiscard]] bool cardAt(double x, double y, Vec3& albedo) const {
+    for (auto it = cards.rbegin(); it != cards.rend(); ++it) {
+      const PCard& c = *it;
+      const double dx = x - c.centre.x(), dy = y - c.centre.y();
+      const double xc = c.cosYaw * dx + c.sinYaw * dy, yc = -c.sinYaw * dx + c.cosYaw * dy;  // R_z(−yaw)
+      if (std::abs(xc) >= c.half || std::abs(yc) >= c.half) continue;
+      albedo = c.albedo;
+      return true;
+    }
+    return false;
+  }
+
   // Irradiance from the sun and the lamp with their shadow rays (n unit, p on the surface).
   [[nodiscard]] Vec3 directIrradiance(const Vec3& p, const Vec3& n, bool onGround = false) const {
     Vec3 e = Vec3::Zero();
@@ -378,7 +398,11 @@ struct Prepared {
         const Vec3 p = o + h.t * d;
         const Vec3 n(0, 0, 1);
         const double tag = tagAt(p.x(), p.y());
-        const Vec3 albedo = tag >= 0 ? Vec3::Constant(tag) : soilAt(p.x(), p.y());
+        Vec3 albedo;
+        if (tag >= 0)
+          albedo = Vec3::Constant(tag);
+        else if (!cardAt(p.x(), p.y(), albedo))
+          albedo = soilAt(p.x(), p.y());
         if (!cache.groundValid) {
           cache.groundOpenness = stones.empty() ? 1.0 : std::max(0.0, 1.0 - stoneOcclusion(p, n));
           cache.groundValid = true;
@@ -548,6 +572,21 @@ Status prepareScene(const GroundScene& scene, Prepared& p) {
     q.step = g.bitmap.step[0];
     p.tags.push_back(q);
   }
+  p.cards.reserve(scene.cards.size());
+  for (std::size_t i = 0; i < scene.cards.size(); ++i) {
+    const GroundCard& c = scene.cards[i];
+    if (!c.centre.allFinite() || !(c.size_m > 0) || !std::isfinite(c.size_m) || !std::isfinite(c.yaw) ||
+        !finite3(c.albedo) || c.albedo.minCoeff() < 0 || c.albedo.maxCoeff() > 1)
+      return makeError("ground render: card " + std::to_string(i) +
+                       " needs a finite centre and yaw, a size > 0 and an albedo in [0, 1]");
+    PCard q;
+    q.centre = c.centre;
+    q.cosYaw = std::cos(c.yaw);
+    q.sinYaw = std::sin(c.yaw);
+    q.half = 0.5 * c.size_m;
+    q.albedo = c.albedo;
+    p.cards.push_back(q);
+  }
   return {};
 }
 
@@ -690,6 +729,34 @@ std::array<Vec3, 4> tagCornersInMarker(const GroundTag& tag) {
   return {T * Vec3(-h, -h, 0), T * Vec3(h, -h, 0), T * Vec3(h, h, 0), T * Vec3(-h, h, 0)};
 }
 
+// ---- cards --------------------------------------------------------------------------------------------------------
+std::array<Vec3, 4> cardCornersInMarker(const GroundCard& card) {
+  const double h = 0.5 * card.size_m, c = std::cos(card.yaw), s = std::sin(card.yaw);
+  std::array<Vec3, 4> out;
+  const std::array<Vec2, 4> local = {Vec2(-h, -h), Vec2(h, -h), Vec2(h, h), Vec2(-h, h)};
+  for (std::size_t i = 0; i < 4; ++i)
+    out[i] = Vec3(card.centre.x() + c * local[i].x() - s * local[i].y(),
+                  card.centre.y() + s * local[i].x() + c * local[i].y(), 0);
+  return out;
+}
+
+// The two spots, mirrored about the tag's y axis (header: defaultSiteScene).
+constexpr double kCardSpotX_m = 0.40, kCardSpotY_m = 0.0, kCardSize_m = 0.20;
+
+GroundCard defaultRealCard() {
+  GroundCard c;
+  c.centre = Vec2(-kCardSpotX_m, kCardSpotY_m);
+  c.size_m = kCardSize_m;
+  return c;
+}
+
+GroundCard defaultVirtualCard() {
+  GroundCard c;
+  c.centre = Vec2(kCardSpotX_m, kCardSpotY_m);
+  c.size_m = kCardSize_m;
+  return c;
+}
+
 // ---- the default site ---------------------------------------------------------------------------------------------
 Result<GroundScene> defaultSiteScene(std::uint64_t seed) {
   GroundScene s;
@@ -700,6 +767,8 @@ Result<GroundScene> defaultSiteScene(std::uint64_t seed) {
   if (!tag) return tag.error();
   s.tags.push_back(std::move(tag).value());
   s.trench = {true, -1.0, 1.0, 1.0, 2.5, 0.6, 0.85};
+  s.cards.push_back(defaultRealCard());
+  const std::array<GroundCard, 2> spots = {defaultRealCard(), defaultVirtualCard()};
   Stream rng(splitmix64(seed ^ 0x5707E5ull));
   const int count = 3 + static_cast<int>(rng.uniform() * 4) % 4;
   for (int attempt = 0; attempt < 1000 && static_cast<int>(s.stones.size()) < count; ++attempt) {
@@ -713,6 +782,10 @@ Result<GroundScene> defaultSiteScene(std::uint64_t seed) {
     const double rMax = st.radii.maxCoeff();
     const Vec2 c = st.centre.head<2>();
     if (c.norm() < 0.35 + rMax) continue;  // clear of the tag (its white border reaches 0.1 m from the centre)
+    bool onCard = false;  // clear of both card spots (nor shading them much: 0.1 m beyond the half diagonal)
+    for (const GroundCard& k : spots)
+      if ((k.centre - c).norm() < k.size_m * std::sqrt(0.5) + 0.10 + rMax) onCard = true;
+    if (onCard) continue;
     if (c.x() > s.trench.x0 - rMax - 0.05 && c.x() < s.trench.x1 + rMax + 0.05 && c.y() > s.trench.y0 - rMax - 0.05 &&
         c.y() < s.trench.y1 + rMax + 0.05)
       continue;  // clear of the trench

@@ -11,7 +11,12 @@
 //   - AprilTags printed flat on the ground: the family's bitmap (tracking::tagBitmap) with its white border;
 //     `tagSize_m` is the black border's edge as in tracking::tagTarget; reflectance white 0.85, black 0.04. A tag's
 //     frame is the marker frame turned by `yaw` about z and moved to `centre` (T_marker_tag below): at yaw 0 and the
-//     origin it IS the marker frame of tracking/tag_pose.hpp (x right, y up as printed, z out of the tag = up).
+//     origin it IS the marker frame of tracking/tag_pose.hpp (x right, y up as printed, z out of the tag = up);
+//   - grey cards lying flat on the ground: squares of `size_m` edge, turned by `yaw` about z, at `centre`, of a
+//     constant linear-RGB albedo (0.18 neutral: a photographer's grey card). Drawn like the tags — flat, no
+//     thickness, casting no shadow, lit exactly as the ground around them (sun · V_sun + sky · O, Lambertian) — so
+//     a card's radiance is 0.18/π · (E_sun cos θ · V_sun + E_sky(up) · O). Tags are drawn over cards where they
+//     overlap; the part of a card over the pit is not drawn (as a tag's).
 //
 // Image model (Lambertian, one bounce, per sample of the pixel's N x N stratified grid, then the box average):
 //
@@ -21,7 +26,8 @@
 //
 //   E_sky(n) = Σ_lm Â_l L_lm Y_lm(n), Â_0 = π, Â_1 = 2π/3, Â_2 = π/4 (Ramamoorthi & Hanrahan 2001, eq. 7-8), from the
 //   sky's radiance SH L_lm (bands 0..2, conventions.hpp: real, orthonormal, Condon–Shortley phase).
-//   V_sun, V_lamp: shadow rays against the stones and the trench walls/floor (tags are flat: they cast none).
+//   V_sun, V_lamp: shadow rays against the stones and the trench walls/floor (tags and cards are flat: they cast
+//   none).
 //   O(p): the sky's openness, an analytic approximation of its visibility: inside the pit, the exact cosine-weighted
 //   view factor of the pit's opening (Lambert's polygon formula, F = 1/(2π) Σ_i γ_i n·(R_i × R_{i+1})/|R_i × R_{i+1}|,
 //   the pit being convex) — a uniform-sky approximation for a sky that is not uniform; on the ground and the pit,
@@ -109,6 +115,17 @@ struct GroundTag {
 /// A tag of `family` lying on the ground. Errors: id outside the family, non-positive size, a reversed-border family.
 [[nodiscard]] Result<GroundTag> makeGroundTag(const tracking::TagFamilyInfo& family, int id, double tagSize_m,
                                               const Vec2& centre, double yaw);
+/// A grey card lying flat on the ground (z = 0): the square of edge `size_m` centred at `centre`, its edges along
+/// the marker frame's x and y turned by `yaw` about z.
+struct GroundCard {
+  Vec2 centre{0, 0};              ///< metres, marker frame
+  double size_m = 0.20;           ///< the square's edge, metres
+  double yaw = 0;                 ///< radians about z
+  Vec3 albedo{0.18, 0.18, 0.18};  ///< linear RGB, in [0, 1]
+};
+/// The card's four corners in the marker frame, counter-clockwise seen from above, starting at (−h, −h).
+[[nodiscard]] std::array<Vec3, 4> cardCornersInMarker(const GroundCard& card);
+
 /// T_marker_tag of a ground tag: translation (centre, 0) · R_z(yaw).
 [[nodiscard]] Iso3 tagPose(const GroundTag& tag);
 /// The tag's four black-border corners in the marker frame, in the detector's order (tracking::tagCornerPoints).
@@ -120,12 +137,23 @@ struct GroundScene {
   GroundTrench trench;
   std::vector<GroundStone> stones;
   std::vector<GroundTag> tags;
+  std::vector<GroundCard> cards;  ///< drawn under the tags
 };
 
 /// The default site: tag36h11 id 0, 0.16 m, at the origin (yaw 0); a trench 2 m wide along x whose near edge is
-/// 1.0 m beyond the tag (y ∈ [1.0, 2.5], 0.6 m deep); 3..6 stones (radii 4..15 cm, partly buried) around, clear of
-/// the tag and the trench; the soil texture from `seed`.
+/// 1.0 m beyond the tag (y ∈ [1.0, 2.5], 0.6 m deep); ONE real grey card (defaultRealCard: 0.20 m, albedo 0.18
+/// neutral, centred at (−0.40, 0.0) m, yaw 0: left of the tag as printed); the spot mirrored about the tag's y axis,
+/// (+0.40, 0.0) m, kept free for the VIRTUAL card of the same size (defaultVirtualCard: the unit draws it there, the
+/// simulator writes its placement for the daemon) so the two compare side by side in one picture; 3..6 stones
+/// (radii 4..15 cm, partly buried) around, clear of the tag, the trench and both card spots (by 0.10 m beyond a
+/// card's half diagonal plus the stone's largest radius); the soil texture from `seed`. The spots are where the
+/// session's back camera (firmware/sim, ~2.3 m from the tag) sees both cards whole (~46 px across) in 98 % of the
+/// frames in which it sees the marker (a 6-s session's back poses, truth.csv marker_cam_*).
 [[nodiscard]] Result<GroundScene> defaultSiteScene(std::uint64_t seed);
+/// The real card of the default site (in its `cards`).
+[[nodiscard]] GroundCard defaultRealCard();
+/// The spot of the default site's virtual card (not in its `cards`: nothing real lies there).
+[[nodiscard]] GroundCard defaultVirtualCard();
 
 struct GroundLamp {
   bool present = false;
