@@ -1,4 +1,5 @@
-// render/mesh: procedural models are closed, outward-facing, deterministic; import reads OBJ, PLY and glTF.
+// render/mesh: procedural models (the grey card too) are closed, outward-facing, deterministic; import reads OBJ, PLY
+// and glTF.
 #include "facelight/render/mesh.hpp"
 
 #include <gtest/gtest.h>
@@ -80,6 +81,44 @@ TEST(Mesh, SiteModelsAreClosedAndOutward) {
   expectNormalsMatchWinding(w);
   const auto b = fm::bounds(w);
   EXPECT_GE(b.min.z(), -1e-6f);
+}
+
+// The grey card: a closed thin box of the size and thickness asked, base on z = 0, its top a grid of upward normals
+// covering the square exactly, its albedo the one asked (clamped to [0, 1]).
+TEST(Mesh, GreyCardIsAThinBoxOnTheGround) {
+  const auto c = fm::greyCard(0.2f);
+  ASSERT_TRUE(fm::validate(c).ok()) << fm::validate(c).error().message;
+  EXPECT_EQ(c.name, "grey_card");
+  EXPECT_NEAR(signedVolume(c), 0.2 * 0.2 * 0.004, 1e-9);
+  expectNormalsMatchWinding(c);
+  const auto b = fm::bounds(c);
+  EXPECT_FLOAT_EQ(b.min.z(), 0.0f);
+  EXPECT_FLOAT_EQ(b.max.z(), 0.004f);
+  EXPECT_FLOAT_EQ(b.min.x(), -0.1f);
+  EXPECT_FLOAT_EQ(b.max.x(), 0.1f);
+  EXPECT_FLOAT_EQ(b.min.y(), -0.1f);
+  EXPECT_FLOAT_EQ(b.max.y(), 0.1f);
+  EXPECT_EQ(c.albedo, Vec3f::Constant(0.18f));
+  // The top (z = thickness, normal +z): 5 x 5 vertices whose triangles cover the 0.2-m square once.
+  int topVertices = 0;
+  for (std::size_t i = 0; i < c.positions.size(); ++i)
+    if (c.normals[i].z() > 0.999f) {
+      ++topVertices;
+      EXPECT_FLOAT_EQ(c.positions[i].z(), 0.004f);
+    }
+  EXPECT_EQ(topVertices, 25);
+  double topArea = 0;
+  for (std::size_t t = 0; t < c.indices.size(); t += 3) {
+    const Vec3f& a = c.positions[c.indices[t]];
+    const Vec3f n = (c.positions[c.indices[t + 1]] - a).cross(c.positions[c.indices[t + 2]] - a);
+    if (n.z() > 0) topArea += 0.5 * n.z();
+  }
+  EXPECT_NEAR(topArea, 0.04, 1e-8);
+  const auto thick = fm::greyCard(0.5f, 0.02f, 0.5f);
+  EXPECT_NEAR(signedVolume(thick), 0.5 * 0.5 * 0.02, 1e-7);
+  EXPECT_EQ(thick.albedo, Vec3f::Constant(0.5f));
+  EXPECT_EQ(fm::greyCard(0.2f, 0.004f, 2.0f).albedo, Vec3f::Constant(1.0f));
+  EXPECT_TRUE(fm::validate(fm::greyCard(0.0f)).ok());
 }
 
 TEST(Mesh, WallIsDeterministicPerSeed) {

@@ -216,4 +216,20 @@ Mesh wallStretch(const WallParams& p) {
   return m;
 }
 
+Mesh greyCard(float size_m, float thickness_m, float albedo) {
+  constexpr float kMin = 1e-4f;
+  const float h = 0.5f * std::max(size_m, kMin), t = std::max(thickness_m, kMin);
+  Mesh m;
+  const std::array<Vec3f, 4> lo = {Vec3f(-h, -h, 0), Vec3f(h, -h, 0), Vec3f(h, h, 0), Vec3f(-h, h, 0)};
+  addQuad(m, lo[3], lo[2], lo[1], lo[0]);  // the bottom, seen from below
+  for (std::size_t i = 0; i < 4; ++i) {
+    const std::size_t j = (i + 1) % 4;
+    addQuad(m, lo[i], lo[j], lo[j] + Vec3f(0, 0, t), lo[i] + Vec3f(0, 0, t));
+  }
+  append(m, groundGrid(-h, h, -h, h, t, 4));  // the top
+  m.name = "grey_card";
+  m.albedo = Vec3f::Constant(std::clamp(albedo, 0.0f, 1.0f));
+  return m;
+}
+
 }  // namespace facelight::mesh

@@ -60,4 +60,10 @@ struct WallParams {
 /// A stretch of ashlar wall: staggered courses of slightly irregular blocks, centred on x = 0, y = 0.
 [[nodiscard]] Mesh wallStretch(const WallParams& p = {});
 
+/// A grey card as a photographer lays it on the ground: a thin square box of edge `size_m` (metres, along x and y,
+/// centred on x = 0, y = 0) and `thickness_m`, base on z = 0, of a uniform neutral `albedo` (0.18: 18 % grey). Its
+/// top is split into 4 x 4 cells (per-vertex transfer needs vertices to shade), the sides and the bottom are one quad
+/// each, hard edges. Sizes below 0.1 mm are raised to it; the albedo is clamped to [0, 1]. Named "grey_card".
+[[nodiscard]] Mesh greyCard(float size_m, float thickness_m = 0.004f, float albedo = 0.18f);
+
 }  // namespace facelight::mesh
