@@ -8,6 +8,7 @@ add_library(facelight_daemon STATIC
   src/front_path.cpp
   src/health.cpp
   src/light_hold.cpp
+  src/marker_light.cpp
   src/check_board.cpp
   src/live_sources.cpp
   src/notify.cpp

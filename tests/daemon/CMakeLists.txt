@@ -1,4 +1,4 @@
-facelight_add_test(daemon_unit_test SOURCES health_test.cpp wall_clock_test.cpp diagnostics_test.cpp panel_test.cpp
+facelight_add_test(daemon_unit_test SOURCES marker_light_test.cpp health_test.cpp wall_clock_test.cpp diagnostics_test.cpp panel_test.cpp
   light_hold_test.cpp snapshot_test.cpp session_recorder_test.cpp front_photometry_test.cpp
   LIBS facelight_daemon facelight_recording)
 # Hardware-in-the-loop: recordings through the daemon's threads (needs dlib's landmark model; the face case also

@@ -19,27 +19,27 @@ LightEstimate estimateWith(double intensity, double ambientL00) {
   return e;
 }
 
-TEST(FrontPhotometry, TheBoardKeysGiveTheResponseOrSayItIsUnknown) {
-  auto unknown = frontPhotometryFromKeys("unknown", 2.0, 1.2, "board devkit");
+TEST(CameraPhotometry, TheBoardKeysGiveTheResponseOrSayItIsUnknown) {
+  auto unknown = cameraPhotometryFromKeys("unknown", 2.0, 1.2, "board devkit");
   ASSERT_TRUE(unknown.ok());
   EXPECT_FALSE(unknown->encoding.has_value());
   EXPECT_NE(unknown->unknownWhy.find("board devkit"), std::string::npos);
-  auto g = frontPhotometryFromKeys("gamma 2.2", 2.4, 0.6, "the recording's metadata");
+  auto g = cameraPhotometryFromKeys("gamma 2.2", 2.4, 0.6, "the recording's metadata");
   ASSERT_TRUE(g.ok()) << g.error().message;
   ASSERT_TRUE(g->encoding.has_value());
   EXPECT_EQ(g->encoding->response.kind(), photometry::ResponseKind::Gamma);
   EXPECT_DOUBLE_EQ(g->encoding->response.gammaValue(), 2.2);
   EXPECT_DOUBLE_EQ(g->fNumber, 2.4);
   EXPECT_DOUBLE_EQ(g->calibration.saturation_cds_m2, 0.6);
-  EXPECT_EQ(frontPhotometryFromKeys("srgb", 2, 1.2, "b")->encoding->response.kind(), photometry::ResponseKind::Srgb);
-  EXPECT_FALSE(frontPhotometryFromKeys("gamma two", 2, 1.2, "b").ok());
-  EXPECT_FALSE(frontPhotometryFromKeys("log", 2, 1.2, "b").ok());
-  EXPECT_FALSE(frontPhotometryFromKeys("srgb", 0, 1.2, "b").ok());
-  EXPECT_FALSE(frontPhotometryFromKeys("srgb", 2, -1, "b").ok());
+  EXPECT_EQ(cameraPhotometryFromKeys("srgb", 2, 1.2, "b")->encoding->response.kind(), photometry::ResponseKind::Srgb);
+  EXPECT_FALSE(cameraPhotometryFromKeys("gamma two", 2, 1.2, "b").ok());
+  EXPECT_FALSE(cameraPhotometryFromKeys("log", 2, 1.2, "b").ok());
+  EXPECT_FALSE(cameraPhotometryFromKeys("srgb", 0, 1.2, "b").ok());
+  EXPECT_FALSE(cameraPhotometryFromKeys("srgb", 2, -1, "b").ok());
 }
 
-TEST(FrontPhotometry, TheFitsIntensityThroughTheExposureIsTheSimulatorsIlluminance) {
-  auto p = frontPhotometryFromKeys("gamma 2.2", 2.0, 1.2, "test");
+TEST(CameraPhotometry, TheFitsIntensityThroughTheExposureIsTheSimulatorsIlluminance) {
+  auto p = cameraPhotometryFromKeys("gamma 2.2", 2.0, 1.2, "test");
   ASSERT_TRUE(p.ok());
   const double E = 82000, L = 22000;  // lux facing the sun; the ambient's L_00 in cd/m²
   const FrameExposure x{250, 1.25, std::nullopt};
@@ -61,12 +61,12 @@ TEST(FrontPhotometry, TheFitsIntensityThroughTheExposureIsTheSimulatorsIlluminan
   EXPECT_NEAR(b.light->directIlluminance_lux.value / E, 1.0, 1e-12);
 }
 
-TEST(FrontPhotometry, WithoutTheResponseOrTheExposureTheLightStaysRelativeAndSaysWhy) {
-  auto unknown = frontPhotometryFromKeys("unknown", 2.0, 1.2, "board devkit");
+TEST(CameraPhotometry, WithoutTheResponseOrTheExposureTheLightStaysRelativeAndSaysWhy) {
+  auto unknown = cameraPhotometryFromKeys("unknown", 2.0, 1.2, "board devkit");
   const FrontAbsoluteLight a = absoluteFrontLight(estimateWith(100, 10), {250, 1.0, std::nullopt}, *unknown);
   EXPECT_FALSE(a.light.has_value());
   EXPECT_NE(a.unknownWhy.find("response is unknown"), std::string::npos);
-  auto p = frontPhotometryFromKeys("srgb", 2.0, 1.2, "b");
+  auto p = cameraPhotometryFromKeys("srgb", 2.0, 1.2, "b");
   const FrontAbsoluteLight b = absoluteFrontLight(estimateWith(100, 10), {std::nullopt, 1.0, std::nullopt}, *p);
   EXPECT_FALSE(b.light.has_value());
   EXPECT_NE(b.unknownWhy.find("exposure"), std::string::npos);

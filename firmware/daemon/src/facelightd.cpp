@@ -282,7 +282,7 @@ struct RecordingMeta {
   std::optional<geo::CivilTime> startUtc;
   std::optional<Timestamp> startStamp;
   std::optional<double> frontGamma;
-  std::optional<daemon::FrontPhotometry> frontPhotometry;  // cameras.front.response, f_number, calibration_cds_m2
+  std::optional<daemon::CameraPhotometry> frontPhotometry;  // cameras.front.response, f_number, calibration_cds_m2
   std::string backCalibration;                             // resolved against the recording's folder
   std::string faceModel;                                   // likewise
   std::optional<std::vector<double>> marker;
@@ -330,7 +330,7 @@ Result<RecordingMeta> recordingMetadata(const drivers::recording::RecordingReade
       }
       if (c.contains("front") && c["front"].contains("response")) {
         const auto& f = c["front"];
-        auto p = daemon::frontPhotometryFromKeys(f["response"].get<std::string>(), f.value("f_number", 2.0),
+        auto p = daemon::cameraPhotometryFromKeys(f["response"].get<std::string>(), f.value("f_number", 2.0),
                                                  f.value("calibration_cds_m2", 1.2), "the recording's metadata");
         if (!p) return bad("cameras.front", p.error().message);
         p->colour = f.value("colour", false);
@@ -619,7 +619,7 @@ int main(int argc, char** argv) {
     front.T_device_front = board->front.T_device_camera;
     front.T_device_back = board->back.T_device_camera;
     front.inputGamma = inputGamma > 0 ? inputGamma : 2.2;
-    auto photometry = daemon::frontPhotometryFromKeys(board->front.response, board->front.fNumber,
+    auto photometry = daemon::cameraPhotometryFromKeys(board->front.response, board->front.fNumber,
                                                       board->front.calibration_cds_m2, "board " + board->name);
     if (!photometry) return fail(boardFile + ": cameras.front: " + photometry.error().message);
     front.photometry = std::move(*photometry);
@@ -692,7 +692,7 @@ int main(int argc, char** argv) {
     if (meta->frontPhotometry) {
       front.photometry = *meta->frontPhotometry;
     } else if (meta->board) {
-      auto p = daemon::frontPhotometryFromKeys(meta->board->front.response, meta->board->front.fNumber,
+      auto p = daemon::cameraPhotometryFromKeys(meta->board->front.response, meta->board->front.fNumber,
                                                meta->board->front.calibration_cds_m2, "the recording's board");
       if (p) front.photometry = std::move(*p);
     } else {

@@ -18,9 +18,10 @@ Result<light::FaceModel> loadFaceModelFile(const std::string& path) {
   return m;
 }
 
-Result<FrontPhotometry> frontPhotometryFromKeys(const std::string& response, double fNumber, double calibration_cds_m2,
-                                                const std::string& source) {
-  FrontPhotometry p;
+Result<CameraPhotometry> cameraPhotometryFromKeys(const std::string& response, double fNumber,
+                                                  double calibration_cds_m2, const std::string& source,
+                                                  const std::string& camera) {
+  CameraPhotometry p;
   p.source = source;
   if (!(std::isfinite(fNumber) && fNumber > 0)) return makeError("f_number " + std::to_string(fNumber) + " is not > 0");
   p.fNumber = fNumber;
@@ -29,7 +30,8 @@ Result<FrontPhotometry> frontPhotometryFromKeys(const std::string& response, dou
   photometry::PixelEncoding enc;
   enc.bits = 8;
   if (response == "unknown" || response.empty()) {
-    p.unknownWhy = source + ": the front camera's response is unknown (board key cameras.front.response)";
+    p.unknownWhy =
+        source + ": the " + camera + " camera's response is unknown (board key cameras." + camera + ".response)";
     return p;
   }
   if (response == "srgb") {
@@ -49,7 +51,7 @@ Result<FrontPhotometry> frontPhotometryFromKeys(const std::string& response, dou
   return p;
 }
 
-FrontAbsoluteLight absoluteFrontLight(const LightEstimate& e, const FrameExposure& x, const FrontPhotometry& p) {
+FrontAbsoluteLight absoluteFrontLight(const LightEstimate& e, const FrameExposure& x, const CameraPhotometry& p) {
   FrontAbsoluteLight out;
   if (!p.encoding) {
     out.unknownWhy = p.unknownWhy.empty() ? "the front camera's response is unknown" : p.unknownWhy;

@@ -13,6 +13,7 @@
 
 #include "facelight/core/image.hpp"
 #include "facelight/core/light_estimate.hpp"
+#include "facelight/daemon/camera_photometry.hpp"
 #include "facelight/daemon/user_learner.hpp"
 #include "facelight/face/detector.hpp"
 #include "facelight/face/tracker.hpp"
@@ -27,31 +28,6 @@
 
 namespace facelight::daemon {
 
-/// The front camera's photometry (board keys response, f_number, calibration_cds_m2, or a replay's metadata): what
-/// turns the shading fit's relative intensity into lux (photometry::absoluteFaceLight). Without a known response the
-/// light stays relative and the log says why.
-struct FrontPhotometry {
-  std::optional<photometry::PixelEncoding> encoding;  ///< nullopt: the response is unknown
-  double fNumber = 2.0;
-  photometry::SensorCalibration calibration{1.2};
-  photometry::AlbedoPrior albedo;
-  bool colour = false;     ///< a colour front camera (its frames' WB gains un-balance the light's RGB)
-  std::string source;      ///< where it came from ("board devkit", "the recording's metadata")
-  std::string unknownWhy;  ///< with no encoding: why ("board devkit: response unknown")
-};
-
-/// From the board's keys (board/README.md): response "srgb", "linear", "gamma <γ>" or "unknown" (→ no encoding and
-/// `unknownWhy`), 8-bit codes. Errors: an unparsable response, an f-number or calibration that is not finite and > 0.
-[[nodiscard]] Result<FrontPhotometry> frontPhotometryFromKeys(const std::string& response, double fNumber,
-                                                              double calibration_cds_m2, const std::string& source);
-
-/// One frame's exposure as its controls recorded it (drivers::FrameControls, field by field).
-struct FrameExposure {
-  std::optional<std::int32_t> exposure_us;
-  std::optional<double> analogueGain;
-  std::optional<std::int32_t> whiteBalance_K;
-};
-
 /// The absolute light of a frame: the values, or why there are none.
 struct FrontAbsoluteLight {
   std::optional<photometry::AbsoluteFaceLight> light;
@@ -61,7 +37,7 @@ struct FrontAbsoluteLight {
 /// photometry::absoluteFaceLight on one estimate: the shading fit's first light and grey ambient through the frame's
 /// exposure. Pure (front_path_test pins it).
 [[nodiscard]] FrontAbsoluteLight absoluteFrontLight(const LightEstimate& e, const FrameExposure& x,
-                                                    const FrontPhotometry& p);
+                                                    const CameraPhotometry& p);
 
 struct FrontPathSettings {
   face::TrackerOptions tracker;  ///< detect every 10th frame, landmark refit between (facelight-faceeval track)
@@ -75,7 +51,7 @@ struct FrontPathSettings {
   light::ShadingSettings shading;
   /// The camera's encoding: 2.2 for an sRGB-encoded stream (a webcam), 1 for linear sensor data (Yale B).
   double inputGamma = 2.2;
-  FrontPhotometry photometry;
+  CameraPhotometry photometry;
   Iso3 T_device_front = Iso3::Identity();  ///< board mounts (BoardConfig::front/back.T_device_camera)
   Iso3 T_device_back = Iso3::Identity();
   geo::SunFusionSettings fusion;
