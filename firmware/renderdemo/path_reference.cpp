@@ -73,7 +73,8 @@ double parallelFor(std::size_t count, int threads, const std::string& label, con
 Result<std::unique_ptr<PathReference>> PathReference::create(const mesh::Mesh& m, const mesh::TextureImage& texture,
                                                              const PathLight& light, const PathReferenceOptions& o) {
   if (!light.skyRadiance) return makeError("path reference: no sky radiance function");
-  if (o.skySamples < 1 || o.threads < 1) return makeError("path reference: skySamples and threads must be >= 1");
+  if (o.skySamples < 1 || o.threads < 1 || o.albedoSubsamples < 1)
+    return makeError("path reference: skySamples, threads and albedoSubsamples must be >= 1");
   if (!texture.empty() && m.uvs.size() != m.vertexCount())
     return makeError("path reference: a texture needs one uv per vertex");
   if (!light.sunDirection.allFinite() || light.sunDirection.norm() < 1e-12)
@@ -121,21 +122,21 @@ Vec3f PathReference::albedoAt(std::uint32_t triangle, float u, float v) const {
   return mesh_.albedo;
 }
 
+std::optional<prt::Hit> PathReference::primaryHit(const Vec3f& o, const Vec3f& d) const {
+  float tNear = 0;
+  for (int guard = 0; guard < 64; ++guard) {
+    auto h = caster_->intersect(prt::Ray{o, d, tNear});
+    if (!h || h->frontFace) return h;
+    tNear = h->t * (1.0f + 1e-6f) + 1e-7f;
+  }
+  return std::nullopt;
+}
+
 PixelSample PathReference::trace(const Vec3& origin, const Vec3& direction, std::span<const Vec3f> vertexSky) const {
   PixelSample s;
   const Vec3f o = origin.cast<float>();
   const Vec3f d = direction.normalized().cast<float>();
-  // The nearest front-facing hit (back faces are culled by the renderer: pass through them).
-  std::optional<prt::Hit> hit;
-  float tNear = 0;
-  for (int guard = 0; guard < 64; ++guard) {
-    auto h = caster_->intersect(prt::Ray{o, d, tNear});
-    if (!h || h->frontFace) {
-      hit = h;
-      break;
-    }
-    tNear = h->t * (1.0f + 1e-6f) + 1e-7f;
-  }
+  const std::optional<prt::Hit> hit = primaryHit(o, d);
   const Vec3f sun = light_.sunDirection.cast<float>();
   const bool sunOn = light_.sunIrradiance.maxCoeff() > 0;
   // The ground plane z = 0, in front of the object hit.
@@ -168,14 +169,15 @@ PixelSample PathReference::trace(const Vec3& origin, const Vec3& direction, std:
   } else {
     s.skyIrradiance = (w * vertexSky[idx[0]] + u * vertexSky[idx[1]] + v * vertexSky[idx[2]]).cast<double>();
   }
-  Vec3 irradiance = s.skyIrradiance;
+  s.irradiance = s.skyIrradiance;
   const float ndl = n.dot(sun);
   s.sunVisibility = 0;
   if (sunOn && ndl > 0) {
     s.sunVisibility = caster_->occluded(prt::Ray{origin2, sun}) ? 0.0 : 1.0;
-    irradiance += light_.sunIrradiance * (static_cast<double>(ndl) * s.sunVisibility);
+    s.irradiance += light_.sunIrradiance * (static_cast<double>(ndl) * s.sunVisibility);
   }
-  s.radiance = albedoAt(hit->triangle, u, v).cast<double>().cwiseProduct(irradiance) / kPi;
+  s.albedo = albedoAt(hit->triangle, u, v).cast<double>();
+  s.radiance = s.albedo.cwiseProduct(s.irradiance) / kPi;
   return s;
 }
 
@@ -187,14 +189,35 @@ TracedImage PathReference::image(const gl::Camera& camera, std::span<const Vec3f
   const Iso3 T_world_camera = camera.T_camera_world.inverse();
   const Vec3 eye = T_world_camera.translation();
   const Mat3 R = T_world_camera.linear();
-  img.cpuSeconds =
-      parallelFor(static_cast<std::size_t>(img.height), options_.threads, options_.label, "rows", [&](std::size_t row) {
-        for (int col = 0; col < img.width; ++col) {
-          const Vec3 dc((col - camera.cx) / camera.fx, (static_cast<double>(row) - camera.cy) / camera.fy, 1.0);
-          img.pixels[row * static_cast<std::size_t>(img.width) + static_cast<std::size_t>(col)] =
-              trace(eye, (R * dc).normalized(), vertexSky);
+  const int k = options_.albedoSubsamples;
+  auto ray = [&](double col, double row) {
+    return Vec3(R * Vec3((col - camera.cx) / camera.fx, (row - camera.cy) / camera.fy, 1.0)).normalized();
+  };
+  auto pixel = [&](std::size_t row) {
+    const auto y = static_cast<double>(row);
+    for (int col = 0; col < img.width; ++col) {
+      PixelSample s = trace(eye, ray(col, y), vertexSky);
+      if (s.kind == PixelKind::Object && k > 1) {
+        Vec3 sum = Vec3::Zero();
+        int hits = 0;
+        for (int j = 0; j < k; ++j) {
+          for (int i = 0; i < k; ++i) {
+            const Vec3 d = ray(col - 0.5 + (i + 0.5) / k, y - 0.5 + (j + 0.5) / k);
+            const auto h = primaryHit(eye.cast<float>(), d.cast<float>());
+            if (!h) continue;
+            sum += albedoAt(h->triangle, h->u, h->v).cast<double>();
+            ++hits;
+          }
         }
-      });
+        if (hits > 0) {
+          s.albedo = sum / hits;
+          s.radiance = s.albedo.cwiseProduct(s.irradiance) / kPi;
+        }
+      }
+      img.pixels[row * static_cast<std::size_t>(img.width) + static_cast<std::size_t>(col)] = s;
+    }
+  };
+  img.cpuSeconds = parallelFor(static_cast<std::size_t>(img.height), options_.threads, options_.label, "rows", pixel);
   return img;
 }
 

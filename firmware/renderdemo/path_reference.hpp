@@ -59,12 +59,16 @@ struct PathLight {
 };
 
 struct PathReferenceOptions {
-  int skySamples = 512;                  ///< N cosine-weighted sky directions per pixel, >= 1
-  float rayOffset = 1e-4f;               ///< ε as a fraction of the mesh's bounding radius
-  bool ground = true;                    ///< trace the shadow-catcher plane z = 0
-  double groundExtent_m = 6;             ///< half-size of the ground quad (gl::RendererOptions::groundExtent_m)
-  bool textureRepeat = true;             ///< the texture's wrap mode (mesh::TextureMips::repeat)
-  int threads = 2;                       ///< std::threads of image() and vertexSkyIrradiance(), >= 1
+  int skySamples = 512;       ///< N cosine-weighted sky directions per pixel, >= 1
+  float rayOffset = 1e-4f;    ///< ε as a fraction of the mesh's bounding radius
+  bool ground = true;         ///< trace the shadow-catcher plane z = 0
+  double groundExtent_m = 6;  ///< half-size of the ground quad (gl::RendererOptions::groundExtent_m)
+  bool textureRepeat = true;  ///< the texture's wrap mode (mesh::TextureMips::repeat)
+  int threads = 2;            ///< std::threads of image() and vertexSkyIrradiance(), >= 1
+  /// image(): the albedo of an object pixel is the mean over k × k stratified primary rays across the pixel that hit
+  /// the object (the texture's area average over the pixel's footprint, what the renderer's mips approximate);
+  /// the light stays the centre ray's. 1: the centre's texel only.
+  int albedoSubsamples = 4;
   std::string label = "path reference";  ///< the progress lines' prefix on stderr; empty: silent
 };
 
@@ -76,6 +80,8 @@ struct PixelSample {
   double groundRatio = 1;             ///< the shadow catcher's ratio (Ground)
   double sunVisibility = 1;           ///< V(p, s) at an object or ground hit
   Vec3 skyIrradiance = Vec3::Zero();  ///< ∫ L_sky V (n·ω) dω used at an object hit (traced or interpolated)
+  Vec3 irradiance = Vec3::Zero();     ///< the sky's + E_sun max(n·s, 0) V: radiance = albedo ∘ irradiance / π
+  Vec3 albedo = Vec3::Zero();         ///< at the hit (image(): the pixel's mean, albedoSubsamples)
 };
 
 struct TracedImage {
@@ -110,6 +116,8 @@ class PathReference {
   PathReference() = default;
   [[nodiscard]] Vec3 skyIntegral(const Vec3f& origin, const Vec3f& normal) const;
   [[nodiscard]] Vec3f albedoAt(std::uint32_t triangle, float u, float v) const;
+  /// The nearest front-facing hit (back faces passed through, as the renderer culls them).
+  [[nodiscard]] std::optional<prt::Hit> primaryHit(const Vec3f& origin, const Vec3f& direction) const;
 
   mesh::Mesh mesh_;
   mesh::TextureImage texture_;

@@ -36,9 +36,11 @@
 #include "facelight/render/renderer.hpp"
 #include "facelight/render/scene_presets.hpp"
 #include "facelight/render/simplify.hpp"
+#include "facelight/render/sky.hpp"
 #include "facelight/render/test_scan.hpp"
 #include "facelight/render/texture.hpp"
 #include "facelight/render/transfer.hpp"
+#include "path_reference.hpp"
 #include "sweep.hpp"
 
 namespace facelight::renderdemo {
@@ -57,6 +59,7 @@ struct Plan {
   std::vector<int> bands{2, 3};
   std::vector<int> textures{256, 1024};
   int bakeSamples = 1024;
+  int referenceSamples = 512;  ///< the path-traced reference's sky rays per pixel
   int width = 640, height = 360;
   int frames = 10;
 };
@@ -69,6 +72,7 @@ Plan planFor(const std::string& size) {
     p.triangles = {2000, 8000};
     p.textures = {128, 512};
     p.bakeSamples = 256;
+    p.referenceSamples = 256;
     p.width = 320;
     p.height = 180;
     p.frames = 2;
@@ -82,7 +86,45 @@ struct Row {
   int band = 0, texture = 0;
   bool isDefault = false, isReference = false, pareto = false;
   double error = 0, cpuMs = 0, cpuMsMax = 0, bakeS = 0;
+  double vsGlBand6 = 0;  ///< RMS against the renderer's own band-6 picture of the source (the old reference)
+  /// The budget's CPU pictures (path_reference.hpp) on the simplified mesh: the sky traced per pixel, the sky per
+  /// vertex (interpolated), each against the reference, and per vertex against per pixel; < 0: not measured.
+  double skyPerPixel = -1, skyPerVertex = -1, skyVertexVsPixel = -1;
 };
+
+/// The budget's per-pixel and per-vertex sky pictures (path_reference.hpp), on the budget's simplified mesh.
+struct SkyStorage {
+  double perPixel = 0, perVertex = 0, vertexVsPixel = 0, cpuS = 0;
+};
+
+tonemap::ReinhardUniforms uniformsOf(const gl::ToneMapping& t) {
+  tonemap::ReinhardUniforms u;
+  u.scale = static_cast<float>(t.key / std::max(t.logAverage, 1e-12));  // as the renderer sets uTmScale
+  u.invWhite2 = static_cast<float>(1.0 / (t.white * t.white));
+  u.encodeSrgb = true;
+  return u;
+}
+
+/// A 4×4 texture of `t`'s mean colour (the mean in linear light, sRGB encoded).
+mesh::TextureImage uniformTexture(const mesh::TextureImage& t) {
+  Vec3 sum = Vec3::Zero();
+  for (std::size_t i = 0; i + 2 < t.rgb.size(); i += 3)
+    sum += Vec3(mesh::srgb8ToLinear(t.rgb[i]), mesh::srgb8ToLinear(t.rgb[i + 1]), mesh::srgb8ToLinear(t.rgb[i + 2]));
+  const Vec3 mean = sum / std::max<double>(1.0, static_cast<double>(t.rgb.size() / 3));
+  mesh::TextureImage out;
+  out.width = out.height = 4;
+  for (int i = 0; i < 16; ++i)
+    for (int c = 0; c < 3; ++c)
+      out.rgb.push_back(
+          static_cast<std::uint8_t>(std::lround(255.0 * mesh::linearToSrgb(static_cast<float>(mean[c])))));
+  return out;
+}
+
+void writePng(const std::filesystem::path& p, const cv::Mat& rgb) {
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  cv::imwrite(p.string(), bgr);
+}
 
 /// Draws `asset` `frames` + 1 times (the first untimed); returns the last picture (RGB) and fills the row's times.
 /// `tone`: the reference's exposure, every row is drawn with it (a row's error is its picture's, not another
@@ -180,28 +222,103 @@ int runScanSweep(const ScanSweepOptions& o) {
   scene.cameraAzimuth_deg = 200;
   gl::frameFind(scene, mesh::bounds(scan.mesh), Iso3::Identity());
 
-  // The reference.
+  // The renderer's own best picture of the source (band 6, full texture): the exposure every picture is drawn
+  // with, and the old self-reference (the rms_vs_gl_band6 column).
+  cv::Mat glBand6;
+  gl::ToneMapping tone;
+  prt::TransferSet sourceTransfer;
+  {
+    Row best;
+    double bakeS = 0;
+    auto t = bake(scan.mesh, kReferenceBand, bakeS);
+    if (!t) return fail(t.error().message);
+    sourceTransfer = std::move(*t);
+    prt::PrtAsset asset{scan.mesh, sourceTransfer, textureOf(plan.sourceTexture)};
+    auto picture = draw(asset, kReferenceBand, scene, plan.frames, best, tone, true);
+    if (!picture) return fail(picture.error().message);
+    glBand6 = *picture;
+    std::fprintf(stderr, "%-40s cpu %7.2f ms/frame (bake %.1f s)\n", "gl: the source at band 6", best.cpuMs, bakeS);
+  }
+  // The reference: the source path-traced under the sky function itself (path_reference.hpp).
+  const gl::Camera camera = gl::demoCamera(scene);
+  const tonemap::ReinhardUniforms toneU = uniformsOf(tone);
+  PathLight pathLight;
+  {
+    gl::SkyLightOptions so;
+    so.sunDirection = enuFromAzimuthZenith(degToRad(scene.sunAzimuth_deg), degToRad(90.0 - scene.sunElevation_deg));
+    so.turbidity = 3.0;
+    so.skyBand = 0;  // the sun as the renderer receives it (the band changes only the SH)
+    auto light = gl::skyLight(so);
+    if (!light) return fail(light.error().message);
+    sky::SkyParams sp2;
+    sp2.sunDirection = so.sunDirection;
+    sp2.turbidity = so.turbidity;
+    auto skyModel = sky::Sky::create(sp2);
+    if (!skyModel) return fail(skyModel.error().message);
+    pathLight.sunDirection = light->sunDirection;
+    pathLight.sunIrradiance = light->sunEnabled ? light->sunIrradiance : Vec3::Zero();
+    pathLight.skyRadiance = [model = *skyModel](const Vec3& d) { return model.radiance(d); };
+  }
+  PathReferenceOptions po;
+  po.skySamples = plan.referenceSamples;
   std::vector<Row> rows;
   cv::Mat reference;
-  gl::ToneMapping tone;
   {
     Row ref;
     ref.name = "reference";
     ref.isReference = true;
     ref.triangles = scan.mesh.triangleCount();
     ref.vertices = scan.mesh.vertexCount();
-    ref.band = kReferenceBand;
+    ref.band = -1;  // no SH: the sky function itself
     ref.texture = plan.sourceTexture;
-    auto t = bake(scan.mesh, kReferenceBand, ref.bakeS);
-    if (!t) return fail(t.error().message);
-    prt::PrtAsset asset{scan.mesh, std::move(*t), textureOf(plan.sourceTexture)};
-    auto picture = draw(asset, kReferenceBand, scene, plan.frames, ref, tone, true);
-    if (!picture) return fail(picture.error().message);
-    reference = *picture;
-    std::fprintf(stderr, "%-40s error %7.3f  cpu %7.2f ms/frame (bake %.1f s)\n", ref.name.c_str(), 0.0, ref.cpuMs,
-                 ref.bakeS);
+    po.label = "path reference";
+    auto tracer = PathReference::create(scan.mesh, scan.texture, pathLight, po);
+    if (!tracer) return fail(tracer.error().message);
+    const TracedImage img = (*tracer)->image(camera);
+    reference = toPicture(img, toneU, scene.backgroundColour);
+    ref.cpuMs = ref.cpuMsMax = 1000.0 * img.cpuSeconds;
+    ref.vsGlBand6 = comparePictures(reference, glBand6).rms;
+    writePng(o.outDir / "scan_reference.png", reference);
+    writePng(o.outDir / "scan_gl_band6.png", glBand6);
+    std::fprintf(stderr, "%-40s error %7.3f  cpu %7.0f ms (the trace; vs gl band 6 %.3f)\n", ref.name.c_str(), 0.0,
+                 ref.cpuMs, ref.vsGlBand6);
     rows.push_back(ref);
   }
+  // The light's share of the renderer's error: its band-6 picture of the source and the reference again, both with a
+  // uniform texture (the source's mean colour): what differs is the light alone (SH sky, per-vertex transfer, the
+  // shadow map's filter); the rest of the band-6 picture's error is the texture's filtering (mips, one sample).
+  double lightOnly = 0;
+  {
+    const mesh::TextureImage flat = uniformTexture(scan.texture);
+    prt::PrtAsset asset{scan.mesh, sourceTransfer, mesh::buildMips(flat, true)};
+    Row scratch;
+    auto picture = draw(asset, kReferenceBand, scene, 0, scratch, tone, false);
+    if (!picture) return fail(picture.error().message);
+    PathReferenceOptions fo = po;
+    fo.label = "path reference, uniform texture";
+    auto tracer = PathReference::create(scan.mesh, flat, pathLight, fo);
+    if (!tracer) return fail(tracer.error().message);
+    lightOnly = comparePictures(*picture, toPicture((*tracer)->image(camera), toneU, scene.backgroundColour)).rms;
+    std::fprintf(stderr, "uniform texture: gl band 6 vs the reference %.3f\n", lightOnly);
+  }
+  // The budget's sky stored per vertex against traced per pixel, on its simplified mesh (the source's texture).
+  auto skyStorage = [&](const mesh::Mesh& m) -> Result<SkyStorage> {
+    PathReferenceOptions bo = po;
+    bo.label = "per-pixel / per-vertex sky, " + std::to_string(m.triangleCount()) + " triangles";
+    auto tracer = PathReference::create(m, scan.texture, pathLight, bo);
+    if (!tracer) return tracer.error();
+    const TracedImage perPixel = (*tracer)->image(camera);
+    const std::vector<Vec3f> ev = (*tracer)->vertexSkyIrradiance();
+    const TracedImage perVertex = (*tracer)->image(camera, ev);
+    const cv::Mat a = toPicture(perPixel, toneU, scene.backgroundColour);
+    const cv::Mat b = toPicture(perVertex, toneU, scene.backgroundColour);
+    SkyStorage out;
+    out.perPixel = comparePictures(a, reference).rms;
+    out.perVertex = comparePictures(b, reference).rms;
+    out.vertexVsPixel = comparePictures(b, a).rms;
+    out.cpuS = perPixel.cpuSeconds + perVertex.cpuSeconds;
+    return out;
+  };
   const std::size_t defaultTriangles = o.size == "smoke" ? plan.triangles.back() : kDefaultTriangles;
   const int defaultTexture = o.size == "smoke" ? plan.textures.back() : kDefaultTexture;
   for (std::size_t tris : plan.triangles) {
@@ -216,6 +333,10 @@ int runScanSweep(const ScanSweepOptions& o) {
     double bakeS = 0;
     auto t = bake(m, bakeBand, bakeS);
     if (!t) return fail(t.error().message);
+    auto storage = skyStorage(m);
+    if (!storage) return fail(storage.error().message);
+    std::fprintf(stderr, "%zu triangles: cpu sky per pixel %.3f, per vertex %.3f, vertex vs pixel %.3f\n",
+                 m.triangleCount(), storage->perPixel, storage->perVertex, storage->vertexVsPixel);
     for (int band : plan.bands) {
       for (int px : plan.textures) {
         Row row;
@@ -231,7 +352,12 @@ int runScanSweep(const ScanSweepOptions& o) {
         auto picture = draw(asset, band, scene, plan.frames, row, tone, false);
         if (!picture) return fail(picture.error().message);
         row.error = comparePictures(*picture, reference).rms;
-        std::fprintf(stderr, "%-40s error %7.3f  cpu %7.2f ms/frame\n", row.name.c_str(), row.error, row.cpuMs);
+        row.vsGlBand6 = comparePictures(*picture, glBand6).rms;
+        row.skyPerPixel = storage->perPixel;
+        row.skyPerVertex = storage->perVertex;
+        row.skyVertexVsPixel = storage->vertexVsPixel;
+        std::fprintf(stderr, "%-40s error %7.3f  cpu %7.2f ms/frame  (vs gl band 6 %.3f)\n", row.name.c_str(),
+                     row.error, row.cpuMs, row.vsGlBand6);
         rows.push_back(row);
       }
     }
@@ -244,17 +370,20 @@ int runScanSweep(const ScanSweepOptions& o) {
     });
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  auto measured = [](double v) { return v < 0 ? std::string() : std::to_string(v); };
   {
     std::ofstream csv(o.outDir / "scan_budget.csv");
     csv << "setting,is_default,error,error_unit,cpu_ms,triangles,vertices,bands,texture,is_reference,pareto,"
-           "cpu_ms_max,bake_s,bake_samples,frames,width,height\n";
+           "cpu_ms_max,bake_s,bake_samples,frames,width,height,rms_vs_gl_band6,cpu_sky_per_pixel_rms,"
+           "cpu_sky_per_vertex_rms,cpu_sky_vertex_vs_pixel_rms,reference_sky_samples\n";
     char line[400];
     for (const auto& r : rows) {
-      std::snprintf(line, sizeof line, "%s,%d,%.4f,8-bit sRGB RMS,%.3f,%zu,%zu,%d,%d,%d,%d,%.3f,%.2f,%d,%d,%d,%d\n",
+      std::snprintf(line, sizeof line, "%s,%d,%.4f,8-bit sRGB RMS,%.3f,%zu,%zu,%d,%d,%d,%d,%.3f,%.2f,%d,%d,%d,%d,%.4f,",
                     r.name.c_str(), r.isDefault ? 1 : 0, r.error, r.cpuMs, r.triangles, r.vertices, r.band, r.texture,
                     r.isReference ? 1 : 0, r.pareto ? 1 : 0, r.cpuMsMax, r.bakeS, plan.bakeSamples, plan.frames,
-                    plan.width, plan.height);
-      csv << line;
+                    plan.width, plan.height, r.vsGlBand6);
+      csv << line << measured(r.skyPerPixel) << ',' << measured(r.skyPerVertex) << ',' << measured(r.skyVertexVsPixel)
+          << ',' << plan.referenceSamples << '\n';
     }
   }
   {
@@ -266,16 +395,42 @@ int runScanSweep(const ScanSweepOptions& o) {
        << plan.sourceTexture << " px texture, simplified to each budget, texture downsized with mips, shadowed "
        << "transfer from " << plan.bakeSamples << " directions, drawn at " << plan.width << "x" << plan.height
        << " under a clear sky (sun 135°/40°, its shadow map every frame) with the sky and transfer to the row's "
-       << "band, one sample per pixel. Reference: the unsimplified source, band " << kReferenceBand
-       << ", the full texture; every row drawn with its exposure. Error: 8-bit sRGB RMS against it; CPU: render + "
-          "glFinish on the render thread, "
-       << "LP_NUM_THREADS=0, median of " << plan.frames << " frames. Size `" << o.size << "`: " << rows.size()
+       << "band, one sample per pixel. Reference: the unsimplified source path-traced on the CPU "
+       << "(firmware/renderdemo/path_reference.hpp: a primary ray per pixel, the texture bilinear, a sun shadow ray, "
+       << plan.referenceSamples << " cosine-weighted sky rays under the Preetham sky itself, no SH; the shadow "
+       << "catcher's formula on the ground), tone mapped with the exposure every row is drawn with (the renderer's "
+       << "band-6 picture of the source: `vs GL band 6`, the old self-reference). Error: 8-bit sRGB RMS against "
+       << "it; CPU: render + glFinish on the render thread, LP_NUM_THREADS=0, median of " << plan.frames
+       << " frames (the reference's: the trace's CPU, all threads). Size `" << o.size << "`: " << rows.size()
        << " rows in " << std::lround(seconds) << " s.\n\n"
-       << "| setting | default | Pareto | error (8-bit RMS) | CPU ms/frame | vertices |\n|---|---|---|---|---|---|\n";
+       << "| setting | default | Pareto | error (8-bit RMS) | vs GL band 6 | CPU ms/frame | vertices |\n"
+       << "|---|---|---|---|---|---|---|\n";
     char line[300];
     for (const auto& r : rows) {
-      std::snprintf(line, sizeof line, "| %s | %s | %s | %.3f | %.2f | %zu |\n", r.name.c_str(),
-                    r.isDefault ? "yes" : "", r.pareto ? "yes" : "", r.error, r.cpuMs, r.vertices);
+      std::snprintf(line, sizeof line, "| %s | %s | %s | %.3f | %.3f | %.2f | %zu |\n", r.name.c_str(),
+                    r.isDefault ? "yes" : "", r.pareto ? "yes" : "", r.error, r.vsGlBand6, r.cpuMs, r.vertices);
+      md << line;
+    }
+    std::snprintf(line, sizeof line,
+                  "%.3f levels from the reference; with a uniform texture (the source's mean colour) "
+                  "in both, %.3f",
+                  rows.front().vsGlBand6, lightOnly);
+    md << "\nThe renderer's best picture (the source at band 6 with its full texture) is " << line
+       << ": that is its light's error (SH sky, per-vertex transfer, the shadow map's filter), the rest is its "
+       << "texture's filtering (trilinear mips at one sample per pixel against the reference's texture averaged over "
+       << "the pixel, " << po.albedoSubsamples << "x" << po.albedoSubsamples << " rays).\n";
+    md << "\n## Per-vertex against per-texel transfer\n\n"
+       << "Per budget, two more CPU pictures of the simplified mesh (the source's texture, the sun's shadow traced "
+       << "per pixel): the sky term traced per pixel (what a per-texel transfer at the screen's rate would give) "
+       << "and the sky term traced at the vertices and interpolated (what per-vertex transfer stores; no SH in "
+       << "either). `vertex vs pixel` is what per-vertex storage costs in the picture; the GL error is the row's "
+       << "at band " << kDefaultBand << " and the largest texture.\n\n"
+       << "| triangles | vertices | GL error | sky per pixel | sky per vertex | vertex vs pixel |\n"
+       << "|---|---|---|---|---|---|\n";
+    for (const auto& r : rows) {
+      if (r.isReference || r.band != kDefaultBand || r.texture != plan.textures.back()) continue;
+      std::snprintf(line, sizeof line, "| %zu | %zu | %.3f | %.3f | %.3f | %.3f |\n", r.triangles, r.vertices, r.error,
+                    r.skyPerPixel, r.skyPerVertex, r.skyVertexVsPixel);
       md << line;
     }
   }
