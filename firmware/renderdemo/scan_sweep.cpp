@@ -1,4 +1,5 @@
-// facelight-renderdemo --scan-sweep: a scanned find at several budgets, error against run time.
+// facelight-renderdemo --scan-sweep: a scanned find at several budgets, error against run time, against a
+// brute-force path-traced reference of the same scan under the same sky.
 //
 // The scan: the project's deterministic textured test vessel (render/mesh test_scan.hpp, 0.6 m) made at a source
 // size (report: ~200k triangles with a 2048² texture; smoke: ~20k, 512²), taken through what facelight-bake does to a
@@ -10,12 +11,21 @@
 // a flat background, the camera framed on the vessel (gl::frameFind), at the daemon's 640x360 (smoke 320x180),
 // one sample per pixel (the daemon's default).
 //
-// Reference: the source mesh itself (not simplified), band 6 (sky and transfer), the source's full texture, baked with
-// the same directions per vertex, drawn with the same camera and size; every row is drawn with the reference's
-// exposure (its Reinhard log-average), so that a row's error is its picture's alone. Error: RMS over pixels and R, G, B
-// of the 8-bit sRGB picture minus the reference's (0-255). CPU: the render thread's CPU clock around Renderer::render +
-// glFinish with LP_NUM_THREADS=0 (llvmpipe rasterises on this thread), median of the timed frames after an
-// untimed one. pareto: no other row (the reference left out) has both a lower or equal error and CPU, one lower.
+// Reference: the source mesh itself (not simplified) path-traced on the CPU, independent of render/gl
+// (path_reference.hpp: per pixel of the same camera a primary ray, the source's full texture bilinear in linear light
+// averaged over 4x4 rays across the pixel, a sun shadow ray, the sky integral by cosine-weighted rays — 512, smoke
+// 256 — under the Preetham sky itself, sky::Sky::radiance with its ground below the horizon: the function the
+// renderer's SH is projected from, as the bake report's reference, so that the rows' band truncation is error too;
+// direct light only, as the Shadowed transfer baked; the ground plane traced with the shadow catcher's formula).
+// Every picture is tone mapped with one exposure, the Reinhard log-average of the renderer's own best picture of the
+// source (band 6, the full texture: gl::estimateToneMapping), so that a row's error is its picture's alone; that
+// picture is also kept as the old self-reference (rms_vs_gl_band6). Error: RMS over pixels and R, G, B of the 8-bit
+// sRGB picture minus the reference's (0-255). The light's share: the band-6 picture and the reference once more
+// with a uniform texture. Per budget, the sky stored per vertex against traced per pixel: two more CPU pictures of
+// the simplified mesh, the sky term traced per pixel and traced at the vertices and interpolated (the cpu_sky_*
+// columns). CPU: the render thread's CPU clock around Renderer::render + glFinish with LP_NUM_THREADS=0 (llvmpipe
+// rasterises on this thread), median of the timed frames after an untimed one; the reference's, the trace's CPU
+// over its threads. pareto: no other row (the reference left out) has both a lower or equal error and CPU, one lower.
 #include "scan_sweep.hpp"
 
 #include <GLES3/gl3.h>

@@ -1,7 +1,8 @@
 #pragma once
 // facelight-renderdemo --scan-sweep OUT_DIR [--scan-sweep-size smoke|report] (scan_sweep.cpp): a scanned find's
-// budget — triangles × transfer/sky bands × texture size — error against a high-budget reference of the same scan
-// under the same sky, and the CPU per frame, in OUT_DIR/scan_budget.{csv,md}.
+// budget — triangles × transfer/sky bands × texture size — error against a brute-force path-traced reference of the
+// same scan under the same sky (path_reference.hpp), and the CPU per frame, in OUT_DIR/scan_budget.{csv,md} (with
+// OUT_DIR/scan_reference.png and scan_gl_band6.png, the renderer's own best picture of the source).
 #include <filesystem>
 #include <string>
 

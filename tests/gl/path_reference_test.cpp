@@ -173,6 +173,34 @@ TEST(PathReference, PerVertexSkyIsInterpolatedAndPicturesAreToneMappedOverTheBac
   EXPECT_EQ(pic.at<cv::Vec3b>(0, 0), cv::Vec3b(140, 128, 107));  // round(255 × (0.55, 0.5, 0.42))
 }
 
+TEST(PathReference, APixelsAlbedoIsTheTexturesMeanOverItsFootprint) {
+  // A 2×1 texture, black | white, clamped: bilinear, the albedo along u is the ramp clamp(2(u − 0.25), 0, 1). The
+  // camera looks straight down at u = 0.25 (x = −0.5), where the ramp starts: the centre's texel is 0, the pixel's mean
+  // over its footprint (width w in u) is w/4 (the 4 × 4 midpoint rule is exact on the two linear pieces).
+  fm::Mesh m = square(1, 0.5f);
+  m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  fm::TextureImage tex;
+  tex.width = 2;
+  tex.height = 1;
+  tex.rgb = {0, 0, 0, 255, 255, 255};
+  fr::PathReferenceOptions o = quiet(16);
+  o.textureRepeat = false;
+  const auto cam = facelight::gl::lookAt(Vec3(-0.5, 0, 3), Vec3(-0.5, 0, 0.5), 33, 21, 60 * kPi / 180);
+  const double w = 2.5 / cam.fx / 2.0;  // the pixel's width in metres at 2.5 m, in u (2 m per unit)
+  for (int k : {1, 4}) {
+    o.albedoSubsamples = k;
+    auto ref = fr::PathReference::create(m, tex, light(Vec3(0, 0, 1), kE, kSky), o);
+    ASSERT_TRUE(ref) << ref.error().message;
+    const fr::PixelSample& s = (*ref)->image(cam).pixels[10 * 33 + 16];
+    ASSERT_EQ(s.kind, fr::PixelKind::Object);
+    const double expected = k == 1 ? 0.0 : w / 4;
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(s.albedo[c], expected, 1e-4) << k;
+      EXPECT_NEAR(s.radiance[c], expected * s.irradiance[c] / kPi, 1e-4 * s.irradiance[c]) << k;
+    }
+  }
+}
+
 TEST(PathReference, RejectsWhatItCannotTrace) {
   EXPECT_FALSE(fr::PathReference::create(square(1, 0.5f), {}, fr::PathLight{}, quiet(16)));
   EXPECT_FALSE(fr::PathReference::create(square(1, 0.5f), {}, light(Vec3(0, 0, 1), kE, kSky), quiet(0)));
