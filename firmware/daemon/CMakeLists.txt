@@ -39,7 +39,7 @@ endif()
 # The back path (marker → renderer → output): GLES through EGL, so kept out of the sanitizer job's libraries.
 add_library(facelight_daemon_back STATIC src/back_path.cpp)
 target_include_directories(facelight_daemon_back PUBLIC include)
-target_link_libraries(facelight_daemon_back PUBLIC facelight_core facelight_tracking facelight_gl facelight_output
+target_link_libraries(facelight_daemon_back PUBLIC facelight_daemon facelight_core facelight_tracking facelight_gl facelight_output
   facelight_scene)
 
 add_executable(facelightd src/facelightd.cpp)

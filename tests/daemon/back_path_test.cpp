@@ -90,7 +90,7 @@ TEST(BackPath, TheFindStandsOnTheMarkerUnderTheFacesSun) {
   // A sun high in the marker's sky, as the front camera sees it (identity mounts: front = back camera).
   const Vec3 sunMarker = Vec3(0.3, -0.4, 0.87).normalized();
   const LightEstimate front = sunIn(s.T_cam_tag.linear() * sunMarker);
-  const BackResult r = path->process(tracking::viewOf(s.gray), at(1), 1, &front, std::nullopt);
+  const BackResult r = path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, &front, std::nullopt);
   ASSERT_TRUE(r.markerFound) << r.note;
   EXPECT_TRUE(r.presented) << r.note;
   EXPECT_LT((r.marker->T_backcam_marker.translation() - s.T_cam_tag.translation()).norm(), 0.02);
@@ -111,9 +111,10 @@ TEST(BackPath, ACapturedFrameIsTheFrameAsPresented) {
   auto path = makePath(s, &out);
   if (!path) GTEST_SKIP() << "no EGL surfaceless display here";
   const LightEstimate front = sunIn(s.T_cam_tag.linear() * Vec3(0.3, -0.4, 0.87).normalized());
-  EXPECT_TRUE(path->process(tracking::viewOf(s.gray), at(1), 1, &front, std::nullopt).drawn.empty());  // not asked
+  EXPECT_TRUE(path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, &front, std::nullopt)
+                  .drawn.empty());  // not asked
   path->captureNext();
-  const BackResult r = path->process(tracking::viewOf(s.gray), at(2), 2, &front, std::nullopt);
+  const BackResult r = path->process(BackFrame{tracking::viewOf(s.gray), at(2), 2, {}}, &front, std::nullopt);
   ASSERT_TRUE(r.presented) << r.note;
   ASSERT_EQ(r.drawn.size(), cv::Size(640, 480));
   ASSERT_EQ(r.drawn.type(), CV_8UC3);
@@ -127,7 +128,8 @@ TEST(BackPath, ACapturedFrameIsTheFrameAsPresented) {
       if (q[0] != p[2] || q[1] != p[1] || q[2] != p[0]) ++differ;
     }
   EXPECT_EQ(differ, 0);
-  EXPECT_TRUE(path->process(tracking::viewOf(s.gray), at(3), 3, &front, std::nullopt).drawn.empty());  // once
+  EXPECT_TRUE(
+      path->process(BackFrame{tracking::viewOf(s.gray), at(3), 3, {}}, &front, std::nullopt).drawn.empty());  // once
 }
 
 TEST(BackPath, TheEphemerisGivesTheSunsElevationAndTheFaceItsAzimuth) {
@@ -142,14 +144,14 @@ TEST(BackPath, TheEphemerisGivesTheSunsElevationAndTheFaceItsAzimuth) {
     return Vec3(std::cos(el) * std::sin(az), std::cos(el) * std::cos(az), std::sin(el));
   };
   const LightEstimate front = sunIn(s.T_cam_tag.linear() * dir(43));
-  const BackResult r = path->process(tracking::viewOf(s.gray), at(1), 1, &front, degToRad(35));
+  const BackResult r = path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, &front, degToRad(35));
   ASSERT_TRUE(r.sunLit) << r.note;
   EXPECT_TRUE(r.ephemeris);
   // Within the marker pose's error (the face's azimuth is kept, the elevation is exactly the ephemeris's).
   EXPECT_NEAR(radToDeg(std::asin(r.sunMarker.z())), 35.0, 1e-9);
   EXPECT_LT(radToDeg(angleBetween(r.sunMarker, dir(35))), 2.0);
   // Non-finite elevations are ignored (the face's own is drawn).
-  const BackResult n = path->process(tracking::viewOf(s.gray), at(2), 2, &front, NAN);
+  const BackResult n = path->process(BackFrame{tracking::viewOf(s.gray), at(2), 2, {}}, &front, NAN);
   EXPECT_FALSE(n.ephemeris);
   EXPECT_LT(radToDeg(angleBetween(n.sunMarker, dir(43))), 2.0);
 }
@@ -160,10 +162,10 @@ TEST(BackPath, WithoutTheMarkerTheCameraPictureIsShownAlone) {
   auto path = makePath(s, &out);
   if (!path) GTEST_SKIP() << "no EGL surfaceless display here";
   const LightEstimate front = sunIn(Vec3(0, -1, 0.2));
-  ASSERT_TRUE(path->process(tracking::viewOf(s.gray), at(1), 1, &front, std::nullopt).markerFound);
+  ASSERT_TRUE(path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, &front, std::nullopt).markerFound);
   // The marker leaves the view: the last pose is not drawn again.
   const cv::Mat empty(480, 640, CV_8UC1, cv::Scalar(128));
-  const BackResult r = path->process(tracking::viewOf(empty), at(2), 2, &front, std::nullopt);
+  const BackResult r = path->process(BackFrame{tracking::viewOf(empty), at(2), 2, {}}, &front, std::nullopt);
   EXPECT_FALSE(r.markerFound);
   EXPECT_TRUE(r.presented) << r.note;
   EXPECT_NE(r.note.find("marker"), std::string::npos) << r.note;
@@ -176,16 +178,16 @@ TEST(BackPath, NoConfidentOrOnlyDiffuseLightIsDrawnUnderTheOvercastSky) {
   const output::SurfacelessOutput* out = nullptr;
   auto path = makePath(s, &out);
   if (!path) GTEST_SKIP() << "no EGL surfaceless display here";
-  const BackResult none = path->process(tracking::viewOf(s.gray), at(1), 1, nullptr, std::nullopt);
+  const BackResult none = path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, nullptr, std::nullopt);
   ASSERT_TRUE(none.markerFound);
   EXPECT_FALSE(none.sunLit);
   EXPECT_NE(none.note.find("overcast"), std::string::npos) << none.note;
   EXPECT_TRUE(none.presented);
   const LightEstimate diffuse = sunIn(Vec3(0, -1, 0.2), 0.9, true), weak = sunIn(Vec3(0, -1, 0.2), 0.1);
-  EXPECT_FALSE(path->process(tracking::viewOf(s.gray), at(2), 2, &diffuse, std::nullopt).sunLit);
-  EXPECT_FALSE(path->process(tracking::viewOf(s.gray), at(3), 3, &weak, std::nullopt).sunLit);
+  EXPECT_FALSE(path->process(BackFrame{tracking::viewOf(s.gray), at(2), 2, {}}, &diffuse, std::nullopt).sunLit);
+  EXPECT_FALSE(path->process(BackFrame{tracking::viewOf(s.gray), at(3), 3, {}}, &weak, std::nullopt).sunLit);
   const LightEstimate sun = sunIn(s.T_cam_tag.linear() * Vec3(0, 0.5, 0.86));
-  const BackResult lit = path->process(tracking::viewOf(s.gray), at(4), 4, &sun, std::nullopt);
+  const BackResult lit = path->process(BackFrame{tracking::viewOf(s.gray), at(4), 4, {}}, &sun, std::nullopt);
   EXPECT_TRUE(lit.sunLit) << lit.note;
 }
 
@@ -216,7 +218,7 @@ TEST(BackPath, SeveralFindsEachStandAtTheirPlacementInTheMarkersFrame) {
   auto single = makePath(s, &out);
   if (!single) GTEST_SKIP() << "no EGL surfaceless display here";
   const LightEstimate front = sunIn(s.T_cam_tag.linear() * Vec3(0.3, -0.4, 0.87).normalized());
-  ASSERT_TRUE(single->process(tracking::viewOf(s.gray), at(1), 1, &front, std::nullopt).presented);
+  ASSERT_TRUE(single->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, &front, std::nullopt).presented);
   const output::RgbaFrame alone = out->lastFrame();
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("fl-back-finds-" + std::to_string(::getpid()));
@@ -246,7 +248,7 @@ TEST(BackPath, SeveralFindsEachStandAtTheirPlacementInTheMarkersFrame) {
   bs.finds = {"column_drum", (dir / "find.toml").string()};
   auto both = BackPath::create(bs, std::move(*o));
   ASSERT_TRUE(both.ok()) << both.error().message;
-  const BackResult r = (*both)->process(tracking::viewOf(s.gray), at(1), 1, &front, std::nullopt);
+  const BackResult r = (*both)->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, &front, std::nullopt);
   ASSERT_TRUE(r.presented) << r.note;
   const output::RgbaFrame& two = out2->lastFrame();
   const int changedAlone = changedPixels(alone, s.gray, 6), changedTwo = changedPixels(two, s.gray, 6);
@@ -274,4 +276,110 @@ TEST(BackPath, SeveralFindsEachStandAtTheirPlacementInTheMarkersFrame) {
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find("missing.flprt"), std::string::npos) << bad.error().message;
   std::filesystem::remove_all(dir);
+}
+
+namespace {
+
+// The tag printed at 0.85 / 0.04 under `lux` on its plane, as a gamma-2.2 back camera (f/2.2, C = 1) exposes it.
+cv::Mat photometricTag(const Scene& s, double lux, double exposure_s, photometry::PixelEncoding& enc,
+                       photometry::Exposure& e) {
+  enc.response = *photometry::CameraResponse::gamma(2.2);
+  e.exposure_s = exposure_s;
+  e.fNumber = 2.2;
+  const photometry::SensorCalibration C{1.0};
+  auto code = [&](double rho) { return photometry::codeFromLuminance(rho * lux / kPi, enc, e, C)->code; };
+  auto family = tracking::tagFamilyInfo("tag36h11");
+  auto target = tracking::tagTarget(*family, 0, kTag, s.T_cam_tag);
+  const double w = code(0.85), b = code(0.04);
+  target->texture.convertTo(target->texture, CV_8U, (w - b) / 255.0, b);
+  tracking::RenderSettings rs;
+  rs.background = code(0.2);  // soil
+  return tracking::renderScene(s.camera, {*target}, rs);
+}
+
+std::unique_ptr<BackPath> makePhotometricPath(const Scene& s, const output::SurfacelessOutput** out, bool known) {
+  output::SurfacelessOptions oo;
+  oo.width = s.camera.width;
+  oo.height = s.camera.height;
+  oo.readBack = true;
+  auto o = output::SurfacelessOutput::create(oo);
+  if (!o) return nullptr;
+  *out = o->get();
+  BackPathSettings bs;
+  bs.camera = s.camera;
+  bs.layout = tracking::singleTagLayout(0, kTag);
+  bs.model = "column_drum";
+  bs.bakeSamples = 64;
+  bs.levelSmoothing = 1.0;
+  auto p = cameraPhotometryFromKeys(known ? "gamma 2.2" : "unknown", 2.2, 1.0, "test", "back");
+  EXPECT_TRUE(p.ok());
+  bs.photometry = *p;
+  auto path = BackPath::create(bs, std::move(*o));
+  EXPECT_TRUE(path.ok()) << path.error().message;
+  return path ? std::move(*path) : nullptr;
+}
+
+}  // namespace
+
+// Issue 28: with the back camera's response known, the marker's cells measure the ground's light through the frame's
+// exposure, the find is drawn through that exposure, and an auto-exposure step halves the find's linear signal in
+// the same frame as the ground's (the measured light stays); unknown, the find is tone mapped alone and says why.
+TEST(BackPath, ThePhotometricFindIsExposedLikeTheGroundAndFollowsAnExposureStep) {
+  Scene s;
+  s.T_cam_tag = tracking::lookAtTarget(2.0, degToRad(-45));  // cells of ~8 px
+  const output::SurfacelessOutput* out = nullptr;
+  auto path = makePhotometricPath(s, &out, true);
+  if (!path) GTEST_SKIP() << "no EGL surfaceless display here";
+  const LightEstimate sun = sunIn(s.T_cam_tag.linear() * Vec3(0.3, -0.4, 0.87).normalized());
+  photometry::PixelEncoding enc;
+  photometry::Exposure e;
+  const cv::Mat bright = photometricTag(s, 40000, 2e-4, enc, e);
+  const cv::Mat dim = photometricTag(s, 40000, 1e-4, enc, e);
+  path->captureNext();
+  const BackResult a =
+      path->process(BackFrame{tracking::viewOf(bright), at(1), 1, {200, 1.0, std::nullopt}}, &sun, std::nullopt);
+  ASSERT_TRUE(a.markerFound) << a.note;
+  EXPECT_EQ(a.photometry.display, "camera") << a.photometry.displayWhy;
+  ASSERT_TRUE(a.photometry.groundLux.has_value()) << a.photometry.groundWhy;
+  EXPECT_NEAR(*a.photometry.groundLux, 40000, 0.03 * 40000);
+  EXPECT_EQ(a.photometry.levelSource, "marker");
+  EXPECT_GT(a.photometry.shadowRatio, 0.05);
+  EXPECT_LT(a.photometry.shadowRatio, 0.6);
+  // The drawn sun + sky light the ground with what the cells read.
+  EXPECT_NEAR(a.photometry.sunLux * 0.87 + a.photometry.skyLux, *a.photometry.groundLux, 0.05 * 40000);
+  path->captureNext();
+  const BackResult b =
+      path->process(BackFrame{tracking::viewOf(dim), at(2), 2, {100, 1.0, std::nullopt}}, &sun, std::nullopt);
+  ASSERT_TRUE(b.photometry.groundLux.has_value()) << b.photometry.groundWhy;
+  EXPECT_NEAR(*b.photometry.groundLux, *a.photometry.groundLux, 0.03 * 40000);
+  ASSERT_FALSE(a.drawn.empty());
+  ASSERT_FALSE(b.drawn.empty());
+  // The find's pixels (where the drawn frame is not the camera's picture): half the linear signal, like the ground.
+  double sumA = 0, sumB = 0;
+  int n = 0;
+  for (int y = 0; y < a.drawn.rows; ++y)
+    for (int x = 0; x < a.drawn.cols; ++x) {
+      const cv::Vec3b pa = a.drawn.at<cv::Vec3b>(y, x), pb = b.drawn.at<cv::Vec3b>(y, x);
+      const int g = bright.at<std::uint8_t>(y, x);
+      if (std::abs(pa[1] - g) < 12 || pa[1] < 40 || pa[1] > 250) continue;  // the picture, or too dark/clipped
+      sumA += std::pow(pa[1] / 255.0, 2.2);
+      sumB += std::pow(pb[1] / 255.0, 2.2);
+      ++n;
+    }
+  ASSERT_GT(n, 200);
+  EXPECT_NEAR(sumB / sumA, 0.5, 0.05);
+
+  // The response unknown: Reinhard, and why.
+  auto plain = makePhotometricPath(s, &out, false);
+  const BackResult c =
+      plain->process(BackFrame{tracking::viewOf(bright), at(1), 1, {200, 1.0, std::nullopt}}, &sun, std::nullopt);
+  ASSERT_TRUE(c.markerFound);
+  EXPECT_EQ(c.photometry.display, "reinhard");
+  EXPECT_NE(c.photometry.displayWhy.find("unknown"), std::string::npos) << c.photometry.displayWhy;
+  EXPECT_FALSE(c.photometry.groundLux.has_value());
+  // No exposure recorded: Reinhard too.
+  auto noExposure = makePhotometricPath(s, &out, true);
+  const BackResult d = noExposure->process(BackFrame{tracking::viewOf(bright), at(1), 1, {}}, &sun, std::nullopt);
+  EXPECT_EQ(d.photometry.display, "reinhard");
+  EXPECT_NE(d.photometry.displayWhy.find("exposure"), std::string::npos) << d.photometry.displayWhy;
 }

@@ -615,8 +615,8 @@ class FakeStage final : public BackStage {
     std::lock_guard lock(log_->m);
     log_->destroyed = std::this_thread::get_id();
   }
-  BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence, const LightEstimate* front,
-                     std::optional<double> sunElevation) override {
+  BackResult process(const BackFrame& frame, const LightEstimate* front, std::optional<double> sunElevation) override {
+    const Timestamp stamp = frame.stamp;
     std::lock_guard lock(log_->m);
     ++log_->frames;
     if (front) ++log_->withLight;
@@ -628,12 +628,12 @@ class FakeStage final : public BackStage {
     }
     BackResult r;
     r.stamp = stamp;
-    r.sequence = sequence;
-    r.presented = frame.width == 64;  // the recording's back frames are 64 wide
+    r.sequence = frame.sequence;
+    r.presented = frame.view.width == 64;  // the recording's back frames are 64 wide
     if (capture_) {  // "drawn": the frame itself, inverted (so a test can tell it from the camera's picture)
       capture_ = false;
       cv::Mat scratch;
-      if (auto g = face::grayView(frame, scratch)) cv::cvtColor(255 - *g, r.drawn, cv::COLOR_GRAY2BGR);
+      if (auto g = face::grayView(frame.view, scratch)) cv::cvtColor(255 - *g, r.drawn, cv::COLOR_GRAY2BGR);
     }
     return r;
   }

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "facelight/render/scene_presets.hpp"
+#include "facelight/render/sh_filter.hpp"
 
 namespace facelight::daemon {
 
@@ -25,6 +26,14 @@ Result<std::unique_ptr<BackPath>> BackPath::create(BackPathSettings settings, st
   auto tracker = tracking::MarkerTracker::create(p->settings_.layout, p->settings_.camera, p->settings_.tracker);
   if (!tracker) return makeError("back path: " + tracker.error().message);
   p->tracker_.emplace(std::move(*tracker));
+  auto cells = markerCellTemplate(p->settings_.layout);
+  if (!cells) return makeError("back path: " + cells.error().message);
+  p->cells_ = std::move(*cells);
+  if (Status s = p->settings_.print.validate(); !s) return makeError("back path: " + s.error().message);
+  if (Status s = p->settings_.whiteBalance.validate(); !s)
+    return makeError("back path: white balance: " + s.error().message);
+  if (!(p->settings_.levelSmoothing > 0 && p->settings_.levelSmoothing <= 1))
+    return makeError("back path: levelSmoothing must be in (0, 1]");
   const std::vector<std::string> names =
       p->settings_.finds.empty() ? std::vector<std::string>{p->settings_.model} : p->settings_.finds;
   for (const auto& name : names) {
@@ -71,8 +80,101 @@ gl::ToneMapping BackPath::toneMapping(const gl::SceneLight& light) const {
   return t;
 }
 
-BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
-                             const LightEstimate* front, std::optional<double> sunElevation) {
+namespace {
+
+double luminous(const Vec3& rgb) { return 0.2126 * rgb.x() + 0.7152 * rgb.y() + 0.0722 * rgb.z(); }
+
+// The sky's irradiance on the ground (z up) per channel, the light's units (klux), ≥ 0.
+Vec3 skyOnGround(const gl::SceneLight& l) {
+  if (l.sky.band() < 0) return Vec3::Zero();
+  Vec3 e;
+  for (int c = 0; c < 3; ++c)
+    e[c] = std::max(0.0, sh::evalIrradiance(l.sky.channel[static_cast<std::size_t>(c)], Vec3(0, 0, 1)));
+  return e;
+}
+
+}  // namespace
+
+void BackPath::expose(const BackFrame& f, BackResult& r) {
+  BackPhotometry& p = r.photometry;
+  const Vec3 sky = skyOnGround(light_);
+  const Vec3 sun =
+      light_.sunEnabled ? Vec3(light_.sunIrradiance * std::max(light_.sunDirection.z(), 0.0)) : Vec3(Vec3::Zero());
+  const Vec3 model = sun + sky;  // the model's illuminance on the ground, klux
+  p.shadowRatio = light_.sunEnabled && light_.sunShadows && luminous(model) > 0 ? luminous(sky) / luminous(model) : 1.0;
+  // The frame's exposure, if the camera's response and the frame's controls say it.
+  const CameraPhotometry& cam = settings_.photometry;
+  std::optional<photometry::Exposure> exposure;
+  std::string why;
+  if (!cam.encoding) {
+    why = cam.unknownWhy.empty() ? "the back camera's response is unknown" : cam.unknownWhy;
+  } else if (cam.encoding->response.kind() == photometry::ResponseKind::Table) {
+    why = "the back camera's tabulated response is not drawn by the GPU (only srgb, linear, gamma)";
+  } else {
+    auto e = photometry::exposureFromControls(f.exposure.exposure_us, f.exposure.analogueGain, 1.0, cam.fNumber, true);
+    if (e)
+      exposure = *e;
+    else
+      why = "the back frame's exposure: " + e.error().message;
+  }
+  double k = 0;  // signal per cd/m²
+  if (exposure) {
+    auto s = photometry::signalPerLuminance(*exposure, cam.calibration);
+    if (s) {
+      k = *s;
+    } else {
+      why = "the back frame's exposure: " + s.error().message;
+      exposure.reset();
+    }
+  }
+  // The marker's cells: the ground's illuminance this frame, through the same exposure.
+  if (exposure) {
+    const auto cells = sampleMarkerCells(f.view, settings_.camera, r.marker->T_backcam_marker, cells_);
+    auto m = photometry::markerIlluminance(cells, *cam.encoding, *exposure, cam.calibration, settings_.whiteBalance,
+                                           settings_.print);
+    if (m && luminous(model) > 0) {
+      p.groundLux = m->luminous_lux;
+      p.groundLuxSigma = m->sigma_lux;
+      Vec3 level;
+      for (int c = 0; c < 3; ++c)
+        level[c] = std::log(std::max(m->illuminance_lux[c], 1e-6) / (1000 * std::max(model[c], 1e-9)));
+      logLevel_ = logLevel_ ? Vec3(*logLevel_ + settings_.levelSmoothing * (level - *logLevel_)) : level;
+    } else {
+      p.groundWhy = m ? "the sky model lights the ground with nothing" : m.error().message;
+    }
+  } else {
+    p.groundWhy = why;
+  }
+  Vec3 level = logLevel_ ? Vec3(logLevel_->array().exp()) : Vec3(1, 1, 1);
+  const double Y = luminous(model) > 0 ? luminous(level.cwiseProduct(model)) / luminous(model) : luminous(level);
+  // The colour of the level: kept within a factor 2 of its luminance (a reading that far off is not the sky's).
+  for (int c = 0; c < 3; ++c) level[c] = std::clamp(level[c], 0.5 * Y, 2.0 * Y);
+  p.levelSource = logLevel_ ? "marker" : "clear-sky model";
+  p.levelScale = Y;
+  p.sunLux = light_.sunEnabled ? 1000 * Y * luminous(light_.sunIrradiance) : 0.0;
+  p.skyLux = 1000 * Y * luminous(sky);
+  gl::ToneMapping t = reinhard_;
+  if (exposure) {
+    gl::CameraMapping m;
+    m.signalPerRadiance = k * 1000 * Y;  // the light's kcd/m² → cd/m², at the marker's level
+    m.whiteBalance = settings_.whiteBalance.asVector().cwiseProduct(level / Y);
+    m.srgb = cam.encoding->response.kind() == photometry::ResponseKind::Srgb;
+    m.gamma =
+        cam.encoding->response.kind() == photometry::ResponseKind::Gamma ? cam.encoding->response.gammaValue() : 1.0;
+    t.camera = m;
+    p.display = "camera";
+    p.signalPerLuminance = k;
+  } else {
+    p.display = "reinhard";
+    p.displayWhy = why;
+  }
+  renderer_->setToneMapping(t);
+}
+
+BackResult BackPath::process(const BackFrame& in, const LightEstimate* front, std::optional<double> sunElevation) {
+  const ImageView& frame = in.view;
+  const Timestamp stamp = in.stamp;
+  const std::uint32_t sequence = in.sequence;
   const auto threadCpuMs = [] {
     timespec ts{};
     ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
@@ -138,13 +240,15 @@ BackResult BackPath::process(const ImageView& frame, Timestamp stamp, std::uint3
     so.turbidity = settings_.turbidity;
     auto light = gl::skyLight(so);
     if (light && renderer_->setLight(*light).ok()) {
-      renderer_->setToneMapping(toneMapping(*light));
+      light_ = *light;
+      reinhard_ = toneMapping(*light);
       lastSun_ = sun;
       lightSet_ = true;
     } else {
       r.note = "sky: " + (light ? std::string("rejected by the renderer") : light.error().message);
     }
   }
+  if (r.markerFound && lightSet_) expose(in, r);
   r.sunLit = sun.has_value() && lastSun_.has_value();
   if (r.sunLit) r.sunMarker = *lastSun_;
   if (r.markerFound) {

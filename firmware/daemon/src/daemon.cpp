@@ -153,6 +153,21 @@ json backJson(const BackResult& r) {
     j["marker_reprojection_px"] = r.marker->reprojRms_px;
   }
   if (r.sunLit) j["sun_marker"] = {r.sunMarker.x(), r.sunMarker.y(), r.sunMarker.z()};
+  if (r.markerFound) {
+    // How the find was exposed (issue 28): the camera's own mapping or Reinhard (and why), the ground's light.
+    const BackPhotometry& p = r.photometry;
+    j["display"] = p.display;
+    if (!p.displayWhy.empty()) j["display_unknown"] = p.displayWhy;
+    if (p.signalPerLuminance > 0) j["signal_per_cd_m2"] = p.signalPerLuminance;
+    j["ground_lux"] = p.groundLux ? json(*p.groundLux) : json(nullptr);
+    if (p.groundLuxSigma) j["ground_lux_sigma"] = *p.groundLuxSigma;
+    if (!p.groundWhy.empty()) j["ground_lux_unknown"] = p.groundWhy;
+    j["light_level_source"] = p.levelSource;
+    j["light_level_scale"] = p.levelScale;
+    j["drawn_sun_lux"] = p.sunLux;
+    j["drawn_sky_lux"] = p.skyLux;
+    j["shadow_ratio"] = p.shadowRatio;
+  }
   if (!r.leftOut.empty()) j["left_out"] = r.leftOut;
   if (!r.note.empty()) j["note"] = r.note;
   return j;
@@ -611,7 +626,10 @@ void Daemon::renderLoop() {
     }
     const bool capture = backSnapshotWanted_.exchange(false);
     if (capture) (*stage)->captureNext();
-    BackResult r = (*stage)->process(view, frame->stamp(), frame->sequence(), light ? &*light : nullptr, sunElevation);
+    const drivers::FrameControls& controls = frame->controls();
+    const BackFrame in{view, frame->stamp(), frame->sequence(),
+                       FrameExposure{controls.exposure_us, controls.analogueGain, controls.whiteBalance_K}};
+    BackResult r = (*stage)->process(in, light ? &*light : nullptr, sunElevation);
     if (settings_.backLog) {
       std::optional<double> latency;
       if (r.presented && settings_.deliveredAt)

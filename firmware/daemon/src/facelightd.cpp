@@ -262,6 +262,8 @@ struct BackOptions {
   int width = 0, height = 0;    ///< the back frames' size (the board's, or the recording's back stream)
   daemon::PresetKnobs knobs;    ///< the quality preset's (quality_preset.hpp)
   int samples = 1;              ///< --samples: the renderer's samples per pixel (gl::RendererOptions::samples)
+  daemon::CameraPhotometry photometry;  ///< the back camera's (board cameras.back, or the recording's metadata)
+  std::optional<std::array<double, 2>> colourGains;  ///< the back camera's fixed red, blue gains, if any
 };
 
 /// A whole text file (the board file, a tag layout, a calibration); nullopt when it cannot be opened or read.
@@ -283,6 +285,8 @@ struct RecordingMeta {
   std::optional<Timestamp> startStamp;
   std::optional<double> frontGamma;
   std::optional<daemon::CameraPhotometry> frontPhotometry;  // cameras.front.response, f_number, calibration_cds_m2
+  std::optional<daemon::CameraPhotometry> backPhotometry;   // cameras.back.response, ...
+  std::vector<std::string> finds;                           // site model names, or files resolved against the folder
   std::string backCalibration;                             // resolved against the recording's folder
   std::string faceModel;                                   // likewise
   std::optional<std::vector<double>> marker;
@@ -336,9 +340,23 @@ Result<RecordingMeta> recordingMetadata(const drivers::recording::RecordingReade
         p->colour = f.value("colour", false);
         m.frontPhotometry = std::move(*p);
       }
+      if (c.contains("back") && c["back"].contains("response")) {
+        const auto& b = c["back"];
+        auto p = daemon::cameraPhotometryFromKeys(b["response"].get<std::string>(), b.value("f_number", 2.0),
+                                                  b.value("calibration_cds_m2", 1.2), "the recording's metadata",
+                                                  "back");
+        if (!p) return bad("cameras.back", p.error().message);
+        m.backPhotometry = std::move(*p);
+      }
       if (c.contains("back") && c["back"].contains("calibration"))
         m.backCalibration = (dir / c["back"]["calibration"].get<std::string>()).string();
     }
+    if (j.contains("finds") && j["finds"].is_array())
+      for (const auto& f : j["finds"]) {
+        const std::string name = f.get<std::string>();
+        const bool isFile = name.ends_with(".toml") || name.ends_with(".flprt");
+        m.finds.push_back(isFile ? (dir / name).string() : name);
+      }
     if (j.contains("face_model") && j["face_model"].is_string())
       m.faceModel = (dir / j["face_model"].get<std::string>()).string();
     if (j.contains("marker") && j["marker"].is_object())
@@ -363,6 +381,13 @@ Result<std::function<Result<std::unique_ptr<daemon::BackStage>>()>> backStageFac
   bs.renderer.shadowMapSize = o.knobs.shadowMapSize;
   if (o.samples < 1 || o.samples > 16) return makeError("--samples " + std::to_string(o.samples) + ": 1 to 16");
   bs.renderer.samples = o.samples;
+  bs.photometry = o.photometry;
+  if (o.colourGains) bs.whiteBalance = photometry::WhiteBalanceGains{(*o.colourGains)[0], (*o.colourGains)[1]};
+  if (bs.photometry.encoding)
+    std::fprintf(stderr, "facelightd: the back camera's response %s (%s): the find drawn through its exposure\n",
+                 bs.photometry.encoding->response.describe().c_str(), bs.photometry.source.c_str());
+  else
+    std::fprintf(stderr, "facelightd: the find tone mapped alone (Reinhard): %s\n", bs.photometry.unknownWhy.c_str());
   if (o.finds.size() == 1) bs.model = o.finds[0];  // one find: as always (at the marker's origin, or its toml's pose)
   if (o.finds.size() != 1 || o.finds[0].ends_with(".toml")) bs.finds = o.finds;
   const std::vector<std::string> names = gl::siteModelNames();
@@ -634,6 +659,12 @@ int main(int argc, char** argv) {
         back.calibrationFile = (std::filesystem::path(boardFile).parent_path() / board->back.calibration).string();
       back.kmsConnector = board->display.connector;
       back.width = board->back.width;
+      auto bp = daemon::cameraPhotometryFromKeys(board->back.response, board->back.fNumber,
+                                                 board->back.calibration_cds_m2, "board " + board->name, "back");
+      if (!bp) return fail(boardFile + ": cameras.back: " + bp.error().message);
+      back.photometry = std::move(*bp);
+      if (!board->back.controls.autoWhiteBalance && board->back.controls.colourGains)
+        back.colourGains = board->back.controls.colourGains;
       back.height = board->back.height;
     }
     // Without its IMU the unit still reads the light (in the front camera's frame): a NACKing or missing chip is
@@ -699,6 +730,19 @@ int main(int argc, char** argv) {
       front.photometry.unknownWhy = "the recording names no front camera response";
     }
     if (back.calibrationFile.empty() && !meta->backCalibration.empty()) back.calibrationFile = meta->backCalibration;
+    if (meta->backPhotometry) {
+      back.photometry = *meta->backPhotometry;
+    } else if (meta->board) {
+      auto p = daemon::cameraPhotometryFromKeys(meta->board->back.response, meta->board->back.fNumber,
+                                                meta->board->back.calibration_cds_m2, "the recording's board", "back");
+      if (p) back.photometry = std::move(*p);
+    } else {
+      back.photometry.unknownWhy = "the recording names no back camera response";
+    }
+    if (!app.count("--find") && !meta->finds.empty()) {
+      back.finds = meta->finds;
+      std::fprintf(stderr, "facelightd: the recording's finds: %zu\n", meta->finds.size());
+    }
     if (!app.count("--face-model") && !meta->faceModel.empty()) {
       faceModelFile = meta->faceModel;
       std::fprintf(stderr, "facelightd: the recording's face model %s\n", faceModelFile.c_str());

@@ -2,8 +2,18 @@
 // The back path, one frame at a time (DESIGN.md §1, thesis ch. 4): the marker found in the back camera's frame
 // (AprilTag + layout pose, smoothed: tracking::MarkerTracker), the face's light carried into the marker's frame, and
 // the virtual find drawn over the frame under that sun and sky (gl::Renderer: SH transfer with self-shadowing, the
-// Preetham or CIE overcast sky, Reinhard tone mapping, its shadow on the real ground), then shown (output::Output:
-// KMS on the unit, EGL surfaceless headless and in the tests).
+// Preetham or CIE overcast sky, its shadow on the real ground), exposed as the back camera exposed the ground, then
+// shown (output::Output: KMS on the unit, EGL surfaceless headless and in the tests).
+//
+// Exposure (issue 28; docs/photometry.md §9): with the back camera's response known (board keys cameras.back.response,
+// f_number, calibration_cds_m2) and the frame's exposure recorded, the find is drawn through the camera's own mapping
+// (gl::CameraMapping: the frame's t·g/(N²·C), its white balance, its encoding), so an auto-exposure step moves the
+// find's pixels with the ground's in the same frame. The light's level: the sky model's sun and sky (render/sky, klux
+// and kcd/m²) scaled per channel so that they light the marker's plane with the illuminance its printed cells read in
+// this frame (photometry::markerIlluminance through the same exposure — so the sensor constant C cancels, and the
+// level follows a cloud), smoothed in log over frames (levelSmoothing); before any cells are read, the model's own
+// clear-sky level. Without a known response or exposure the find is tone mapped alone (Reinhard, as the seed does)
+// and the log says why. The shadow catcher's ratio is the drawn light's sky-only over sun-plus-sky on the ground.
 //
 // The light: the strongest light of the face estimate given (the daemon pairs it by stamp: light_hold.hpp), camera →
 // back camera through the board's mounts alone (R_back_front = R_device_backᵀ R_device_front: rigid, so no IMU is
@@ -21,6 +31,8 @@
 #include <vector>
 
 #include "facelight/daemon/back_stage.hpp"
+#include "facelight/daemon/camera_photometry.hpp"
+#include "facelight/daemon/marker_light.hpp"
 #include "facelight/render/output.hpp"
 #include "facelight/render/prt_asset.hpp"
 #include "facelight/render/renderer.hpp"
@@ -51,6 +63,11 @@ struct BackPathSettings {
   /// The renderer's shadow map size and SH bands (the quality preset's: quality_preset.hpp). Its reuseShadowMap is
   /// the scene policy's, set per frame.
   gl::RendererOptions renderer;
+  /// The back camera's photometry (board keys, or a replay's metadata); unknown (the default): Reinhard.
+  CameraPhotometry photometry;
+  photometry::MarkerPrint print;               ///< the marker's printed reflectances
+  photometry::WhiteBalanceGains whiteBalance;  ///< the back camera's WB gains (its fixed ColourGains; else unity)
+  double levelSmoothing = 0.3;  ///< weight of a frame's marker reading in the level (log); 1: that frame's alone
 };
 
 class BackPath final : public BackStage {
@@ -62,8 +79,8 @@ class BackPath final : public BackStage {
   BackPath& operator=(const BackPath&) = delete;
 
   /// One back frame, drawn under `front` (the face light at its stamp, front-camera frame; null: none).
-  [[nodiscard]] BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
-                                   const LightEstimate* front, std::optional<double> sunElevation) override;
+  [[nodiscard]] BackResult process(const BackFrame& frame, const LightEstimate* front,
+                                   std::optional<double> sunElevation) override;
   [[nodiscard]] std::string outputName() const override { return std::string(output_->name()); }
   void captureNext() override { captureNext_ = true; }
 
@@ -84,7 +101,13 @@ class BackPath final : public BackStage {
   };
   std::vector<Find> finds_;
   [[nodiscard]] gl::ToneMapping toneMapping(const gl::SceneLight& light) const;
-  std::optional<Vec3> lastSun_;  // the light last set (nullopt: overcast), so an unchanged one is not re-projected
+  /// The frame's exposure (BackPhotometry) and the tone mapping that goes with it, set on the renderer.
+  void expose(const BackFrame& frame, BackResult& r);
+  MarkerCellTemplate cells_;
+  gl::SceneLight light_;          // the sky model's light as last set (its own level)
+  gl::ToneMapping reinhard_;      // its Reinhard mapping, for a frame whose exposure is unknown
+  std::optional<Vec3> logLevel_;  // per channel, log of the marker's level over the model's (smoothed)
+  std::optional<Vec3> lastSun_;   // the light last set (nullopt: overcast), so an unchanged one is not re-projected
   bool lightSet_ = false;
   bool captureNext_ = false;
 };

@@ -8,9 +8,38 @@
 
 #include "facelight/core/image.hpp"
 #include "facelight/core/light_estimate.hpp"
+#include "facelight/daemon/camera_photometry.hpp"
 #include "facelight/tracking/marker_tracker.hpp"
 
 namespace facelight::daemon {
+
+/// One back frame as the render thread hands it over: its picture, stamp, sequence and recorded exposure.
+struct BackFrame {
+  ImageView view;
+  Timestamp stamp;
+  std::uint32_t sequence = 0;
+  FrameExposure exposure;
+};
+
+/// How the find was drawn (issue 28) and the light on the ground it was drawn under.
+struct BackPhotometry {
+  /// "camera": through the back camera's exposure and encoding (the find exposed like the ground behind it);
+  /// "reinhard": the HDR find tone mapped alone, `displayWhy` says why (response or exposure unknown).
+  std::string display = "reinhard";
+  std::string displayWhy;
+  double signalPerLuminance = 0;  ///< the frame's full-scale signal per cd/m² (camera display)
+  /// The marker cells' illuminance on the ground this frame (lux, luminous) and its 1-σ; none: `groundWhy`.
+  std::optional<double> groundLux, groundLuxSigma;
+  std::string groundWhy;
+  /// Where the drawn light's level came from: "marker" (this or recent frames' cells), "clear-sky model" (the sky
+  /// model's own absolute level: no cells measured yet).
+  std::string levelSource;
+  double levelScale = 1;  ///< the level applied to the sky model's sun and sky (luminous)
+  double sunLux = 0;      ///< the drawn sun's illuminance on a plane facing it (lux); 0: overcast
+  double skyLux = 0;      ///< the drawn sky's illuminance on the ground (lux)
+  /// What the shadow catcher darkens the ground to in a find's shadow: E_sky / (E_sun·cos θ + E_sky), luminous.
+  double shadowRatio = 1;
+};
 
 struct BackResult {
   Timestamp stamp;
@@ -25,6 +54,7 @@ struct BackResult {
   /// CPU time of the step on the calling thread (CLOCK_THREAD_CPUTIME_ID): the whole step's cost when the GL
   /// driver renders on that thread (Mesa llvmpipe with LP_NUM_THREADS=0), else all but the driver's own threads'.
   double cpuMs = 0;
+  BackPhotometry photometry;         ///< how it was exposed (only with a marker: the find drawn)
   std::vector<std::string> leftOut;  ///< what the scene policy left out of this frame (scene::BackPlan::leftOut)
   std::string note;                  ///< why the marker or the light is missing, if one is; an output error
   /// The frame as drawn (BGR, the output's size), when captureNext() was called before this step and it was drawn;
@@ -40,8 +70,8 @@ class BackStage {
   /// turned by the device's rotation since it was read; null: no face light yet, or none within the hold).
   /// `sunElevation` (radians): the astronomical sun's, when the sun fusion found the face's light to be the sun —
   /// then the drawn sun keeps the face's azimuth (compass-free) at the ephemeris's elevation (gravity-referenced).
-  [[nodiscard]] virtual BackResult process(const ImageView& frame, Timestamp stamp, std::uint32_t sequence,
-                                           const LightEstimate* front, std::optional<double> sunElevation) = 0;
+  [[nodiscard]] virtual BackResult process(const BackFrame& frame, const LightEstimate* front,
+                                           std::optional<double> sunElevation) = 0;
   /// Where the frames go ("egl-surfaceless", "kms DSI-1", a test's name).
   [[nodiscard]] virtual std::string outputName() const = 0;
   /// The next process() also reads its drawn frame back into BackResult::drawn (a snapshot: one GPU→CPU copy).
