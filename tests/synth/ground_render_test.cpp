@@ -463,6 +463,16 @@ TEST(GroundRender, GreyCardInAStonesShadowGetsOnlyTheSky) {
     }
   EXPECT_GT(checked[0], 200);
   EXPECT_GT(checked[1], 200);
+  // The same light through the renderer's point queries (what the session's truth reports).
+  EXPECT_FALSE(sunReachesGround(scene, light, shaded.centre));
+  EXPECT_TRUE(sunReachesGround(scene, light, lit.centre));
+  const Vec3 w = stone.centre - Vec3(shaded.centre.x(), shaded.centre.y(), 0);
+  EXPECT_NEAR(groundOpenness(scene, shaded.centre), 1 - (w.z() / w.norm()) * (0.01 / w.squaredNorm()) * above, 1e-12);
+  EXPECT_DOUBLE_EQ(groundOpenness(flatScene(Vec3::Constant(0.3)), shaded.centre), 1.0);
+  const Vec3 eUp = skyIrradianceUp(light);
+  for (std::size_t k = 0; k < 3; ++k)
+    EXPECT_NEAR(eUp[static_cast<int>(k)], sh::evalIrradiance(light.skyRadiance.channel[k], Vec3::UnitZ()),
+                1e-9 * eUp[static_cast<int>(k)]);
 }
 
 // The default site: its one real card (0.20 m, 0.18 grey) and the virtual card's spot mirrored about the tag, both

@@ -829,6 +829,26 @@ Result<GroundLighting> skyLighting(const Vec3& sunDirection_marker, double turbi
   return g;
 }
 
+// ---- the light at a ground point, as the renderer computes it -------------------------------------------------
+Vec3 skyIrradianceUp(const GroundLighting& lighting) {
+  Prepared p;
+  if (!prepareLighting(lighting, p)) return Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  return p.eSkyUp;
+}
+
+double groundOpenness(const GroundScene& scene, const Vec2& point) {
+  Prepared p;
+  if (!prepareScene(scene, p) || !point.allFinite()) return std::numeric_limits<double>::quiet_NaN();
+  return p.stones.empty() ? 1.0 : std::max(0.0, 1.0 - p.stoneOcclusion(Vec3(point.x(), point.y(), 0), Vec3::UnitZ()));
+}
+
+bool sunReachesGround(const GroundScene& scene, const GroundLighting& lighting, const Vec2& point) {
+  Prepared p;
+  if (!prepareScene(scene, p) || !prepareLighting(lighting, p) || !p.sun || !point.allFinite()) return false;
+  const Vec3 n = Vec3::UnitZ();
+  return n.dot(p.l) > 0 && !p.occluded(Vec3(point.x(), point.y(), 0) + kSurfaceOffset_m * n, p.l, kInf, true);
+}
+
 // ---- rendering ----------------------------------------------------------------------------------------------------
 Ray pixelRay(const tracking::CameraIntrinsics& camera, const Iso3& T_marker_cam, double u, double v) {
   Prepared p;

@@ -181,6 +181,15 @@ struct GroundLighting {
 [[nodiscard]] Result<GroundLighting> skyLighting(const Vec3& sunDirection_marker, double turbidity,
                                                  double overcastFraction, double groundAlbedo = 0.2);
 
+/// The sky's irradiance on the ground plane as the renderer lights the ground and the cards with it: E_sky(up) =
+/// max(0, Σ Â_l L_lm Y_lm(+z)) per channel (U, as the sun's). NaN when the lighting is invalid.
+[[nodiscard]] Vec3 skyIrradianceUp(const GroundLighting& lighting);
+/// The openness O the renderer gives a ground point (x, y, 0) outside the pit: 1 − the stones' occlusion (above),
+/// clamped at 0. NaN when the scene is invalid.
+[[nodiscard]] double groundOpenness(const GroundScene& scene, const Vec2& point);
+/// Does the sun reach the ground point (x, y, 0) (V_sun, the renderer's shadow ray; false without a visible sun)?
+[[nodiscard]] bool sunReachesGround(const GroundScene& scene, const GroundLighting& lighting, const Vec2& point);
+
 struct GroundRenderSettings {
   int supersample = 2;  ///< N: N x N stratified samples per pixel (sub-cell centres), box filter; 1..8
   bool jitter = false;  ///< jitter each sample inside its sub-cell by a hash of (pixel, sample): no moiré, same bytes
