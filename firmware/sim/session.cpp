@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -25,7 +26,11 @@
 #include "facelight/drivers/sim_i2c_bus.hpp"
 #include "facelight/geo/solar.hpp"
 #include "facelight/motion/synthetic.hpp"
+#include "facelight/render/find_placement.hpp"
+#include "facelight/render/procedural.hpp"
+#include "facelight/render/prt_asset.hpp"
 #include "facelight/render/sky.hpp"
+#include "facelight/render/transfer.hpp"
 #include "facelight/synth/face_render.hpp"
 #include "facelight/synth/ground_render.hpp"
 
@@ -34,7 +39,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 namespace {
 
-constexpr int kFormatVersion = 4;  // of the generator's output: part of the session hash
+constexpr int kFormatVersion = 5;  // of the generator's output: part of the session hash
 constexpr int kFrontW = 640, kFrontH = 480, kBackW = 640, kBackH = 360;
 constexpr double kFrontF = 500, kBackF = 520;                    // pixels: ~65° and ~63° horizontal fields of view
 constexpr Duration kBackOffset = std::chrono::milliseconds(11);  // the cameras are not synchronised
@@ -48,6 +53,16 @@ constexpr double kGamma = 2.2;
 constexpr double kFrontFNumber = 2.0;
 constexpr double kFrontCalibration_cds_m2 = 1.2;
 constexpr double kSkinAlbedo = 0.4;
+// The back camera's photometry, its own (deliberately not the front's, so a reader that mixes them up is caught): a
+// lens at f/2.2 and a sensor whose unity-gain full scale is reached by 1.0 cd·s/m² × N²/t. The ground renderer's
+// radiance is in kcd/m² (render/sky's units), so a back pixel's linear level is exactly
+//   255 · L · t·g / (N²·C)      per channel of the renderer's linear RGB,
+// and its white balance is fixed at unity gains in that RGB (daylight: the renderer's RGB is the light's, no AWB).
+constexpr double kBackFNumber = 2.2;
+constexpr double kBackCalibration_cds_m2 = 1.0;
+// The virtual grey card's bake: what facelightd bakes its site models with (BackPathSettings: band 3, 256 samples,
+// shadowed transfer).
+constexpr int kCardBakeBand = 3, kCardBakeSamples = 256;
 constexpr int kChunk = 24;  // frames rendered at once (memory: ~5 MB a frame pair)
 
 std::uint64_t fnv1a(std::string_view s) {
@@ -125,9 +140,10 @@ tracking::CameraIntrinsics intrinsics(int w, int h, double f) {
 // that puts the meter at its target each frame (a first-order loop: ~2.3 frames' time constant, a step is 90 % done
 // after 5 frames; UVC webcams and libcamera's AGC damp alike); X is split into an exposure time (whole microseconds,
 // 0.05 … 16 ms) and an analogue gain (1 … 16). The sensor's sensitivity (levels per scene unit per ms at unity gain)
-// is the camera's: the front's from its photometry (kFrontFNumber, kFrontCalibration_cds_m2), the back's from a
-// daylight reference (renderers below); a dusk or a night scene is as dark as the exposure limits leave it. The
-// front meters the face (face-priority metering: its 90th percentile of linear levels at 140, highlights kept).
+// is the camera's photometry's: the front's from kFrontFNumber and kFrontCalibration_cds_m2, the back's from
+// kBackFNumber and kBackCalibration_cds_m2 (generateSession); a dusk or a night scene is as dark as the exposure
+// limits leave it. The front meters the face (face-priority metering: its 90th percentile of linear levels at 140,
+// highlights kept); the back the whole picture (average metering, the mean at 18 % grey).
 struct AutoExposure {
   double target = 140;  // linear levels of the meter
   double sensitivity = 1;
@@ -216,6 +232,11 @@ struct FrameJob {
   std::optional<sky::Sky> sky;
   std::optional<Vec3> lampDir_enu;  // from the head
   double lampIlluminance = 0;       // klux at the head
+  // back: the light on the ground as the ground renderer has it (its GroundLighting; luminance, klux)
+  double groundSun = 0;       // the sun's illuminance on a plane facing it, 0 when it does not reach the ground
+  double groundSunCos = 0;    // cos of its zenith angle (sin of the elevation), the sun on the ground plane
+  double groundSkyUp = 0;     // E_sky(up): the sky's on the ground plane (synth::skyIrradianceUp)
+  double realCardSunlit = 0;  // the share of the real card's 5 x 5 points the sun reaches (V_sun)
   // results
   cv::Mat linear;  // CV_64F (front) or CV_32FC3 (back): scene units before exposure
   double meter = 0;
@@ -232,6 +253,7 @@ struct Scene {
   double backgroundScale = 1;              // scene units of a radiance seen directly (see renderFront)
   double lampIntensity = 0;                // klux·m² (scenario lamp)
   synth::GroundScene ground;               // the marker frame: the tag at its origin, the trench along its +y
+  synth::GroundCard virtualCard;           // the spot the unit draws its virtual card at (nothing real there)
   Mat3 R_world_marker = Mat3::Identity();  // the marker lies flat, its +y along the way the person faces at first
   tracking::CameraIntrinsics frontCam, backCam;
 };
@@ -331,6 +353,22 @@ void renderBack(const Scene& sc, FrameJob& j) {
     lighting->lamp.position_m = R_marker_world * *lamp;
     lighting->lamp.intensity = Vec3::Constant(sc.lampIntensity);
   }
+  // The truth of the light on the ground, from the same lighting the picture is rendered with.
+  j.groundSun = lighting->sunVisible ? sky::luminanceOf(lighting->sunIrradiance) : 0.0;
+  j.groundSunCos = std::max(0.0, lighting->sunDirection.z());
+  j.groundSkyUp = sky::luminanceOf(synth::skyIrradianceUp(*lighting));
+  if (!sc.ground.cards.empty()) {
+    const synth::GroundCard& c = sc.ground.cards.front();
+    const auto corners = synth::cardCornersInMarker(c);
+    int lit = 0;
+    for (int a = 0; a < 5; ++a)
+      for (int b = 0; b < 5; ++b) {  // 5 x 5 points from 10 % in from the edges
+        const double fa = 0.1 + 0.2 * a, fb = 0.1 + 0.2 * b;
+        const Vec3 q = corners[0] + fa * (corners[1] - corners[0]) + fb * (corners[3] - corners[0]);
+        lit += synth::sunReachesGround(sc.ground, *lighting, q.head<2>()) ? 1 : 0;
+      }
+    j.realCardSunlit = lit / 25.0;
+  }
   auto img = synth::renderGround(sc.ground, *lighting, sc.backCam, backCameraInMarker(sc, j.state));
   if (!img) throw std::runtime_error("ground render: " + img.error().message);
   j.linear = std::move(*img);
@@ -360,7 +398,7 @@ const char* kTruthColumns =
     "sun_enu_y,sun_enu_z,sun_elevation_deg,sun_azimuth_deg,sun_front_x,sun_front_y,sun_front_z,sun_head_x,sun_head_y,"
     "sun_head_z,lamp_enu_x,lamp_enu_y,lamp_enu_z,lamp_front_x,lamp_front_y,lamp_front_z,qch_w,qch_x,qch_y,qch_z,"
     "marker_cam_x,marker_cam_y,marker_cam_z,qmc_w,qmc_x,qmc_y,qmc_z,sun_lux,sun_clear_lux,sky_horizontal_lux,"
-    "exposure_us,analogue_gain";
+    "exposure_us,analogue_gain,ground_sun_lux,ground_sky_up_lux,real_card_sunlit,shadow_ratio";
 
 std::string truthRow(const Scene& sc, const char* stream, const FrameJob& j) {
   const PlanState& s = j.state;
@@ -397,6 +435,15 @@ std::string truthRow(const Scene& sc, const char* stream, const FrameJob& j) {
   const bool sunHere = std::string(stream) == "front" ? j.sunVisibleFace : j.sunVisibleGround;
   r << ',' << num(sunHere ? 1000 * j.sunIlluminance : 0.0) << ',' << num(1000 * j.sunClearIlluminance) << ','
     << num(1000 * j.skyHorizontal) << ',' << std::lround(j.exposure.exposure_ms * 1000) << ',' << num(j.exposure.gain);
+  // Back rows: the ground's light as the ground renderer lit it, and the shadow ratio of the ground plane
+  // E_sky(up) / (E_sun·sin(el)·V + E_sky(up)) (1: no sun on the ground); front rows leave them empty.
+  if (std::string(stream) == "back") {
+    const double direct = j.groundSun * j.groundSunCos, total = direct + j.groundSkyUp;
+    r << ',' << num(1000 * j.groundSun) << ',' << num(1000 * j.groundSkyUp) << ',' << num(j.realCardSunlit) << ','
+      << (total > 0 ? num(j.groundSkyUp / total) : std::string());
+  } else {
+    r << ",,,,";
+  }
   return r.str();
 }
 
@@ -410,17 +457,114 @@ json cameraJson(const tracking::CameraIntrinsics& c, const std::string& calibrat
           {"gamma", kGamma},  {"fourcc", "MJPG"},   {"calibration", calibration}};
 }
 
-// The front camera with its photometry (the board keys' names: board/README.md): a replay's absolute light needs it.
-json frontCameraJson(const tracking::CameraIntrinsics& c) {
-  json j = cameraJson(c, "front_camera.yaml");
+// The cameras' response in the board key's words ("gamma 2.2").
+std::string responseName() {
   char g[32];
   std::snprintf(g, sizeof g, "gamma %.3g", kGamma);
-  j["response"] = g;
-  j["f_number"] = kFrontFNumber;
-  j["calibration_cds_m2"] = kFrontCalibration_cds_m2;
+  return g;
+}
+
+// A camera with its photometry (the board keys' names: board/README.md): a replay's absolute light needs it.
+json photometricCameraJson(const tracking::CameraIntrinsics& c, const std::string& calibration, double fNumber,
+                           double calibration_cds_m2) {
+  json j = cameraJson(c, calibration);
+  j["response"] = responseName();
+  j["f_number"] = fNumber;
+  j["calibration_cds_m2"] = calibration_cds_m2;
+  return j;
+}
+
+json frontCameraJson(const tracking::CameraIntrinsics& c) {
+  json j = photometricCameraJson(c, "front_camera.yaml", kFrontFNumber, kFrontCalibration_cds_m2);
   j["colour"] = false;  // grey: luminance only, no white balance
   j["skin_albedo"] = kSkinAlbedo;
   return j;
+}
+
+// The back camera: colour, its white balance fixed at unity gains in the ground renderer's linear RGB (daylight).
+json backCameraJson(const tracking::CameraIntrinsics& c) {
+  json j = photometricCameraJson(c, "back_camera.yaml", kBackFNumber, kBackCalibration_cds_m2);
+  j["colour"] = true;
+  j["white_balance"] = "fixed unity (daylight)";
+  return j;
+}
+
+// The board file's text with its [cameras.back] photometry set to the simulated back camera's (response, f_number,
+// calibration_cds_m2, board/README.md): those keys in that table are replaced, every other line kept as it is; the
+// result is parsed back and checked. Errors: no [cameras.back] table, a result that does not parse or says otherwise.
+Result<std::string> boardWithBackPhotometry(const std::string& text, const std::string& source) {
+  std::istringstream in(text);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  const auto trimmed = [](const std::string& l) {
+    const auto b = l.find_first_not_of(" \t");
+    return b == std::string::npos ? std::string() : l.substr(b);
+  };
+  const auto isKey = [&](const std::string& l, const char* key) {
+    const std::string t = trimmed(l);
+    const std::size_t n = std::strlen(key);
+    return t.compare(0, n, key) == 0 && t.size() > n && (t[n] == ' ' || t[n] == '\t' || t[n] == '=');
+  };
+  std::ostringstream out;
+  bool found = false, inBack = false;
+  for (const std::string& l : lines) {
+    const std::string t = trimmed(l);
+    if (!t.empty() && t[0] == '[') {
+      inBack = t.compare(0, 14, "[cameras.back]") == 0;
+      if (inBack) {
+        found = true;
+        out << l << "\n";
+        char b[128];
+        std::snprintf(b, sizeof b, "f_number = %.15g\ncalibration_cds_m2 = %.15g\n", kBackFNumber,
+                      kBackCalibration_cds_m2);
+        out << "response = \"" << responseName() << "\"  # facelight-sim: the simulated back camera's photometry\n"
+            << b;
+        continue;
+      }
+    }
+    if (inBack && (isKey(l, "response") || isKey(l, "f_number") || isKey(l, "calibration_cds_m2"))) continue;
+    out << l << "\n";
+  }
+  if (!found) return makeError(source + ": no [cameras.back] table for the back camera's photometry");
+  auto parsed = board::parseBoardConfig(out.str(), source + " (with the simulated back photometry)");
+  if (!parsed) return parsed.error();
+  if (parsed->back.fNumber != kBackFNumber || parsed->back.calibration_cds_m2 != kBackCalibration_cds_m2 ||
+      parsed->back.response.rfind("gamma ", 0) != 0)
+    return makeError(source + ": the back camera's photometry did not read back");
+  return out.str();
+}
+
+// The virtual grey card as the daemon draws it: mesh::greyCard at the default site's virtual spot, baked as
+// facelightd bakes its site models (shadowed transfer, band 3, 256 samples), written as grey_card.flprt with its
+// placement grey_card.toml (prt::placementToml) into the session folder.
+Status writeVirtualCard(const synth::GroundCard& card, const fs::path& out) {
+  mesh::Mesh m = mesh::greyCard(static_cast<float>(card.size_m), 0.004f, static_cast<float>(card.albedo.y()));
+  m.albedo = card.albedo.cast<float>();
+  prt::BakeSettings b;
+  b.kind = prt::TransferKind::Shadowed;
+  b.maxBand = kCardBakeBand;
+  b.samples = kCardBakeSamples;
+  auto t = prt::bakeTransfer(m, b);
+  if (!t) return makeError("grey card bake: " + t.error().message);
+  const prt::PrtAsset asset{std::move(m), std::move(*t)};
+  if (Status s = prt::writeAsset(asset, out / "grey_card.flprt"); !s) return s;
+  prt::FindPlacement p;
+  p.name = "grey card";
+  p.asset = "grey_card.flprt";
+  p.translation_m = Vec3(card.centre.x(), card.centre.y(), 0);
+  p.rotation = Quat(Eigen::AngleAxisd(card.yaw, Vec3::UnitZ()));
+  std::ofstream f(out / "grey_card.toml");
+  f << prt::placementToml(p);
+  if (!f) return makeError("cannot write grey_card.toml");
+  return {};
+}
+
+json cardJson(const synth::GroundCard& c, const synth::GroundScene& scene) {
+  return {{"centre_m", {c.centre.x(), c.centre.y()}},
+          {"size_m", c.size_m},
+          {"yaw_deg", radToDeg(c.yaw)},
+          {"albedo", {c.albedo.x(), c.albedo.y(), c.albedo.z()}},
+          {"openness", synth::groundOpenness(scene, c.centre)}};
 }
 
 // OpenCV's calibration YAML (what facelight-calibrate writes and tracking::parseCalibrationYaml reads): the exact
@@ -549,8 +693,8 @@ int generateSession(const GenerateOptions& o) {
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) return fail("cannot create " + o.out + ": " + ec.message());
-  for (const char* f :
-       {"session.flrec", "truth.csv", "truth.json", "face_model.flfm", "front_camera.yaml", "back_camera.yaml"})
+  for (const char* f : {"session.flrec", "truth.csv", "truth.json", "face_model.flfm", "front_camera.yaml",
+                        "back_camera.yaml", "grey_card.flprt", "grey_card.toml"})
     fs::remove(out / f, ec);
 
   // The subject's own surface: what the front camera sees.
@@ -578,7 +722,10 @@ int generateSession(const GenerateOptions& o) {
     auto g = synth::defaultSiteScene(o.plan.seed);
     if (!g) return fail(g.error().message);
     sc.ground = std::move(*g);
+    sc.virtualCard = synth::defaultVirtualCard();
   }
+  auto sessionBoard = boardWithBackPhotometry(*boardText, o.board);
+  if (!sessionBoard) return fail(sessionBoard.error().message);
 
   // The first frame's stamp: a unit that has been up for ~17 minutes (CLOCK_MONOTONIC).
   const Timestamp start{std::chrono::seconds(1000)};
@@ -619,11 +766,14 @@ int generateSession(const GenerateOptions& o) {
         {"elevation_m", o.plan.elevation_m}}},
       {"started", {{"stamp_ns", start.sinceEpoch.count()}, {"utc", utcText}}},
       {"board_file", o.board},
-      {"board_toml", *boardText},
-      {"cameras", {{"front", frontCameraJson(sc.frontCam)}, {"back", cameraJson(sc.backCam, "back_camera.yaml")}}},
+      {"board_toml", *sessionBoard},
+      {"cameras", {{"front", frontCameraJson(sc.frontCam)}, {"back", backCameraJson(sc.backCam)}}},
       {"marker", {{"family", "tag36h11"}, {"id", sc.ground.tags.at(0).id}, {"size_m", sc.ground.tags.at(0).tagSize_m}}},
       {"face_model", "face_model.flfm"},
-      {"face_model_is", modelSaid}};
+      {"face_model_is", modelSaid},
+      // The finds the replay draws: the default site model where the daemon puts it, and the virtual grey card at
+      // its spot (the TOML resolved against the recording's folder).
+      {"finds", {"column_drum", "grey_card.toml"}}};
   if (Status s = w.writeMetadata(meta.dump()); !s) return fail(s.error().message);
   for (const auto& [file, cam] :
        {std::pair{"front_camera.yaml", sc.frontCam}, std::pair{"back_camera.yaml", sc.backCam}}) {
@@ -631,6 +781,7 @@ int generateSession(const GenerateOptions& o) {
     f << calibrationYaml(cam);
     if (!f) return fail(std::string("cannot write ") + file);
   }
+  if (Status s = writeVirtualCard(sc.virtualCard, out); !s) return fail(s.error().message);
   {
     std::ofstream f(out / "face_model.flfm", std::ios::binary);
     f.write(reinterpret_cast<const char*>(modelBytes->data()), static_cast<std::streamsize>(modelBytes->size()));
@@ -673,14 +824,14 @@ int generateSession(const GenerateOptions& o) {
   const int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::ofstream truth(out / "truth.csv");
   truth << "# facelight-session-truth 1\n" << kTruthColumns << "\n";
-  // The back camera's sensitivity: a grey ground of albedo 0.25 under 60 klux (radiance 0.25·60/π, metered ×2.8)
-  // exposed to its target in 2 ms at unity gain (not photometric yet: issue 28's back half).
   AutoExposure frontAe, backAe;
   // The front's is its photometry's: a face pixel of albedo a under E klux reads a·E·x levels (the face renderer's
   // units), which must be 255·(0.4·a/median)·1000·E/π · t·g/(N²·C): per ms at unity gain, x = that / (a·E·t_ms).
   frontAe.sensitivity =
       255.0 * kSkinAlbedo / (percentile(albedo, 0.5) * kPi * kFrontFNumber * kFrontFNumber * kFrontCalibration_cds_m2);
-  backAe.sensitivity = backAe.target / (0.25 * 60.0 / kPi * 2.8 * 2.0);
+  // The back's is its photometry's, as the front's: a pixel of radiance L kcd/m² reads L·x levels, which must be
+  // 255·1000·L · t·g / (N²·C) with t in seconds: per ms at unity gain, x = 255 / (N²·C).
+  backAe.sensitivity = 255.0 / (kBackFNumber * kBackFNumber * kBackCalibration_cds_m2);
   std::size_t nextImu = 0;
   datasets::ProgressBar bar("session frames", static_cast<std::size_t>(frames));
   auto mjpeg = [](int width, int height) {
@@ -791,6 +942,14 @@ int generateSession(const GenerateOptions& o) {
              {{"R", matrixJson(sc.R_device_back)},
               {"t", {sc.t_device_back.x(), sc.t_device_back.y(), sc.t_device_back.z()}}}}}},
           {"marker", meta["marker"]},
+          {"grey_cards",
+           {{"real", cardJson(sc.ground.cards.at(0), sc.ground)},
+            {"virtual",
+             [&] {
+               json v = cardJson(sc.virtualCard, sc.ground);
+               v["find"] = "grey_card.toml";
+               return v;
+             }()}}},
           {"R_world_marker", matrixJson(sc.R_world_marker)},
           {"lamp_position_enu", plan.lampPosition()
                                     ? json{plan.lampPosition()->x(), plan.lampPosition()->y(), plan.lampPosition()->z()}

@@ -11,9 +11,11 @@
 //          the camera (attached and cast shadows), the Preetham or CIE-overcast sky with the ground it lights (SH,
 //          bands 0..2), the lamp; over the sky and ground behind the user; auto exposure (the recorded exposure time
 //          and gain change), sensor noise, motion blur from the device's rotation during the exposure.
-//   back   640x360 at 30 fps, MJPEG: the ground at the trench with the marker, stones and their shadows, ray cast by
-//          facelight_synth's ground_render (independent of the unit's GLES renderer) from the device's true pose,
-//          lit by the same sun, sky and lamp; auto exposure, noise, blur as the front.
+//   back   640x360 at 30 fps, MJPEG: the ground at the trench with the marker, stones and their shadows and a real
+//          18 % grey card, ray cast by facelight_synth's ground_render (independent of the unit's GLES renderer) from
+//          the device's true pose, lit by the same sun, sky and lamp; auto exposure through its own photometry
+//          (f/2.2, C = 1.0 cd·s/m²; white balance fixed at unity), noise, blur as the front. The virtual grey card
+//          the unit draws beside the real one is baked and written with its placement (grey_card.flprt, .toml).
 // Deterministic: every frame is a pure function of the options and its index (noise seeded per frame); frames are
 // rendered on N threads in chunks and written in stamp order, so the bytes do not depend on N.
 #include <cstdint>

@@ -1,15 +1,22 @@
 // facelight-sim session written twice (one thread, two threads) into temporary folders: the same bytes; and its truth
 // self-consistent — each frame's front-camera sun is the ENU sun turned through the device's orientation and the
 // board's front mount, the head-frame sun that turned through the head pose, to 1e-9; the recording's frames carry
-// the truth's stamps. Skips where ../shared is absent (the face comes from the dev data).
+// the truth's stamps; the back camera's own photometry (metadata, the board it embeds) and the real grey card's
+// recorded pixels exactly its radiance through the recorded exposure; the ground light's truth columns consistent;
+// the virtual card's find (grey_card.toml, .flprt) at its spot. Skips where ../shared is absent (the face comes from
+// the dev data).
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "facelight/board/board_config.hpp"
 #include "facelight/drivers/recording/reader.hpp"
+#include "facelight/render/find_placement.hpp"
+#include "facelight/render/procedural.hpp"
 #include "session.hpp"
 
 namespace fs = std::filesystem;
@@ -57,7 +64,8 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
   const fs::path tmp = fs::temp_directory_path() / ("facelight_sim_test_" + std::to_string(::getpid()));
   ASSERT_EQ(sim::generateSession(options(tmp / "one", 1)), 0);
   ASSERT_EQ(sim::generateSession(options(tmp / "two", 2)), 0);
-  for (const char* f : {"session.flrec", "truth.csv", "truth.json", "face_model.flfm", "back_camera.yaml"})
+  for (const char* f : {"session.flrec", "truth.csv", "truth.json", "face_model.flfm", "back_camera.yaml",
+                        "grey_card.flprt", "grey_card.toml"})
     EXPECT_TRUE(slurp(tmp / "one" / f) == slurp(tmp / "two" / f)) << f << " differs between 1 and 2 threads";
 
   const nlohmann::json tj = nlohmann::json::parse(slurp(tmp / "one" / "truth.json"));
@@ -88,6 +96,32 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
   EXPECT_EQ(fc["response"], "gamma 2.2");
   EXPECT_DOUBLE_EQ(fc["f_number"].get<double>(), 2.0);
   EXPECT_DOUBLE_EQ(fc["calibration_cds_m2"].get<double>(), 1.2);
+  // The back camera's own photometry (issue 28: not the front's), white balance fixed.
+  const auto& bc = tj["cameras"]["back"];
+  EXPECT_EQ(bc["response"], "gamma 2.2");
+  EXPECT_DOUBLE_EQ(bc["f_number"].get<double>(), 2.2);
+  EXPECT_DOUBLE_EQ(bc["calibration_cds_m2"].get<double>(), 1.0);
+  EXPECT_EQ(bc["white_balance"], "fixed unity (daylight)");
+  const double backN = bc["f_number"].get<double>(), backC = bc["calibration_cds_m2"].get<double>();
+  // The grey cards: the real one on the ground, the virtual one's spot mirrored about the tag, its find beside.
+  const auto& cards = tj["grey_cards"];
+  const auto& realCard = cards["real"];
+  EXPECT_DOUBLE_EQ(realCard["size_m"].get<double>(), 0.2);
+  EXPECT_DOUBLE_EQ(realCard["albedo"][1].get<double>(), 0.18);
+  EXPECT_DOUBLE_EQ(realCard["yaw_deg"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(cards["virtual"]["centre_m"][0].get<double>(), -realCard["centre_m"][0].get<double>());
+  EXPECT_DOUBLE_EQ(cards["virtual"]["size_m"].get<double>(), 0.2);
+  EXPECT_EQ(cards["virtual"]["find"], "grey_card.toml");
+  const Vec2 realCentre(realCard["centre_m"][0].get<double>(), realCard["centre_m"][1].get<double>());
+  const double realOpenness = realCard["openness"].get<double>();
+  EXPECT_GT(realOpenness, 0.95);
+  EXPECT_LE(realOpenness, 1.0);
+  EXPECT_EQ(names.back(), "shadow_ratio");
+  struct BackTruth {
+    Iso3 T_marker_cam;
+    double exposure_s, gain, sunLux, skyUpLux, sinElevation, sunlit;
+  };
+  std::map<std::int64_t, BackTruth> backTruth;  // by stamp: still frames with the marker in view
   std::size_t rows = 0, front = 0, withHead = 0, inView = 0;
   std::vector<std::int64_t> frontStamps;
   std::vector<std::pair<std::int32_t, double>> frontControls;
@@ -109,7 +143,37 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
     EXPECT_TRUE(sunLux == 0 || sunLux == clearLux) << line;
     EXPECT_EQ(sunLux > 0, row[col("sun_visible")] == "1") << line;
     EXPECT_GT(std::stod(row[col("sky_horizontal_lux")]), 5000) << line;
-    if (row[col("stream")] != "front") continue;
+    if (row[col("stream")] == "back") {
+      // The ground's light as the ground renderer lit it: its sun is the truth's (no cloud in this session), its
+      // sky on the ground plane the SH irradiance, within 2 % of render/sky's exact horizontal illuminance; the shadow
+      // ratio is theirs.
+      const double gSun = std::stod(row[col("ground_sun_lux")]), gSky = std::stod(row[col("ground_sky_up_lux")]);
+      EXPECT_NEAR(gSun, sunLux, 1e-6 * sunLux) << line;
+      EXPECT_NEAR(gSky, std::stod(row[col("sky_horizontal_lux")]), 0.02 * gSky) << line;
+      const double sinEl = std::sin(degToRad(std::stod(row[col("sun_elevation_deg")])));
+      EXPECT_NEAR(std::stod(row[col("shadow_ratio")]), gSky / (gSun * sinEl + gSky), 1e-7) << line;
+      const double sunlit = std::stod(row[col("real_card_sunlit")]);
+      EXPECT_TRUE(sunlit >= 0 && sunlit <= 1) << line;
+      // The back camera at f/2.2 and C = 1.0 on sunlit ground: a fraction of a millisecond.
+      EXPECT_GE(std::stoi(row[col("exposure_us")]), 50) << line;
+      EXPECT_LT(std::stoi(row[col("exposure_us")]), 1000) << line;
+      if (row[col("motion")] == "still" && !row[col("marker_cam_x")].empty()) {
+        BackTruth b;
+        b.T_marker_cam = Iso3::Identity();
+        b.T_marker_cam.linear() = quat(row, "qmc").normalized().toRotationMatrix();
+        b.T_marker_cam.translation() = vec(row, "marker_cam");
+        b.exposure_s = std::stoi(row[col("exposure_us")]) * 1e-6;
+        b.gain = std::stod(row[col("analogue_gain")]);
+        b.sunLux = gSun;
+        b.skyUpLux = gSky;
+        b.sinElevation = sinEl;
+        b.sunlit = sunlit;
+        backTruth[std::stoll(row[col("stamp_ns")])] = b;
+      }
+      continue;
+    }
+    for (const char* c : {"ground_sun_lux", "ground_sky_up_lux", "real_card_sunlit", "shadow_ratio"})
+      EXPECT_TRUE(row[col(c)].empty()) << c << " on a front row: " << line;
     ++front;
     frontStamps.push_back(std::stoll(row[col("stamp_ns")]));
     frontControls.emplace_back(std::stoi(row[col("exposure_us")]), std::stod(row[col("analogue_gain")]));
@@ -138,6 +202,57 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
       controls.emplace_back(*f->info.controls.exposure_us, *f->info.controls.analogueGain);
     }
   EXPECT_EQ(recorded, frontStamps);
+  // The real card through the back camera's exposure: its recorded pixels (gamma 2.2 undone) are
+  // 255 · L · t·g / (N²·C), L = 0.18/π · (E_sun sin(el) · V + E_sky(up) · O) in cd/m², on every still frame whose
+  // marker is in view (a block of 9 x 9 pixels at the card's centre: noise and JPEG, within 1 % on this session).
+  const double fx = bc["fx"].get<double>(), fy = bc["fy"].get<double>(), cx = bc["cx"].get<double>(),
+               cy = bc["cy"].get<double>();
+  std::size_t cardFrames = 0;
+  for (std::size_t i : (*reader)->recordsOfType(drivers::recording::RecordType::Frame)) {
+    auto f = (*reader)->frame((*reader)->records()[i]);
+    if (!f || f->info.stream != "back") continue;
+    const auto it = backTruth.find(f->info.stamp.sinceEpoch.count());
+    if (it == backTruth.end() || it->second.sunlit < 1) continue;
+    const BackTruth& b = it->second;
+    const Vec3 pc = b.T_marker_cam.inverse() * Vec3(realCentre.x(), realCentre.y(), 0);
+    ASSERT_GT(pc.z(), 0.5);
+    const int u = static_cast<int>(std::lround(fx * pc.x() / pc.z() + cx)),
+              v = static_cast<int>(std::lround(fy * pc.y() / pc.z() + cy));
+    const std::span<const std::uint8_t> jpeg = f->planes.at(0);
+    const cv::Mat img = cv::imdecode(
+        cv::Mat(1, static_cast<int>(jpeg.size()), CV_8U, const_cast<std::uint8_t*>(jpeg.data())), cv::IMREAD_COLOR);
+    ASSERT_FALSE(img.empty());
+    ASSERT_TRUE(u >= 4 && v >= 4 && u + 4 < img.cols && v + 4 < img.rows) << u << "," << v;
+    Vec3 mean = Vec3::Zero();  // B, G, R linear levels
+    for (int y = v - 4; y <= v + 4; ++y)
+      for (int x = u - 4; x <= u + 4; ++x)
+        for (int k = 0; k < 3; ++k) mean[k] += 255 * std::pow(img.at<cv::Vec3b>(y, x)[k] / 255.0, 2.2) / 81;
+    const double L = 0.18 / kPi * (b.sunLux * b.sinElevation + b.skyUpLux * realOpenness);
+    const double want = 255 * L * b.exposure_s * b.gain / (backN * backN * backC);
+    // In luminance (Rec. 709 of the linear B, G, R): the truth's lux are the light's luminance, and the sun and
+    // the sky are not neutral in the renderer's RGB.
+    const double got = 0.0722 * mean[0] + 0.7152 * mean[1] + 0.2126 * mean[2];
+    EXPECT_NEAR(got, want, 0.02 * want) << "the real card at " << u << "," << v;
+    ++cardFrames;
+  }
+  EXPECT_GE(cardFrames, 12u);  // the still segments, [0, 4), [23, 26) and [27.5, 30) of 30 s scaled to 2 s: ~19
+  // The recording's metadata: the board it embeds carries the back camera's photometry under the board keys, and
+  // the finds are the default site model and the virtual card, whose TOML places the baked grey card at its spot.
+  const nlohmann::json meta = nlohmann::json::parse((*reader)->metadata().value_or("{}"));
+  EXPECT_EQ(meta["finds"], nlohmann::json({"column_drum", "grey_card.toml"}));
+  EXPECT_EQ(meta["cameras"]["back"], bc);
+  auto board = board::parseBoardConfig(meta["board_toml"].get<std::string>(), "board_toml");
+  ASSERT_TRUE(board) << board.error().message;
+  EXPECT_EQ(board->back.response, "gamma 2.2");
+  EXPECT_DOUBLE_EQ(board->back.fNumber, backN);
+  EXPECT_DOUBLE_EQ(board->back.calibration_cds_m2, backC);
+  auto find = prt::loadFind(tmp / "one" / "grey_card.toml");
+  ASSERT_TRUE(find) << find.error().message;
+  EXPECT_EQ(find->placement.name, "grey card");
+  EXPECT_LT((find->placement.translation_m - Vec3(-realCentre.x(), realCentre.y(), 0)).norm(), 1e-9);
+  EXPECT_EQ(find->asset.transfer.maxBand, 3);
+  EXPECT_EQ(find->asset.transfer.samples, 256u);
+  EXPECT_EQ(mesh::fingerprint(find->asset.mesh), mesh::fingerprint(mesh::greyCard(0.2f)));
   // The truth's exposure is the recording's frame controls (the gain to the truth's nine digits).
   ASSERT_EQ(controls.size(), frontControls.size());
   for (std::size_t i = 0; i < controls.size(); ++i) {
