@@ -132,10 +132,23 @@ std::optional<prt::Hit> PathReference::primaryHit(const Vec3f& o, const Vec3f& d
   return std::nullopt;
 }
 
-PixelSample PathReference::trace(const Vec3& origin, const Vec3& direction, std::span<const Vec3f> vertexSky) const {
+Status PathReference::checkVertexSky(std::span<const Vec3f> vertexSky) const {
+  if (!vertexSky.empty() && vertexSky.size() != mesh_.vertexCount())
+    return makeError("path reference: " + std::to_string(vertexSky.size()) + " vertex sky values for " +
+                     std::to_string(mesh_.vertexCount()) + " vertices");
+  return {};
+}
+
+Result<PixelSample> PathReference::trace(const Vec3& origin, const Vec3& direction,
+                                         std::span<const Vec3f> vertexSky) const {
+  if (!origin.allFinite() || !direction.allFinite() || direction.norm() < 1e-12)
+    return makeError("path reference: a ray needs a finite origin and a finite, non-zero direction");
+  if (Status st = checkVertexSky(vertexSky); !st) return st.error();
+  return sample(origin.cast<float>(), direction.normalized().cast<float>(), vertexSky);
+}
+
+PixelSample PathReference::sample(const Vec3f& o, const Vec3f& d, std::span<const Vec3f> vertexSky) const {
   PixelSample s;
-  const Vec3f o = origin.cast<float>();
-  const Vec3f d = direction.normalized().cast<float>();
   const std::optional<prt::Hit> hit = primaryHit(o, d);
   const Vec3f sun = light_.sunDirection.cast<float>();
   const bool sunOn = light_.sunIrradiance.maxCoeff() > 0;
@@ -181,7 +194,11 @@ PixelSample PathReference::trace(const Vec3& origin, const Vec3& direction, std:
   return s;
 }
 
-TracedImage PathReference::image(const gl::Camera& camera, std::span<const Vec3f> vertexSky) const {
+Result<TracedImage> PathReference::image(const gl::Camera& camera, std::span<const Vec3f> vertexSky) const {
+  if (camera.width < 1 || camera.height < 1 || !std::isfinite(camera.fx) || !std::isfinite(camera.fy) ||
+      camera.fx <= 0 || camera.fy <= 0)
+    return makeError("path reference: the camera needs a size and finite, positive focal lengths");
+  if (Status st = checkVertexSky(vertexSky); !st) return st.error();
   TracedImage img;
   img.width = camera.width;
   img.height = camera.height;
@@ -196,7 +213,7 @@ TracedImage PathReference::image(const gl::Camera& camera, std::span<const Vec3f
   auto pixel = [&](std::size_t row) {
     const auto y = static_cast<double>(row);
     for (int col = 0; col < img.width; ++col) {
-      PixelSample s = trace(eye, ray(col, y), vertexSky);
+      PixelSample s = sample(eye.cast<float>(), ray(col, y).cast<float>(), vertexSky);
       if (s.kind == PixelKind::Object && k > 1) {
         Vec3 sum = Vec3::Zero();
         int hits = 0;

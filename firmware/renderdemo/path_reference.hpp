@@ -99,12 +99,13 @@ class PathReference {
                                                                      const PathLight& light,
                                                                      const PathReferenceOptions& o);
 
-  /// One ray (world frame, `direction` unit). `vertexSky` empty: the sky traced at the hit; else one E_v per vertex
-  /// of the mesh, interpolated.
-  [[nodiscard]] PixelSample trace(const Vec3& origin, const Vec3& direction,
-                                  std::span<const Vec3f> vertexSky = {}) const;
-  /// Every pixel's centre of `camera` (its width × height).
-  [[nodiscard]] TracedImage image(const gl::Camera& camera, std::span<const Vec3f> vertexSky = {}) const;
+  /// One ray (world frame). `vertexSky` empty: the sky traced at the hit; else one E_v per vertex of the mesh,
+  /// interpolated. Errors: a non-finite origin, a non-finite or zero direction, a vertexSky of another size.
+  [[nodiscard]] Result<PixelSample> trace(const Vec3& origin, const Vec3& direction,
+                                          std::span<const Vec3f> vertexSky = {}) const;
+  /// Every pixel's centre of `camera` (its width × height). Errors: an empty image, focal lengths not finite and
+  /// positive, a vertexSky of another size.
+  [[nodiscard]] Result<TracedImage> image(const gl::Camera& camera, std::span<const Vec3f> vertexSky = {}) const;
   /// E_v = ∫ L_sky V (n_v·ω) dω at each vertex (origin p_v + ε n_v), the same directions turned to n_v.
   [[nodiscard]] std::vector<Vec3f> vertexSkyIrradiance() const;
   /// The ground's unoccluded sky irradiance luminance E_sky,Y (the shadow catcher's).
@@ -114,6 +115,8 @@ class PathReference {
 
  private:
   PathReference() = default;
+  [[nodiscard]] PixelSample sample(const Vec3f& origin, const Vec3f& direction, std::span<const Vec3f> vertexSky) const;
+  [[nodiscard]] Status checkVertexSky(std::span<const Vec3f> vertexSky) const;
   [[nodiscard]] Vec3 skyIntegral(const Vec3f& origin, const Vec3f& normal) const;
   [[nodiscard]] Vec3f albedoAt(std::uint32_t triangle, float u, float v) const;
   /// The nearest front-facing hit (back faces passed through, as the renderer culls them).

@@ -271,6 +271,20 @@ int runScanSweep(const ScanSweepOptions& o) {
   }
   PathReferenceOptions po;
   po.skySamples = plan.referenceSamples;
+  auto tracerOf = [&](const mesh::Mesh& m, const mesh::TextureImage& texture, const std::string& label) {
+    PathReferenceOptions x = po;
+    x.label = label;
+    return PathReference::create(m, texture, pathLight, x);
+  };
+  struct Traced {
+    cv::Mat picture;
+    double cpuS = 0;
+  };
+  auto tracePicture = [&](const PathReference& tracer, std::span<const Vec3f> vertexSky = {}) -> Result<Traced> {
+    auto img = tracer.image(camera, vertexSky);
+    if (!img) return img.error();
+    return Traced{toPicture(*img, toneU, scene.backgroundColour), img->cpuSeconds};
+  };
   std::vector<Row> rows;
   cv::Mat reference;
   {
@@ -281,12 +295,12 @@ int runScanSweep(const ScanSweepOptions& o) {
     ref.vertices = scan.mesh.vertexCount();
     ref.band = -1;  // no SH: the sky function itself
     ref.texture = plan.sourceTexture;
-    po.label = "path reference";
-    auto tracer = PathReference::create(scan.mesh, scan.texture, pathLight, po);
+    auto tracer = tracerOf(scan.mesh, scan.texture, "path reference");
     if (!tracer) return fail(tracer.error().message);
-    const TracedImage img = (*tracer)->image(camera);
-    reference = toPicture(img, toneU, scene.backgroundColour);
-    ref.cpuMs = ref.cpuMsMax = 1000.0 * img.cpuSeconds;
+    auto traced = tracePicture(**tracer);
+    if (!traced) return fail(traced.error().message);
+    reference = traced->picture;
+    ref.cpuMs = ref.cpuMsMax = 1000.0 * traced->cpuS;
     ref.vsGlBand6 = comparePictures(reference, glBand6).rms;
     writePng(o.outDir / "scan_reference.png", reference);
     writePng(o.outDir / "scan_gl_band6.png", glBand6);
@@ -304,29 +318,28 @@ int runScanSweep(const ScanSweepOptions& o) {
     Row scratch;
     auto picture = draw(asset, kReferenceBand, scene, 0, scratch, tone, false);
     if (!picture) return fail(picture.error().message);
-    PathReferenceOptions fo = po;
-    fo.label = "path reference, uniform texture";
-    auto tracer = PathReference::create(scan.mesh, flat, pathLight, fo);
+    auto tracer = tracerOf(scan.mesh, flat, "path reference, uniform texture");
     if (!tracer) return fail(tracer.error().message);
-    lightOnly = comparePictures(*picture, toPicture((*tracer)->image(camera), toneU, scene.backgroundColour)).rms;
+    auto traced = tracePicture(**tracer);
+    if (!traced) return fail(traced.error().message);
+    lightOnly = comparePictures(*picture, traced->picture).rms;
     std::fprintf(stderr, "uniform texture: gl band 6 vs the reference %.3f\n", lightOnly);
   }
   // The budget's sky stored per vertex against traced per pixel, on its simplified mesh (the source's texture).
   auto skyStorage = [&](const mesh::Mesh& m) -> Result<SkyStorage> {
-    PathReferenceOptions bo = po;
-    bo.label = "per-pixel / per-vertex sky, " + std::to_string(m.triangleCount()) + " triangles";
-    auto tracer = PathReference::create(m, scan.texture, pathLight, bo);
+    auto tracer =
+        tracerOf(m, scan.texture, "per-pixel / per-vertex sky, " + std::to_string(m.triangleCount()) + " triangles");
     if (!tracer) return tracer.error();
-    const TracedImage perPixel = (*tracer)->image(camera);
+    auto perPixel = tracePicture(**tracer);
+    if (!perPixel) return perPixel.error();
     const std::vector<Vec3f> ev = (*tracer)->vertexSkyIrradiance();
-    const TracedImage perVertex = (*tracer)->image(camera, ev);
-    const cv::Mat a = toPicture(perPixel, toneU, scene.backgroundColour);
-    const cv::Mat b = toPicture(perVertex, toneU, scene.backgroundColour);
+    auto perVertex = tracePicture(**tracer, ev);
+    if (!perVertex) return perVertex.error();
     SkyStorage out;
-    out.perPixel = comparePictures(a, reference).rms;
-    out.perVertex = comparePictures(b, reference).rms;
-    out.vertexVsPixel = comparePictures(b, a).rms;
-    out.cpuS = perPixel.cpuSeconds + perVertex.cpuSeconds;
+    out.perPixel = comparePictures(perPixel->picture, reference).rms;
+    out.perVertex = comparePictures(perVertex->picture, reference).rms;
+    out.vertexVsPixel = comparePictures(perVertex->picture, perPixel->picture).rms;
+    out.cpuS = perPixel->cpuS + perVertex->cpuS;
     return out;
   };
   const std::size_t defaultTriangles = o.size == "smoke" ? plan.triangles.back() : kDefaultTriangles;
@@ -345,8 +358,9 @@ int runScanSweep(const ScanSweepOptions& o) {
     if (!t) return fail(t.error().message);
     auto storage = skyStorage(m);
     if (!storage) return fail(storage.error().message);
-    std::fprintf(stderr, "%zu triangles: cpu sky per pixel %.3f, per vertex %.3f, vertex vs pixel %.3f\n",
-                 m.triangleCount(), storage->perPixel, storage->perVertex, storage->vertexVsPixel);
+    std::fprintf(stderr,
+                 "%zu triangles: cpu sky per pixel %.3f, per vertex %.3f, vertex vs pixel %.3f (pictures %.1f s CPU)\n",
+                 m.triangleCount(), storage->perPixel, storage->perVertex, storage->vertexVsPixel, storage->cpuS);
     for (int band : plan.bands) {
       for (int px : plan.textures) {
         Row row;

@@ -62,6 +62,19 @@ double rectangleFactor(double x1, double x2, double y1, double y2, double h) {
 
 Vec3 towards(const Vec3& from, const Vec3& to) { return (to - from).normalized(); }
 
+fr::PixelSample traced(const fr::PathReference& r, const Vec3& eye, const Vec3& direction,
+                       std::span<const Vec3f> vertexSky = {}) {
+  auto s = r.trace(eye, direction, vertexSky);
+  EXPECT_TRUE(s) << s.error().message;
+  return s ? *s : fr::PixelSample{};
+}
+
+fr::TracedImage imaged(const fr::PathReference& r, const facelight::gl::Camera& c) {
+  auto img = r.image(c);
+  EXPECT_TRUE(img) << img.error().message;
+  return img ? std::move(*img) : fr::TracedImage{};
+}
+
 const Vec3 kE(10, 9, 8);
 const Vec3 kSky(2, 1.5, 1);
 const Vec3 kAlbedo(0.5, 0.4, 0.3);
@@ -75,7 +88,7 @@ TEST(PathReference, LitSquareUnderAConstantSkyIsRhoOverPiTimesSunPlusPiL) {
   ASSERT_TRUE(ref) << ref.error().message;
   const Vec3 eye(0, -3, 2);
   for (const Vec3& target : {Vec3(0, 0, 0.5), Vec3(0.7, 0.3, 0.5), Vec3(-0.9, -0.8, 0.5)}) {
-    const fr::PixelSample s = (*ref)->trace(eye, towards(eye, target));
+    const fr::PixelSample s = traced(**ref, eye, towards(eye, target));
     ASSERT_EQ(s.kind, fr::PixelKind::Object);
     EXPECT_EQ(s.sunVisibility, 1.0);
     const Vec3 expected = kAlbedo.cwiseProduct(kE * std::sin(el) + kPi * kSky) / kPi;
@@ -93,15 +106,15 @@ TEST(PathReference, TheSquaresShadowOnTheGroundIsTheShadowCatchersRatio) {
   const double sunY = facelight::tonemap::luminance(kE) * std::sin(el);
   const Vec3 eye(-4, 0, 1);
   // (−1.2, 0, 0) towards the sun meets the square at x = −1.2 + 0.5 / tan 60° = −0.91: shadowed. (−3, 0, 0): lit.
-  const fr::PixelSample shadowed = (*ref)->trace(eye, towards(eye, Vec3(-1.2, 0, 0)));
+  const fr::PixelSample shadowed = traced(**ref, eye, towards(eye, Vec3(-1.2, 0, 0)));
   ASSERT_EQ(shadowed.kind, fr::PixelKind::Ground);
   EXPECT_NEAR(shadowed.groundRatio, skyY / (sunY + skyY), 1e-6);
-  const fr::PixelSample lit = (*ref)->trace(eye, towards(eye, Vec3(-3, 0, 0)));
+  const fr::PixelSample lit = traced(**ref, eye, towards(eye, Vec3(-3, 0, 0)));
   ASSERT_EQ(lit.kind, fr::PixelKind::Ground);
   EXPECT_EQ(lit.groundRatio, 1.0);
   // Beyond the ground quad and above the horizon: the background.
-  EXPECT_EQ((*ref)->trace(eye, towards(eye, Vec3(-20, 0, 0))).kind, fr::PixelKind::Background);
-  EXPECT_EQ((*ref)->trace(eye, Vec3(1, 0, 0)).kind, fr::PixelKind::Background);
+  EXPECT_EQ(traced(**ref, eye, towards(eye, Vec3(-20, 0, 0))).kind, fr::PixelKind::Background);
+  EXPECT_EQ(traced(**ref, eye, Vec3(1, 0, 0)).kind, fr::PixelKind::Background);
 }
 
 TEST(PathReference, UnderASquareOccluderTheShadowGetsTheSkyTermOnlyReducedByTheFormFactor) {
@@ -116,7 +129,7 @@ TEST(PathReference, UnderASquareOccluderTheShadowGetsTheSkyTermOnlyReducedByTheF
   const double h = 0.4;
   const Vec3 eye(3, 0.2, 0.6);  // low enough to see under the occluder
   {
-    const fr::PixelSample s = (*ref)->trace(eye, towards(eye, Vec3(0, 0, 0.1)));
+    const fr::PixelSample s = traced(**ref, eye, towards(eye, Vec3(0, 0, 0.1)));
     ASSERT_EQ(s.kind, fr::PixelKind::Object);
     EXPECT_EQ(s.sunVisibility, 0.0);
     const double free = 1 - rectangleFactor(-0.2, 0.2, -0.2, 0.2, h);
@@ -125,7 +138,7 @@ TEST(PathReference, UnderASquareOccluderTheShadowGetsTheSkyTermOnlyReducedByTheF
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(s.radiance[c], expected[c], 0.01 * kAlbedo[c] * kSky[c]) << c;
   }
   {
-    const fr::PixelSample s = (*ref)->trace(eye, towards(eye, Vec3(0.5, 0, 0.1)));
+    const fr::PixelSample s = traced(**ref, eye, towards(eye, Vec3(0.5, 0, 0.1)));
     ASSERT_EQ(s.kind, fr::PixelKind::Object);
     EXPECT_EQ(s.sunVisibility, 1.0);
     const double free = 1 - rectangleFactor(-0.7, -0.3, -0.2, 0.2, h);
@@ -148,7 +161,7 @@ TEST(PathReference, PerVertexSkyIsInterpolatedAndPicturesAreToneMappedOverTheBac
   // Given vertex values: at the centre of the diagonal (0, 0) of triangle (0, 1, 2) the mean of vertices 0 and 2.
   const std::vector<Vec3f> given = {Vec3f(1, 1, 1), Vec3f(5, 5, 5), Vec3f(3, 3, 3), Vec3f(9, 9, 9)};
   const Vec3 eye(0.3, -2, 3);
-  const fr::PixelSample s = (*ref)->trace(eye, towards(eye, Vec3(0.5, -0.5, 0.5)), given);
+  const fr::PixelSample s = traced(**ref, eye, towards(eye, Vec3(0.5, -0.5, 0.5)), given);
   ASSERT_EQ(s.kind, fr::PixelKind::Object);
   // (0.5, −0.5) in triangle (0: (−1,−1), 1: (1,−1), 2: (1,1)): weights 0.25, 0.5, 0.25 → 1·0.25 + 5·0.5 + 3·0.25 = 3.5.
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(s.skyIrradiance[c], 3.5, 1e-4);
@@ -156,7 +169,7 @@ TEST(PathReference, PerVertexSkyIsInterpolatedAndPicturesAreToneMappedOverTheBac
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(s.radiance[c], expected[c], 1e-4 * expected[c]);
 
   const auto cam = facelight::gl::lookAt(Vec3(0, -3, 3), Vec3(0, 0, 0.5), 33, 21, 60 * kPi / 180);
-  const fr::TracedImage img = (*ref)->image(cam);
+  const fr::TracedImage img = imaged(**ref, cam);
   ASSERT_EQ(img.pixels.size(), 33u * 21u);
   facelight::tonemap::ReinhardUniforms tone;
   tone.scale = 0.05f;
@@ -191,7 +204,9 @@ TEST(PathReference, APixelsAlbedoIsTheTexturesMeanOverItsFootprint) {
     o.albedoSubsamples = k;
     auto ref = fr::PathReference::create(m, tex, light(Vec3(0, 0, 1), kE, kSky), o);
     ASSERT_TRUE(ref) << ref.error().message;
-    const fr::PixelSample& s = (*ref)->image(cam).pixels[10 * 33 + 16];
+    const fr::TracedImage img = imaged(**ref, cam);
+    ASSERT_EQ(img.pixels.size(), 33u * 21u);
+    const fr::PixelSample& s = img.pixels[10 * 33 + 16];
     ASSERT_EQ(s.kind, fr::PixelKind::Object);
     const double expected = k == 1 ? 0.0 : w / 4;
     for (int c = 0; c < 3; ++c) {
@@ -208,4 +223,14 @@ TEST(PathReference, RejectsWhatItCannotTrace) {
   tex.width = tex.height = 1;
   tex.rgb = {128, 128, 128};
   EXPECT_FALSE(fr::PathReference::create(square(1, 0.5f), tex, light(Vec3(0, 0, 1), kE, kSky), quiet(16)));  // no uvs
+  auto ref = fr::PathReference::create(square(1, 0.5f), {}, light(Vec3(0, 0, 1), kE, kSky), quiet(16));
+  ASSERT_TRUE(ref) << ref.error().message;
+  EXPECT_FALSE((*ref)->trace(Vec3(0, 0, 3), Vec3::Zero()));
+  EXPECT_FALSE((*ref)->trace(Vec3(0, 0, std::nan("")), Vec3(0, 0, -1)));
+  const std::vector<Vec3f> three(3, Vec3f(1, 1, 1));  // the square has 4 vertices
+  EXPECT_FALSE((*ref)->trace(Vec3(0, 0, 3), Vec3(0, 0, -1), three));
+  facelight::gl::Camera cam;
+  EXPECT_FALSE((*ref)->image(cam, three));
+  cam.width = 0;
+  EXPECT_FALSE((*ref)->image(cam));
 }
