@@ -3,21 +3,22 @@
 // independent of render/gl: the bake report's method (firmware/bake/report.cpp: visibility rays and the sky
 // function itself, no SH anywhere) carried from vertices to the pixels of a picture, on a textured model.
 //
-// Per pixel, one primary ray through the pixel's centre (the renderer draws one sample per pixel) of the camera
-// (OpenCV pinhole, gl_camera.hpp) against the mesh (prt::RayCaster: Embree, or brute force) and the ground plane
-// z = 0 (|x|, |y| <= groundExtent_m, the renderer's shadow-catcher quad). A back-face hit is passed through (the
-// renderer culls back faces). At an object hit p (barycentrics of its triangle; shading normal n the interpolated,
-// normalised vertex normal; ρ the albedo: the texture bilinear at the interpolated uv in linear light, else the
-// interpolated vertex colours, else the mesh's albedo) the radiance is, direct light only (what a Shadowed transfer
-// bakes; no interreflection):
+// Per pixel, one primary ray through the pixel's centre (the renderer draws one sample per pixel; only the albedo is
+// averaged over albedoSubsamples² rays across the pixel: the texture's mean over the footprint, which the renderer's
+// mips stand in for) of the camera (OpenCV pinhole, gl_camera.hpp) against the mesh (prt::RayCaster: Embree, or brute
+// force) and the ground plane z = 0 (|x|, |y| <= groundExtent_m, the renderer's shadow-catcher quad). A back-face hit
+// is passed through (the renderer culls back faces). At an object hit p (barycentrics of its triangle; shading normal n
+// the interpolated, normalised vertex normal; ρ the albedo: the texture bilinear at the interpolated uv in linear
+// light, else the interpolated vertex colours, else the mesh's albedo) the radiance is, direct light only (what a
+// Shadowed transfer bakes; no interreflection):
 //     L_o(p) = ρ/π · ( E_sun max(n·s, 0) V(p, s)  +  ∫_{n·ω>0} L_sky(ω) V(p, ω) (n·ω) dω )
 // with V the binary visibility of the mesh (two-sided; rays start at p + ε n_g, n_g the hit triangle's geometric
 // normal on the side the ray came from, ε = rayOffset × the bounding radius, as prt::BakeSettings::rayOffset), and
 // the sky integral by Monte Carlo over N cosine-weighted directions,
 //     ∫ f(ω) (n·ω) dω ≈ (π/N) Σ_k f(ω_k),
-// ω_k a spherical-Fibonacci set on the cosine-weighted hemisphere (Malley's method: the Vogel disk
-// r_k = √((k + ½)/N), φ_k = k·golden angle, lifted to z = √(1 − r²); Marques et al. 2013, "Spherical Fibonacci
-// point sets for illumination integrals", CGF 32(8)), the same set for every pixel turned to n (Duff et al. 2017,
+// ω_k a Fibonacci (golden-angle) spiral on the unit disk, r_k = √((k + ½)/N), φ_k = k·golden angle (Vogel 1979),
+// lifted to the hemisphere z = √(1 − r²) by Malley's method (cosine-weighted: Pharr, Jakob & Humphreys, "Physically
+// Based Rendering" 3rd ed., §13.6.3), the same set for every pixel turned to n (Duff et al. 2017,
 // "Building an orthonormal basis, revisited", JCGT 6(1)): deterministic, no seed, no pixel noise. The ground is not
 // an occluder of the object's sky (the renderer's transfer is baked against the mesh alone). L_sky is clamped >= 0.
 //
