@@ -4,8 +4,10 @@
 //                         [--subject NAME] [--scenario clear|passing-cloud|low-sun|shade|lamp|night] [--data DIR]
 //                         [--board FILE] [--threads N] [--cache DIR] [--force]
 //
-// Writes DIR/session.flrec (replay it with `facelightd --replay DIR/session.flrec`), DIR/truth.csv, DIR/truth.json
-// and DIR/face_model.flfm (docs/field-session.md). A folder that already holds the same session is left as it is.
+// Writes DIR/session.flrec (replay it with `facelightd --replay DIR/session.flrec`), DIR/truth.csv, DIR/truth.json,
+// DIR/face_model.flfm, the cameras' DIR/front_camera.yaml and DIR/back_camera.yaml, and the virtual grey card's
+// DIR/grey_card.flprt and DIR/grey_card.toml (docs/field-session.md). A folder that already holds the same session is
+// left as it is.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <string>
