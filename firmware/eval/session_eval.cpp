@@ -20,6 +20,7 @@
 #include <set>
 #include <sstream>
 
+#include "card_eval.hpp"
 #include "facelight/daemon/front_path.hpp"
 #include "facelight/daemon/snapshot.hpp"
 #include "facelight/datasets/progress.hpp"
@@ -28,6 +29,51 @@
 #include "facelight/photometry/daylight.hpp"
 
 namespace facelight::eval {
+
+using nlohmann::json;
+
+// ---- shared with card_eval.cpp (session_eval.hpp) ----
+
+double quantile(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double pos = p * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const auto hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+const json* member(const json& j, const char* key) {
+  if (!j.is_object()) return nullptr;
+  const auto it = j.find(key);
+  return it == j.end() || it->is_null() ? nullptr : &*it;
+}
+
+bool boolOf(const json& j, const char* key) {
+  const json* m = member(j, key);
+  return m && m->is_boolean() && m->get<bool>();
+}
+
+double numberOf(const json& j, const char* key) {
+  const json* m = member(j, key);
+  return m && m->is_number() ? m->get<double>() : NAN;
+}
+
+bool isImage(const std::filesystem::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return e == ".png" || e == ".ppm" || e == ".pgm" || e == ".jpg" || e == ".jpeg" || e == ".bmp" || e == ".raw";
+}
+
+// The number a drawn image's name ends in (frame_000123.png → 123), if any.
+std::optional<std::size_t> frameNumber(const std::filesystem::path& p) {
+  const std::string stem = p.stem().string();
+  std::size_t end = stem.size(), begin = end;
+  while (begin > 0 && std::isdigit(static_cast<unsigned char>(stem[begin - 1]))) --begin;
+  if (begin == end || end - begin > 12) return std::nullopt;
+  return static_cast<std::size_t>(std::stoull(stem.substr(begin)));
+}
+
 namespace {
 
 using nlohmann::json;
@@ -44,14 +90,6 @@ std::string cell(double v, const char* f = "%.2f") { return std::isfinite(v) ? f
 // A JSON number, null for not defined (NaN is never written).
 json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
-double quantile(std::vector<double> v, double p) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const double pos = p * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const auto hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 ErrorStats errorStats(const std::vector<double>& v) {
   ErrorStats s;
   s.n = v.size();
@@ -213,8 +251,9 @@ Result<std::vector<TruthRow>> parseTruthCsv(const std::string& text, const std::
         r.marker_cam = Vec3((*m)[0], (*m)[1], (*m)[2]);
     std::optional<std::vector<double>> qmc;
     if (hasQmc) qmc = optional({"qmc_w", "qmc_x", "qmc_y", "qmc_z"});
-    for (auto [c, out] : {std::pair{"sun_lux", &r.sun_lux}, std::pair{"sun_clear_lux", &r.sun_clear_lux},
-                          std::pair{"sky_horizontal_lux", &r.sky_horizontal_lux}})
+    for (auto [c, out] :
+         {std::pair{"sun_lux", &r.sun_lux}, std::pair{"sun_clear_lux", &r.sun_clear_lux},
+          std::pair{"sky_horizontal_lux", &r.sky_horizontal_lux}, std::pair{"shadow_ratio", &r.shadow_ratio}})
       if (has(c))
         if (auto v = optional({c}))
           if (((*out = (*v)[0]), !(**out >= 0)) && bad.empty()) bad = c;
@@ -336,19 +375,6 @@ Result<std::string> readText(const std::filesystem::path& p) {
 
 // ---- the measurements -----------------------------------------------------------------------------------------------
 
-const json* member(const json& j, const char* key) {
-  if (!j.is_object()) return nullptr;
-  const auto it = j.find(key);
-  return it == j.end() || it->is_null() ? nullptr : &*it;
-}
-bool boolOf(const json& j, const char* key) {
-  const json* m = member(j, key);
-  return m && m->is_boolean() && m->get<bool>();
-}
-double numberOf(const json& j, const char* key) {
-  const json* m = member(j, key);
-  return m && m->is_number() ? m->get<double>() : NAN;
-}
 std::string unitState(const json& j) {
   const json* u = member(j, "unit_sun");
   const json* s = u ? member(*u, "state") : nullptr;
@@ -588,12 +614,6 @@ std::string segmentRow(const SegmentResult& s) {
 
 std::string pct(double fraction) { return std::isfinite(fraction) ? fmt("%.1f %%", 100 * fraction) : "–"; }
 
-bool isImage(const std::filesystem::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return e == ".png" || e == ".ppm" || e == ".pgm" || e == ".jpg" || e == ".jpeg" || e == ".bmp" || e == ".raw";
-}
-
 bool writeFile(const std::filesystem::path& p, const std::string& text) {
   std::ofstream f(p);
   f << text;
@@ -773,6 +793,7 @@ SessionEvaluation evaluateSession(const SessionTruth& t, const SessionLog& log) 
   e.latency = costStats(latency);
   for (const auto& [stage, v] : stages) e.stageMedian_ms[stage] = quantile(v, 0.5);
   e.photometric = photometricOf(t, e.frames);
+  e.backLight = measureBackLight(e);
   return e;
 }
 
@@ -850,9 +871,39 @@ std::string sessionMarkdown(const SessionEvaluation& e, const std::string& comma
           "frames; cloud/shade (the sun covered) compare the unit's sun_lux with the clear sun's. The ephemeris's "
           "IES clear sky against the rendered sun: " +
           cell(p.iesVsTruth_stops) + " stops." +
-          (p.unknownWhy.empty() ? std::string() : " Absolute light unknown: " + p.unknownWhy + ".") +
-          " Grey card exposure and ΔE2000: not measured (the back path is not photometric yet).\n" + by;
+          (p.unknownWhy.empty() ? std::string() : " Absolute light unknown: " + p.unknownWhy + ".") + "\n" + by;
     }
+  }
+  {
+    const CardResult& c = e.cards;
+    md += "### Photometric: the virtual grey card against the real one, and the drawn light\n\n";
+    if (c.frames.empty()) {
+      md += "Grey cards not measured: " + (c.note.empty() ? std::string("no --drawn images") : c.note) + ".\n";
+    } else {
+      md += "| measure | n | signed median | |err| median | |err| p90 | goal |\n|---|---|---|---|---|---|\n";
+      md += "| card exposure (stops, log2 virtual/real) | " + std::to_string(c.frames.size()) + " | " +
+            cell(c.exposureSignedMedian_stops) + " | " + cell(c.exposureAbsMedian_stops) + " | " +
+            cell(c.exposureAbsP90_stops) + " | ≤ 0.33 median |\n";
+      md += "| card colour (ΔE2000) | " + std::to_string(c.frames.size()) + " | " + cell(c.deltaEMedian) + " | " +
+            cell(c.deltaEMedian) + " | " + cell(c.deltaEP90) + " | ≤ 5 median |\n";
+    }
+    const BackLightResult& b = e.backLight;
+    md += std::string(
+              c.frames.empty()
+                  ? "\n| measure | n | signed median | |err| median | |err| p90 | goal |\n|---|---|---|---|---|---|\n"
+                  : "") +
+          "| shadow ratio (drawn − true) | " + std::to_string(b.n) + " | " + cell(b.shadowRatioSignedMedian, "%.3f") +
+          " | " + cell(b.shadowRatioAbsMedian, "%.3f") + " | " + cell(b.shadowRatioAbsP90, "%.3f") + " | – |\n";
+    md += "| drawn sun (stops, log2 drawn/true lux) | " + std::to_string(b.sunN) + " | " +
+          cell(b.sunLuxSignedMedian_stops) + " | – | " + cell(b.sunLuxAbsP90_stops) + " | – |\n";
+    md += "| marker's ground light (stops) | " + std::to_string(b.groundN) + " | " +
+          cell(b.groundLuxSignedMedian_stops) + " | – | " + cell(b.groundLuxAbsP90_stops) + " | – |\n";
+    md += "\nThe cards' inner halves at the true marker pose in the drawn frames (" +
+          std::to_string(c.cameraDisplayFrames) + " of " + std::to_string(c.frames.size()) +
+          " drawn through the back camera's own exposure; the real card rendered by the simulator's ray caster). The "
+          "shadow ratio is the ground's sky-only over sun-plus-sky light the catcher darkens by; the drawn sun and "
+          "the marker's ground light against the truth's illuminance.\n" +
+          by;
   }
 
   md += "### Cost\n\n| measure | n | median | p95 | mean |\n|---|---|---|---|---|\n";
@@ -949,9 +1000,23 @@ nlohmann::json sessionJson(const SessionEvaluation& e) {
     pj["ies_clear_sky_vs_truth_stops"] = num(p.iesVsTruth_stops);
     pj["segments"] = json::array();
     for (const auto& s : p.segments) pj["segments"].push_back(pseg(s));
-    pj["card_exposure_err_stops_median"] = nullptr;
-    pj["card_deltaE_median"] = nullptr;
-    pj["card_not_measured"] = "not measured: the back path is not photometric yet";
+    const CardResult& c = e.cards;
+    pj["card_frames"] = c.frames.size();
+    pj["card_camera_display_frames"] = c.cameraDisplayFrames;
+    pj["card_exposure_err_stops_median"] = num(c.exposureSignedMedian_stops);
+    pj["card_exposure_abs_err_stops_median"] = num(c.exposureAbsMedian_stops);
+    pj["card_exposure_err_stops_p90"] = num(c.exposureAbsP90_stops);
+    pj["card_deltaE_median"] = num(c.deltaEMedian);
+    pj["card_deltaE_p90"] = num(c.deltaEP90);
+    if (c.frames.empty()) pj["card_not_measured"] = c.note.empty() ? "no --drawn images" : c.note;
+    const BackLightResult& b = e.backLight;
+    pj["shadow_ratio_err_median"] = num(b.shadowRatioSignedMedian);
+    pj["shadow_ratio_abs_err_median"] = num(b.shadowRatioAbsMedian);
+    pj["shadow_ratio_abs_err_p90"] = num(b.shadowRatioAbsP90);
+    pj["drawn_sun_lux_err_stops_median"] = num(b.sunLuxSignedMedian_stops);
+    pj["drawn_sun_lux_err_stops_p90"] = num(b.sunLuxAbsP90_stops);
+    pj["ground_lux_err_stops_median"] = num(b.groundLuxSignedMedian_stops);
+    pj["ground_lux_err_stops_p90"] = num(b.groundLuxAbsP90_stops);
     j["photometric"] = std::move(pj);
   }
   return j;
@@ -1117,15 +1182,6 @@ class Progress {
   std::size_t quarter_ = 0;
   std::optional<datasets::ProgressBar> bar_;
 };
-
-// The number a drawn image's name ends in (frame_000123.png → 123), if any.
-std::optional<std::size_t> frameNumber(const std::filesystem::path& p) {
-  const std::string stem = p.stem().string();
-  std::size_t end = stem.size(), begin = end;
-  while (begin > 0 && std::isdigit(static_cast<unsigned char>(stem[begin - 1]))) --begin;
-  if (begin == end || end - begin > 12) return std::nullopt;
-  return static_cast<std::size_t>(std::stoull(stem.substr(begin)));
-}
 
 std::string listOf(const std::vector<std::size_t>& v, std::size_t most = 6) {
   std::string s;
@@ -1528,6 +1584,16 @@ int runSession(const SessionOptions& o) {
       return 2;
     }
     e.drawnFiles = n;
+    const std::filesystem::path truthJson = std::filesystem::path(o.session) / "truth.json";
+    std::ifstream in(truthJson);
+    std::stringstream text;
+    text << in.rdbuf();
+    auto setup = parseGreyCardSetup(text.str(), truthJson.string());
+    if (!setup) {
+      std::fprintf(stderr, "facelight-eval session: %s\n", setup.error().message.c_str());
+      return 2;
+    }
+    e.cards = measureGreyCards(*truth, e, *log, *setup, o.drawn);
   }
   std::string command = "facelight-eval session --session " + quoteArg(o.session) + " --log " + quoteArg(o.log);
   if (!o.drawn.empty()) command += " --drawn " + quoteArg(o.drawn);
@@ -1578,12 +1644,14 @@ int runSession(const SessionOptions& o) {
     }
     const bool ok = !ec && writeFile(dir / "report.md", "# Field session against its truth\n\n" + md + pictures) &&
                     writeFile(dir / "per_frame.csv", sessionPerFrameCsv(e)) &&
+                    writeFile(dir / "grey_cards.csv", greyCardCsv(e.cards, *truth)) &&
                     writeWorldErrorPlot(e, *truth, dir / "world_error.png");
     if (!ok) {
       std::fprintf(stderr, "facelight-eval session: cannot write the report in %s\n", o.report.c_str());
       return 1;
     }
-    std::printf("report: %s/{report.md,per_frame.csv,world_error.png%s}\n", o.report.c_str(), pictureFiles.c_str());
+    std::printf("report: %s/{report.md,per_frame.csv,grey_cards.csv,world_error.png%s}\n", o.report.c_str(),
+                pictureFiles.c_str());
   }
   return 0;
 }

@@ -110,6 +110,17 @@ int runSession(const SessionOptions& options);
 
 // ---- the pieces, for tests ----------------------------------------------------------------------------------------
 
+/// The p-quantile (0..1) by linear interpolation between order statistics; NaN for none.
+[[nodiscard]] double quantile(std::vector<double> v, double p);
+/// A log line's member: null when absent or JSON null.
+[[nodiscard]] const nlohmann::json* member(const nlohmann::json& j, const char* key);
+[[nodiscard]] bool boolOf(const nlohmann::json& j, const char* key);
+[[nodiscard]] double numberOf(const nlohmann::json& j, const char* key);  ///< NaN when absent or not a number
+/// An image file by its extension (png, ppm, pgm, jpg, jpeg, bmp, raw).
+[[nodiscard]] bool isImage(const std::filesystem::path& p);
+/// The number a drawn image's name ends in (frame_000123.png → 123), if any.
+[[nodiscard]] std::optional<std::size_t> frameNumber(const std::filesystem::path& p);
+
 enum class Stream { Front, Back };
 
 struct TruthRow {
@@ -126,6 +137,10 @@ struct TruthRow {
   /// Photometric truth (optional columns of truth.csv version 1): the direct sun at the user in lux on a plane
   /// facing it (0 when covered or shaded), the clear sun's before cloud and shade, the sky's horizontal illuminance.
   std::optional<double> sun_lux, sun_clear_lux, sky_horizontal_lux;
+  /// The shadow catcher's truth (truth.csv format 5): the ground's sky-only over sun-plus-sky illuminance.
+  std::optional<double> shadow_ratio;
+  /// The ground renderer's own sun (facing it) and sky-on-the-ground illuminance, back rows (format 5).
+  std::optional<double> ground_sun_lux, ground_sky_up_lux;
 };
 
 struct TimeSegment {
@@ -234,6 +249,35 @@ struct PhotometricResult {
   double iesVsTruth_stops = NAN;
 };
 
+/// The grey-card pairs (card_eval.hpp: measureGreyCards).
+struct CardFrame {
+  std::size_t truthIndex = 0;  ///< the back row in SessionTruth::rows
+  double t_s = 0;
+  bool cameraDisplay = false;                        ///< the log says display "camera"
+  Vec3 realLinear{0, 0, 0}, virtualLinear{0, 0, 0};  ///< mean linear RGB of each patch
+  double exposureErr_stops = NAN, deltaE = NAN;
+};
+
+struct CardResult {
+  bool truthHasCards = false;
+  std::size_t tried = 0;  ///< back frames with the marker in view and found, and a drawn image
+  std::vector<CardFrame> frames;
+  double exposureSignedMedian_stops = NAN, exposureAbsMedian_stops = NAN, exposureAbsP90_stops = NAN;
+  double deltaEMedian = NAN, deltaEP90 = NAN;
+  std::size_t cameraDisplayFrames = 0;  ///< of `frames`, drawn through the camera's mapping
+  std::string note;                     ///< why nothing was measured
+};
+
+/// The shadow catcher and the drawn light against the truth (back lines with the marker found): the log's
+/// shadow_ratio against truth.csv's, the drawn sun's lux against the truth's (sun visible), stops.
+struct BackLightResult {
+  std::size_t n = 0;
+  double shadowRatioSignedMedian = NAN, shadowRatioAbsMedian = NAN, shadowRatioAbsP90 = NAN;
+  std::size_t sunN = 0;
+  double sunLuxSignedMedian_stops = NAN, sunLuxAbsP90_stops = NAN;
+  std::size_t groundN = 0;
+  double groundLuxSignedMedian_stops = NAN, groundLuxAbsP90_stops = NAN;  ///< the marker's reading vs the truth's
+};
 struct SessionEvaluation {
   std::string scenario, utc;
   nlohmann::json site;
@@ -251,6 +295,8 @@ struct SessionEvaluation {
   std::size_t skippedLines = 0, presented = 0;
   std::optional<std::size_t> drawnFiles;  ///< --drawn: image files found
   PhotometricResult photometric;
+  BackLightResult backLight;  ///< evaluateSession
+  CardResult cards;           ///< runSession with --drawn (measureGreyCards); else `note` says why not
 };
 
 /// Joins and measures. `truth` and `log` must outlive the result (frames point into them).

@@ -3,9 +3,9 @@
 // cases the Yale B flashes cannot show (a sun anywhere, sky and overcast ambient, two lights, rotated heads).
 //
 // Leave-subjects-out like `yaleb`: each rendered face is one subject's own photometric-stereo surface (normals,
-// albedo, depth integrated from its normals; firmware/synth face_render.hpp), and the estimators look at it with the mean face model
-// built without that subject (the subject's fold), so the face in the image differs from the model as a new face
-// would. Scenarios (each frame's light from a seeded RNG, never the 64 Yale directions):
+// albedo, depth integrated from its normals; firmware/synth face_render.hpp), and the estimators look at it with the
+// mean face model built without that subject (the subject's fold), so the face in the image differs from the model as a
+// new face would. Scenarios (each frame's light from a seeded RNG, never the 64 Yale directions):
 //   sun           one sun, uniform over the cap within 100° of the camera axis
 //   sun-sky       the sun plus a clear-sky-like 2nd-order SH sky, ambient/direct irradiance 0.1–0.5
 //   overcast      a CIE overcast sky only, or with a sun at ≤ 10 % of the ambient irradiance

@@ -10,6 +10,7 @@ target_include_directories(eval_report_test PRIVATE ${PROJECT_SOURCE_DIR}/firmwa
 # change latencies, counts and costs against the values worked out by hand; malformed input named by file:line; the
 # contact sheet's size and cells and the drawn video's frames on a tiny hand-made session (a recording, drawn PNGs).
 facelight_add_test(session_eval_test SOURCES session_eval_test.cpp ${PROJECT_SOURCE_DIR}/firmware/eval/session_eval.cpp
+                   ${PROJECT_SOURCE_DIR}/firmware/eval/card_eval.cpp
                    LIBS facelight_core facelight_daemon facelight_recording CLI11::CLI11 nlohmann_json::nlohmann_json
                    ${OpenCV_LIBS})
 target_include_directories(session_eval_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware/eval)

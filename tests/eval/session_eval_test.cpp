@@ -15,12 +15,15 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <sstream>
 #include <string>
 
+#include "card_eval.hpp"
 #include "facelight/daemon/front_path.hpp"
 #include "facelight/drivers/recording/writer.hpp"
+#include "facelight/photometry/colour.hpp"
 #include "facelight/photometry/daylight.hpp"
 
 namespace facelight::eval {
@@ -680,7 +683,7 @@ TEST(SessionEval, PhotometricSunLuxInStops) {
   EXPECT_NEAR(pj["sun_lux_err_stops_p90"].get<double>(), 0.75, 1e-12);
   EXPECT_TRUE(pj["card_exposure_err_stops_median"].is_null());
   EXPECT_TRUE(pj["card_deltaE_median"].is_null());
-  EXPECT_EQ(pj["card_not_measured"], "not measured: the back path is not photometric yet");
+  EXPECT_EQ(pj["card_not_measured"], "no --drawn images");
   EXPECT_EQ(pj["segments"].size(), 2u);
   const std::string md = sessionMarkdown(e, "test");
   EXPECT_NE(md.find("### Photometric"), std::string::npos);
@@ -693,6 +696,86 @@ TEST(SessionEval, PhotometricSunLuxInStops) {
   const SessionEvaluation eo = evaluateSession(*old, *oldLog);
   EXPECT_FALSE(eo.photometric.truthHasLux);
   EXPECT_NE(sessionMarkdown(eo, "test").find("not measured: the truth has no sun_lux"), std::string::npos);
+}
+
+// The grey cards (card_eval.hpp): the hand-made session seen straight down from 1.5 m, a drawn image per presented
+// back line with the real card's inner half at code 100 and the virtual one's at 100·2^(1/2.2) (one stop brighter
+// through a gamma-2.2 camera), the soil at 50: every measured pair is +1 stop, its ΔE2000 that of the two greys.
+TEST(SessionEval, GreyCardPairsOnTheDrawnImages) {
+  Fixture f = parsed();
+  const Quat down(Eigen::AngleAxisd(kPi, Vec3::UnitX()));  // camera z = −marker z: looking straight down
+  for (TruthRow& r : f.truth.rows)
+    if (r.marker_cam) {
+      r.marker_cam = Vec3(0, 0, 1.5);
+      r.q_marker_cam = down;
+    }
+  const json setupJson{
+      {"cameras",
+       {{"back",
+         {{"width", 640},
+          {"height", 360},
+          {"fx", 520.0},
+          {"fy", 520.0},
+          {"cx", 319.5},
+          {"cy", 179.5},
+          {"gamma", 2.2}}}}},
+      {"grey_cards",
+       {{"real", {{"centre_m", {-0.3, 0.0}}, {"size_m", 0.2}, {"yaw_deg", 0.0}, {"albedo", {0.18, 0.18, 0.18}}}},
+        {"virtual", {{"centre_m", {0.3, 0.0}}, {"size_m", 0.2}, {"yaw_deg", 0.0}}}}}};
+  auto setup = parseGreyCardSetup(setupJson.dump(), "truth.json");
+  ASSERT_TRUE(setup) << setup.error().message;
+  ASSERT_TRUE(setup->real && setup->virtualCard);
+  Iso3 T_marker_cam = Iso3::Identity();
+  T_marker_cam.linear() = down.toRotationMatrix();
+  T_marker_cam.translation() = Vec3(0, 0, 1.5);
+  const auto realPatch = cardPatch(*setup->real, T_marker_cam.inverse(), setup->back);
+  const auto virtPatch = cardPatch(*setup->virtualCard, T_marker_cam.inverse(), setup->back);
+  ASSERT_TRUE(realPatch && virtPatch);
+  // The inner half of a 0.2-m card 1.5 m away: 0.1 m = 34.7 px across, centred 104 px left of the principal point.
+  EXPECT_NEAR((*realPatch)[0].x(), 319.5 - 520 * 0.35 / 1.5, 1e-9);
+  EXPECT_NEAR((*realPatch)[1].x() - (*realPatch)[0].x(), 520 * 0.1 / 1.5, 1e-9);
+  const double brighter = 100 * std::pow(2.0, 1 / 2.2);
+  cv::Mat img(360, 640, CV_8UC3, cv::Scalar::all(50));
+  auto fill = [&](const std::vector<Vec2>& poly, double code) {
+    std::vector<cv::Point> pts;
+    for (const Vec2& p : poly)
+      pts.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+    cv::fillConvexPoly(img, pts, cv::Scalar::all(code));
+  };
+  fill(*realPatch, 100);
+  fill(*virtPatch, std::round(brighter));
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("facelight_cards_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::size_t presented = 0;
+  for (const LogLine& l : f.log.lines)
+    if (l.stream == Stream::Back && l.j.value("presented", false)) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%06zu.png", presented++);
+      ASSERT_TRUE(cv::imwrite((dir / name).string(), img));
+    }
+  SessionEvaluation e = evaluateSession(f.truth, f.log);
+  const CardResult c = measureGreyCards(f.truth, e, f.log, *setup, dir);
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(c.frames.size(), 48u);  // markers found in view (k < 50, not 5), back line 20 dropped
+  const double stops = 2.2 * std::log2(std::round(brighter) / 100);
+  EXPECT_NEAR(c.exposureSignedMedian_stops, stops, 1e-6);
+  EXPECT_NEAR(stops, 1.0, 0.01);
+  EXPECT_NEAR(c.exposureAbsP90_stops, stops, 1e-6);
+  const Vec3 lin0 = Vec3::Constant(std::pow(100 / 255.0, 2.2)),
+             lin1 = Vec3::Constant(std::pow(std::round(brighter) / 255.0, 2.2));
+  const Mat3 M = photometry::linearSrgbToXyzMatrix();
+  EXPECT_NEAR(c.deltaEMedian, photometry::deltaE2000(photometry::xyzToLab(M * lin0), photometry::xyzToLab(M * lin1)),
+              1e-6);
+  EXPECT_GT(c.deltaEMedian, 5);  // a stop of lightness is far beyond the goal
+  const std::string csv = greyCardCsv(c, f.truth);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 49);
+  // No cards in the truth: nothing measured, said.
+  const CardResult none = measureGreyCards(f.truth, e, f.log, GreyCardSetup{}, dir);
+  EXPECT_TRUE(none.frames.empty());
+  EXPECT_NE(none.note.find("format 5"), std::string::npos);
+  EXPECT_FALSE(parseGreyCardSetup("[1,2]", "truth.json"));
+  EXPECT_FALSE(parseGreyCardSetup(R"({"grey_cards": {"real": {"centre_m": [0, 0], "size_m": -1}}})", "t.json"));
 }
 
 }  // namespace

@@ -121,6 +121,9 @@ TEST(FindPlacementCheck, OnItsSideAndLyingAlongY) {
   const auto v = fp::checkPlacement(fp::FindPlacement{}, lying);
   EXPECT_TRUE(has(v, fp::PlacementIssue::Kind::LongestAxisHorizontal, "--up"));
   EXPECT_FALSE(has(v, fp::PlacementIssue::Kind::OnItsSide));
+  // A flat square (a grey card) lies as it should: nothing said.
+  EXPECT_TRUE(
+      fp::checkPlacement(fp::FindPlacement{}, fm::box(Vec3f(-0.1f, -0.1f, 0), Vec3f(0.1f, 0.1f, 0.004f))).empty());
   // A wall stretch is long along x, not y: nothing said.
   EXPECT_TRUE(fp::checkPlacement(fp::FindPlacement{}, fm::wallStretch()).empty());
 }

@@ -17,6 +17,7 @@
 #include "facelight/drivers/recording/reader.hpp"
 #include "facelight/render/find_placement.hpp"
 #include "facelight/render/procedural.hpp"
+#include "facelight/synth/ground_render.hpp"
 #include "session.hpp"
 
 namespace fs = std::filesystem;
@@ -103,13 +104,14 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
   EXPECT_DOUBLE_EQ(bc["calibration_cds_m2"].get<double>(), 1.0);
   EXPECT_EQ(bc["white_balance"], "fixed unity (daylight)");
   const double backN = bc["f_number"].get<double>(), backC = bc["calibration_cds_m2"].get<double>();
-  // The grey cards: the real one on the ground, the virtual one's spot mirrored about the tag, its find beside.
+  // The grey cards: the real one on the ground, the virtual one's spot beside it (synth::defaultVirtualCard).
   const auto& cards = tj["grey_cards"];
   const auto& realCard = cards["real"];
   EXPECT_DOUBLE_EQ(realCard["size_m"].get<double>(), 0.2);
   EXPECT_DOUBLE_EQ(realCard["albedo"][1].get<double>(), 0.18);
   EXPECT_DOUBLE_EQ(realCard["yaw_deg"].get<double>(), 0.0);
-  EXPECT_DOUBLE_EQ(cards["virtual"]["centre_m"][0].get<double>(), -realCard["centre_m"][0].get<double>());
+  EXPECT_DOUBLE_EQ(cards["virtual"]["centre_m"][0].get<double>(), synth::defaultVirtualCard().centre.x());
+  EXPECT_DOUBLE_EQ(realCard["centre_m"][1].get<double>(), synth::defaultRealCard().centre.y());
   EXPECT_DOUBLE_EQ(cards["virtual"]["size_m"].get<double>(), 0.2);
   EXPECT_EQ(cards["virtual"]["find"], "grey_card.toml");
   const Vec2 realCentre(realCard["centre_m"][0].get<double>(), realCard["centre_m"][1].get<double>());
@@ -249,7 +251,8 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
   auto find = prt::loadFind(tmp / "one" / "grey_card.toml");
   ASSERT_TRUE(find) << find.error().message;
   EXPECT_EQ(find->placement.name, "grey card");
-  EXPECT_LT((find->placement.translation_m - Vec3(-realCentre.x(), realCentre.y(), 0)).norm(), 1e-9);
+  const Vec2 virtualCentre = synth::defaultVirtualCard().centre;
+  EXPECT_LT((find->placement.translation_m - Vec3(virtualCentre.x(), virtualCentre.y(), 0)).norm(), 1e-9);
   EXPECT_EQ(find->asset.transfer.maxBand, 3);
   EXPECT_EQ(find->asset.transfer.samples, 256u);
   EXPECT_EQ(mesh::fingerprint(find->asset.mesh), mesh::fingerprint(mesh::greyCard(0.2f)));

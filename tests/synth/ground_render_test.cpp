@@ -475,13 +475,20 @@ TEST(GroundRender, GreyCardInAStonesShadowGetsOnlyTheSky) {
                 1e-9 * eUp[static_cast<int>(k)]);
 }
 
-// The default site: its one real card (0.20 m, 0.18 grey) and the virtual card's spot mirrored about the tag, both
-// clear of the stones (by their largest radius), the tag and the trench, for many seeds.
+// The default site: its one real card (0.20 m, 0.18 grey) and the virtual card's spot, both clear of the stones (by
+// their largest radius), the tag and the trench, for many seeds, and of the shadow of the 0.40-m column drum the
+// daemon stands on the tag under the session's sun (from (0.72, 0.70) in the ground plane: the shadow's axis runs
+// through the origin the other way; a card's half diagonal plus the drum's radius from it, or on the sun's side).
 TEST(GroundRender, DefaultSiteKeepsTheCardSpotsClear) {
   const GroundCard real = defaultRealCard(), virt = defaultVirtualCard();
   EXPECT_DOUBLE_EQ(real.size_m, virt.size_m);
-  EXPECT_DOUBLE_EQ(real.centre.x(), -virt.centre.x());
-  EXPECT_DOUBLE_EQ(real.centre.y(), virt.centre.y());
+  const Vec2 shadow = -Vec2(0.72, 0.70).normalized();
+  for (const GroundCard& c : {real, virt}) {
+    const double reach = 0.5 * std::sqrt(2.0) * c.size_m;
+    const double across = std::abs(shadow.x() * c.centre.y() - shadow.y() * c.centre.x());
+    const double along = shadow.dot(c.centre);
+    EXPECT_TRUE(across > 0.40 + reach || along < -(0.40 + reach)) << c.centre.transpose();
+  }
   EXPECT_EQ(real.albedo, Vec3::Constant(0.18));
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     const GroundScene s = *defaultSiteScene(seed);

@@ -740,19 +740,19 @@ std::array<Vec3, 4> cardCornersInMarker(const GroundCard& card) {
   return out;
 }
 
-// The two spots, mirrored about the tag's y axis (header: defaultSiteScene).
-constexpr double kCardSpotX_m = 0.40, kCardSpotY_m = 0.0, kCardSize_m = 0.20;
+// The two spots (header: defaultSiteScene): on the sun's side of the find that stands on the tag.
+constexpr double kCardSize_m = 0.20;
 
 GroundCard defaultRealCard() {
   GroundCard c;
-  c.centre = Vec2(-kCardSpotX_m, kCardSpotY_m);
+  c.centre = Vec2(0.35, -0.45);
   c.size_m = kCardSize_m;
   return c;
 }
 
 GroundCard defaultVirtualCard() {
   GroundCard c;
-  c.centre = Vec2(kCardSpotX_m, kCardSpotY_m);
+  c.centre = Vec2(0.75, -0.05);
   c.size_m = kCardSize_m;
   return c;
 }

@@ -164,7 +164,7 @@ std::vector<PlacementIssue> checkPlacement(const FindPlacement& p, const mesh::M
   }
   const mesh::Bounds b = mesh::bounds(model);
   const Vec3f ext = b.max - b.min;
-  if (ext.y() >= ext.x() && ext.y() > 1.2f * ext.z()) {
+  if (ext.y() > 1.2f * ext.x() && ext.y() > 1.2f * ext.z()) {  // a square tile (x ≈ y, flat) is not lying
     out.push_back({PlacementIssue::Kind::LongestAxisHorizontal,
                    who + "its longest extent (" + fmt("%.3f", ext.y()) + " m) lies along its y while it is " +
                        fmt("%.3f", ext.z()) +

@@ -36,6 +36,6 @@ struct MarkerCellTemplate {
                                                                           const tracking::CameraIntrinsics& camera,
                                                                           const Iso3& T_cam_marker,
                                                                           const MarkerCellTemplate& cells,
-                                                                          double minCell_px = 6);
+                                                                          double minCell_px = 2.5);
 
 }  // namespace facelight::daemon

@@ -142,13 +142,16 @@ struct GroundScene {
 
 /// The default site: tag36h11 id 0, 0.16 m, at the origin (yaw 0); a trench 2 m wide along x whose near edge is
 /// 1.0 m beyond the tag (y ∈ [1.0, 2.5], 0.6 m deep); ONE real grey card (defaultRealCard: 0.20 m, albedo 0.18
-/// neutral, centred at (−0.40, 0.0) m, yaw 0: left of the tag as printed); the spot mirrored about the tag's y axis,
-/// (+0.40, 0.0) m, kept free for the VIRTUAL card of the same size (defaultVirtualCard: the unit draws it there, the
-/// simulator writes its placement for the daemon) so the two compare side by side in one picture; 3..6 stones
-/// (radii 4..15 cm, partly buried) around, clear of the tag, the trench and both card spots (by 0.10 m beyond a
-/// card's half diagonal plus the stone's largest radius); the soil texture from `seed`. The spots are where the
-/// session's back camera (firmware/sim, ~2.3 m from the tag) sees both cards whole (~46 px across) in 98 % of the
-/// frames in which it sees the marker (a 6-s session's back poses, truth.csv marker_cam_*).
+/// neutral, centred at (0.35, −0.45) m, yaw 0) and a spot (0.75, −0.05) m kept free for the VIRTUAL card of the same
+/// size (defaultVirtualCard: the unit draws it there, the simulator writes its placement for the daemon) so the two
+/// compare side by side in one picture; 3..6 stones (radii 4..15 cm, partly buried) around, clear of the tag, the
+/// trench and both card spots (by 0.10 m beyond a card's half diagonal plus the stone's largest radius); the soil
+/// texture from `seed`. The spots: both outside the shadow of the find the daemon stands on the tag by default
+/// (gl::siteModel column_drum, 0.40 m radius, 0.60 m tall: the session's sun comes from (0.72, 0.70) in the marker
+/// frame's ground plane, so its shadow runs towards −x −y; both cards lie ≥ 0.56 m from that axis, whatever the sun's
+/// elevation), on the camera's side of it (not hidden behind it), and where the session's back camera (firmware/sim,
+/// ~2.3 m from the tag) sees a card's inner half in ≥ 94 % of the frames in which it sees the marker (a 20-s
+/// session's back poses, truth.csv marker_cam_*).
 [[nodiscard]] Result<GroundScene> defaultSiteScene(std::uint64_t seed);
 /// The real card of the default site (in its `cards`).
 [[nodiscard]] GroundCard defaultRealCard();

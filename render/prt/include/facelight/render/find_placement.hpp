@@ -53,8 +53,9 @@ struct PlacementIssue {
 /// The checks, on the asset's mesh placed by `p` (an empty result: nothing to say):
 ///   BelowGround            the lowest placed point is more than 1 cm below z = 0 (the fix: the z to raise it by)
 ///   OnItsSide              the model's up axis (+z) is tilted more than 30° from the layout's z by the rotation
-///   LongestAxisHorizontal  the model itself has its longest extent along its y and is less than 1/1.2 of that tall:
-///                          what a y-up file read as z-up (or the reverse) looks like (re-bake with the other --up)
+///   LongestAxisHorizontal  the model itself is more than 1.2 times as long along its y as along its x and its z:
+///                          what a y-up file read as z-up (or the reverse) looks like (re-bake with the other --up);
+///                          a flat square (a grey card, a tile) is not
 ///   TooLarge / TooSmall    the placed find's largest extent is above 50 m or below 5 mm (the unit it was probably in)
 [[nodiscard]] std::vector<PlacementIssue> checkPlacement(const FindPlacement& p, const mesh::Mesh& model);
 
