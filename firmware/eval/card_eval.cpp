@@ -148,6 +148,8 @@ CardResult measureGreyCards(const SessionTruth& truth, const SessionEvaluation& 
     c.t_s = t.t_s;
     const json* d = member(f.log->j, "display");
     c.cameraDisplay = d && d->is_string() && d->get<std::string>() == "camera";
+    c.realPatch_px = *real;
+    c.virtualPatch_px = *virt;
     c.realLinear = linearRgb(rm, setup.gamma);
     c.virtualLinear = linearRgb(vm, setup.gamma);
     const double yr = luminance(c.realLinear), yv = luminance(c.virtualLinear);

@@ -1320,6 +1320,8 @@ Result<PictureResult> writeSessionPictures(const SessionEvaluation& e, const Ses
     if (l.stream == Stream::Back && boolOf(l.j, "presented")) drawnIndex[&l] = presented++;
 
   const std::vector<Column> columns = sheetColumns(e);
+  std::map<std::size_t, const CardFrame*> cardOf;  // the grey-card pairs measured, by truth row
+  for (const CardFrame& c : e.cards.frames) cardOf[c.truthIndex] = &c;
   std::map<std::size_t, cv::Mat> sheetBack;  // the drawn images the sheet shows, read once with the video's
   for (const Column& c : columns)
     if (c.back && c.back->log)
@@ -1492,6 +1494,24 @@ Result<PictureResult> writeSessionPictures(const SessionEvaluation& e, const Ses
       noDrawn = true;
     } else {
       cv::resize(img, backCell, backCell.size(), 0, 0, cv::INTER_AREA);
+      // The grey-card pair measured on this frame (facelight-eval's card rows): the real card's patch in green, the
+      // virtual one's in magenta, the pair's exposure and colour error over them.
+      const auto k = static_cast<std::size_t>(c.back->truth - truth.rows.data());
+      if (const auto card = cardOf.find(k); card != cardOf.end()) {
+        const double sx = static_cast<double>(backCell.cols) / img.cols,
+                     sy = static_cast<double>(backCell.rows) / img.rows;
+        auto outline = [&](const std::vector<Vec2>& poly, const cv::Scalar& colour) {
+          std::vector<cv::Point> pts;
+          for (const Vec2& p : poly)
+            pts.emplace_back(static_cast<int>(std::lround(p.x() * sx)), static_cast<int>(std::lround(p.y() * sy)));
+          cv::polylines(backCell, pts, true, colour, 1, cv::LINE_AA);
+        };
+        outline(card->second->realPatch_px, {0, 200, 0});
+        outline(card->second->virtualPatch_px, {200, 0, 200});
+        label(backCell,
+              "card " + fmt("%+.2f", card->second->exposureErr_stops) + " st, dE " + fmt("%.1f", card->second->deltaE),
+              {4, backCell.rows - 6}, 0.4, {255, 255, 255}, 1);
+      }
     }
 
     // The caption: when, what the truth says, what the unit made of it, what went missing.

@@ -255,6 +255,7 @@ struct CardFrame {
   double t_s = 0;
   bool cameraDisplay = false;                        ///< the log says display "camera"
   Vec3 realLinear{0, 0, 0}, virtualLinear{0, 0, 0};  ///< mean linear RGB of each patch
+  std::vector<Vec2> realPatch_px, virtualPatch_px;     ///< the patches measured (the contact sheet outlines them)
   double exposureErr_stops = NAN, deltaE = NAN;
 };
 

@@ -310,7 +310,7 @@ std::unique_ptr<BackPath> makePhotometricPath(const Scene& s, const output::Surf
   bs.layout = tracking::singleTagLayout(0, kTag);
   bs.model = "column_drum";
   bs.bakeSamples = 64;
-  bs.levelSmoothing = 1.0;
+  bs.levelWindow = 1;
   auto p = cameraPhotometryFromKeys(known ? "gamma 2.2" : "unknown", 2.2, 1.0, "test", "back");
   EXPECT_TRUE(p.ok());
   bs.photometry = *p;

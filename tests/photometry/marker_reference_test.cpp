@@ -49,6 +49,7 @@ TEST(MarkerReference, KnownIlluminanceComesBack) {
   EXPECT_NEAR(m->luminous_lux, 0.2126 * 31000 + 0.7152 * 30000 + 0.0722 * 33000, 1e-3);
   EXPECT_EQ(m->whiteCells, 20);
   EXPECT_EQ(m->blackCells, 12);
+  EXPECT_NEAR(m->contrast, 0.81 / 0.89, 1e-9);
   // Identical cells: only the print's 0.02 of 0.81 remains in the σ.
   EXPECT_NEAR(m->sigma_lux / m->luminous_lux, 0.02 / 0.81, 1e-9);
 }
@@ -90,6 +91,15 @@ TEST(MarkerReference, RefusesClippedTooFewAndInverted) {
   auto inverted = cellsUnder(s, Vec3::Constant(20000), 0, p);
   for (auto& c : inverted) c.white = !c.white;
   EXPECT_FALSE(markerIlluminance(inverted, s.enc, s.e, s.c, {}, p).ok());
+  // Blurred: every cell a 3:1 mix of its own print and the other's — contrast 0.5·0.81/0.89 = 0.46: refused.
+  auto blurred = cellsUnder(s, Vec3::Constant(20000), 0, p);
+  for (auto& c : blurred)
+    c.codes =
+        s.codes(Vec3::Constant(20000), c.white ? 0.75 * p.white + 0.25 * p.black : 0.25 * p.white + 0.75 * p.black, 0);
+  auto b = markerIlluminance(blurred, s.enc, s.e, s.c, {}, p);
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.error().message.find("contrast"), std::string::npos) << b.error().message;
+  EXPECT_TRUE(markerIlluminance(blurred, s.enc, s.e, s.c, {}, p, 3, 0.4).ok());  // a looser gate takes it
   MarkerPrint bad;
   bad.black = 0.9;
   EXPECT_FALSE(markerIlluminance(cellsUnder(s, Vec3::Constant(20000), 0, p), s.enc, s.e, s.c, {}, bad).ok());

@@ -32,8 +32,8 @@ Result<std::unique_ptr<BackPath>> BackPath::create(BackPathSettings settings, st
   if (Status s = p->settings_.print.validate(); !s) return makeError("back path: " + s.error().message);
   if (Status s = p->settings_.whiteBalance.validate(); !s)
     return makeError("back path: white balance: " + s.error().message);
-  if (!(p->settings_.levelSmoothing > 0 && p->settings_.levelSmoothing <= 1))
-    return makeError("back path: levelSmoothing must be in (0, 1]");
+  if (p->settings_.levelWindow < 1 || p->settings_.levelWindow > 301)
+    return makeError("back path: levelWindow must be 1 to 301 frames");
   const std::vector<std::string> names =
       p->settings_.finds.empty() ? std::vector<std::string>{p->settings_.model} : p->settings_.finds;
   for (const auto& name : names) {
@@ -132,24 +132,39 @@ void BackPath::expose(const BackFrame& f, BackResult& r) {
     const auto cells = sampleMarkerCells(f.view, settings_.camera, r.marker->T_backcam_marker, cells_);
     auto m = photometry::markerIlluminance(cells, *cam.encoding, *exposure, cam.calibration, settings_.whiteBalance,
                                            settings_.print);
-    if (m && luminous(model) > 0) {
+    if (m) {
       p.groundLux = m->luminous_lux;
       p.groundLuxSigma = m->sigma_lux;
-      Vec3 level;
-      for (int c = 0; c < 3; ++c)
-        level[c] = std::log(std::max(m->illuminance_lux[c], 1e-6) / (1000 * std::max(model[c], 1e-9)));
-      logLevel_ = logLevel_ ? Vec3(*logLevel_ + settings_.levelSmoothing * (level - *logLevel_)) : level;
+      Vec3 logE;
+      for (int c = 0; c < 3; ++c) logE[c] = std::log(std::max(m->illuminance_lux[c], 1e-6));
+      recentLogE_.push_back(logE);
+      while (static_cast<int>(recentLogE_.size()) > settings_.levelWindow) recentLogE_.pop_front();
     } else {
-      p.groundWhy = m ? "the sky model lights the ground with nothing" : m.error().message;
+      p.groundWhy = m.error().message;
     }
   } else {
     p.groundWhy = why;
   }
-  Vec3 level = logLevel_ ? Vec3(logLevel_->array().exp()) : Vec3(1, 1, 1);
+  // The ground's light: the median of the recent readings per channel (a blurred or half-hidden marker's outlier
+  // does not move it; a step of the light is followed after half the window), over the model's own.
+  std::optional<Vec3> measured;
+  if (!recentLogE_.empty()) {
+    Vec3 med;
+    for (int c = 0; c < 3; ++c) {
+      std::vector<double> v;
+      for (const Vec3& e : recentLogE_) v.push_back(e[c]);
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+      med[c] = std::exp(v[v.size() / 2]);
+    }
+    measured = med;
+  }
+  Vec3 level(1, 1, 1);
+  if (measured && luminous(model) > 0)
+    for (int c = 0; c < 3; ++c) level[c] = (*measured)[c] / (1000 * std::max(model[c], 1e-9));
   const double Y = luminous(model) > 0 ? luminous(level.cwiseProduct(model)) / luminous(model) : luminous(level);
   // The colour of the level: kept within a factor 2 of its luminance (a reading that far off is not the sky's).
   for (int c = 0; c < 3; ++c) level[c] = std::clamp(level[c], 0.5 * Y, 2.0 * Y);
-  p.levelSource = logLevel_ ? "marker" : "clear-sky model";
+  p.levelSource = measured && luminous(model) > 0 ? "marker" : "clear-sky model";
   p.levelScale = Y;
   p.sunLux = light_.sunEnabled ? 1000 * Y * luminous(light_.sunIrradiance) : 0.0;
   p.skyLux = 1000 * Y * luminous(sky);

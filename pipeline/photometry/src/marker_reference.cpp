@@ -41,7 +41,7 @@ const Vec3 kRec709{0.2126, 0.7152, 0.0722};
 
 Result<MarkerIlluminance> markerIlluminance(const std::vector<MarkerCellSample>& cells, const PixelEncoding& enc,
                                             const Exposure& e, const SensorCalibration& c, const WhiteBalanceGains& wb,
-                                            const MarkerPrint& print, int minCells) {
+                                            const MarkerPrint& print, int minCells, double minContrast) {
   if (Status s = print.validate(); !s) return s.error();
   if (Status s = wb.validate(); !s) return s.error();
   std::array<std::vector<double>, 3> whiteCodes, blackCodes;
@@ -66,6 +66,7 @@ Result<MarkerIlluminance> markerIlluminance(const std::vector<MarkerCellSample>&
                      std::to_string(out.blackCells) + " black sampled, " + std::to_string(minCells) +
                      " of each needed");
   const double dRho = print.white - print.black;
+  double yWhite = 0, yBlack = 0;
   for (std::size_t ch = 0; ch < 3; ++ch) {
     std::array<double, 2> L{};
     for (int k = 0; k < 2; ++k) {
@@ -80,7 +81,13 @@ Result<MarkerIlluminance> markerIlluminance(const std::vector<MarkerCellSample>&
     if (!(L[0] > L[1]))
       return makeError(std::string("marker cells: the black cells are not darker than the white in ") + "RGB"[ch]);
     out.illuminance_lux[static_cast<int>(ch)] = kPi * (L[0] - L[1]) / dRho;
+    yWhite += kRec709[static_cast<int>(ch)] * L[0];
+    yBlack += kRec709[static_cast<int>(ch)] * L[1];
   }
+  out.contrast = (yWhite - yBlack) / (yWhite + yBlack);
+  if (!(out.contrast >= minContrast))
+    return makeError("marker cells: contrast " + std::to_string(out.contrast).substr(0, 5) + " below " +
+                     std::to_string(minContrast).substr(0, 4) + " (the cells blurred into each other, or half hidden)");
   out.luminous_lux = kRec709.dot(out.illuminance_lux);
   // First order: σ_E/E from the two medians' σ (in the difference) and the white's reflectance σ (in the slope).
   const double dL = out.luminous_lux * dRho / kPi;

@@ -11,7 +11,7 @@
 // find's pixels with the ground's in the same frame. The light's level: the sky model's sun and sky (render/sky, klux
 // and kcd/m²) scaled per channel so that they light the marker's plane with the illuminance its printed cells read in
 // this frame (photometry::markerIlluminance through the same exposure — so the sensor constant C cancels, and the
-// level follows a cloud), smoothed in log over frames (levelSmoothing); before any cells are read, the model's own
+// level follows a cloud), the median of the last few readings (levelWindow); before any cells are read, the model's own
 // clear-sky level. Without a known response or exposure the find is tone mapped alone (Reinhard, as the seed does)
 // and the log says why. The shadow catcher's ratio is the drawn light's sky-only over sun-plus-sky on the ground.
 //
@@ -25,6 +25,7 @@
 // the ground. No marker: the camera's picture is shown alone (the find hidden), never a stale pose.
 //
 // Threads: create() and process() on ONE thread (the render thread): the output's EGL context is current there.
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -67,7 +68,9 @@ struct BackPathSettings {
   CameraPhotometry photometry;
   photometry::MarkerPrint print;               ///< the marker's printed reflectances
   photometry::WhiteBalanceGains whiteBalance;  ///< the back camera's WB gains (its fixed ColourGains; else unity)
-  double levelSmoothing = 0.3;  ///< weight of a frame's marker reading in the level (log); 1: that frame's alone
+  /// The ground's light is the median of the marker's last `levelWindow` readings (per channel): 5 frames keep two
+  /// outliers out and follow a step of the light after 3 (0.1 s at 30 fps); 1: each frame's own.
+  int levelWindow = 5;
 };
 
 class BackPath final : public BackStage {
@@ -104,10 +107,10 @@ class BackPath final : public BackStage {
   /// The frame's exposure (BackPhotometry) and the tone mapping that goes with it, set on the renderer.
   void expose(const BackFrame& frame, BackResult& r);
   MarkerCellTemplate cells_;
-  gl::SceneLight light_;          // the sky model's light as last set (its own level)
-  gl::ToneMapping reinhard_;      // its Reinhard mapping, for a frame whose exposure is unknown
-  std::optional<Vec3> logLevel_;  // per channel, log of the marker's level over the model's (smoothed)
-  std::optional<Vec3> lastSun_;   // the light last set (nullopt: overcast), so an unchanged one is not re-projected
+  gl::SceneLight light_;         // the sky model's light as last set (its own level)
+  gl::ToneMapping reinhard_;     // its Reinhard mapping, for a frame whose exposure is unknown
+  std::deque<Vec3> recentLogE_;  // the marker's last readings, log lux per channel (levelWindow)
+  std::optional<Vec3> lastSun_;  // the light last set (nullopt: overcast), so an unchanged one is not re-projected
   bool lightSet_ = false;
   bool captureNext_ = false;
 };

@@ -45,14 +45,18 @@ struct MarkerIlluminance {
   double luminous_lux = 0;        ///< Rec. 709 luminance of the three (the channels are luminance-equivalent)
   double sigma_lux = 0;           ///< 1-σ of luminous_lux (cells' spread and the print's)
   int whiteCells = 0, blackCells = 0;
+  double contrast = 0;  ///< (L̃w − L̃b)/(L̃w + L̃b) in luminance: the print's own 0.91 at 0.85 / 0.04, less with blur
 };
 
 /// E from the cells. Errors (each names what): fewer than `minCells` of either kind, a clipped white cell median (the
-/// exposure bounds E from below only), a black median not below the white, an invalid encoding, exposure, calibration,
-/// print or WB gains. Pure.
+/// exposure bounds E from below only), a black median not below the white, a contrast below `minContrast` (motion
+/// blur or a pose error mixing the cells: the print's own is 0.91; cells that took 12 % of their neighbours' print
+/// have 0.7 and read E 24 % low, mixed 3:1 0.46 and half; veiling glare of 5 % of the white lowers it to 0.82 only),
+/// an invalid encoding, exposure, calibration, print or WB gains. Pure.
 [[nodiscard]] Result<MarkerIlluminance> markerIlluminance(const std::vector<MarkerCellSample>& cells,
                                                           const PixelEncoding& enc, const Exposure& e,
                                                           const SensorCalibration& c, const WhiteBalanceGains& wb,
-                                                          const MarkerPrint& print = {}, int minCells = 3);
+                                                          const MarkerPrint& print = {}, int minCells = 3,
+                                                          double minContrast = 0.7);
 
 }  // namespace facelight::photometry
