@@ -63,8 +63,8 @@ int main(int argc, char** argv) {
   app.add_flag("--sweep-pictures", sweep.writePictures, "also write each setting's picture (back_render_NN.png)");
   renderdemo::ScanSweepOptions scanSweep;
   app.add_option("--scan-sweep", scanSweep.outDir,
-                 "instead of one picture: the test scan at each budget (triangles x bands x texture) against a "
-                 "high-budget reference, error and CPU per frame, in DIR/scan_budget.{csv,md}");
+                 "instead of one picture: the test scan at each budget (triangles x bands x texture) against its "
+                 "source path-traced on the CPU (path_reference.hpp), error and CPU per frame, in DIR/scan_budget.{csv,md}");
   app.add_option("--scan-sweep-size", scanSweep.size, "smoke (≲ 20 s) | report")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (!scanSweep.outDir.empty()) {

@@ -535,8 +535,8 @@ Part backRender() {
 Part scanBudget() {
   return renderdemoSweep(
       "scan-budget", "A scanned find's budget",
-      "the test vessel simplified to triangles x bands x texture, against its unsimplified band-6 "
-      "self",
+      "the test vessel simplified to triangles x bands x texture, against its unsimplified source "
+      "path-traced on the CPU",
       "--scan-sweep", "--scan-sweep-size", "scan_budget.csv",
       stage("scan_budget", "A scanned find: triangles, bands, texture",
             "facelight-bake's --triangles, --bands, --texture (scan_budget.md)",
