@@ -343,6 +343,9 @@ TEST(BackPath, ThePhotometricFindIsExposedLikeTheGroundAndFollowsAnExposureStep)
   ASSERT_TRUE(a.photometry.groundLux.has_value()) << a.photometry.groundWhy;
   EXPECT_NEAR(*a.photometry.groundLux, 40000, 0.03 * 40000);
   EXPECT_EQ(a.photometry.levelSource, "marker");
+  // A grey camera's cells: equal R, G, B in linear sRGB, the D65 white (6504 K).
+  ASSERT_TRUE(a.photometry.groundCct_K.has_value());
+  EXPECT_NEAR(*a.photometry.groundCct_K, 6504, 60);
   EXPECT_GT(a.photometry.shadowRatio, 0.05);
   EXPECT_LT(a.photometry.shadowRatio, 0.6);
   // The drawn sun + sky light the ground with what the cells read.

@@ -7,6 +7,7 @@
 #include <ctime>
 #include <opencv2/imgproc.hpp>
 
+#include "facelight/photometry/colour.hpp"
 #include "facelight/render/scene_presets.hpp"
 #include "facelight/render/sh_filter.hpp"
 
@@ -135,6 +136,10 @@ void BackPath::expose(const BackFrame& f, BackResult& r) {
     if (m) {
       p.groundLux = m->luminous_lux;
       p.groundLuxSigma = m->sigma_lux;
+      // The cells' RGB is the camera's with its white balance divided out: un-balanced already (gains 1 here).
+      if (auto cct = photometry::cctOfCameraRgb_K(m->illuminance_lux, photometry::WhiteBalanceGains{});
+          cct && cct->inRange)
+        p.groundCct_K = cct->cct_K;
       Vec3 logE;
       for (int c = 0; c < 3; ++c) logE[c] = std::log(std::max(m->illuminance_lux[c], 1e-6));
       recentLogE_.push_back(logE);

@@ -161,6 +161,7 @@ json backJson(const BackResult& r) {
     if (p.signalPerLuminance > 0) j["signal_per_cd_m2"] = p.signalPerLuminance;
     j["ground_lux"] = p.groundLux ? json(*p.groundLux) : json(nullptr);
     if (p.groundLuxSigma) j["ground_lux_sigma"] = *p.groundLuxSigma;
+    if (p.groundCct_K) j["ground_cct_K"] = *p.groundCct_K;
     if (!p.groundWhy.empty()) j["ground_lux_unknown"] = p.groundWhy;
     j["light_level_source"] = p.levelSource;
     j["light_level_scale"] = p.levelScale;

@@ -30,6 +30,9 @@ struct BackPhotometry {
   double signalPerLuminance = 0;  ///< the frame's full-scale signal per cd/m² (camera display)
   /// The marker cells' illuminance on the ground this frame (lux, luminous) and its 1-σ; none: `groundWhy`.
   std::optional<double> groundLux, groundLuxSigma;
+  /// The colour of the ground's light (sun and sky together) from the cells' R, G, B: its correlated colour
+  /// temperature (photometry::cctOfCameraRgb_K; none when the reading is grey or off the locus).
+  std::optional<double> groundCct_K;
   std::string groundWhy;
   /// Where the drawn light's level came from: "marker" (this or recent frames' cells), "clear-sky model" (the sky
   /// model's own absolute level: no cells measured yet).
