@@ -544,7 +544,9 @@ TEST(Diagnostics, APeerOutsideTheRuleIsRefusedAndNamedInTheLog) {
     a.sun_family = AF_UNIX;
     std::memcpy(a.sun_path, path.c_str(), std::min(path.size(), sizeof a.sun_path - 1));
     if (::connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) ::_exit(4);
-    (void)::write(s, "ping\n", 5);
+    // MSG_NOSIGNAL: the server may refuse and close before the request is written; a plain write() would then
+    // kill the child with SIGPIPE (status 13) instead of letting it read the refusal already sent.
+    (void)::send(s, "ping\n", 5, MSG_NOSIGNAL);
     char buf[512];
     ssize_t n, total = 0;
     while ((n = ::read(s, buf, sizeof buf)) > 0) (void)::write(fds[1], buf, static_cast<std::size_t>(n)), total += n;
