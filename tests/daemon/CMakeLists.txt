@@ -27,7 +27,7 @@ endif()
 
 facelight_add_benchmark(bench_daemon SOURCES bench_daemon.cpp LIBS facelight_daemon facelight_recording opencv_imgcodecs)
 if(TARGET facelight_daemon_back)
-  facelight_add_benchmark(bench_back SOURCES bench_back.cpp LIBS facelight_daemon_back opencv_core)
+  facelight_add_benchmark(bench_back SOURCES bench_back.cpp LIBS facelight_daemon_back opencv_core opencv_imgproc)
 endif()
 if(TARGET bench_daemon)
   target_include_directories(bench_daemon PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
