@@ -54,6 +54,14 @@ class GlTest : public ::testing::Test {
     EXPECT_TRUE(out_->present().ok());
     return out_->lastFrame();
   }
+  // The shadow catcher's scene: a 1×1×2 m pillar, the sun 45° up in the east (its shadow runs west along −x from
+  // x = −0.5 to x = −2.5), a constant sky of radiance 0.2, the sun's irradiance 5, a flat picture of 0.6, seen from
+  // the south-west.
+  struct PillarScene {
+    fg::SceneLight light;
+    fg::Camera camera;
+  };
+  PillarScene pillarScene();
   int width_ = 160, height_ = 120;
   std::unique_ptr<fo::SurfacelessOutput> out_;
   std::unique_ptr<fg::Renderer> r_;
@@ -254,19 +262,26 @@ TEST_F(GlTest, BackgroundConversionsMatchOpenCv) {
   EXPECT_FALSE(r_->setBackground({nullptr, width_, height_, 0, facelight::PixelFormat::Rgb8}).ok());
 }
 
-TEST_F(GlTest, ShadowCatcherDarkensTheGroundInTheShadowOnly) {
-  // A 1×1×2 m pillar, the sun 45° up in the east: its shadow runs west along −x from x = −0.5 to x = −2.5.
+GlTest::PillarScene GlTest::pillarScene() {
   const auto a = bake(fm::box(Vec3f(-0.5f, -0.5f, 0), Vec3f(0.5f, 0.5f, 2)), fp::TransferKind::Shadowed, 2, 256);
-  ASSERT_TRUE(r_->addObject(a).ok());
-  fg::SceneLight l;
-  l.sky = facelight::sh::CoeffsRgb::zeros(2);
-  for (int c = 0; c < 3; ++c) l.sky.channel[static_cast<std::size_t>(c)][0] = 2.0 * std::sqrt(facelight::kPi) * 0.2;
-  l.sunDirection = Vec3(1, 0, 1).normalized();
-  l.sunIrradiance = Vec3(5, 5, 5);
-  ASSERT_TRUE(r_->setLight(l).ok());
-  const fg::Camera cam = fg::lookAt(Vec3(-1, -7, 4), Vec3(-1, 0, 0), width_, height_, 1.2);
-  r_->setCamera(cam);
+  EXPECT_TRUE(r_->addObject(a).ok());
+  PillarScene s;
+  s.light.sky = facelight::sh::CoeffsRgb::zeros(2);
+  for (int c = 0; c < 3; ++c)
+    s.light.sky.channel[static_cast<std::size_t>(c)][0] = 2.0 * std::sqrt(facelight::kPi) * 0.2;
+  s.light.sunDirection = Vec3(1, 0, 1).normalized();
+  s.light.sunIrradiance = Vec3(5, 5, 5);
+  EXPECT_TRUE(r_->setLight(s.light).ok());
+  s.camera = fg::lookAt(Vec3(-1, -7, 4), Vec3(-1, 0, 0), width_, height_, 1.2);
+  r_->setCamera(s.camera);
   r_->setBackgroundColour(Vec3(0.6, 0.6, 0.6));
+  return s;
+}
+
+TEST_F(GlTest, ShadowCatcherDarkensTheGroundInTheShadowOnly) {
+  auto scene = pillarScene();
+  fg::SceneLight& l = scene.light;
+  const fg::Camera& cam = scene.camera;
   auto pixelOf = [&](const Vec3& w) {
     const Vec3 p = cam.T_camera_world * w;
     return Eigen::Vector2i(static_cast<int>(std::lround(cam.fx * p.x() / p.z() + cam.cx)),
@@ -669,23 +684,13 @@ TEST_F(GlTest, CameraMappingExposesTheFindAsTheCameraWould) {
 
 // Through a linear camera the shadow catcher darkens the picture by the ratio itself.
 TEST_F(GlTest, ShadowCatcherRatioGoesThroughTheCamerasEncoding) {
-  const auto a = bake(fm::box(Vec3f(-0.5f, -0.5f, 0), Vec3f(0.5f, 0.5f, 2)), fp::TransferKind::Shadowed, 2, 256);
-  ASSERT_TRUE(r_->addObject(a).ok());
-  fg::SceneLight l;
-  l.sky = facelight::sh::CoeffsRgb::zeros(2);
-  for (int c = 0; c < 3; ++c) l.sky.channel[static_cast<std::size_t>(c)][0] = 2.0 * std::sqrt(facelight::kPi) * 0.2;
-  l.sunDirection = Vec3(1, 0, 1).normalized();
-  l.sunIrradiance = Vec3(5, 5, 5);
-  ASSERT_TRUE(r_->setLight(l).ok());
+  const fg::Camera cam = pillarScene().camera;
   fg::ToneMapping t;
   fg::CameraMapping cm;
   cm.signalPerRadiance = 0.1;
   cm.gamma = 1.0;
   t.camera = cm;
   r_->setToneMapping(t);
-  const fg::Camera cam = fg::lookAt(Vec3(-1, -7, 4), Vec3(-1, 0, 0), width_, height_, 1.2);
-  r_->setCamera(cam);
-  r_->setBackgroundColour(Vec3(0.6, 0.6, 0.6));
   const Vec3 p = cam.T_camera_world * Vec3(-1.5, 0, 0);
   const auto u = static_cast<std::size_t>(std::lround(cam.fx * p.x() / p.z() + cam.cx));
   const auto v = static_cast<std::size_t>(std::lround(cam.fy * p.y() / p.z() + cam.cy));

@@ -10,6 +10,7 @@
 #include "facelight/photometry/colour.hpp"
 #include "facelight/render/scene_presets.hpp"
 #include "facelight/render/sh_filter.hpp"
+#include "facelight/render/sky.hpp"
 
 namespace facelight::daemon {
 
@@ -83,8 +84,6 @@ gl::ToneMapping BackPath::toneMapping(const gl::SceneLight& light) const {
 
 namespace {
 
-double luminous(const Vec3& rgb) { return 0.2126 * rgb.x() + 0.7152 * rgb.y() + 0.0722 * rgb.z(); }
-
 // The sky's irradiance on the ground (z up) per channel, the light's units (klux), ≥ 0.
 Vec3 skyOnGround(const gl::SceneLight& l) {
   if (l.sky.band() < 0) return Vec3::Zero();
@@ -102,7 +101,9 @@ void BackPath::expose(const BackFrame& f, BackResult& r) {
   const Vec3 sun =
       light_.sunEnabled ? Vec3(light_.sunIrradiance * std::max(light_.sunDirection.z(), 0.0)) : Vec3(Vec3::Zero());
   const Vec3 model = sun + sky;  // the model's illuminance on the ground, klux
-  p.shadowRatio = light_.sunEnabled && light_.sunShadows && luminous(model) > 0 ? luminous(sky) / luminous(model) : 1.0;
+  p.shadowRatio = light_.sunEnabled && light_.sunShadows && sky::luminanceOf(model) > 0
+                      ? sky::luminanceOf(sky) / sky::luminanceOf(model)
+                      : 1.0;
   // The frame's exposure, if the camera's response and the frame's controls say it.
   const CameraPhotometry& cam = settings_.photometry;
   std::optional<photometry::Exposure> exposure;
@@ -164,15 +165,16 @@ void BackPath::expose(const BackFrame& f, BackResult& r) {
     measured = med;
   }
   Vec3 level(1, 1, 1);
-  if (measured && luminous(model) > 0)
+  if (measured && sky::luminanceOf(model) > 0)
     for (int c = 0; c < 3; ++c) level[c] = (*measured)[c] / (1000 * std::max(model[c], 1e-9));
-  const double Y = luminous(model) > 0 ? luminous(level.cwiseProduct(model)) / luminous(model) : luminous(level);
+  const double Y = sky::luminanceOf(model) > 0 ? sky::luminanceOf(level.cwiseProduct(model)) / sky::luminanceOf(model)
+                                               : sky::luminanceOf(level);
   // The colour of the level: kept within a factor 2 of its luminance (a reading that far off is not the sky's).
   for (int c = 0; c < 3; ++c) level[c] = std::clamp(level[c], 0.5 * Y, 2.0 * Y);
-  p.levelSource = measured && luminous(model) > 0 ? "marker" : "clear-sky model";
+  p.levelSource = measured && sky::luminanceOf(model) > 0 ? "marker" : "clear-sky model";
   p.levelScale = Y;
-  p.sunLux = light_.sunEnabled ? 1000 * Y * luminous(light_.sunIrradiance) : 0.0;
-  p.skyLux = 1000 * Y * luminous(sky);
+  p.sunLux = light_.sunEnabled ? 1000 * Y * sky::luminanceOf(light_.sunIrradiance) : 0.0;
+  p.skyLux = 1000 * Y * sky::luminanceOf(sky);
   gl::ToneMapping t = reinhard_;
   if (exposure) {
     gl::CameraMapping m;
