@@ -16,10 +16,14 @@ using nlohmann::json;
 Result<GreyCardSetup> parseGreyCardSetup(const std::string& text, const std::string& name) {
   const json j = json::parse(text, nullptr, false);
   if (!j.is_object()) return makeError(name + ": not a JSON object");
+  return parseGreyCardSetup(j.value("cameras", json()), j.value("grey_cards", json()), name);
+}
+
+Result<GreyCardSetup> parseGreyCardSetup(const json& cameras, const json& greyCards, const std::string& name) {
   GreyCardSetup g;
   try {
-    if (j.contains("cameras") && j["cameras"].contains("back")) {
-      const json& b = j["cameras"]["back"];
+    if (cameras.is_object() && cameras.contains("back")) {
+      const json& b = cameras["back"];
       g.back.width = b.at("width").get<int>();
       g.back.height = b.at("height").get<int>();
       g.back.fx = b.at("fx").get<double>();
@@ -30,10 +34,10 @@ Result<GreyCardSetup> parseGreyCardSetup(const std::string& text, const std::str
       if (!(g.gamma >= 0.5 && g.gamma <= 4)) return makeError(name + ": cameras.back.gamma outside [0.5, 4]");
       if (Status s = g.back.validate(); !s) return makeError(name + ": cameras.back: " + s.error().message);
     }
-    if (!j.contains("grey_cards")) return g;
+    if (greyCards.is_null()) return g;
     auto spot = [&](const char* key) -> Result<std::optional<GreyCardSpot>> {
-      if (!j["grey_cards"].contains(key)) return std::optional<GreyCardSpot>{};
-      const json& c = j["grey_cards"][key];
+      if (!greyCards.contains(key)) return std::optional<GreyCardSpot>{};
+      const json& c = greyCards[key];
       GreyCardSpot s;
       s.centre_m = Vec2(c.at("centre_m").at(0).get<double>(), c.at("centre_m").at(1).get<double>());
       s.size_m = c.at("size_m").get<double>();

@@ -36,6 +36,9 @@ struct GreyCardSetup {
 /// truth.json's grey_cards and cameras.back. No grey_cards: both spots empty (a session made before format 5).
 /// Errors: a malformed key, named.
 [[nodiscard]] Result<GreyCardSetup> parseGreyCardSetup(const std::string& truthJson, const std::string& name);
+/// The same from truth.json's `cameras` and `grey_cards` values (SessionTruth keeps them; null: absent).
+[[nodiscard]] Result<GreyCardSetup> parseGreyCardSetup(const nlohmann::json& cameras, const nlohmann::json& greyCards,
+                                                       const std::string& name);
 
 /// The inner half of a card, projected: the polygon in pixels, or none (behind the camera, outside the frame).
 [[nodiscard]] std::optional<std::vector<Vec2>> cardPatch(const GreyCardSpot& card, const Iso3& T_cam_marker,

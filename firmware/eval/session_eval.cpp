@@ -305,6 +305,8 @@ Status parseTruthJson(const std::string& text, const std::string& name, SessionT
   if (j.contains("scenario") && j["scenario"].is_string()) t.scenario = j["scenario"].get<std::string>();
   if (j.contains("utc") && j["utc"].is_string()) t.utc = j["utc"].get<std::string>();
   if (j.contains("site")) t.site = j["site"];
+  if (j.contains("cameras")) t.cameras = j["cameras"];
+  if (j.contains("grey_cards")) t.greyCards = j["grey_cards"];
   // The segments: {"segments": {"motion": [...], "weather": [...]}}, or "motion"/"weather" (or "*_segments") at the
   // top level.
   for (const char* kind : {"motion", "weather"}) {
@@ -1604,11 +1606,8 @@ int runSession(const SessionOptions& o) {
       return 2;
     }
     e.drawnFiles = n;
-    const std::filesystem::path truthJson = std::filesystem::path(o.session) / "truth.json";
-    std::ifstream in(truthJson);
-    std::stringstream text;
-    text << in.rdbuf();
-    auto setup = parseGreyCardSetup(text.str(), truthJson.string());
+    auto setup = parseGreyCardSetup(truth->cameras, truth->greyCards,
+                                    (std::filesystem::path(o.session) / "truth.json").string());
     if (!setup) {
       std::fprintf(stderr, "facelight-eval session: %s\n", setup.error().message.c_str());
       return 2;

@@ -158,6 +158,8 @@ struct SessionTruth {
   std::vector<TruthEvent> events;
   std::string scenario, utc;
   nlohmann::json site;  ///< as truth.json has it (null when absent)
+  /// truth.json's `cameras` and `grey_cards` as they are (null when absent): card_eval's parseGreyCardSetup reads them.
+  nlohmann::json cameras, greyCards;
   Mat3 R_device_front = (Mat3() << -1, 0, 0, 0, -1, 0, 0, 0, 1).finished();
 };
 
@@ -255,7 +257,7 @@ struct CardFrame {
   double t_s = 0;
   bool cameraDisplay = false;                        ///< the log says display "camera"
   Vec3 realLinear{0, 0, 0}, virtualLinear{0, 0, 0};  ///< mean linear RGB of each patch
-  std::vector<Vec2> realPatch_px, virtualPatch_px;     ///< the patches measured (the contact sheet outlines them)
+  std::vector<Vec2> realPatch_px, virtualPatch_px;   ///< the patches measured (the contact sheet outlines them)
   double exposureErr_stops = NAN, deltaE = NAN;
 };
 
