@@ -111,6 +111,12 @@ TEST(BoardFiles, CameraPhotometryDefaultsToAnUnknownResponse) {
   EXPECT_EQ(p->front.response, "gamma 2.2");
   EXPECT_DOUBLE_EQ(p->front.fNumber, 2.4);
   EXPECT_DOUBLE_EQ(p->front.calibration_cds_m2, 0.6);
+  // The devkit's front IMX219 is a colour sensor; its back camera does not say (false: no chroma is read).
+  EXPECT_TRUE(b.front.colour);
+  EXPECT_FALSE(b.back.colour);
+  std::string bad = devkitText();
+  bad.replace(bad.find("colour = true"), 13, "colour = \"yes\"");
+  EXPECT_FALSE(parseBoardConfig(bad, "x.toml").ok());
 }
 
 TEST(BoardFiles, DevkitMountsMeanWhatTheySay) {

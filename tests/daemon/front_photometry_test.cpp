@@ -61,6 +61,36 @@ TEST(CameraPhotometry, TheFitsIntensityThroughTheExposureIsTheSimulatorsIllumina
   EXPECT_NEAR(b.light->directIlluminance_lux.value / E, 1.0, 1e-12);
 }
 
+TEST(CameraPhotometry, AColourCameraGivesTheLightsColourThroughTheFramesWhiteBalance) {
+  auto p = cameraPhotometryFromKeys("gamma 2.2", 2.0, 1.2, "test");
+  ASSERT_TRUE(p.ok());
+  p->colour = true;
+  // A 5000 K sun and a 9000 K ambient on the prior's skin, the frame white-balanced for 5600 K (recorded).
+  const auto wb = *photometry::whiteBalanceGainsForCct(5600);
+  auto face = [&](double cct) {
+    const Vec3 c = *photometry::applyWhiteBalance(photometry::daylightLinearSrgb(cct)->cwiseProduct(p->skin.tint), wb);
+    return Vec3(c / c.maxCoeff());
+  };
+  LightEstimate e = estimateWith(100, 10);
+  e.lightColour = face(5000);
+  e.ambientColour = face(9000);
+  e.colourKnown = true;
+  const FrontAbsoluteLight a = absoluteFrontLight(e, {250, 1.0, 5600}, *p);
+  ASSERT_TRUE(a.light.has_value()) << a.unknownWhy;
+  EXPECT_NEAR(a.light->directCct.cct_K, 5000, 60);
+  EXPECT_NEAR(a.light->ambientCct.cct_K, 9000, 150);
+  EXPECT_GT(a.light->directCctSigma_K, 0);
+  // No white balance recorded: the colour cannot be undone, and the log says so (the lux stay).
+  const FrontAbsoluteLight b = absoluteFrontLight(e, {250, 1.0, std::nullopt}, *p);
+  ASSERT_TRUE(b.light.has_value());
+  EXPECT_EQ(b.light->directCct.cct_K, 0);
+  EXPECT_NE(b.light->colourNote.find("white balance"), std::string::npos);
+  EXPECT_GT(b.light->directIlluminance_lux.value, 0);
+  // A grey camera's board: no colour whatever the estimate says.
+  p->colour = false;
+  EXPECT_EQ(absoluteFrontLight(e, {250, 1.0, 5600}, *p).light->directCct.cct_K, 0);
+}
+
 TEST(CameraPhotometry, WithoutTheResponseOrTheExposureTheLightStaysRelativeAndSaysWhy) {
   auto unknown = cameraPhotometryFromKeys("unknown", 2.0, 1.2, "board devkit");
   const FrontAbsoluteLight a = absoluteFrontLight(estimateWith(100, 10), {250, 1.0, std::nullopt}, *unknown);

@@ -230,16 +230,32 @@ TEST(Shading, OvercastBlackAndSaturatedFrames) {
 TEST(Shading, ColourOfTheLight) {
   const FaceModel m = sphereFace();
   const Vec3 l = cameraFromAzimuthElevation(degToRad(30), degToRad(20));
-  const auto g = render(m, l, 200, 10);
-  const auto r = render(m, l, 100, 10);
+  // Red and green: the light at 200, the ambient at 10; blue: the light at 100, the ambient at 40 (a warm sun under
+  // a blue sky), rendered with the fit's own terminator offset so that no direct light leaks into the ambient.
+  // Linear frames: the fit reads each channel as it is.
+  ShadingSettings s;
+  s.prepare.inputGamma = 1;
+  s.horizonBins = 32;  // the renderer's
+  const double tau = s.terminatorOffset;
+  const auto g = render(m, l, 200, 10, Mat3::Identity(), tau);
+  const auto b = render(m, l, 100, 40, Mat3::Identity(), tau);
   std::vector<std::uint8_t> rgb(g.size() * 3);
-  for (std::size_t i = 0; i < g.size(); ++i) rgb[3 * i] = g[i], rgb[3 * i + 1] = g[i], rgb[3 * i + 2] = r[i];
-  ShadingEstimator est(m, {});
+  for (std::size_t i = 0; i < g.size(); ++i) rgb[3 * i] = g[i], rgb[3 * i + 1] = g[i], rgb[3 * i + 2] = b[i];
+  ShadingEstimator est(m, s);
   const ImageView v{rgb.data(), m.width, m.height, static_cast<std::size_t>(m.width) * 3, PixelFormat::Rgb8};
   const auto e = est.estimate(v, alignedCropObservation());
   ASSERT_TRUE(e.valid) << e.failure;
   ASSERT_TRUE(e.colourKnown);
   EXPECT_NEAR(e.lightColour.z() / e.lightColour.x(), 0.5, 0.05);  // blue at half of red
+  EXPECT_NEAR(e.lightColour.y() / e.lightColour.x(), 1.0, 0.03);
+  EXPECT_NEAR(e.ambientColour.z() / e.ambientColour.x(), 4.0, 0.6);  // the ambient's blue at 4x its red
+  EXPECT_NEAR(e.ambientColour.y() / e.ambientColour.x(), 1.0, 0.1);
+  // The grey fit reads the luminance of the linear channels: its light is 0.2126·200 + 0.7152·200 + 0.0722·100.
+  const auto lum = render(m, l, 0.9278 * 200 + 0.0722 * 100, 0.9278 * 10 + 0.0722 * 40, Mat3::Identity(), tau);
+  const auto eg = est.estimate(grayView(lum, m.width, m.height), alignedCropObservation());
+  ASSERT_TRUE(eg.valid && !eg.lights.empty() && !e.lights.empty());
+  EXPECT_NEAR(e.lights[0].intensity / eg.lights[0].intensity, 1.0, 0.02);
+  EXPECT_FALSE(eg.colourKnown);  // a gray frame has no colour
 }
 
 TEST(Thesis, ReflectingTheViewRayIsBiased) {

@@ -154,21 +154,65 @@ TEST(FaceLight, PixelNoiseIsSmallAgainstTheAlbedo) {
   EXPECT_GT(noiseShare, 5);
 }
 
-TEST(FaceLight, ColourOfTheDirectLight) {
+TEST(FaceLight, ColourOfTheDirectLightAndTheAmbient) {
   const auto cal = *calibrationFromSaturationSpeed(100);
-  // A 5500 K sun seen by a camera white-balanced for 6504 K (gains ≈ 1): the fit's relative colour un-balanced is
-  // the sun's colour.
+  // A 5500 K sun and a 12000 K sky on the prior's mean skin, seen by a camera white-balanced for 6504 K: the fit's
+  // relative colours, un-balanced and divided by the skin, are the lights' own.
   const WhiteBalanceGains wb = *whiteBalanceGainsForCct(6504);
-  const Vec3 sun = *daylightLinearSrgb(5500);
+  const SkinColourPrior skin;
+  const Vec3 sun = *daylightLinearSrgb(5500), sky = *daylightLinearSrgb(12000);
   FaceShadingFit in;
   in.directIntensity = 100;
-  in.lightColour = *applyWhiteBalance(sun, wb);
-  in.lightColour /= in.lightColour.maxCoeff();
+  auto faceColour = [&](const Vec3& light) {
+    Vec3 c = *applyWhiteBalance(light.cwiseProduct(skin.tint), wb);
+    return Vec3(c / c.maxCoeff());
+  };
+  in.lightColour = faceColour(sun);
+  in.ambientColour = faceColour(sky);
   in.colourKnown = true;
-  auto abs = *absoluteFaceLight(in, kExposure, cal, AlbedoPrior{}, wb);
+  auto abs = *absoluteFaceLight(in, kExposure, cal, AlbedoPrior{}, wb, skin);
   EXPECT_NEAR(abs.directCct.cct_K, 5500, 40);
+  EXPECT_NEAR(abs.ambientCct.cct_K, 12000, 150);
   EXPECT_TRUE(abs.directCct.inRange);
   EXPECT_NEAR(linearSrgbToXyz(abs.directColourRgb).y(), 1, 1e-12);
+  EXPECT_NEAR(linearSrgbToXyz(abs.ambientColourRgb).y(), 1, 1e-12);
+  EXPECT_NEAR(abs.directMinusAmbient_mired, 1e6 / 5500 - 1e6 / 12000, 3);
+  EXPECT_TRUE(abs.colourNote.empty()) << abs.colourNote;
+  // The skin prior's spread: a skin redder by σ in ln(R/B) reads as the light redder: CCT lower by about the σ.
+  EXPECT_GT(abs.directCctSigma_K, 200);
+  EXPECT_LT(abs.directCctSigma_K, 1500);
+  EXPECT_GT(abs.ambientCctSigma_K, abs.directCctSigma_K);  // the same mired shift is more kelvin at 12000 K
+  SkinColourPrior redder = skin;
+  redder.tint =
+      skin.tint.cwiseProduct(Vec3(std::exp(skin.sigmaLogRedBlue / 2), 1, std::exp(-skin.sigmaLogRedBlue / 2)));
+  in.lightColour = faceColour(sun.cwiseProduct(redder.tint).cwiseQuotient(skin.tint));
+  in.ambientColour = faceColour(sky.cwiseProduct(redder.tint).cwiseQuotient(skin.tint));
+  auto off = *absoluteFaceLight(in, kExposure, cal, AlbedoPrior{}, wb, skin);
+  EXPECT_LT(off.directCct.cct_K, 5500 - 0.5 * abs.directCctSigma_K);
+  EXPECT_GT(off.directCct.cct_K, 5500 - 2.0 * abs.directCctSigma_K);
+  // ... while the sun-minus-sky difference in mired hardly moves (the same skin divides both).
+  EXPECT_NEAR(off.directMinusAmbient_mired, abs.directMinusAmbient_mired, 8);
+}
+
+TEST(FaceLight, ColourFromTheFaceRefusesBadInput) {
+  const SkinColourPrior skin;
+  EXPECT_FALSE(lightColourFromFace(Vec3::Zero(), {}, skin).ok());  // black has no colour
+  EXPECT_FALSE(lightColourFromFace(Vec3(1, -0.1, 1), {}, skin).ok());
+  EXPECT_FALSE(lightColourFromFace(Vec3(1, std::nan(""), 1), {}, skin).ok());
+  SkinColourPrior bad = skin;
+  bad.tint.z() = 0;
+  EXPECT_FALSE(lightColourFromFace(Vec3::Ones(), {}, bad).ok());
+  bad = skin;
+  bad.sigmaLogRedBlue = -1;
+  EXPECT_FALSE(bad.validate().ok());
+  EXPECT_FALSE(lightColourFromFace(Vec3::Ones(), WhiteBalanceGains{0, 1}, skin).ok());
+  // A grey camera says so instead of a colour.
+  const auto cal = *calibrationFromSaturationSpeed(100);
+  FaceShadingFit in;
+  in.directIntensity = 100;
+  auto abs = *absoluteFaceLight(in, kExposure, cal);
+  EXPECT_EQ(abs.directCct.cct_K, 0);
+  EXPECT_FALSE(abs.colourNote.empty());
 }
 
 TEST(FaceLight, BadInputsAreRefused) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "facelight/daemon/json_text.hpp"
 #include "facelight/daemon/snapshot.hpp"
@@ -102,12 +103,23 @@ nlohmann::json estimateJson(const FrontResult& r) {
       j["ambient_cd_m2"] = a->ambientL00_cdm2.value * 0.28209479177387814;
       j["ambient_cd_m2_sigma"] = a->ambientL00_cdm2.sigma * 0.28209479177387814;
       j["ambient_sh_cd_m2"] = a->ambientLuminance_cdm2;
-      if (a->directCct.cct_K > 0) {
-        j["cct_K"] = a->directCct.cct_K;
-      } else {
-        j["cct_K"] = nullptr;
-        j["cct_unknown"] = "grey front camera: no colour";
-      }
+      // Colour (a colour front camera): the direct light's and the ambient's CCT with the 1-σ of the skin prior,
+      // their linear RGB (luminance 1) and the difference in mired (nearly free of the skin); null with the reason.
+      auto cct = [&](const char* key, const char* sigmaKey, const char* rgbKey, const photometry::Cct& c, double sigma,
+                     const Vec3& rgb) {
+        if (c.cct_K > 0) {
+          j[key] = c.cct_K;
+          j[sigmaKey] = sigma;
+          j[rgbKey] = vecJson(rgb);
+        } else {
+          j[key] = nullptr;
+        }
+      };
+      cct("cct_K", "cct_K_sigma", "sun_rgb", a->directCct, a->directCctSigma_K, a->directColourRgb);
+      cct("ambient_cct_K", "ambient_cct_K_sigma", "ambient_rgb", a->ambientCct, a->ambientCctSigma_K,
+          a->ambientColourRgb);
+      if (a->directCct.cct_K > 0 && a->ambientCct.cct_K > 0) j["sun_minus_ambient_mired"] = a->directMinusAmbient_mired;
+      if (!a->colourNote.empty()) j["cct_unknown"] = a->colourNote;
       j["absolute_note"] = a->note;
     } else {
       j["sun_lux"] = nullptr;
@@ -122,9 +134,11 @@ nlohmann::json estimateJson(const FrontResult& r) {
 
 namespace {
 
-// The frame's picture: its own planes, or (MJPEG) decoded into `decoded` — gray for the face, colour for the display.
-// An empty view: unreadable.
-ImageView frameView(const drivers::Frame& frame, cv::Mat& decoded, bool colour) {
+// The frame's picture: its own planes, or (MJPEG) decoded into `decoded`, in colour or gray. With `convertYuv` (and
+// colour), a YUV frame (YUYV, NV12) is converted into `decoded` as BGR (OpenCV's BT.601 limited range, what UVC and
+// libcamera's YUV carry); otherwise a YUV frame is its own view (the face reads its luma, the renderer uploads it
+// as it is). An empty view: unreadable.
+ImageView frameView(const drivers::Frame& frame, cv::Mat& decoded, bool colour, bool convertYuv) {
   if (drivers::isCompressed(frame.format().fourcc)) {
     const drivers::FramePlane& p = frame.planes().front();
     decoded = cv::imdecode(cv::Mat(1, static_cast<int>(p.bytesUsed), CV_8UC1, const_cast<std::uint8_t*>(p.data)),
@@ -133,8 +147,21 @@ ImageView frameView(const drivers::Frame& frame, cv::Mat& decoded, bool colour) 
     return ImageView{decoded.data, decoded.cols, decoded.rows, decoded.step[0],
                      colour ? PixelFormat::Bgr8 : PixelFormat::Gray8};
   }
-  if (auto v = frame.image(); v) return *v;
-  return {};
+  auto v = frame.image();
+  if (!v) return {};
+  if (!colour || !convertYuv || (v->format != PixelFormat::Yuyv && v->format != PixelFormat::Nv12)) return *v;
+  auto* data = const_cast<std::uint8_t*>(v->data);
+  if (v->format == PixelFormat::Yuyv) {
+    cv::cvtColor(cv::Mat(v->height, v->width, CV_8UC2, data, v->stride), decoded, cv::COLOR_YUV2BGR_YUYV);
+  } else {
+    // NV12: the chroma plane follows the luma contiguously (Frame::image checks it for NV12M); all of it must be there.
+    const auto& planes = frame.planes();
+    std::size_t bytes = 0;
+    for (const drivers::FramePlane& p : planes) bytes += p.bytesUsed;
+    if (v->height % 2 || bytes < v->stride * static_cast<std::size_t>(v->height) * 3 / 2) return {};
+    cv::cvtColor(cv::Mat(v->height * 3 / 2, v->width, CV_8UC1, data, v->stride), decoded, cv::COLOR_YUV2BGR_NV12);
+  }
+  return ImageView{decoded.data, decoded.cols, decoded.rows, decoded.step[0], PixelFormat::Bgr8};
 }
 
 json backJson(const BackResult& r) {
@@ -425,7 +452,8 @@ std::optional<Quat> Daemon::orientationHeld(Timestamp t) const {
 }
 
 std::optional<Daemon::TakenFrame> Daemon::takeFrame(drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
-                                                    const std::atomic<bool>& ended, cv::Mat& decoded, bool back) {
+                                                    const std::atomic<bool>& ended, cv::Mat& decoded, bool back,
+                                                    bool colour) {
   std::optional<drivers::Frame> frame = box.take(settings_.pollTimeout, &framesInHand_);
   InHand hand(frame ? &framesInHand_ : nullptr);  // an unreadable frame is done with on return
   if (!frame || !frame->valid()) {
@@ -435,7 +463,7 @@ std::optional<Daemon::TakenFrame> Daemon::takeFrame(drivers::LatestMailbox<drive
     finishIfDone();
     return std::nullopt;
   }
-  const ImageView view = frameView(*frame, decoded, back);
+  const ImageView view = frameView(*frame, decoded, back || colour, !back && colour);
   if (!view.data) {
     {
       Lock lock(stateMutex_);
@@ -449,8 +477,13 @@ std::optional<Daemon::TakenFrame> Daemon::takeFrame(drivers::LatestMailbox<drive
 
 void Daemon::estimateLoop() {
   cv::Mat decoded;
+  // Colour costs a decode (or a YUV conversion) per frame: only where it is reported — a colour camera whose
+  // response is known (without it there is no absolute light to colour).
+  const CameraPhotometry& photometry = front_->settings().photometry;
+  const bool frontColour = photometry.colour && photometry.encoding.has_value();
   while (!stop_) {
-    std::optional<TakenFrame> taken = takeFrame(frames_, estimateId_, captureEnded_, decoded, false);
+    // A colour front camera's face is read in colour (its light's colour: photometry::absoluteFaceLight).
+    std::optional<TakenFrame> taken = takeFrame(frames_, estimateId_, captureEnded_, decoded, false, frontColour);
     if (!taken) {
       if (captureEnded_ && !frames_.pending()) markFrontDrained();
       if (finished_) break;
@@ -574,7 +607,7 @@ void Daemon::renderLoop() {
   }
   cv::Mat decoded;
   while (!stop_) {
-    std::optional<TakenFrame> taken = takeFrame(backFrames_, renderId_, backEnded_, decoded, true);
+    std::optional<TakenFrame> taken = takeFrame(backFrames_, renderId_, backEnded_, decoded, true, true);
     if (!taken) {
       if (finished_) break;
       continue;

@@ -258,10 +258,10 @@ struct BackOptions {
   std::vector<double> marker{0, 0.16};  ///< ID, SIZE_M of a single tag36h11
   /// --find: each a site model, a .flprt or a find.toml
   std::vector<std::string> finds{"column_drum"};
-  std::string calibrationFile;  ///< OpenCV YAML; empty: a nominal 60° pinhole (said on stderr)
-  int width = 0, height = 0;    ///< the back frames' size (the board's, or the recording's back stream)
-  daemon::PresetKnobs knobs;    ///< the quality preset's (quality_preset.hpp)
-  int samples = 1;              ///< --samples: the renderer's samples per pixel (gl::RendererOptions::samples)
+  std::string calibrationFile;          ///< OpenCV YAML; empty: a nominal 60° pinhole (said on stderr)
+  int width = 0, height = 0;            ///< the back frames' size (the board's, or the recording's back stream)
+  daemon::PresetKnobs knobs;            ///< the quality preset's (quality_preset.hpp)
+  int samples = 1;                      ///< --samples: the renderer's samples per pixel (gl::RendererOptions::samples)
   daemon::CameraPhotometry photometry;  ///< the back camera's (board cameras.back, or the recording's metadata)
   std::optional<std::array<double, 2>> colourGains;  ///< the back camera's fixed red, blue gains, if any
 };
@@ -287,8 +287,8 @@ struct RecordingMeta {
   std::optional<daemon::CameraPhotometry> frontPhotometry;  // cameras.front.response, f_number, calibration_cds_m2
   std::optional<daemon::CameraPhotometry> backPhotometry;   // cameras.back.response, ...
   std::vector<std::string> finds;                           // site model names, or files resolved against the folder
-  std::string backCalibration;                             // resolved against the recording's folder
-  std::string faceModel;                                   // likewise
+  std::string backCalibration;                              // resolved against the recording's folder
+  std::string faceModel;                                    // likewise
   std::optional<std::vector<double>> marker;
 };
 
@@ -335,16 +335,16 @@ Result<RecordingMeta> recordingMetadata(const drivers::recording::RecordingReade
       if (c.contains("front") && c["front"].contains("response")) {
         const auto& f = c["front"];
         auto p = daemon::cameraPhotometryFromKeys(f["response"].get<std::string>(), f.value("f_number", 2.0),
-                                                 f.value("calibration_cds_m2", 1.2), "the recording's metadata");
+                                                  f.value("calibration_cds_m2", 1.2), "the recording's metadata");
         if (!p) return bad("cameras.front", p.error().message);
         p->colour = f.value("colour", false);
         m.frontPhotometry = std::move(*p);
       }
       if (c.contains("back") && c["back"].contains("response")) {
         const auto& b = c["back"];
-        auto p = daemon::cameraPhotometryFromKeys(b["response"].get<std::string>(), b.value("f_number", 2.0),
-                                                  b.value("calibration_cds_m2", 1.2), "the recording's metadata",
-                                                  "back");
+        auto p =
+            daemon::cameraPhotometryFromKeys(b["response"].get<std::string>(), b.value("f_number", 2.0),
+                                             b.value("calibration_cds_m2", 1.2), "the recording's metadata", "back");
         if (!p) return bad("cameras.back", p.error().message);
         m.backPhotometry = std::move(*p);
       }
@@ -645,9 +645,10 @@ int main(int argc, char** argv) {
     front.T_device_back = board->back.T_device_camera;
     front.inputGamma = inputGamma > 0 ? inputGamma : 2.2;
     auto photometry = daemon::cameraPhotometryFromKeys(board->front.response, board->front.fNumber,
-                                                      board->front.calibration_cds_m2, "board " + board->name);
+                                                       board->front.calibration_cds_m2, "board " + board->name);
     if (!photometry) return fail(boardFile + ": cameras.front: " + photometry.error().message);
     front.photometry = std::move(*photometry);
+    front.photometry.colour = board->front.colour;
     auto cam = daemon::openCamera(*board, daemon::CameraSide::Front);
     if (!cam) return fail(cam.error().message);
     sources.front = std::move(*cam);
@@ -724,8 +725,11 @@ int main(int argc, char** argv) {
       front.photometry = *meta->frontPhotometry;
     } else if (meta->board) {
       auto p = daemon::cameraPhotometryFromKeys(meta->board->front.response, meta->board->front.fNumber,
-                                               meta->board->front.calibration_cds_m2, "the recording's board");
-      if (p) front.photometry = std::move(*p);
+                                                meta->board->front.calibration_cds_m2, "the recording's board");
+      if (p) {
+        front.photometry = std::move(*p);
+        front.photometry.colour = meta->board->front.colour;
+      }
     } else {
       front.photometry.unknownWhy = "the recording names no front camera response";
     }

@@ -75,17 +75,32 @@ FrontAbsoluteLight absoluteFrontLight(const LightEstimate& e, const FrameExposur
   if (auto s = photometry::intensitySigmaFromResidual(e.residualRms, kNominalSamples)) fit.directIntensitySigma = *s;
   if (auto s = photometry::intensitySigmaFromResidual(e.residualRms, kNominalSamples, 0.2821)) fit.ambientSigma = *s;
   fit.lightColour = e.lightColour;
+  fit.ambientColour = e.ambientColour;
   fit.colourKnown = p.colour && e.colourKnown;
+  // The frame's white balance, to be undone: only its colour temperature is recorded (V4L2, libcamera's
+  // ColourTemperature), so its gains are whiteBalanceGainsForCct's. Without it the colour is not known.
   photometry::WhiteBalanceGains wb;
-  if (fit.colourKnown && x.whiteBalance_K) {
-    if (auto g = photometry::whiteBalanceGainsForCct(*x.whiteBalance_K)) wb = *g;
+  std::string colourWhy;
+  if (fit.colourKnown) {
+    if (!x.whiteBalance_K) {
+      fit.colourKnown = false;
+      colourWhy = "the frame records no white balance";
+    } else if (auto g = photometry::whiteBalanceGainsForCct(*x.whiteBalance_K)) {
+      wb = *g;
+    } else {
+      fit.colourKnown = false;
+      colourWhy = "white balance " + std::to_string(*x.whiteBalance_K) + " K: " + g.error().message;
+    }
+  } else if (p.colour) {
+    colourWhy = "the frame's estimate has no colour";
   }
-  auto a = photometry::absoluteFaceLight(fit, *exposure, p.calibration, p.albedo, wb);
+  auto a = photometry::absoluteFaceLight(fit, *exposure, p.calibration, p.albedo, wb, p.skin);
   if (!a) {
     out.unknownWhy = "absolute light: " + a.error().message;
     return out;
   }
   out.light = std::move(*a);
+  if (!colourWhy.empty()) out.light->colourNote = colourWhy;
   return out;
 }
 

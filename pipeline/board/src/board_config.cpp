@@ -297,7 +297,7 @@ CameraConfig readCamera(Reader& r, const toml::table& cams, std::string_view whi
   if (!t) return c;
   r.allowOnly(*t, path,
               {"node", "camera", "driver", "format", "width", "height", "fps", "calibration", "mount", "response",
-               "f_number", "calibration_cds_m2", "controls"});
+               "f_number", "calibration_cds_m2", "colour", "controls"});
   c.driver = r.string(*t, "driver", path);
   if (!r.failed() && c.driver != "v4l2" && c.driver != "libcamera")
     r.fail(t->get("driver")->source(), path + ".driver", "\"" + c.driver + "\" is not one of v4l2, libcamera");
@@ -345,6 +345,7 @@ CameraConfig readCamera(Reader& r, const toml::table& cams, std::string_view whi
   }
   c.fNumber = r.number(*t, "f_number", path, 0.5, 64, 2.0, false);
   c.calibration_cds_m2 = r.number(*t, "calibration_cds_m2", path, 1e-6, 1e6, 1.2, false);
+  c.colour = r.boolean(*t, "colour", path, false);
   c.controls = readControls(r, *t, path, lcam);
   return c;
 }

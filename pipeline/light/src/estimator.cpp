@@ -153,8 +153,15 @@ Result<FaceSamples> prepareFaceSamples(const ImageView& frame, const FaceObserva
             break;
           }
           const Pixel p = readPixel(frame, ix, iy);
-          ysum += linearise(p.y);
-          if (colour) rgbsum += Vec3f(linearise(p.rgb.x()), linearise(p.rgb.y()), linearise(p.rgb.z()));
+          if (colour) {
+            // The luminance of the linearised channels (not the linearised luminance of the codes: the gamma
+            // does not commute with the weighted sum).
+            const Vec3f lin(linearise(p.rgb.x()), linearise(p.rgb.y()), linearise(p.rgb.z()));
+            rgbsum += lin;
+            ysum += 0.2126f * lin.x() + 0.7152f * lin.y() + 0.0722f * lin.z();
+          } else {
+            ysum += linearise(p.y);
+          }
           lsum += (p.lmax + p.lmin) / 2;
           ++cnt;
         }

@@ -728,17 +728,20 @@ LightEstimate ShadingEstimator::fitAligned(const ImageView& frame, const FaceObs
     ambient += std::max(0.0, a);
   }
   est.overcast = direct < settings_.overcastRatio * ambient;
-  // Light colour (RGB frames): per-channel intensity with the direction fixed, relative to the luminance fit.
+  // Colour (RGB frames): the final fit per channel with the geometry fixed (the same directions, weights and
+  // ambient basis): the direct light's intensity and the ambient's band 0, each relative to its largest channel.
   if (!samples->rgb.empty()) {
-    Vec3 c;
+    Vec3 c, a;
     for (int ch = 0; ch < 3; ++ch) {
       Problem p = all;
       for (std::size_t i = 0; i < p.value.size(); ++i) p.value[i] = samples->rgb[p.modelIndex[i]][ch];
       const Fit f = Fitter(p, hz).solve(lights[0]);
       c[ch] = f.coef.size() ? std::max(0.0, static_cast<double>(f.coef[0])) : 0.0;
+      a[ch] = f.coef.size() > nl ? std::max(0.0, static_cast<double>(f.coef[nl])) : 0.0;
     }
-    if (c.maxCoeff() > 0) {
+    if (c.maxCoeff() > 0 && a.maxCoeff() > 0) {
       est.lightColour = c / c.maxCoeff();
+      est.ambientColour = a / a.maxCoeff();
       est.colourKnown = true;
     }
   }

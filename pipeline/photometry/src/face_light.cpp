@@ -15,6 +15,59 @@ Status AlbedoPrior::validate() const {
   return {};
 }
 
+Status SkinColourPrior::validate() const {
+  if (!tint.allFinite() || tint.minCoeff() <= 0) return makeError("skin tint must be finite and > 0 in every channel");
+  if (!std::isfinite(sigmaLogRedBlue) || sigmaLogRedBlue < 0 || sigmaLogRedBlue > 1)
+    return makeError("skin colour sigma " + std::to_string(sigmaLogRedBlue) + " is not in [0, 1]");
+  return {};
+}
+
+Result<Vec3> lightColourFromFace(const Vec3& faceBalanced, const WhiteBalanceGains& wb, const SkinColourPrior& skin,
+                                 double tiltLogRedBlue) {
+  if (Status s = skin.validate(); !s) return s.error();
+  if (!faceBalanced.allFinite() || faceBalanced.minCoeff() < 0 || faceBalanced.maxCoeff() <= 0)
+    return makeError("the face's colour must be finite, ≥ 0 and not black");
+  if (!std::isfinite(tiltLogRedBlue)) return makeError("the skin tilt must be finite");
+  auto raw = removeWhiteBalance(faceBalanced, wb);
+  if (!raw) return raw.error();
+  const Vec3 tint = skin.tint.cwiseProduct(Vec3(std::exp(tiltLogRedBlue / 2), 1.0, std::exp(-tiltLogRedBlue / 2)));
+  const Vec3 light = raw->cwiseQuotient(tint);
+  const double y = linearSrgbToXyz(light).y();
+  if (!(y > 0)) return makeError("the light's colour has no luminance");
+  return Vec3(light / y);
+}
+
+namespace {
+
+// CCT of the light behind a face colour, with the 1-σ the skin prior's red/blue spread gives it.
+void colourOf(const Vec3& face, const WhiteBalanceGains& wb, const SkinColourPrior& skin, Vec3& rgb, Cct& cct,
+              double& sigma_K, std::string& why, const char* what) {
+  auto mean = lightColourFromFace(face, wb, skin);
+  if (!mean) {
+    why += std::string(why.empty() ? "" : "; ") + what + ": " + mean.error().message;
+    return;
+  }
+  rgb = *mean;
+  auto c = cctOfCameraRgb_K(rgb.cwiseMax(0.0), {});
+  if (!c || !c->inRange) {
+    why += std::string(why.empty() ? "" : "; ") + what + ": " + (c ? c->note : c.error().message);
+    return;
+  }
+  cct = *c;
+  double lo = c->cct_K, hi = c->cct_K;
+  for (double tilt : {-skin.sigmaLogRedBlue, skin.sigmaLogRedBlue}) {
+    auto t = lightColourFromFace(face, wb, skin, tilt);
+    if (!t) continue;
+    if (auto ct = cctOfCameraRgb_K(t->cwiseMax(0.0), {}); ct && ct->cct_K > 0) {
+      lo = std::min(lo, ct->cct_K);
+      hi = std::max(hi, ct->cct_K);
+    }
+  }
+  sigma_K = (hi - lo) / 2;
+}
+
+}  // namespace
+
 double Uncertain::sigma_stops() const {
   if (value == 0) return std::numeric_limits<double>::infinity();
   return std::log2(1 + sigma / std::abs(value));
@@ -28,8 +81,10 @@ Result<double> intensitySigmaFromResidual(double residualRms, int samples, doubl
 }
 
 Result<AbsoluteFaceLight> absoluteFaceLight(const FaceShadingFit& fit, const Exposure& e, const SensorCalibration& c,
-                                            const AlbedoPrior& prior, const WhiteBalanceGains& wb) {
+                                            const AlbedoPrior& prior, const WhiteBalanceGains& wb,
+                                            const SkinColourPrior& skin) {
   if (auto s = prior.validate(); !s) return s.error();
+  if (auto s = skin.validate(); !s) return s.error();
   if (!std::isfinite(fit.directIntensity) || fit.directIntensity < 0)
     return makeError("direct intensity " + std::to_string(fit.directIntensity) + " must be finite and ≥ 0");
   if (!std::isfinite(fit.directIntensitySigma) || fit.directIntensitySigma < 0 || !std::isfinite(fit.ambientSigma) ||
@@ -66,12 +121,17 @@ Result<AbsoluteFaceLight> absoluteFaceLight(const FaceShadingFit& fit, const Exp
     out.note = b;
   }
   if (fit.colourKnown) {
-    auto raw = removeWhiteBalance(fit.lightColour, wb);
-    if (!raw) return raw.error();
-    const double y = linearSrgbToXyz(*raw).y();
-    if (y > 0) out.directColourRgb = *raw / y;
-    auto cct = cctOfCameraRgb_K(fit.lightColour.cwiseMax(0.0), wb);
-    if (cct) out.directCct = *cct;
+    if (Status s = wb.validate(); !s) return s.error();
+    if (!fit.lightColour.allFinite() || !fit.ambientColour.allFinite())
+      return makeError("a fitted colour is not finite");
+    colourOf(fit.lightColour, wb, skin, out.directColourRgb, out.directCct, out.directCctSigma_K, out.colourNote,
+             "direct light");
+    colourOf(fit.ambientColour, wb, skin, out.ambientColourRgb, out.ambientCct, out.ambientCctSigma_K, out.colourNote,
+             "ambient");
+    if (out.directCct.cct_K > 0 && out.ambientCct.cct_K > 0)
+      out.directMinusAmbient_mired = 1e6 / out.directCct.cct_K - 1e6 / out.ambientCct.cct_K;
+  } else {
+    out.colourNote = "grey front camera: no colour";
   }
   return out;
 }

@@ -21,6 +21,7 @@ struct CameraPhotometry {
   double fNumber = 2.0;
   photometry::SensorCalibration calibration{1.2};
   photometry::AlbedoPrior albedo;
+  photometry::SkinColourPrior skin;
   bool colour = false;     ///< a colour front camera (its frames' WB gains un-balance the light's RGB)
   std::string source;      ///< where it came from ("board devkit", "the recording's metadata")
   std::string unknownWhy;  ///< with no encoding: why ("board devkit: response unknown")

@@ -197,10 +197,11 @@ class Daemon {
   };
   /// A consumer loop's turn: the newest frame and its picture (MJPEG decoded into `decoded`, gray or colour), or
   /// nothing this turn — none came (the loop beats; finished once its source ended and all was read) or it was
-  /// unreadable (counted under stateMutex_, in backUnreadable_ when `back`, else unreadable_). `back` also decodes
-  /// in colour (the renderer draws the picture), the front in gray (the face).
+  /// unreadable (counted under stateMutex_, in backUnreadable_ when `back`, else unreadable_). The back decodes
+  /// MJPEG in colour (the renderer draws the picture; YUV stays as it is); the front, with `colour` (a colour front
+  /// camera: the light's colour), decodes and converts YUV to BGR, else reads gray (the face).
   std::optional<TakenFrame> takeFrame(drivers::LatestMailbox<drivers::Frame>& box, std::size_t beat,
-                                      const std::atomic<bool>& ended, cv::Mat& decoded, bool back);
+                                      const std::atomic<bool>& ended, cv::Mat& decoded, bool back, bool colour);
   std::optional<geo::DeviceOrientation> orientationAt(Timestamp t);
   /// The orientation history at t as it stands (no waiting): for the render thread's held lights.
   std::optional<Quat> orientationHeld(Timestamp t) const;

@@ -49,6 +49,9 @@ struct CameraConfig {
   std::string response = "unknown";
   double fNumber = 2.0;
   double calibration_cds_m2 = 1.2;
+  /// A colour sensor whose frames carry its colour (MJPEG, YUYV, NV12 from a Bayer sensor): the front camera's face
+  /// then gives the light's colour (docs/photometry.md). Default false: a mono sensor's YUV has no chroma to read.
+  bool colour = false;
   CameraControlsConfig controls;
   /// "the node" or "libcamera camera X" for messages.
   [[nodiscard]] std::string device() const { return driver == "libcamera" ? "libcamera camera " + camera : node; }

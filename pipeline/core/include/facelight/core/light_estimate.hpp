@@ -33,7 +33,11 @@ struct LightEstimate {
   Timestamp stamp;                       ///< timestamp of the frame the estimate came from
   std::vector<DirectionalLight> lights;  ///< strongest first; empty when no direct light was found
   ShRgb ambient;                         ///< the light that is not in `lights`
-  Vec3 lightColour{1, 1, 1};             ///< relative RGB of the strongest light (1,1,1 for gray frames)
+  /// Colour frames: the per-channel fits with the geometry fixed, relative (largest channel 1), in the frame's own
+  /// white-balanced RGB — the face's colour under each light (skin × light: photometry::lightColourFromFace takes the
+  /// skin out). `ambient` stays the luminance fit in all three channels; gray frames leave both at (1, 1, 1).
+  Vec3 lightColour{1, 1, 1};    ///< of the strongest light
+  Vec3 ambientColour{1, 1, 1};  ///< of the ambient's band 0 (its mean)
   bool colourKnown = false;
   bool overcast = false;   ///< no dominant direct light: the scene is lit diffusely
   double residualRms = 0;  ///< fitting estimators: RMS residual of the final fit (8-bit levels), a quality figure

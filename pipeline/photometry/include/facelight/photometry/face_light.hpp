@@ -39,6 +39,18 @@ struct AlbedoPrior {
   [[nodiscard]] Status validate() const;  ///< mean in (0, 1], sigma in [0, mean)
 };
 
+/// The skin's colour as a prior over people, in the camera's linear RGB (taken as linear sRGB, as colour.hpp's
+/// cctOfCameraRgb_K does): the face's RGB is skin × light per channel, so the light's colour is the face's ÷ `tint`.
+/// The mean: light-to-medium skin's reflectance at ~610 / 550 / 465 nm in the ratio 1.30 : 0.93 : 0.75 (Jacquez et
+/// al. 1955; the same as the field-session simulator's skin), scaled to Rec. 709 luminance 1. People's skins differ
+/// mostly along the melanin axis, which tilts red against blue: `sigmaLogRedBlue` is the 1-σ of ln(R/B) about the
+/// mean (0.15: ±16 %, light to medium skin; darker skin sits further out), the CCT's uncertainty follows from it.
+struct SkinColourPrior {
+  Vec3 tint = Vec3(1.30, 0.93, 0.75) / (0.2126 * 1.30 + 0.7152 * 0.93 + 0.0722 * 0.75);
+  double sigmaLogRedBlue = 0.15;
+  [[nodiscard]] Status validate() const;  ///< tint finite and > 0, sigma finite in [0, 1]
+};
+
 struct Uncertain {
   double value = 0;
   double sigma = 0;                          ///< 1-σ, same unit
@@ -52,7 +64,8 @@ struct FaceShadingFit {
   Sh9 ambient{};                    ///< L_j: one channel of LightEstimate::ambient (the grey fit: channel[1])
   double ambientSigma = 0;          ///< 1-σ of L_00 from the pixel noise
   double levelsFullScale = 255;     ///< F: the fit's level of a full-scale pixel
-  Vec3 lightColour{1, 1, 1};        ///< LightEstimate::lightColour (white-balanced camera RGB, relative)
+  Vec3 lightColour{1, 1, 1};        ///< LightEstimate::lightColour (white-balanced camera RGB of the face, relative)
+  Vec3 ambientColour{1, 1, 1};      ///< LightEstimate::ambientColour (the same, of the ambient's band 0)
   bool colourKnown = false;
 };
 
@@ -69,16 +82,33 @@ struct AbsoluteFaceLight {
   double albedoRelSigma = 0;             ///< σ_ρ/ρ̄: the albedo prior's share (relative)
   double noiseRelSigma = 0;              ///< σ_s/s: the pixel noise's share for the direct light (relative)
   bool albedoDominates = true;
-  Vec3 directColourRgb{1, 1, 1};  ///< un-white-balanced linear RGB of the direct light, luminance 1
-  Cct directCct;                  ///< when colourKnown; cct_K = 0 otherwise
-  std::string note;               ///< "albedo prior dominates: 25 % vs 1.2 % (0.32 stop)"
+  // Colour (a colour camera, fit.colourKnown): the light's own linear RGB (the face's un-white-balanced RGB ÷ the
+  // skin's tint), luminance 1, and its CCT with the 1-σ the skin prior's red/blue spread gives it (the CCTs at
+  // ln(R/B) ± σ; the pixel noise's share is far smaller on a face's thousands of samples). The sun's and the sky's
+  // colours are both divided by the same skin, so their difference in mired is almost free of it
+  // (`directMinusAmbient_mired`). cct_K = 0 where the colour is unknown or off the locus (its note says why).
+  Vec3 directColourRgb{1, 1, 1};
+  Cct directCct;
+  double directCctSigma_K = 0;
+  Vec3 ambientColourRgb{1, 1, 1};
+  Cct ambientCct;
+  double ambientCctSigma_K = 0;
+  double directMinusAmbient_mired = 0;  ///< 1e6/T_direct − 1e6/T_ambient (both in range)
+  std::string colourNote;               ///< why a CCT is missing, or empty
+  std::string note;                     ///< "albedo prior dominates: 25 % vs 1.2 % (0.32 stop)"
 };
 
 /// Errors: non-finite fit values, a negative direct intensity, F ≤ 0, invalid exposure, calibration or prior (an
-/// albedo of 0 has no light), bad WB gains.
+/// albedo of 0 has no light), bad WB gains or skin prior.
 [[nodiscard]] Result<AbsoluteFaceLight> absoluteFaceLight(const FaceShadingFit& fit, const Exposure& e,
                                                           const SensorCalibration& c, const AlbedoPrior& prior = {},
-                                                          const WhiteBalanceGains& wb = {});
+                                                          const WhiteBalanceGains& wb = {},
+                                                          const SkinColourPrior& skin = {});
+
+/// The light's linear RGB (luminance 1) from a face's white-balanced RGB: un-balanced, ÷ the skin's tint tilted by
+/// exp(±tiltLogRedBlue/2) on red and blue (0: the prior's mean). Errors: non-finite or not positive, bad gains.
+[[nodiscard]] Result<Vec3> lightColourFromFace(const Vec3& faceBalanced, const WhiteBalanceGains& wb,
+                                               const SkinColourPrior& skin, double tiltLogRedBlue = 0);
 
 /// The linear level on the fit's F scale of a pixel code (what the fit should read): F · linearFromCode(code).
 [[nodiscard]] Result<double> toFitLevels(double code, const PixelEncoding& enc, double levelsFullScale = 255);
