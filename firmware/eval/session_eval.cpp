@@ -253,7 +253,8 @@ Result<std::vector<TruthRow>> parseTruthCsv(const std::string& text, const std::
     if (hasQmc) qmc = optional({"qmc_w", "qmc_x", "qmc_y", "qmc_z"});
     for (auto [c, out] :
          {std::pair{"sun_lux", &r.sun_lux}, std::pair{"sun_clear_lux", &r.sun_clear_lux},
-          std::pair{"sky_horizontal_lux", &r.sky_horizontal_lux}, std::pair{"shadow_ratio", &r.shadow_ratio}})
+          std::pair{"sky_horizontal_lux", &r.sky_horizontal_lux}, std::pair{"shadow_ratio", &r.shadow_ratio},
+          std::pair{"sun_cct_K", &r.sun_cct_K}, std::pair{"ambient_cct_K", &r.ambient_cct_K}})
       if (has(c))
         if (auto v = optional({c}))
           if (((*out = (*v)[0]), !(**out >= 0)) && bad.empty()) bad = c;
@@ -427,6 +428,19 @@ void measureFront(FrameResult& f, const SessionTruth& t) {
     if (r.sun_lux && *r.sun_lux > 0 && f.sunLux > 0) f.sunLuxErr_stops = std::log2(f.sunLux / *r.sun_lux);
   }
   f.sunLuxUnknown = member(j, "absolute_light_unknown") != nullptr;
+  {
+    auto kelvin = [&](const char* key) {
+      const json* v = member(j, key);
+      return v && v->is_number() && v->get<double>() > 0 ? v->get<double>() : NAN;
+    };
+    const double sun = kelvin("cct_K"), ambient = kelvin("ambient_cct_K"), sigma = kelvin("cct_K_sigma");
+    if (std::isfinite(sun) && r.sun_cct_K && *r.sun_cct_K > 0) f.sunCctErr_mired = 1e6 / sun - 1e6 / *r.sun_cct_K;
+    if (std::isfinite(ambient) && r.ambient_cct_K && *r.ambient_cct_K > 0)
+      f.ambientCctErr_mired = 1e6 / ambient - 1e6 / *r.ambient_cct_K;
+    if (std::isfinite(f.sunCctErr_mired) && std::isfinite(f.ambientCctErr_mired))
+      f.differenceErr_mired = f.sunCctErr_mired - f.ambientCctErr_mired;
+    if (std::isfinite(sun) && std::isfinite(sigma)) f.sunCctSigma_mired = 1e6 * sigma / (sun * sun);
+  }
   if (const json* tm = member(j, "timings_ms"); tm && tm->is_object()) {
     double sum = 0;
     for (const auto& [stage, v] : tm->items())
@@ -569,6 +583,24 @@ PhotometricSegment photometricOf(const std::string& name, const std::vector<cons
   s.absMedian_stops = quantile(absErr, 0.5);
   s.absP90_stops = quantile(absErr, 0.9);
   s.vsClearSunMedian_stops = quantile(vsClear, 0.5);
+  std::vector<double> sun, sunAbs, amb, ambAbs, diff, diffAbs, sigma;
+  for (const FrameResult* f : frames) {
+    if (!f->log || !f->face || !std::isfinite(f->sunCctErr_mired)) continue;
+    sun.push_back(f->sunCctErr_mired), sunAbs.push_back(std::abs(f->sunCctErr_mired));
+    if (std::isfinite(f->sunCctSigma_mired)) sigma.push_back(f->sunCctSigma_mired);
+    if (std::isfinite(f->ambientCctErr_mired))
+      amb.push_back(f->ambientCctErr_mired), ambAbs.push_back(std::abs(f->ambientCctErr_mired));
+    if (std::isfinite(f->differenceErr_mired))
+      diff.push_back(f->differenceErr_mired), diffAbs.push_back(std::abs(f->differenceErr_mired));
+  }
+  s.nCct = sun.size();
+  s.sunCctSignedMedian_mired = quantile(sun, 0.5);
+  s.sunCctAbsP90_mired = quantile(sunAbs, 0.9);
+  s.ambientCctSignedMedian_mired = quantile(amb, 0.5);
+  s.ambientCctAbsP90_mired = quantile(ambAbs, 0.9);
+  s.differenceSignedMedian_mired = quantile(diff, 0.5);
+  s.differenceAbsP90_mired = quantile(diffAbs, 0.9);
+  s.sunCctSigmaMedian_mired = quantile(sigma, 0.5);
   return s;
 }
 
@@ -582,6 +614,10 @@ PhotometricResult photometricOf(const SessionTruth& t, const std::vector<FrameRe
     const TruthRow& r = *f.truth;
     if (r.stream != Stream::Front) continue;
     if (r.sun_lux) p.truthHasLux = true;
+    if (r.sun_cct_K || r.ambient_cct_K) p.truthHasCct = true;
+    if (f.log && p.colourUnknownWhy.empty())
+      if (const json* w = member(f.log->j, "cct_unknown"); w && w->is_string())
+        p.colourUnknownWhy = w->get<std::string>();
     if (f.log && f.sunLuxUnknown && p.unknownWhy.empty())
       if (const json* w = member(f.log->j, "absolute_light_unknown"); w && w->is_string())
         p.unknownWhy = w->get<std::string>();
@@ -877,6 +913,32 @@ std::string sessionMarkdown(const SessionEvaluation& e, const std::string& comma
     }
   }
   {
+    const PhotometricResult& p = e.photometric;
+    md += "### Photometric: the light's colour, mired (1e6/K; estimate − truth, + warmer)\n\n";
+    if (!p.truthHasCct) {
+      md += "not measured: the truth has no sun_cct_K (a grey front camera: facelight-sim before format 6)\n" + by;
+    } else {
+      md +=
+          "| segment | n | sun: signed median | sun: |err| p90 | ambient: signed median | ambient: |err| p90 | "
+          "sun − ambient: signed median | sun − ambient: |err| p90 | stated 1-σ (sun) |\n"
+          "|---|---|---|---|---|---|---|---|---|\n";
+      auto crow = [&](const PhotometricSegment& s) {
+        md += "| " + s.name + " | " + std::to_string(s.nCct) + " | " + cell(s.sunCctSignedMedian_mired, "%.1f") +
+              " | " + cell(s.sunCctAbsP90_mired, "%.1f") + " | " + cell(s.ambientCctSignedMedian_mired, "%.1f") +
+              " | " + cell(s.ambientCctAbsP90_mired, "%.1f") + " | " + cell(s.differenceSignedMedian_mired, "%.1f") +
+              " | " + cell(s.differenceAbsP90_mired, "%.1f") + " | " + cell(s.sunCctSigmaMedian_mired, "%.1f") + " |\n";
+      };
+      for (const auto& s : p.segments)
+        if (s.nCct) crow(s);
+      crow(p.clear);
+      md +=
+          "\nThe front camera's face in colour, the frame's white balance undone and the skin-colour prior's mean "
+          "taken out (docs/photometry.md §13). 10 mired is about 300 K at 5500 K; the sun and a clear sky differ by "
+          "~80–100 mired." +
+          (p.colourUnknownWhy.empty() ? std::string() : " Colour unknown: " + p.colourUnknownWhy + ".") + "\n" + by;
+    }
+  }
+  {
     const CardResult& c = e.cards;
     md += "### Photometric: the virtual grey card against the real one, and the drawn light\n\n";
     if (c.frames.empty()) {
@@ -993,11 +1055,21 @@ nlohmann::json sessionJson(const SessionEvaluation& e) {
                   {"sun_lux_err_stops_p90", num(s.absP90_stops)},
                   {"unknown", s.unknown},
                   {"no_direct", s.noDirect},
-                  {"covered_sun_lux_vs_clear_stops_median", num(s.vsClearSunMedian_stops)}};
+                  {"covered_sun_lux_vs_clear_stops_median", num(s.vsClearSunMedian_stops)},
+                  {"cct_n", s.nCct},
+                  {"sun_cct_err_mired_median", num(s.sunCctSignedMedian_mired)},
+                  {"sun_cct_err_mired_p90", num(s.sunCctAbsP90_mired)},
+                  {"ambient_cct_err_mired_median", num(s.ambientCctSignedMedian_mired)},
+                  {"ambient_cct_err_mired_p90", num(s.ambientCctAbsP90_mired)},
+                  {"sun_minus_ambient_err_mired_median", num(s.differenceSignedMedian_mired)},
+                  {"sun_minus_ambient_err_mired_p90", num(s.differenceAbsP90_mired)},
+                  {"sun_cct_sigma_mired_median", num(s.sunCctSigmaMedian_mired)}};
     };
     json pj = pseg(p.clear);
     pj.erase("name");
     pj["truth_has_lux"] = p.truthHasLux;
+    pj["truth_has_cct"] = p.truthHasCct;
+    if (!p.colourUnknownWhy.empty()) pj["colour_unknown"] = p.colourUnknownWhy;
     if (!p.unknownWhy.empty()) pj["absolute_light_unknown"] = p.unknownWhy;
     pj["ies_clear_sky_vs_truth_stops"] = num(p.iesVsTruth_stops);
     pj["segments"] = json::array();

@@ -141,6 +141,9 @@ struct TruthRow {
   std::optional<double> shadow_ratio;
   /// The ground renderer's own sun (facing it) and sky-on-the-ground illuminance, back rows (format 5).
   std::optional<double> ground_sun_lux, ground_sky_up_lux;
+  /// Colour truth (format 6, front rows): the CCT of the sun's light on the face (empty when it does not reach it)
+  /// and of the ambient's band 0 (the mean of the sky and ground radiance the face is lit with).
+  std::optional<double> sun_cct_K, ambient_cct_K;
 };
 
 struct TimeSegment {
@@ -200,6 +203,10 @@ struct FrameResult {
   // photometric (front): the log's sun_lux, its error against the truth's in stops (log2 estimate/truth)
   double sunLux = NAN, sunLuxErr_stops = NAN;
   bool sunLuxUnknown = false;  ///< the line says absolute_light_unknown
+  // colour (front): the log's cct_K and ambient_cct_K against the truth's, in mired (1e6/estimate − 1e6/truth: +
+  // the estimate warmer), and the error of their difference (sun minus ambient, mired)
+  double sunCctErr_mired = NAN, ambientCctErr_mired = NAN, differenceErr_mired = NAN;
+  double sunCctSigma_mired = NAN;  ///< the log's 1-σ, in mired at its CCT
 };
 
 struct ErrorStats {
@@ -240,9 +247,18 @@ struct PhotometricSegment {
   double signedMedian_stops = NAN, absMedian_stops = NAN, absP90_stops = NAN;
   /// Where the sun is covered (truth sun_lux 0): the unit's sun_lux against the clear sun's, in stops (median).
   double vsClearSunMedian_stops = NAN;
+  /// Colour, mired (1e6/K): the sun's and the ambient's CCT errors (signed median, |err| p90), the sun-minus-ambient
+  /// difference's, and the log's median stated 1-σ of the sun's; nCct frames with both the estimate and the truth.
+  std::size_t nCct = 0;
+  double sunCctSignedMedian_mired = NAN, sunCctAbsP90_mired = NAN;
+  double ambientCctSignedMedian_mired = NAN, ambientCctAbsP90_mired = NAN;
+  double differenceSignedMedian_mired = NAN, differenceAbsP90_mired = NAN;
+  double sunCctSigmaMedian_mired = NAN;
 };
 struct PhotometricResult {
   bool truthHasLux = false;                  ///< truth.csv carries sun_lux
+  bool truthHasCct = false;                  ///< truth.csv carries sun_cct_K (format 6: a colour front camera)
+  std::string colourUnknownWhy;              ///< the first cct_unknown reason
   PhotometricSegment clear;                  ///< sun visible, face in view, all clear frames of the session
   std::vector<PhotometricSegment> segments;  ///< the motion segments' clear frames, then `cloud` / `shade` (covered)
   std::string unknownWhy;                    ///< the first absolute_light_unknown reason

@@ -698,6 +698,61 @@ TEST(SessionEval, PhotometricSunLuxInStops) {
   EXPECT_NE(sessionMarkdown(eo, "test").find("not measured: the truth has no sun_lux"), std::string::npos);
 }
 
+// The colour rows on a hand-made truth and log: 5 clear frames, truth sun 5500 K and ambient 8000 K, logged sun CCTs
+// off by {+10, −5, 0, +20, −30} mired and ambients by {+10, −5, 0, +10, −20} mired (a skin-like shift both share),
+// one frame with no colour (cct_K null) that counts nowhere.
+TEST(SessionEval, PhotometricColourInMired) {
+  std::string csv =
+      "# facelight-session-truth 1\n"
+      "stream,sequence,stamp_ns,t_s,motion,face_in_view,weather,sun_visible,qwd_w,qwd_x,qwd_y,qwd_z,sun_enu_x,"
+      "sun_enu_y,sun_enu_z,sun_lux,sun_clear_lux,sky_horizontal_lux,exposure_us,analogue_gain,sun_cct_K,"
+      "ambient_cct_K\n";
+  const double sunErr[5] = {10, -5, 0, 20, -30}, ambErr[5] = {10, -5, 0, 10, -20};
+  std::string log;
+  for (int k = 0; k < 6; ++k) {
+    const std::int64_t stamp = 1000000000 + k * 33333333LL;
+    csv += "front," + std::to_string(k) + "," + std::to_string(stamp) + "," + g(k / 30.0) +
+           ",still,1,clear,1,1,0,0,0,0,0.6,0.8,80000,80000,20000,200,1,5500,8000\n";
+    json j{{"kind", "front"}, {"stamp_ns", stamp}, {"sequence", k}, {"face", true}, {"sun_lux", 80000.0}};
+    if (k < 5) {
+      j["cct_K"] = 1e6 / (1e6 / 5500 + sunErr[k]);
+      j["cct_K_sigma"] = 300.0;
+      j["ambient_cct_K"] = 1e6 / (1e6 / 8000 + ambErr[k]);
+    } else {
+      j["cct_K"] = nullptr, j["cct_unknown"] = "the frame records no white balance";
+    }
+    log += j.dump() + "\n";
+  }
+  auto truth = parseSessionTruth(csv, truthJson());
+  ASSERT_TRUE(truth.ok()) << truth.error().message;
+  ASSERT_TRUE(truth->rows[0].sun_cct_K.has_value());
+  auto l = parseSessionLog(log);
+  ASSERT_TRUE(l.ok()) << l.error().message;
+  const SessionEvaluation e = evaluateSession(*truth, *l);
+  const PhotometricResult& p = e.photometric;
+  EXPECT_TRUE(p.truthHasCct);
+  EXPECT_EQ(p.clear.nCct, 5u);
+  EXPECT_NEAR(p.clear.sunCctSignedMedian_mired, 0, 1e-6);      // −30, −5, 0, 10, 20
+  EXPECT_NEAR(p.clear.sunCctAbsP90_mired, 26, 1e-6);           // 0, 5, 10, 20, 30: at 3.6 → 20 + 0.6·10
+  EXPECT_NEAR(p.clear.ambientCctSignedMedian_mired, 0, 1e-6);  // −20, −5, 0, 10, 10
+  EXPECT_NEAR(p.clear.differenceSignedMedian_mired, 0, 1e-6);  // 0, 0, 0, 10, −10
+  EXPECT_NEAR(p.clear.differenceAbsP90_mired, 10, 1e-6);
+  EXPECT_NEAR(p.clear.sunCctSigmaMedian_mired, 1e6 * 300 / (5500.0 * 5500.0), 0.5);  // ≈ 9.9 mired at 5500 K
+  EXPECT_EQ(p.colourUnknownWhy, "the frame records no white balance");
+  const json pj = sessionJson(e)["photometric"];
+  EXPECT_TRUE(pj["truth_has_cct"].get<bool>());
+  EXPECT_NEAR(pj["sun_cct_err_mired_p90"].get<double>(), 26, 1e-6);
+  EXPECT_EQ(pj["cct_n"], 5);
+  EXPECT_NE(sessionMarkdown(e, "test").find("the light's colour, mired"), std::string::npos);
+  // A grey camera's session (no colour truth): said, not measured.
+  auto old = parseSessionTruth(truthCsv(), truthJson());
+  ASSERT_TRUE(old.ok());
+  auto oldLog = parseSessionLog(logText());
+  ASSERT_TRUE(oldLog.ok());
+  EXPECT_NE(sessionMarkdown(evaluateSession(*old, *oldLog), "test").find("the truth has no sun_cct_K"),
+            std::string::npos);
+}
+
 // The grey cards (card_eval.hpp): the hand-made session seen straight down from 1.5 m, a drawn image per presented
 // back line with the real card's inner half at code 100 and the virtual one's at 100·2^(1/2.2) (one stop brighter
 // through a gamma-2.2 camera), the soil at 50: every measured pair is +1 stop, its ΔE2000 that of the two greys.
