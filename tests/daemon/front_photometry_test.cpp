@@ -5,7 +5,9 @@
 
 #include <cmath>
 
+#include "facelight/daemon/daemon.hpp"
 #include "facelight/daemon/front_path.hpp"
+#include "facelight/drivers/recording/synthetic.hpp"
 
 namespace facelight::daemon {
 namespace {
@@ -109,6 +111,41 @@ TEST(CameraPhotometry, WithoutTheResponseOrTheExposureTheLightStaysRelativeAndSa
   ASSERT_TRUE(c.light.has_value()) << c.unknownWhy;
   EXPECT_EQ(c.light->directIlluminance_lux.value, 0);
   EXPECT_GT(c.light->ambientL00_cdm2.value, 0);
+}
+
+// A colour front camera's YUV frames reach the face as BGR: a YUYV and an NV12 frame of one reddish colour
+// (Y 120, U 110, V 170: BT.601 limited range R ≈ 188, G ≈ 94, B ≈ 85) convert to it; gray reads the luma in
+// place; a short NV12 is unreadable, not read past its end.
+TEST(FrameView, AColourFrontCameraReadsYuvAsBgr) {
+  const int w = 8, h = 4;
+  std::vector<std::uint8_t> yuyv;
+  for (int i = 0; i < w * h / 2; ++i) yuyv.insert(yuyv.end(), {120, 110, 120, 170});
+  drivers::FrameInfo info;
+  info.format = drivers::recording::rawFormat(drivers::fourcc::kYuyv, w, h);
+  const auto a = drivers::Frame::make(info, {drivers::FramePlane{yuyv.data(), yuyv.size(), 2 * w, -1, 0}}, nullptr);
+  cv::Mat decoded;
+  const ImageView bgr = frameView(a, decoded, true, true);
+  ASSERT_NE(bgr.data, nullptr);
+  EXPECT_EQ(bgr.format, PixelFormat::Bgr8);
+  auto expectReddish = [](const ImageView& v) {
+    const std::uint8_t* p = v.row(v.height - 1) + 3 * (v.width - 1);
+    EXPECT_NEAR(p[2], 188, 3);  // R
+    EXPECT_NEAR(p[1], 94, 3);   // G
+    EXPECT_NEAR(p[0], 85, 3);   // B
+  };
+  expectReddish(bgr);
+  EXPECT_EQ(frameView(a, decoded, false, false).format, PixelFormat::Yuyv);  // gray: the luma in place
+  EXPECT_EQ(frameView(a, decoded, true, false).format, PixelFormat::Yuyv);   // the renderer's: as it is
+  std::vector<std::uint8_t> nv12(static_cast<std::size_t>(w * h), 120);
+  for (int i = 0; i < w * h / 4; ++i) nv12.insert(nv12.end(), {110, 170});
+  info.format = drivers::recording::rawFormat(drivers::fourcc::kNv12, w, h);
+  const auto b = drivers::Frame::make(info, {drivers::FramePlane{nv12.data(), nv12.size(), w, -1, 0}}, nullptr);
+  const ImageView fromNv12 = frameView(b, decoded, true, true);
+  ASSERT_NE(fromNv12.data, nullptr);
+  expectReddish(fromNv12);
+  const auto shortFrame =
+      drivers::Frame::make(info, {drivers::FramePlane{nv12.data(), nv12.size() - 4, w, -1, 0}}, nullptr);
+  EXPECT_EQ(frameView(shortFrame, decoded, true, true).data, nullptr);
 }
 
 }  // namespace

@@ -132,12 +132,6 @@ nlohmann::json estimateJson(const FrontResult& r) {
   return j;
 }
 
-namespace {
-
-// The frame's picture: its own planes, or (MJPEG) decoded into `decoded`, in colour or gray. With `convertYuv` (and
-// colour), a YUV frame (YUYV, NV12) is converted into `decoded` as BGR (OpenCV's BT.601 limited range, what UVC and
-// libcamera's YUV carry); otherwise a YUV frame is its own view (the face reads its luma, the renderer uploads it
-// as it is). An empty view: unreadable.
 ImageView frameView(const drivers::Frame& frame, cv::Mat& decoded, bool colour, bool convertYuv) {
   if (drivers::isCompressed(frame.format().fourcc)) {
     const drivers::FramePlane& p = frame.planes().front();
@@ -163,6 +157,8 @@ ImageView frameView(const drivers::Frame& frame, cv::Mat& decoded, bool colour, 
   }
   return ImageView{decoded.data, decoded.cols, decoded.rows, decoded.step[0], PixelFormat::Bgr8};
 }
+
+namespace {
 
 json backJson(const BackResult& r) {
   json j{{"stamp_ns", r.stamp.sinceEpoch.count()},

@@ -52,6 +52,12 @@ namespace facelight::daemon {
 /// and (when known) in ENU with azimuth and elevation, timings, head, sun verdict.
 [[nodiscard]] nlohmann::json estimateJson(const FrontResult& r);
 
+/// A frame's picture: its own planes, or (MJPEG) decoded into `decoded`, in colour (BGR) or gray. With `convertYuv`
+/// (and colour), a YUV frame (YUYV, NV12) is converted into `decoded` as BGR (OpenCV's BT.601 limited range, what UVC
+/// and libcamera's YUV carry); otherwise a YUV frame is its own view (the face reads its luma, the renderer uploads
+/// it as it is). An empty view (data null): unreadable — a corrupt JPEG, a short or odd-height NV12.
+[[nodiscard]] ImageView frameView(const drivers::Frame& frame, cv::Mat& decoded, bool colour, bool convertYuv);
+
 struct Site {
   double latitude_deg = 0;   ///< geodetic, north positive
   double longitude_deg = 0;  ///< east positive
