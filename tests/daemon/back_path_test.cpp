@@ -90,7 +90,7 @@ TEST(BackPath, TheFindStandsOnTheMarkerUnderTheFacesSun) {
   // A sun high in the marker's sky, as the front camera sees it (identity mounts: front = back camera).
   const Vec3 sunMarker = Vec3(0.3, -0.4, 0.87).normalized();
   const LightEstimate front = sunIn(s.T_cam_tag.linear() * sunMarker);
-  const BackResult r = path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, &front, std::nullopt);
+  const BackResult r = path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}, {}}, &front, std::nullopt);
   ASSERT_TRUE(r.markerFound) << r.note;
   EXPECT_TRUE(r.presented) << r.note;
   EXPECT_LT((r.marker->T_backcam_marker.translation() - s.T_cam_tag.translation()).norm(), 0.02);
@@ -111,10 +111,10 @@ TEST(BackPath, ACapturedFrameIsTheFrameAsPresented) {
   auto path = makePath(s, &out);
   if (!path) GTEST_SKIP() << "no EGL surfaceless display here";
   const LightEstimate front = sunIn(s.T_cam_tag.linear() * Vec3(0.3, -0.4, 0.87).normalized());
-  EXPECT_TRUE(path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, &front, std::nullopt)
+  EXPECT_TRUE(path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}, {}}, &front, std::nullopt)
                   .drawn.empty());  // not asked
   path->captureNext();
-  const BackResult r = path->process(BackFrame{tracking::viewOf(s.gray), at(2), 2, {}}, &front, std::nullopt);
+  const BackResult r = path->process(BackFrame{tracking::viewOf(s.gray), at(2), 2, {}, {}}, &front, std::nullopt);
   ASSERT_TRUE(r.presented) << r.note;
   ASSERT_EQ(r.drawn.size(), cv::Size(640, 480));
   ASSERT_EQ(r.drawn.type(), CV_8UC3);
@@ -128,8 +128,8 @@ TEST(BackPath, ACapturedFrameIsTheFrameAsPresented) {
       if (q[0] != p[2] || q[1] != p[1] || q[2] != p[0]) ++differ;
     }
   EXPECT_EQ(differ, 0);
-  EXPECT_TRUE(
-      path->process(BackFrame{tracking::viewOf(s.gray), at(3), 3, {}}, &front, std::nullopt).drawn.empty());  // once
+  EXPECT_TRUE(path->process(BackFrame{tracking::viewOf(s.gray), at(3), 3, {}, {}}, &front, std::nullopt)
+                  .drawn.empty());  // once
 }
 
 TEST(BackPath, TheEphemerisGivesTheSunsElevationAndTheFaceItsAzimuth) {
@@ -144,14 +144,14 @@ TEST(BackPath, TheEphemerisGivesTheSunsElevationAndTheFaceItsAzimuth) {
     return Vec3(std::cos(el) * std::sin(az), std::cos(el) * std::cos(az), std::sin(el));
   };
   const LightEstimate front = sunIn(s.T_cam_tag.linear() * dir(43));
-  const BackResult r = path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, &front, degToRad(35));
+  const BackResult r = path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}, {}}, &front, degToRad(35));
   ASSERT_TRUE(r.sunLit) << r.note;
   EXPECT_TRUE(r.ephemeris);
   // Within the marker pose's error (the face's azimuth is kept, the elevation is exactly the ephemeris's).
   EXPECT_NEAR(radToDeg(std::asin(r.sunMarker.z())), 35.0, 1e-9);
   EXPECT_LT(radToDeg(angleBetween(r.sunMarker, dir(35))), 2.0);
   // Non-finite elevations are ignored (the face's own is drawn).
-  const BackResult n = path->process(BackFrame{tracking::viewOf(s.gray), at(2), 2, {}}, &front, NAN);
+  const BackResult n = path->process(BackFrame{tracking::viewOf(s.gray), at(2), 2, {}, {}}, &front, NAN);
   EXPECT_FALSE(n.ephemeris);
   EXPECT_LT(radToDeg(angleBetween(n.sunMarker, dir(43))), 2.0);
 }
@@ -162,10 +162,10 @@ TEST(BackPath, WithoutTheMarkerTheCameraPictureIsShownAlone) {
   auto path = makePath(s, &out);
   if (!path) GTEST_SKIP() << "no EGL surfaceless display here";
   const LightEstimate front = sunIn(Vec3(0, -1, 0.2));
-  ASSERT_TRUE(path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, &front, std::nullopt).markerFound);
+  ASSERT_TRUE(path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}, {}}, &front, std::nullopt).markerFound);
   // The marker leaves the view: the last pose is not drawn again.
   const cv::Mat empty(480, 640, CV_8UC1, cv::Scalar(128));
-  const BackResult r = path->process(BackFrame{tracking::viewOf(empty), at(2), 2, {}}, &front, std::nullopt);
+  const BackResult r = path->process(BackFrame{tracking::viewOf(empty), at(2), 2, {}, {}}, &front, std::nullopt);
   EXPECT_FALSE(r.markerFound);
   EXPECT_TRUE(r.presented) << r.note;
   EXPECT_NE(r.note.find("marker"), std::string::npos) << r.note;
@@ -178,16 +178,16 @@ TEST(BackPath, NoConfidentOrOnlyDiffuseLightIsDrawnUnderTheOvercastSky) {
   const output::SurfacelessOutput* out = nullptr;
   auto path = makePath(s, &out);
   if (!path) GTEST_SKIP() << "no EGL surfaceless display here";
-  const BackResult none = path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, nullptr, std::nullopt);
+  const BackResult none = path->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}, {}}, nullptr, std::nullopt);
   ASSERT_TRUE(none.markerFound);
   EXPECT_FALSE(none.sunLit);
   EXPECT_NE(none.note.find("overcast"), std::string::npos) << none.note;
   EXPECT_TRUE(none.presented);
   const LightEstimate diffuse = sunIn(Vec3(0, -1, 0.2), 0.9, true), weak = sunIn(Vec3(0, -1, 0.2), 0.1);
-  EXPECT_FALSE(path->process(BackFrame{tracking::viewOf(s.gray), at(2), 2, {}}, &diffuse, std::nullopt).sunLit);
-  EXPECT_FALSE(path->process(BackFrame{tracking::viewOf(s.gray), at(3), 3, {}}, &weak, std::nullopt).sunLit);
+  EXPECT_FALSE(path->process(BackFrame{tracking::viewOf(s.gray), at(2), 2, {}, {}}, &diffuse, std::nullopt).sunLit);
+  EXPECT_FALSE(path->process(BackFrame{tracking::viewOf(s.gray), at(3), 3, {}, {}}, &weak, std::nullopt).sunLit);
   const LightEstimate sun = sunIn(s.T_cam_tag.linear() * Vec3(0, 0.5, 0.86));
-  const BackResult lit = path->process(BackFrame{tracking::viewOf(s.gray), at(4), 4, {}}, &sun, std::nullopt);
+  const BackResult lit = path->process(BackFrame{tracking::viewOf(s.gray), at(4), 4, {}, {}}, &sun, std::nullopt);
   EXPECT_TRUE(lit.sunLit) << lit.note;
 }
 
@@ -218,7 +218,7 @@ TEST(BackPath, SeveralFindsEachStandAtTheirPlacementInTheMarkersFrame) {
   auto single = makePath(s, &out);
   if (!single) GTEST_SKIP() << "no EGL surfaceless display here";
   const LightEstimate front = sunIn(s.T_cam_tag.linear() * Vec3(0.3, -0.4, 0.87).normalized());
-  ASSERT_TRUE(single->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, &front, std::nullopt).presented);
+  ASSERT_TRUE(single->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}, {}}, &front, std::nullopt).presented);
   const output::RgbaFrame alone = out->lastFrame();
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("fl-back-finds-" + std::to_string(::getpid()));
@@ -248,7 +248,7 @@ TEST(BackPath, SeveralFindsEachStandAtTheirPlacementInTheMarkersFrame) {
   bs.finds = {"column_drum", (dir / "find.toml").string()};
   auto both = BackPath::create(bs, std::move(*o));
   ASSERT_TRUE(both.ok()) << both.error().message;
-  const BackResult r = (*both)->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}}, &front, std::nullopt);
+  const BackResult r = (*both)->process(BackFrame{tracking::viewOf(s.gray), at(1), 1, {}, {}}, &front, std::nullopt);
   ASSERT_TRUE(r.presented) << r.note;
   const output::RgbaFrame& two = out2->lastFrame();
   const int changedAlone = changedPixels(alone, s.gray, 6), changedTwo = changedPixels(two, s.gray, 6);
@@ -337,7 +337,7 @@ TEST(BackPath, ThePhotometricFindIsExposedLikeTheGroundAndFollowsAnExposureStep)
   const cv::Mat dim = photometricTag(s, 40000, 1e-4, enc, e);
   path->captureNext();
   const BackResult a =
-      path->process(BackFrame{tracking::viewOf(bright), at(1), 1, {200, 1.0, std::nullopt}}, &sun, std::nullopt);
+      path->process(BackFrame{tracking::viewOf(bright), at(1), 1, {200, 1.0, std::nullopt}, {}}, &sun, std::nullopt);
   ASSERT_TRUE(a.markerFound) << a.note;
   EXPECT_EQ(a.photometry.display, "camera") << a.photometry.displayWhy;
   ASSERT_TRUE(a.photometry.groundLux.has_value()) << a.photometry.groundWhy;
@@ -352,7 +352,7 @@ TEST(BackPath, ThePhotometricFindIsExposedLikeTheGroundAndFollowsAnExposureStep)
   EXPECT_NEAR(a.photometry.sunLux * 0.87 + a.photometry.skyLux, *a.photometry.groundLux, 0.05 * 40000);
   path->captureNext();
   const BackResult b =
-      path->process(BackFrame{tracking::viewOf(dim), at(2), 2, {100, 1.0, std::nullopt}}, &sun, std::nullopt);
+      path->process(BackFrame{tracking::viewOf(dim), at(2), 2, {100, 1.0, std::nullopt}, {}}, &sun, std::nullopt);
   ASSERT_TRUE(b.photometry.groundLux.has_value()) << b.photometry.groundWhy;
   EXPECT_NEAR(*b.photometry.groundLux, *a.photometry.groundLux, 0.03 * 40000);
   ASSERT_FALSE(a.drawn.empty());
@@ -375,14 +375,56 @@ TEST(BackPath, ThePhotometricFindIsExposedLikeTheGroundAndFollowsAnExposureStep)
   // The response unknown: Reinhard, and why.
   auto plain = makePhotometricPath(s, &out, false);
   const BackResult c =
-      plain->process(BackFrame{tracking::viewOf(bright), at(1), 1, {200, 1.0, std::nullopt}}, &sun, std::nullopt);
+      plain->process(BackFrame{tracking::viewOf(bright), at(1), 1, {200, 1.0, std::nullopt}, {}}, &sun, std::nullopt);
   ASSERT_TRUE(c.markerFound);
   EXPECT_EQ(c.photometry.display, "reinhard");
   EXPECT_NE(c.photometry.displayWhy.find("unknown"), std::string::npos) << c.photometry.displayWhy;
   EXPECT_FALSE(c.photometry.groundLux.has_value());
   // No exposure recorded: Reinhard too.
   auto noExposure = makePhotometricPath(s, &out, true);
-  const BackResult d = noExposure->process(BackFrame{tracking::viewOf(bright), at(1), 1, {}}, &sun, std::nullopt);
+  const BackResult d = noExposure->process(BackFrame{tracking::viewOf(bright), at(1), 1, {}, {}}, &sun, std::nullopt);
   EXPECT_EQ(d.photometry.display, "reinhard");
   EXPECT_NE(d.photometry.displayWhy.find("exposure"), std::string::npos) << d.photometry.displayWhy;
+}
+
+// A shaded face under a sunny ground (issue 28: the tarp): the face reads diffuse light, the ephemeris's sun is
+// offered through the checked compass, and the marker decides. 90 klux on the marker (the clear sky's sun plus sky at
+// 60°) draws the sun there; 8 klux (about the sky alone) keeps the overcast sky.
+TEST(BackPath, AShadedFaceOverASunnyGroundDrawsTheEphemerisSunWhereTheMarkerReadsSunlight) {
+  Scene s;
+  s.T_cam_tag = tracking::lookAtTarget(2.0, degToRad(-45));
+  const output::SurfacelessOutput* out = nullptr;
+  auto path = makePhotometricPath(s, &out, true);
+  if (!path) GTEST_SKIP() << "no EGL surfaceless display here";
+  LightEstimate diffuse;
+  diffuse.valid = true;
+  diffuse.overcast = true;
+  for (auto& c : diffuse.ambient.channel) c[0] = 100;
+  const Vec3 sunMarker = Vec3(0.3, -0.4, 0.87).normalized();
+  const Vec3 sunCam = s.T_cam_tag.linear() * sunMarker;  // the test's mounts: the front camera is the back one
+  photometry::PixelEncoding enc;
+  photometry::Exposure e;
+  const cv::Mat sunny = photometricTag(s, 90000, 1e-4, enc, e);
+  const BackResult a = path->process(BackFrame{tracking::viewOf(sunny), at(1), 1, {100, 1.0, std::nullopt}, sunCam},
+                                     &diffuse, std::nullopt);
+  ASSERT_TRUE(a.markerFound) << a.note;
+  ASSERT_TRUE(std::isfinite(a.shadedSunTest));
+  EXPECT_GT(a.shadedSunTest, 1.3);
+  EXPECT_TRUE(a.sunFromMarker);
+  EXPECT_TRUE(a.sunLit);
+  EXPECT_LT(radToDeg(angleBetween(a.sunMarker, sunMarker)), 3.0);  // the tag's pose turns it back
+  EXPECT_LT(a.photometry.shadowRatio, 0.5);                        // a real shadow
+  const cv::Mat shaded = photometricTag(s, 8000, 1e-3, enc, e);
+  const BackResult b = path->process(BackFrame{tracking::viewOf(shaded), at(2), 2, {1000, 1.0, std::nullopt}, sunCam},
+                                     &diffuse, std::nullopt);
+  ASSERT_TRUE(b.markerFound) << b.note;
+  EXPECT_LT(b.shadedSunTest, 0.8);
+  EXPECT_FALSE(b.sunFromMarker);
+  EXPECT_FALSE(b.sunLit);
+  EXPECT_EQ(b.photometry.shadowRatio, 1.0);  // overcast: no shadow to darken
+  // Without the offer (no checked compass), a diffuse face is drawn overcast and nothing is tested.
+  const BackResult c =
+      path->process(BackFrame{tracking::viewOf(sunny), at(3), 3, {100, 1.0, std::nullopt}, {}}, &diffuse, std::nullopt);
+  EXPECT_FALSE(c.sunLit);
+  EXPECT_FALSE(std::isfinite(c.shadedSunTest));
 }

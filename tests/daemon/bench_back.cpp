@@ -44,7 +44,7 @@ void BM_BackPathStep(benchmark::State& state) {
     const double az = state.range(0) ? degToRad(static_cast<double>(seq)) : 0.0;
     front.lights[0].direction = T_cam_tag.linear() * Vec3(0.5 * std::cos(az), 0.5 * std::sin(az), 0.87).normalized();
     const BackResult r =
-        (*path)->process(BackFrame{tracking::viewOf(frame), Timestamp{std::chrono::milliseconds(33 * seq)}, seq, {}},
+        (*path)->process(BackFrame{tracking::viewOf(frame), Timestamp{std::chrono::milliseconds(33 * seq)}, seq, {}, {}},
                          &front, std::nullopt);
     ++seq;
     markers += r.markerFound ? 1 : 0;

@@ -182,3 +182,25 @@ TEST(LightHold, ADiffuseReadingAfterADirectionalOneIsHeldOnlyOnceItLasts) {
   now.push(at(1033ms), true, diffuse, std::nullopt);
   EXPECT_TRUE(now.at(at(1033ms)).held->light.overcast);
 }
+
+// The ephemeris's sun offered with a face reading (FrontResult::ephemerisSunFront) is held with a diffuse reading
+// only: under a tarp the back path may draw it (BackFrame::shadedSunFront); a directional reading's own light is drawn.
+TEST(LightHold, TheEphemerisSunIsHeldWithADiffuseReadingOnly) {
+  LightHold h({.hold = 2s, .tolerance = 0ms, .capacity = 300, .diffuseAfter = 0ms});
+  FrontResult r;
+  r.faceFound = true;
+  r.stamp = at(1000ms);
+  r.front = lightFrom(0.1);
+  r.front.lights.front().confidence = 0.9;  // directional
+  r.ephemerisSunFront = Vec3(0, -0.5, 1).normalized();
+  h.push(r);
+  ASSERT_NE(h.at(at(1000ms)).held, nullptr);
+  EXPECT_FALSE(h.at(at(1000ms)).held->shadedSun.has_value());
+  r.stamp = at(1033ms);
+  r.front.overcast = true;
+  h.push(r);
+  const LightHold::Pick p = h.at(at(1033ms));
+  ASSERT_NE(p.held, nullptr);
+  ASSERT_TRUE(p.held->shadedSun.has_value());
+  EXPECT_LT((*p.held->shadedSun - *r.ephemerisSunFront).norm(), 1e-12);
+}

@@ -95,44 +95,35 @@ Vec3 skyOnGround(const gl::SceneLight& l) {
 
 }  // namespace
 
-void BackPath::expose(const BackFrame& f, BackResult& r) {
+BackPath::MarkerReading BackPath::readMarker(const BackFrame& f, BackResult& r) {
   BackPhotometry& p = r.photometry;
-  const Vec3 sky = skyOnGround(light_);
-  const Vec3 sun =
-      light_.sunEnabled ? Vec3(light_.sunIrradiance * std::max(light_.sunDirection.z(), 0.0)) : Vec3(Vec3::Zero());
-  const Vec3 model = sun + sky;  // the model's illuminance on the ground, klux
-  p.shadowRatio = light_.sunEnabled && light_.sunShadows && sky::luminanceOf(model) > 0
-                      ? sky::luminanceOf(sky) / sky::luminanceOf(model)
-                      : 1.0;
+  MarkerReading out;
   // The frame's exposure, if the camera's response and the frame's controls say it.
   const CameraPhotometry& cam = settings_.photometry;
-  std::optional<photometry::Exposure> exposure;
-  std::string why;
   if (!cam.encoding) {
-    why = cam.unknownWhy.empty() ? "the back camera's response is unknown" : cam.unknownWhy;
+    out.why = cam.unknownWhy.empty() ? "the back camera's response is unknown" : cam.unknownWhy;
   } else if (cam.encoding->response.kind() == photometry::ResponseKind::Table) {
-    why = "the back camera's tabulated response is not drawn by the GPU (only srgb, linear, gamma)";
+    out.why = "the back camera's tabulated response is not drawn by the GPU (only srgb, linear, gamma)";
   } else {
     auto e = photometry::exposureFromControls(f.exposure.exposure_us, f.exposure.analogueGain, 1.0, cam.fNumber, true);
     if (e)
-      exposure = *e;
+      out.exposure = *e;
     else
-      why = "the back frame's exposure: " + e.error().message;
+      out.why = "the back frame's exposure: " + e.error().message;
   }
-  double k = 0;  // signal per cd/m²
-  if (exposure) {
-    auto s = photometry::signalPerLuminance(*exposure, cam.calibration);
+  if (out.exposure) {
+    auto s = photometry::signalPerLuminance(*out.exposure, cam.calibration);
     if (s) {
-      k = *s;
+      out.k = *s;
     } else {
-      why = "the back frame's exposure: " + s.error().message;
-      exposure.reset();
+      out.why = "the back frame's exposure: " + s.error().message;
+      out.exposure.reset();
     }
   }
   // The marker's cells: the ground's illuminance this frame, through the same exposure.
-  if (exposure) {
+  if (out.exposure) {
     const auto cells = sampleMarkerCells(f.view, settings_.camera, r.marker->T_backcam_marker, cells_);
-    auto m = photometry::markerIlluminance(cells, *cam.encoding, *exposure, cam.calibration, settings_.whiteBalance,
+    auto m = photometry::markerIlluminance(cells, *cam.encoding, *out.exposure, cam.calibration, settings_.whiteBalance,
                                            settings_.print);
     if (m) {
       p.groundLux = m->luminous_lux;
@@ -149,11 +140,10 @@ void BackPath::expose(const BackFrame& f, BackResult& r) {
       p.groundWhy = m.error().message;
     }
   } else {
-    p.groundWhy = why;
+    p.groundWhy = out.why;
   }
   // The ground's light: the median of the recent readings per channel (a blurred or half-hidden marker's outlier
-  // does not move it; a step of the light is followed after half the window), over the model's own.
-  std::optional<Vec3> measured;
+  // does not move it; a step of the light is followed after half the window).
   if (!recentLogE_.empty()) {
     Vec3 med;
     for (int c = 0; c < 3; ++c) {
@@ -162,8 +152,26 @@ void BackPath::expose(const BackFrame& f, BackResult& r) {
       std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
       med[c] = std::exp(v[v.size() / 2]);
     }
-    measured = med;
+    out.measured_lux = med;
   }
+  return out;
+}
+
+void BackPath::expose(const MarkerReading& reading, BackResult& r) {
+  BackPhotometry& p = r.photometry;
+  const Vec3 sky = skyOnGround(light_);
+  const Vec3 sun =
+      light_.sunEnabled ? Vec3(light_.sunIrradiance * std::max(light_.sunDirection.z(), 0.0)) : Vec3(Vec3::Zero());
+  const Vec3 model = sun + sky;  // the model's illuminance on the ground, klux
+  p.shadowRatio = light_.sunEnabled && light_.sunShadows && sky::luminanceOf(model) > 0
+                      ? sky::luminanceOf(sky) / sky::luminanceOf(model)
+                      : 1.0;
+  const CameraPhotometry& cam = settings_.photometry;
+  const std::optional<photometry::Exposure>& exposure = reading.exposure;
+  const std::string& why = reading.why;
+  const double k = reading.k;
+  // Over the model's own level.
+  const std::optional<Vec3>& measured = reading.measured_lux;
   Vec3 level(1, 1, 1);
   if (measured && sky::luminanceOf(model) > 0)
     for (int c = 0; c < 3; ++c) level[c] = (*measured)[c] / (1000 * std::max(model[c], 1e-9));
@@ -244,6 +252,32 @@ BackResult BackPath::process(const BackFrame& in, const LightEstimate* front, st
       r.ephemeris = true;
     }
   }
+  std::optional<MarkerReading> reading;
+  if (r.markerFound) reading = readMarker(in, r);
+  // A shaded face under a sunny ground (a tarp, a hat's brim): the face reads diffuse light, the marker reads more
+  // than the sky alone gives. With the ephemeris's sun through the checked compass, draw it where the marker's
+  // reading is nearer (in log) the clear sky's sun-plus-sky than its sky alone.
+  if (r.markerFound && !sun && in.shadedSunFront && reading->measured_lux) {
+    const Mat3 R_back_front = settings_.T_device_back.linear().transpose() * settings_.T_device_front.linear();
+    const Mat3 R_marker_back = r.marker->T_backcam_marker.linear().transpose();
+    const Vec3 sunM = (R_marker_back * R_back_front * *in.shadedSunFront).normalized();
+    if (sunM.z() > 0) {
+      gl::SkyLightOptions so;
+      so.sunDirection = sunM;
+      so.turbidity = settings_.turbidity;
+      if (auto clear = gl::skyLight(so)) {
+        const double skyOnly = sky::luminanceOf(skyOnGround(*clear));
+        const double withSun = skyOnly + sky::luminanceOf(clear->sunIrradiance) * sunM.z();
+        const double measured = sky::luminanceOf(*reading->measured_lux) / 1000;  // klux, the model's unit
+        r.shadedSunTest = measured / std::sqrt(std::max(skyOnly * withSun, 1e-12));
+        if (r.shadedSunTest >= 1) {
+          sun = sunM;
+          r.ephemeris = true;
+          r.sunFromMarker = true;
+        }
+      }
+    }
+  }
   if (r.markerFound && !sun)
     r.note = front ? "no confident face light: drawn under the overcast sky" : "no face light: overcast sky";
   // What this frame needs (scene/scene_policy.hpp).
@@ -270,7 +304,7 @@ BackResult BackPath::process(const BackFrame& in, const LightEstimate* front, st
       r.note = "sky: " + (light ? std::string("rejected by the renderer") : light.error().message);
     }
   }
-  if (r.markerFound && lightSet_) expose(in, r);
+  if (r.markerFound && lightSet_) expose(*reading, r);
   r.sunLit = sun.has_value() && lastSun_.has_value();
   if (r.sunLit) r.sunMarker = *lastSun_;
   if (r.markerFound) {

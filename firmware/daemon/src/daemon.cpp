@@ -166,6 +166,7 @@ json backJson(const BackResult& r) {
          {"marker", r.markerFound},
          {"sun_lit", r.sunLit},
          {"sun_elevation_from_ephemeris", r.ephemeris},
+         {"sun_from_marker", r.sunFromMarker},
          {"presented", r.presented},
          {"ms", r.ms},
          {"cpu_ms", r.cpuMs}};
@@ -176,6 +177,7 @@ json backJson(const BackResult& r) {
     j["marker_reprojection_px"] = r.marker->reprojRms_px;
   }
   if (r.sunLit) j["sun_marker"] = {r.sunMarker.x(), r.sunMarker.y(), r.sunMarker.z()};
+  if (std::isfinite(r.shadedSunTest)) j["shaded_sun_test"] = r.shadedSunTest;
   if (r.markerFound) {
     // How the find was exposed (issue 28): the camera's own mapping or Reinhard (and why), the ground's light.
     const BackPhotometry& p = r.photometry;
@@ -614,6 +616,7 @@ void Daemon::renderLoop() {
     // bounded, for the front to read past the stamp, so which light a frame gets does not depend on thread speed.
     std::optional<LightEstimate> light;
     std::optional<double> sunElevation;  // the ephemeris's, when the fusion found that light to be the sun
+    std::optional<Vec3> shadedSun;       // the ephemeris's sun with a diffuse face light (HeldLight::shadedSun)
     Timestamp lightStamp;
     Duration lightAge{0};
     const char* why = "";
@@ -631,6 +634,7 @@ void Daemon::renderLoop() {
       if (pick.held) {
         light = pick.held->light;
         sunElevation = pick.held->sunElevation;
+        shadedSun = pick.held->shadedSun;
         lightStamp = pick.held->stamp;
         lightAge = pick.age;
       }
@@ -645,6 +649,7 @@ void Daemon::renderLoop() {
       if (then && now) {
         const Mat3 m = cameraTurnBetween(*then, *now, front_->settings().T_device_front.rotation());
         light = geo::rotateEstimate(*light, m);
+        if (shadedSun) shadedSun = (m * *shadedSun).normalized();
         turn_deg = radToDeg(Eigen::AngleAxisd(m).angle());
       }
     }
@@ -658,7 +663,7 @@ void Daemon::renderLoop() {
     if (capture) (*stage)->captureNext();
     const drivers::FrameControls& controls = frame->controls();
     const BackFrame in{view, frame->stamp(), frame->sequence(),
-                       FrameExposure{controls.exposure_us, controls.analogueGain, controls.whiteBalance_K}};
+                       FrameExposure{controls.exposure_us, controls.analogueGain, controls.whiteBalance_K}, shadedSun};
     BackResult r = (*stage)->process(in, light ? &*light : nullptr, sunElevation);
     if (settings_.backLog) {
       std::optional<double> latency;

@@ -203,6 +203,15 @@ void FrontPath::chooseUnitLight(FrontResult& r, const geo::FrameChain* chain) {
     r.headingOffsetSigma_deg = radToDeg(heading_.sigma());
   }
   r.headingUpdates = headingUpdates_;
+  const bool checked = settings_.useHeadingCheck && headingUpdates_ >= settings_.headingMinUpdates &&
+                       heading_.sigma() < degToRad(settings_.headingMaxSigma_deg);
+  const Mat3 R_front_world = chain->R_world_front().transpose();
+  if (checked && f.astronomical.z() > 0) {
+    // The AHRS's world is turned by the offset from the true one: undo it on the ephemeris's sun (headingCorrection
+    // maps the AHRS world onto the true one, so its inverse maps the true sun into the AHRS world).
+    const Vec3 sunAhrs = geo::headingCorrection(heading_.offset()).conjugate() * f.astronomical;
+    r.ephemerisSunFront = (R_front_world * sunAhrs).normalized();
+  }
   switch (f.verdict) {
     case geo::SunVerdict::Night: r.unitState = S::Night; return;
     case geo::SunVerdict::Overcast: r.unitState = S::Overcast; return;
@@ -214,14 +223,8 @@ void FrontPath::chooseUnitLight(FrontResult& r, const geo::FrameChain* chain) {
     case geo::SunVerdict::Agrees: break;
   }
   r.unitState = S::Sun;
-  const Mat3 R_front_world = chain->R_world_front().transpose();
-  const bool checked = settings_.useHeadingCheck && headingUpdates_ >= settings_.headingMinUpdates &&
-                       heading_.sigma() < degToRad(settings_.headingMaxSigma_deg);
-  if (checked) {
-    // The AHRS's world is turned by the offset from the true one: undo it on the ephemeris's sun (headingCorrection
-    // maps the AHRS world onto the true one, so its inverse maps the true sun into the AHRS world).
-    const Vec3 sunAhrs = geo::headingCorrection(heading_.offset()).conjugate() * f.astronomical;
-    r.unitLightFront = (R_front_world * sunAhrs).normalized();
+  if (r.ephemerisSunFront) {
+    r.unitLightFront = r.ephemerisSunFront;
     r.unitSource = FrontResult::UnitSource::EphemerisHeading;
     return;
   }

@@ -21,10 +21,11 @@ void LightHold::push(const FrontResult& r) {
     push(r.stamp, r.faceFound, light, std::nullopt);
     return;
   }
-  push(r.stamp, r.faceFound, r.front, sunElevation);
+  push(r.stamp, r.faceFound, r.front, sunElevation, r.ephemerisSunFront);
 }
 
-void LightHold::push(Timestamp stamp, bool faceFound, const LightEstimate& light, std::optional<double> sunElevation) {
+void LightHold::push(Timestamp stamp, bool faceFound, const LightEstimate& light, std::optional<double> sunElevation,
+                     std::optional<Vec3> shadedSun) {
   if (newest_ && stamp < *newest_) held_.clear(), diffuseSince_.reset();
   newest_ = stamp;
   if (!faceFound || !light.valid) return;  // the estimator read nothing here: the last reading stands
@@ -33,12 +34,13 @@ void LightHold::push(Timestamp stamp, bool faceFound, const LightEstimate& light
   };
   if (!diffuse(light)) {
     diffuseSince_.reset();
+    shadedSun.reset();  // the face's own light is drawn
   } else if (!held_.empty() && !diffuse(held_.back().light)) {
     // A change from a directional light to none: held once it has lasted (the directional one stands meanwhile).
     if (!diffuseSince_) diffuseSince_ = stamp;
     if (stamp - *diffuseSince_ < s_.diffuseAfter) return;
   }
-  held_.push_back({stamp, light, sunElevation});
+  held_.push_back({stamp, light, sunElevation, shadedSun});
   while (held_.size() > std::max<std::size_t>(s_.capacity, 1)) held_.pop_front();
 }
 

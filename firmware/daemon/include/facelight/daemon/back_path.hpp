@@ -104,8 +104,18 @@ class BackPath final : public BackStage {
   };
   std::vector<Find> finds_;
   [[nodiscard]] gl::ToneMapping toneMapping(const gl::SceneLight& light) const;
-  /// The frame's exposure (BackPhotometry) and the tone mapping that goes with it, set on the renderer.
-  void expose(const BackFrame& frame, BackResult& r);
+  /// The frame's exposure and the marker's ground light (this frame's reading into r.photometry and recentLogE_,
+  /// the median of the recent ones).
+  struct MarkerReading {
+    std::optional<photometry::Exposure> exposure;
+    double k = 0;                      // signal per cd/m²
+    std::string why;                   // without an exposure: why
+    std::optional<Vec3> measured_lux;  // the median of the recent readings per channel
+  };
+  [[nodiscard]] MarkerReading readMarker(const BackFrame& frame, BackResult& r);
+  /// The drawn light's level and shadow ratio (BackPhotometry) and the tone mapping that goes with the frame's
+  /// exposure, set on the renderer.
+  void expose(const MarkerReading& reading, BackResult& r);
   MarkerCellTemplate cells_;
   gl::SceneLight light_;         // the sky model's light as last set (its own level)
   gl::ToneMapping reinhard_;     // its Reinhard mapping, for a frame whose exposure is unknown

@@ -1,6 +1,7 @@
 #pragma once
 // The back path as the daemon's render thread drives it, without the GL behind it (back_path.hpp's BackPath is the
 // unit's; the daemon library stays free of EGL so its sanitizer tests need no display).
+#include <limits>
 #include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
@@ -19,6 +20,10 @@ struct BackFrame {
   Timestamp stamp;
   std::uint32_t sequence = 0;
   FrameExposure exposure;
+  /// With a diffuse face light: the ephemeris's sun through the checked compass (front-camera frame, turned like the
+  /// face light; HeldLight::shadedSun). The back path draws it when the marker reads sunlight (the face is shaded,
+  /// the ground is not).
+  std::optional<Vec3> shadedSunFront;
 };
 
 /// How the find was drawn (issue 28) and the light on the ground it was drawn under.
@@ -49,8 +54,13 @@ struct BackResult {
   std::uint32_t sequence = 0;
   bool markerFound = false;
   std::optional<tracking::MarkerPose> marker;
-  bool sunLit = false;      ///< drawn under a clear sky with the face's sun (else overcast)
-  bool ephemeris = false;   ///< the sun's elevation was the astronomical one
+  bool sunLit = false;     ///< drawn under a clear sky with the face's sun (else overcast)
+  bool ephemeris = false;  ///< the sun's elevation was the astronomical one
+  /// The face read diffuse light, the marker sunlight: the ephemeris's sun drawn (BackFrame::shadedSunFront).
+  bool sunFromMarker = false;
+  /// With a shaded sun offered: the marker's light over the geometric mean of the clear sky's sky-only and
+  /// sun-plus-sky light on the ground (≥ 1: sunlit); NaN when not tested.
+  double shadedSunTest = std::numeric_limits<double>::quiet_NaN();
   Vec3 sunMarker{0, 0, 1};  ///< the sun in the marker frame, when sunLit
   bool presented = false;   ///< the frame reached the output
   double ms = 0;            ///< wall time of the whole step (detect, track, draw, present)

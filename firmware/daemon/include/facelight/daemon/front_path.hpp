@@ -101,6 +101,10 @@ struct FrontResult {
   /// ephemeris's sun through the compass checked against it (unitSourceName gives the log's words).
   enum class UnitSource { None, Face, FaceEphemerisElevation, EphemerisHeading };
   UnitSource unitSource = UnitSource::None;
+  /// The ephemeris's sun in the front camera at `stamp` through the compass once checked against the sun (its σ
+  /// small enough), while the sun is up — whatever the face reads: under a tarp the face reads diffuse light while
+  /// the ground may be in the sun, which the back path tells from the marker (BackFrame::shadedSunFront).
+  std::optional<Vec3> ephemerisSunFront;
   std::optional<double> headingOffset_deg;  ///< the compass check's estimate, once it has one
   double headingOffsetSigma_deg = 0;
   std::size_t headingUpdates = 0;

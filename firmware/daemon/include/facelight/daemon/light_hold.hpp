@@ -46,6 +46,9 @@ struct HeldLight {
   Timestamp stamp;
   LightEstimate light;
   std::optional<double> sunElevation;
+  /// A diffuse reading's ephemeris sun (FrontResult::ephemerisSunFront, front camera): the face may be shaded while
+  /// the ground is not.
+  std::optional<Vec3> shadedSun;
 };
 
 /// The turn a light fixed in the world makes in a camera rigidly mounted on the device, from the device's
@@ -62,7 +65,9 @@ class LightHold {
   /// Every front result, in stamp order; only a face with a valid estimate is held. A stamp earlier than the newest (a
   /// replay restarted, a clock stepped) forgets what was held: pairing across the jump would be meaningless.
   void push(const FrontResult& r);
-  void push(Timestamp stamp, bool faceFound, const LightEstimate& light, std::optional<double> sunElevation);
+  /// `shadedSun`: kept with a diffuse reading only (HeldLight::shadedSun).
+  void push(Timestamp stamp, bool faceFound, const LightEstimate& light, std::optional<double> sunElevation,
+            std::optional<Vec3> shadedSun = std::nullopt);
 
   struct Pick {
     const HeldLight* held = nullptr;  ///< null: no face light for this frame (see `why`); valid until the next push
