@@ -1,6 +1,7 @@
 #include "session.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -26,6 +27,7 @@
 #include "facelight/drivers/sim_i2c_bus.hpp"
 #include "facelight/geo/solar.hpp"
 #include "facelight/motion/synthetic.hpp"
+#include "facelight/photometry/colour.hpp"
 #include "facelight/render/find_placement.hpp"
 #include "facelight/render/procedural.hpp"
 #include "facelight/render/prt_asset.hpp"
@@ -39,7 +41,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 namespace {
 
-constexpr int kFormatVersion = 5;  // of the generator's output: part of the session hash
+constexpr int kFormatVersion = 6;  // of the generator's output: part of the session hash
 constexpr int kFrontW = 640, kFrontH = 480, kBackW = 640, kBackH = 360;
 constexpr double kFrontF = 500, kBackF = 520;                    // pixels: ~65° and ~63° horizontal fields of view
 constexpr Duration kBackOffset = std::chrono::milliseconds(11);  // the cameras are not synchronised
@@ -47,12 +49,27 @@ constexpr double kGamma = 2.2;
 // The front camera's photometry (docs/field-session.md, "Photometry"): a lens at f/2.0 and a sensor whose unity-gain
 // full scale is reached by 1.2 cd·s/m² × N²/t (ISO 100 by the ISO 12232 saturation-based speed: C = 78/(0.65·S));
 // the skin's luminous albedo is 0.4 at the subject's median albedo (photometry::AlbedoPrior's mean). With the sky's
-// radiance in kcd/m² and the sun in klux (render/sky), a face pixel's linear level is exactly
-//   255 · (ρ·E/π) · t·g / (N²·C),   ρ = 0.4 · albedo / median(albedo)
-// and a sky pixel's 255 · L · t·g/(N²·C): the recorded pixels are scene luminance through the recorded exposure.
+// radiance in kcd/m² and the sun in klux (render/sky), a face pixel's linear level in channel c of the renderer's
+// linear RGB is exactly
+//   255 · (ρ·tint_c·E_c/π) · t·g·w_c / (N²·C),   ρ = 0.4 · albedo / median(albedo)
+// and a sky pixel's 255 · L_c · t·g·w_c/(N²·C), w = the frame's white-balance gains (red, 1, blue): the recorded
+// pixels are the scene's linear RGB through the recorded exposure and white balance.
 constexpr double kFrontFNumber = 2.0;
 constexpr double kFrontCalibration_cds_m2 = 1.2;
 constexpr double kSkinAlbedo = 0.4;
+// The skin's colour: its reflectance in the renderer's linear RGB (linear sRGB, Rec. 709 primaries) is albedo · tint,
+// the tint of a light-to-medium skin with Rec. 709 luminance 1 (so a face pixel's luminance under a neutral light is
+// the grey albedo's). Ratios R:G:B = 1.30 : 0.93 : 0.75, the reflectance of light skin at ~610/550/465 nm (Jacquez et
+// al. 1955, approximate).
+const Vec3 kSkinTint = [] {
+  const Vec3 t(1.30, 0.93, 0.75);
+  return Vec3(t / sky::luminanceOf(t));
+}();
+// The work lamp: a warm white of 3000 K (a blackbody, luminance 1 in linear sRGB) times its illuminance.
+constexpr double kLampCct_K = 3000;
+// The front camera's auto white balance (grey world): the illuminant's CCT estimated from the frame's mean linear
+// RGB, clamped to this range and smoothed in mired.
+constexpr double kAwbMin_K = 2500, kAwbMax_K = 10000;
 // The back camera's photometry, its own (deliberately not the front's, so a reader that mixes them up is caught): a
 // lens at f/2.2 and a sensor whose unity-gain full scale is reached by 1.0 cd·s/m² × N²/t. The ground renderer's
 // radiance is in kcd/m² (render/sky's units), so a back pixel's linear level is exactly
@@ -92,6 +109,7 @@ struct Light {
   double sunElevation = 0;
   double sunIlluminance = 0;  ///< klux on a plane facing the sun, before cloud and shade
   bool sunUp = false;
+  Vec3 sunRgb = Vec3::Zero();  ///< the same per channel (linear RGB klux, its luminance sunIlluminance)
 };
 
 Result<Light> lightAt(const SessionOptions& o, const geo::CivilTime& utc0, double t, double cloud) {
@@ -120,8 +138,9 @@ Result<Light> lightAt(const SessionOptions& o, const geo::CivilTime& utc0, doubl
   auto s = sky::Sky::create(p);
   if (!s) return s.error();
   Light l{std::move(*s), sun->directionEnu, elevationFromEnu(sun->directionEnu), 0, sun->aboveHorizon};
-  l.sunIlluminance = sky::luminanceOf(sky::sunIlluminanceClear(3.0, std::min(sun->zenith, degToRad(90))));
-  if (!sun->aboveHorizon) l.sunIlluminance = 0;
+  l.sunRgb = sky::sunIlluminanceClear(3.0, std::min(sun->zenith, degToRad(90)));
+  l.sunIlluminance = sky::luminanceOf(l.sunRgb);
+  if (!sun->aboveHorizon) l.sunIlluminance = 0, l.sunRgb = Vec3::Zero();
   return l;
 }
 
@@ -142,8 +161,9 @@ tracking::CameraIntrinsics intrinsics(int w, int h, double f) {
 // 0.05 … 16 ms) and an analogue gain (1 … 16). The sensor's sensitivity (levels per scene unit per ms at unity gain)
 // is the camera's photometry's: the front's from kFrontFNumber and kFrontCalibration_cds_m2, the back's from
 // kBackFNumber and kBackCalibration_cds_m2 (generateSession); a dusk or a night scene is as dark as the exposure
-// limits leave it. The front meters the face (face-priority metering: its 90th percentile of linear levels at 140,
-// highlights kept); the back the whole picture (average metering, the mean at 18 % grey).
+// limits leave it. The front meters the face (face-priority metering: the 90th percentile of its linear luminance
+// before the white balance at 140, highlights kept); the back the whole picture (average metering, the mean at 18 %
+// grey).
 struct AutoExposure {
   double target = 140;  // linear levels of the meter
   double sensitivity = 1;
@@ -165,6 +185,23 @@ struct AutoExposure {
     s.gain = std::clamp(x / (sensitivity * s.exposure_ms), 1.0, 16.0);
     s.x = sensitivity * s.exposure_ms * s.gain;
     return s;
+  }
+};
+
+// Auto white balance as a webcam's grey world: each frame the illuminant is the frame's mean linear RGB (before
+// exposure), its CCT (photometry::cctOfCameraRgb_K, clamped to kAwbMin_K … kAwbMax_K; a frame without one keeps the
+// previous) followed 35 % of the way per frame in mired (as the AE follows its target), rounded to whole kelvin: the
+// frame's recorded white balance, whose gains (photometry::whiteBalanceGainsForCct) the picture is balanced with.
+struct AutoWhiteBalance {
+  double mired = 0;  // 0: no frame yet
+  int step(const Vec3& meanRgb) {
+    if (auto c = photometry::cctOfCameraRgb_K(meanRgb, photometry::WhiteBalanceGains{})) {
+      const double want = 1e6 / std::clamp(c->cct_K, kAwbMin_K, kAwbMax_K);
+      mired = mired > 0 ? mired + 0.35 * (want - mired) : want;
+    } else if (mired <= 0) {
+      mired = 1e6 / 6500;  // a first frame without colour: daylight
+    }
+    return static_cast<int>(std::lround(1e6 / mired));
   }
 };
 
@@ -190,17 +227,47 @@ void lineBlur(cv::Mat& img, double length, double angle) {
   cv::filter2D(img, img, -1, k, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
 }
 
+// The gamma encoding round(255 · (v/255)^(1/γ)) of a linear level v clipped to 0 … 255, as a table: the codes' lower
+// edges 255 · ((k − ½)/255)^γ, k = 1 … 255, and for each of 4096 equal bins of 0 … 255 how many edges lie below it;
+// the code is that count plus the edges between the bin's start and v (rarely more than one). Exactly the pow's
+// rounding (checked on 5·10⁷ levels), at a fraction of its time: the sensor step is most of a frame's.
+class GammaTable {
+ public:
+  GammaTable() {
+    for (int k = 1; k <= 255; ++k)
+      edges_[static_cast<std::size_t>(k - 1)] = 255.0 * std::pow((k - 0.5) / 255.0, kGamma);
+    for (int b = 0; b < kBins; ++b) {
+      const double start = b / kScale - 1e-6;  // at or below every v of the bin
+      below_[static_cast<std::size_t>(b)] =
+          static_cast<std::uint8_t>(std::upper_bound(edges_.begin(), edges_.end(), start) - edges_.begin());
+    }
+  }
+  [[nodiscard]] std::uint8_t encode(double v) const {
+    if (!(v > 0)) return 0;
+    if (v >= 255) return 255;
+    std::size_t code = below_[static_cast<std::size_t>(v * kScale)];
+    while (code < edges_.size() && edges_[code] <= v) ++code;
+    return static_cast<std::uint8_t>(code);
+  }
+
+ private:
+  static constexpr int kBins = 4096;
+  static constexpr double kScale = kBins / 255.0;
+  std::array<double, 255> edges_{};
+  std::array<std::uint8_t, kBins> below_{};
+};
+
 // Linear levels → the 8-bit value a gamma-encoding camera writes: exposure, read + shot noise, gamma, clipping.
 std::uint8_t encodeLevel(double v, double gain, std::normal_distribution<double>& g, std::mt19937_64& rng) {
+  static const GammaTable gamma;
   const double var = 1.2 * 1.2 + 0.04 * gain * std::max(0.0, v);
   v += std::sqrt(var) * g(rng);
-  v = std::clamp(v, 0.0, 255.0);
-  return static_cast<std::uint8_t>(std::lround(255.0 * std::pow(v / 255.0, 1.0 / kGamma)));
+  return gamma.encode(v);
 }
 
 // The frame as a UVC webcam's MJPEG stream delivers it (baseline JPEG, quality 90; libjpeg through OpenCV, which is
-// deterministic): ~10x smaller than YUYV, which keeps a 30-s session under 100 MB. The daemon decodes it (gray for
-// the face, colour for the back picture).
+// deterministic): ~10x smaller than YUYV, which keeps a 30-s session under 100 MB. Both cameras are colour (B, G, R
+// 8-bit as cv::imencode takes it); the daemon decodes them with cv::imdecode.
 std::vector<std::uint8_t> encodeMjpeg(const cv::Mat& img8) {
   std::vector<std::uint8_t> out;
   cv::imencode(".jpg", img8, out, {cv::IMWRITE_JPEG_QUALITY, 90});
@@ -227,6 +294,7 @@ struct FrameJob {
   Vec3 sunEnu{0, 0, 1};
   bool sunVisibleFace = false, sunVisibleGround = false;
   double sunIlluminance = 0;
+  Vec3 sunRgb = Vec3::Zero();      // klux per channel (linear RGB), its luminance sunIlluminance
   double sunClearIlluminance = 0;  // klux: the sun's before cloud and shade
   double skyHorizontal = 0;        // klux: the sky's on a horizontal plane
   std::optional<sky::Sky> sky;
@@ -238,9 +306,15 @@ struct FrameJob {
   double groundSkyUp = 0;     // E_sky(up): the sky's on the ground plane (synth::skyIrradianceUp)
   double realCardSunlit = 0;  // the share of the real card's 5 x 5 points the sun reaches (V_sun)
   // results
-  cv::Mat linear;  // CV_64F (front) or CV_32FC3 (back): scene units before exposure
+  cv::Mat linear;  // CV_64FC3 (front) or CV_32FC3 (back), B, G, R: scene units before exposure
   double meter = 0;
   AutoExposure::Setting exposure;
+  // front: the ambient SH's band-0 coefficient per channel (R, G, B), the frame's mean linear RGB (the AWB's
+  // illuminant estimate) and the white balance it was balanced with
+  Vec3 ambientL00 = Vec3::Zero();
+  Vec3 meanRgb = Vec3::Zero();
+  int whiteBalance_K = 0;
+  photometry::WhiteBalanceGains wbGains;
   std::vector<std::uint8_t> jpeg;  // the frame as recorded (MJPEG)
 };
 
@@ -252,49 +326,91 @@ struct Scene {
   std::vector<std::size_t> meterPixels;    // a fixed subsample of the face's measured pixels
   double backgroundScale = 1;              // scene units of a radiance seen directly (see renderFront)
   double lampIntensity = 0;                // klux·m² (scenario lamp)
+  Vec3 lampRgb = Vec3::Ones();             // the lamp's colour (linear RGB, luminance 1)
   synth::GroundScene ground;               // the marker frame: the tag at its origin, the trench along its +y
   synth::GroundCard virtualCard;           // the spot the unit draws its virtual card at (nothing real there)
   Mat3 R_world_marker = Mat3::Identity();  // the marker lies flat, its +y along the way the person faces at first
   tracking::CameraIntrinsics frontCam, backCam;
 };
 
+cv::Vec3d bgr(const Vec3& rgb) { return {rgb.z(), rgb.y(), rgb.x()}; }
+
+// The front camera's linear picture, per channel of the renderer's linear RGB (stored B, G, R as the back's and as
+// cv::imencode wants): the sky and the ground behind the head, the face over them. shadeLinear is linear in the light,
+// so the face is shaded once per direct light at unit irradiance (with its cast shadows) and once per channel for the
+// ambient SH (no lights), and combined per channel: I_c = tint_c · (sun_c · S + lamp_c · P + A_c) (shadeLinear's
+// output is ρ·E, the grey albedo in it). The meter reads the luminance of the untinted face, ρ·E_Y: the face's
+// luminance under a neutral light, what a grey face's meter read.
 void renderFront(const Scene& sc, FrameJob& j) {
   const Mat3 R_world_front = j.state.motion.q_world_device.toRotationMatrix() * sc.R_device_front;
   const Mat3 R_front_world = R_world_front.transpose();
+  const sky::Sky& s = *j.sky;
   // The sky and the ground behind the user, on a coarse grid of view directions (it is smooth), bilinear between.
-  cv::Mat grid(31, 41, CV_64F);
+  cv::Mat grid(31, 41, CV_64FC3);
   for (int gy = 0; gy < grid.rows; ++gy)
     for (int gx = 0; gx < grid.cols; ++gx) {
       const Vec3 d((gx * (kFrontW - 1) / 40.0 - sc.frontCam.cx) / kFrontF,
                    (gy * (kFrontH - 1) / 30.0 - sc.frontCam.cy) / kFrontF, 1.0);
-      grid.at<double>(gy, gx) =
-          sc.backgroundScale * sky::luminanceOf(j.sky->radiance((R_world_front * d).normalized()));
+      grid.at<cv::Vec3d>(gy, gx) = bgr(sc.backgroundScale * s.radiance((R_world_front * d).normalized()));
     }
   cv::resize(grid, j.linear, cv::Size(kFrontW, kFrontH), 0, 0, cv::INTER_LINEAR);
+  // The ambient: the sky's and the ground's radiance in the camera frame, per channel.
+  std::array<synth::Lighting, 3> ambient;
+  for (int c = 0; c < 3; ++c) {
+    ambient[static_cast<std::size_t>(c)].ambient =
+        synth::projectRadiance([&](const Vec3& dc) { return s.radiance((R_world_front * dc).normalized())[c]; }, 1200);
+    j.ambientL00[c] = ambient[static_cast<std::size_t>(c)].ambient[0];
+  }
   std::vector<double> meter;
   if (j.state.faceInView) {
-    synth::Lighting L;
-    if (j.sunVisibleFace) L.lights.push_back({(R_front_world * j.sunEnu).normalized(), j.sunIlluminance, 0, 1});
-    if (j.lampDir_enu) L.lights.push_back({(R_front_world * *j.lampDir_enu).normalized(), j.lampIlluminance, 0, 1});
-    const sky::Sky& s = *j.sky;
-    L.ambient = synth::projectRadiance(
-        [&](const Vec3& dc) { return sky::luminanceOf(s.radiance((R_world_front * dc).normalized())); }, 1200);
-    const std::vector<double> lin = synth::shadeLinear(sc.face, L, j.state.R_cam_head, true);
-    const std::vector<double> view = synth::viewLinear(sc.face, lin, j.state.R_cam_head);
+    const Quat& R_cam_head = j.state.R_cam_head;
+    // One direct light at unit irradiance, with its cast shadows: ρ · max(n·l, 0) · V.
+    const auto unitLight = [&](const Vec3& dirEnu) {
+      synth::Lighting L;
+      L.lights.push_back({(R_front_world * dirEnu).normalized(), 1.0, 0, 1});
+      return synth::shadeLinear(sc.face, L, R_cam_head, true);
+    };
+    std::vector<double> sunShade, lampShade;
+    if (j.sunVisibleFace) sunShade = unitLight(j.sunEnu);
+    if (j.lampDir_enu) lampShade = unitLight(*j.lampDir_enu);
+    const Vec3 lamp = j.lampIlluminance * sc.lampRgb;
+    const std::size_t n = sc.face.normal.size();
+    std::array<std::vector<double>, 3> lin;
+    for (int c = 0; c < 3; ++c) {
+      std::vector<double>& l = lin[static_cast<std::size_t>(c)];
+      l = synth::shadeLinear(sc.face, ambient[static_cast<std::size_t>(c)], R_cam_head, false);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!sunShade.empty()) l[i] += j.sunRgb[c] * sunShade[i];
+        if (!lampShade.empty()) l[i] += lamp[c] * lampShade[i];
+      }
+    }
+    // The meter before the tint: ρ·E in luminance.
+    for (std::size_t i : sc.meterPixels) meter.push_back(sky::luminanceOf(Vec3(lin[0][i], lin[1][i], lin[2][i])));
+    std::array<std::vector<double>, 3> view;
+    for (int c = 0; c < 3; ++c) {
+      for (double& v : lin[static_cast<std::size_t>(c)]) v *= kSkinTint[c];
+      view[static_cast<std::size_t>(c)] = synth::viewLinear(sc.face, lin[static_cast<std::size_t>(c)], R_cam_head);
+    }
     const int x0 = static_cast<int>(std::lround(kFrontW / 2.0 + j.state.faceOffset_px.x() - sc.face.width / 2.0));
     const int y0 = static_cast<int>(std::lround(kFrontH / 2.0 + j.state.faceOffset_px.y() - sc.face.height / 2.0));
     for (int y = 0; y < sc.face.height; ++y)
       for (int x = 0; x < sc.face.width; ++x) {
-        const double v = view[sc.face.index(x, y)];
+        const std::size_t i = sc.face.index(x, y);
+        const Vec3 v(view[0][i], view[1][i], view[2][i]);
         const int fx = x0 + x, fy = y0 + y;
-        if (std::isfinite(v) && fx >= 0 && fy >= 0 && fx < kFrontW && fy < kFrontH) j.linear.at<double>(fy, fx) = v;
+        if (v.allFinite() && fx >= 0 && fy >= 0 && fx < kFrontW && fy < kFrontH)
+          j.linear.at<cv::Vec3d>(fy, fx) = bgr(v);
       }
-    for (std::size_t i : sc.meterPixels) meter.push_back(lin[i]);
   } else {
     for (int y = 0; y < kFrontH; y += 7)
-      for (int x = 0; x < kFrontW; x += 7) meter.push_back(j.linear.at<double>(y, x));
+      for (int x = 0; x < kFrontW; x += 7) {
+        const cv::Vec3d& p = j.linear.at<cv::Vec3d>(y, x);
+        meter.push_back(sky::luminanceOf(Vec3(p[2], p[1], p[0])));
+      }
   }
   j.meter = percentile(meter, 0.9);
+  const cv::Scalar m = cv::mean(j.linear);
+  j.meanRgb = Vec3(m[2], m[1], m[0]);
 }
 
 // The blur of a camera rigid on the device turning at ω during its exposure: at the picture's centre a point moves
@@ -323,7 +439,9 @@ std::vector<std::uint8_t> exposeAndEncode(const cv::Mat& exposed, double gain, s
 }
 
 void encodeFront(const Scene& sc, std::uint64_t seed, FrameJob& j) {
-  cv::Mat img = j.linear * j.exposure.x;
+  // The exposure and the white balance's gains (red and blue, green unchanged), before noise and gamma.
+  cv::Mat img;
+  cv::multiply(j.linear, cv::Scalar(j.exposure.x * j.wbGains.blue, j.exposure.x, j.exposure.x * j.wbGains.red), img);
   // Blur from the device shaking against the head during the exposure (the face otherwise moves with the device).
   if (j.state.motionSegment == "shake")
     rotationBlur(img, sc.R_device_front, j.state.motion.omega_device_radps, kFrontF, j.exposure.exposure_ms);
@@ -398,7 +516,14 @@ const char* kTruthColumns =
     "sun_enu_y,sun_enu_z,sun_elevation_deg,sun_azimuth_deg,sun_front_x,sun_front_y,sun_front_z,sun_head_x,sun_head_y,"
     "sun_head_z,lamp_enu_x,lamp_enu_y,lamp_enu_z,lamp_front_x,lamp_front_y,lamp_front_z,qch_w,qch_x,qch_y,qch_z,"
     "marker_cam_x,marker_cam_y,marker_cam_z,qmc_w,qmc_x,qmc_y,qmc_z,sun_lux,sun_clear_lux,sky_horizontal_lux,"
-    "exposure_us,analogue_gain,ground_sun_lux,ground_sky_up_lux,real_card_sunlit,shadow_ratio";
+    "exposure_us,analogue_gain,ground_sun_lux,ground_sky_up_lux,real_card_sunlit,shadow_ratio,sun_cct_K,ambient_cct_K,"
+    "lamp_cct_K,white_balance_K";
+
+// The CCT of a linear RGB (photometry::cctOfCameraRgb_K at unity gains), empty when it has none.
+std::string cctText(const Vec3& rgb) {
+  auto c = photometry::cctOfCameraRgb_K(rgb, photometry::WhiteBalanceGains{});
+  return c ? num(c->cct_K) : std::string();
+}
 
 std::string truthRow(const Scene& sc, const char* stream, const FrameJob& j) {
   const PlanState& s = j.state;
@@ -444,6 +569,15 @@ std::string truthRow(const Scene& sc, const char* stream, const FrameJob& j) {
   } else {
     r << ",,,,";
   }
+  // Front rows: the colour of the light on the face — the sun's RGB as it reaches it (empty where it does not), the
+  // ambient SH's band-0 RGB (the sky's and the ground's), the lamp's — and the recorded white balance. Back rows:
+  // empty (its white balance is fixed at unity gains, not recorded).
+  if (std::string(stream) == "front") {
+    r << ',' << (j.sunVisibleFace ? cctText(j.sunRgb) : std::string()) << ',' << cctText(j.ambientL00) << ','
+      << (j.lampDir_enu ? num(kLampCct_K) : std::string()) << ',' << j.whiteBalance_K;
+  } else {
+    r << ",,,,";
+  }
   return r.str();
 }
 
@@ -474,10 +608,13 @@ json photometricCameraJson(const tracking::CameraIntrinsics& c, const std::strin
   return j;
 }
 
+// The front camera: colour, the skin's tint, auto white balance (its temperature recorded on every frame).
 json frontCameraJson(const tracking::CameraIntrinsics& c) {
   json j = photometricCameraJson(c, "front_camera.yaml", kFrontFNumber, kFrontCalibration_cds_m2);
-  j["colour"] = false;  // grey: luminance only, no white balance
+  j["colour"] = true;
   j["skin_albedo"] = kSkinAlbedo;
+  j["skin_tint"] = {kSkinTint.x(), kSkinTint.y(), kSkinTint.z()};
+  j["white_balance"] = "auto (grey world; white_balance_K recorded per frame)";
   return j;
 }
 
@@ -746,6 +883,11 @@ int generateSession(const GenerateOptions& o) {
     lampIntensity = 0.6 * std::max(light0->sunIlluminance, 2.0) * d * d;  // 0.6 of the low sun at the head (≥ 1.2 klux)
   }
   sc.lampIntensity = lampIntensity;
+  {
+    auto lampRgb = photometry::blackbodyLinearSrgb(kLampCct_K);
+    if (!lampRgb) return fail("the lamp's colour: " + lampRgb.error().message);
+    sc.lampRgb = *lampRgb;
+  }
 
   // ---- the recording: metadata, then IMU and frames in stamp order --------------------------------------------------
   auto sink = drivers::recording::openFileSink((out / "session.flrec").string());
@@ -825,6 +967,7 @@ int generateSession(const GenerateOptions& o) {
   std::ofstream truth(out / "truth.csv");
   truth << "# facelight-session-truth 1\n" << kTruthColumns << "\n";
   AutoExposure frontAe, backAe;
+  AutoWhiteBalance frontAwb;
   // The front's is its photometry's: a face pixel of albedo a under E klux reads a·E·x levels (the face renderer's
   // units), which must be 255·(0.4·a/median)·1000·E/π · t·g/(N²·C): per ms at unity gain, x = that / (a·E·t_ms).
   frontAe.sensitivity =
@@ -862,6 +1005,7 @@ int generateSession(const GenerateOptions& o) {
         if (!l) return fail(l.error().message);
         j.sunEnu = l->sunEnu;
         j.sunIlluminance = l->sunIlluminance;
+        j.sunRgb = l->sunRgb;
         j.sunClearIlluminance = l->sunIlluminance;
         j.skyHorizontal = sky::luminanceOf(l->sky.skyHorizontalIlluminance());
         j.sunVisibleGround = l->sunUp && j.state.cloud < 0.5;
@@ -880,8 +1024,13 @@ int generateSession(const GenerateOptions& o) {
       else
         renderBack(sc, back[static_cast<std::size_t>(k - n)]);
     });
-    for (int i = 0; i < n; ++i) {  // auto exposure runs frame after frame
-      front[static_cast<std::size_t>(i)].exposure = frontAe.step(front[static_cast<std::size_t>(i)].meter);
+    for (int i = 0; i < n; ++i) {  // auto exposure and white balance run frame after frame
+      FrameJob& f = front[static_cast<std::size_t>(i)];
+      f.exposure = frontAe.step(f.meter);
+      f.whiteBalance_K = frontAwb.step(f.meanRgb);
+      auto gains = photometry::whiteBalanceGainsForCct(f.whiteBalance_K);
+      if (!gains) return fail("white balance: " + gains.error().message);
+      f.wbGains = *gains;
       back[static_cast<std::size_t>(i)].exposure = backAe.step(back[static_cast<std::size_t>(i)].meter);
     }
     parallelFor(2 * n, threads, [&](int k) {
@@ -902,6 +1051,10 @@ int generateSession(const GenerateOptions& o) {
         info.controls.exposure_us = static_cast<std::int32_t>(std::lround(j.exposure.exposure_ms * 1000));
         info.controls.analogueGain = j.exposure.gain;
         info.controls.autoExposure = true;
+        if (which == 0) {  // the front's auto white balance; the back's is fixed (unity gains), not recorded
+          info.controls.whiteBalance_K = j.whiteBalance_K;
+          info.controls.autoWhiteBalance = true;
+        }
         const drivers::FramePlane plane{j.jpeg.data(), j.jpeg.size(), info.format.planes[0].stride, -1, 0};
         if (Status s = w.writeFrame(info, std::span<const drivers::FramePlane>(&plane, 1)); !s)
           return fail(s.error().message);

@@ -5,12 +5,13 @@
 //   IMU    the ICM-20948 register-level simulator (drivers/imu) driven by the plan's motion with a sensor error model
 //          (gyro bias, noise, a little hard iron), read by the real driver through the simulated I2C bus at the
 //          board's rate, from 2 s before the first frame (the AHRS aligns before the cameras start).
-//   front  640x480 at 30 fps, MJPEG as a UVC webcam gives (sRGB-like gamma 2.2): one subject's own face (its
-//   photometric-stereo normals,
-//          albedo and depth: facelight_synth's face_render) at the plan's head pose, lit by the true sun turned into
-//          the camera (attached and cast shadows), the Preetham or CIE-overcast sky with the ground it lights (SH,
-//          bands 0..2), the lamp; over the sky and ground behind the user; auto exposure (the recorded exposure time
-//          and gain change), sensor noise, motion blur from the device's rotation during the exposure.
+//   front  640x480 at 30 fps, colour MJPEG as a UVC webcam gives (sRGB-like gamma 2.2): one subject's own face (its
+//          photometric-stereo normals, albedo and depth: facelight_synth's face_render; a skin tint on the albedo) at
+//          the plan's head pose, lit per channel by the true sun turned into the camera (its colour through the
+//          atmosphere; attached and cast shadows), the Preetham or CIE-overcast sky with the ground it lights (SH,
+//          bands 0..2), the 3000-K lamp; over the sky and ground behind the user; auto exposure (the recorded
+//          exposure time and gain change), grey-world auto white balance (the recorded temperature), sensor noise,
+//          motion blur from the device's rotation during the exposure.
 //   back   640x360 at 30 fps, MJPEG: the ground at the trench with the marker, stones and their shadows and a real
 //          18 % grey card, ray cast by facelight_synth's ground_render (independent of the unit's GLES renderer) from
 //          the device's true pose, lit by the same sun, sky and lamp; auto exposure through its own photometry

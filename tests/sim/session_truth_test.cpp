@@ -3,8 +3,9 @@
 // board's front mount, the head-frame sun that turned through the head pose, to 1e-9; the recording's frames carry
 // the truth's stamps; the back camera's own photometry (metadata, the board it embeds) and the real grey card's
 // recorded pixels exactly its radiance through the recorded exposure; the ground light's truth columns consistent;
-// the virtual card's find (grey_card.toml, .flprt) at its spot. Skips where ../shared is absent (the face comes from
-// the dev data).
+// the virtual card's find (grey_card.toml, .flprt) at its spot; the front camera's colour: the light's colour
+// temperatures plausible (the clear sun warmer than its sky) and the white balance each front frame records the
+// truth's. Skips where ../shared is absent (the face comes from the dev data).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -97,6 +98,13 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
   EXPECT_EQ(fc["response"], "gamma 2.2");
   EXPECT_DOUBLE_EQ(fc["f_number"].get<double>(), 2.0);
   EXPECT_DOUBLE_EQ(fc["calibration_cds_m2"].get<double>(), 1.2);
+  // A colour camera with auto white balance; the skin's tint has Rec. 709 luminance 1 and is warm (R > G > B).
+  EXPECT_EQ(fc["colour"], true);
+  EXPECT_EQ(fc["white_balance"], "auto (grey world; white_balance_K recorded per frame)");
+  const Vec3 tint(fc["skin_tint"][0].get<double>(), fc["skin_tint"][1].get<double>(), fc["skin_tint"][2].get<double>());
+  EXPECT_NEAR(0.2126 * tint.x() + 0.7152 * tint.y() + 0.0722 * tint.z(), 1.0, 1e-12);
+  EXPECT_GT(tint.x(), tint.y());
+  EXPECT_GT(tint.y(), tint.z());
   // The back camera's own photometry (issue 28: not the front's), white balance fixed.
   const auto& bc = tj["cameras"]["back"];
   EXPECT_EQ(bc["response"], "gamma 2.2");
@@ -118,7 +126,7 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
   const double realOpenness = realCard["openness"].get<double>();
   EXPECT_GT(realOpenness, 0.95);
   EXPECT_LE(realOpenness, 1.0);
-  EXPECT_EQ(names.back(), "shadow_ratio");
+  EXPECT_EQ(names.back(), "white_balance_K");
   struct BackTruth {
     Iso3 T_marker_cam;
     double exposure_s, gain, sunLux, skyUpLux, sinElevation, sunlit;
@@ -127,6 +135,7 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
   std::size_t rows = 0, front = 0, withHead = 0, inView = 0;
   std::vector<std::int64_t> frontStamps;
   std::vector<std::pair<std::int32_t, double>> frontControls;
+  std::vector<std::int32_t> frontWhiteBalance;
   while (std::getline(csv, line)) {
     const auto row = split(line);
     ASSERT_EQ(row.size(), names.size()) << line;
@@ -172,8 +181,25 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
         b.sunlit = sunlit;
         backTruth[std::stoll(row[col("stamp_ns")])] = b;
       }
+      for (const char* c : {"sun_cct_K", "ambient_cct_K", "lamp_cct_K", "white_balance_K"})
+        EXPECT_TRUE(row[col(c)].empty()) << c << " on a back row: " << line;
       continue;
     }
+    // The light's colour on the face: the clear sun at ~42° (render/sky's transmittance) a daylight of 4500–7000 K
+    // where it reaches the face, the sky and the ground it lights bluer than it; no lamp in this scenario; the white
+    // balance within the AWB's range.
+    if (sunLux > 0) {
+      const double sunCct = std::stod(row[col("sun_cct_K")]);
+      EXPECT_GT(sunCct, 4500) << line;
+      EXPECT_LT(sunCct, 7000) << line;
+      EXPECT_GT(std::stod(row[col("ambient_cct_K")]), sunCct) << line;
+    } else {
+      EXPECT_TRUE(row[col("sun_cct_K")].empty()) << line;
+    }
+    EXPECT_TRUE(row[col("lamp_cct_K")].empty()) << line;
+    frontWhiteBalance.push_back(std::stoi(row[col("white_balance_K")]));
+    EXPECT_GE(frontWhiteBalance.back(), 2500) << line;
+    EXPECT_LE(frontWhiteBalance.back(), 10000) << line;
     for (const char* c : {"ground_sun_lux", "ground_sky_up_lux", "real_card_sunlit", "shadow_ratio"})
       EXPECT_TRUE(row[col(c)].empty()) << c << " on a front row: " << line;
     ++front;
@@ -197,13 +223,37 @@ TEST(SessionGenerator, IsByteIdenticalWhateverTheThreadsAndItsTruthIsSelfConsist
   ASSERT_TRUE(reader) << reader.error().message;
   std::vector<std::int64_t> recorded;
   std::vector<std::pair<std::int32_t, double>> controls;
-  for (std::size_t i : (*reader)->recordsOfType(drivers::recording::RecordType::Frame))
-    if (auto f = (*reader)->frame((*reader)->records()[i]); f && f->info.stream == "front") {
-      recorded.push_back(f->info.stamp.sinceEpoch.count());
-      ASSERT_TRUE(f->info.controls.exposure_us && f->info.controls.analogueGain);
-      controls.emplace_back(*f->info.controls.exposure_us, *f->info.controls.analogueGain);
+  std::vector<std::int32_t> whiteBalance;
+  std::size_t colourFaces = 0;
+  for (std::size_t i : (*reader)->recordsOfType(drivers::recording::RecordType::Frame)) {
+    auto f = (*reader)->frame((*reader)->records()[i]);
+    if (!f) continue;
+    if (f->info.stream == "back") {
+      EXPECT_FALSE(f->info.controls.whiteBalance_K);  // fixed at unity gains: no temperature recorded
+      continue;
     }
+    recorded.push_back(f->info.stamp.sinceEpoch.count());
+    ASSERT_TRUE(f->info.controls.exposure_us && f->info.controls.analogueGain && f->info.controls.whiteBalance_K);
+    controls.emplace_back(*f->info.controls.exposure_us, *f->info.controls.analogueGain);
+    whiteBalance.push_back(*f->info.controls.whiteBalance_K);
+    // The first front frame, its face in view at the picture's centre: a colour JPEG whose skin (a 9 x 9 block on
+    // the face, B, G, R) is warm and whose sky (the top left corner, behind the head) is blue.
+    if (colourFaces == 0) {
+      const std::span<const std::uint8_t> jpeg = f->planes.at(0);
+      const cv::Mat img = cv::imdecode(
+          cv::Mat(1, static_cast<int>(jpeg.size()), CV_8U, const_cast<std::uint8_t*>(jpeg.data())), cv::IMREAD_COLOR);
+      ASSERT_FALSE(img.empty());
+      const cv::Scalar skin = cv::mean(img(cv::Rect(img.cols / 2 - 4, img.rows / 2 + 20, 9, 9)));
+      EXPECT_GT(skin[2], skin[1] + 5) << "red over green on the skin";
+      EXPECT_GT(skin[1], skin[0] + 5) << "green over blue on the skin";
+      const cv::Scalar sky = cv::mean(img(cv::Rect(4, 4, 9, 9)));
+      EXPECT_GT(sky[0], sky[2] + 5) << "blue over red in the sky";
+      ++colourFaces;
+    }
+  }
   EXPECT_EQ(recorded, frontStamps);
+  EXPECT_EQ(whiteBalance, frontWhiteBalance);  // the truth's white balance is the recorded frames'
+  EXPECT_EQ(colourFaces, 1u);
   // The real card through the back camera's exposure: its recorded pixels (gamma 2.2 undone) are
   // 255 · L · t·g / (N²·C), L = 0.18/π · (E_sun sin(el) · V + E_sky(up) · O) in cd/m², on every still frame whose
   // marker is in view (a block of 9 x 9 pixels at the card's centre: noise and JPEG, within 1 % on this session).
