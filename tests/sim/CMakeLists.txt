@@ -13,6 +13,7 @@ if(NOT FACELIGHT_UNIT_TESTS_ONLY)
                    -DEVAL=$<TARGET_FILE:facelight-eval> -DDATA=${FACELIGHT_SHARED_DIR}/data/yaleb-dev
                    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/field_session -DCACHE=${CMAKE_BINARY_DIR}/sim-cache
                    -DSCENARIO=passing-cloud -DMEDIAN_MAX=4.5 -DP90_MAX=6.5 -DFOUND_MIN=0.97 -DDRAWN_MAX=0.5
-                   -DMARKER_PCT_MAX=2.0 -DLATENCY_MAX=0.2 -P ${CMAKE_CURRENT_SOURCE_DIR}/session_regression.cmake)
+                   -DMARKER_PCT_MAX=2.0 -DLATENCY_MAX=0.2 -DLUX_STOPS_MAX=0.5 -DCCT_MIRED_MAX=35
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/session_regression.cmake)
   set_tests_properties(field_session_regression PROPERTIES TIMEOUT 900 PROCESSORS 2 SKIP_REGULAR_EXPRESSION "SKIP: ")
 endif()

@@ -2,7 +2,9 @@
 # by its hash in OUT, the face model without the subject in CACHE), facelightd replays it as hardware (fast, lossless,
 # the back path drawn headless) and facelight-eval session measures it against the truth. Asserts the clear-sky
 # targets with a margin (MEDIAN_MAX, P90_MAX, FOUND_MIN), the drawn sun against the reported one (DRAWN_MAX), the
-# marker's position (MARKER_PCT_MAX) and that the face coming back is seen within LATENCY_MAX seconds.
+# marker's position (MARKER_PCT_MAX), that the face coming back is seen within LATENCY_MAX seconds, and the face's
+# photometry: its sun's illuminance (signed median within ±LUX_STOPS_MAX stops) and the sun's and the ambient's
+# colour temperatures (within ±CCT_MIRED_MAX mired; both read ~20 mired towards each other: docs/photometry.md §13).
 # Skips (SKIP: ...) where ../shared is absent.
 if(NOT EXISTS "${DATA}")
   message("SKIP: no face data at ${DATA}")
@@ -36,6 +38,8 @@ function(check what value op limit)
     message(FATAL_ERROR "${what} = ${value} > ${limit}")
   elseif(op STREQUAL "min" AND value LESS limit)
     message(FATAL_ERROR "${what} = ${value} < ${limit}")
+  elseif(op STREQUAL "absmax" AND (value GREATER limit OR value LESS -${limit}))
+    message(FATAL_ERROR "${what} = ${value} is not within ±${limit}")
   endif()
   message(STATUS "${what} = ${value} (${op} ${limit})")
 endfunction()
@@ -49,6 +53,13 @@ check("clear sky, face visible: world light p90 °" "${p90}" max ${P90_MAX})
 check("face found where in view" "${found}" min ${FOUND_MIN})
 check("drawn sun against the reported one, median °" "${drawn}" max ${DRAWN_MAX})
 check("marker position error, median % of distance" "${marker}" max ${MARKER_PCT_MAX})
+# The photometry (issue 28): the face's sun in lux, its colour and the sky's (a colour front camera, format 6).
+string(JSON lux GET "${j}" photometric sun_lux_err_stops_median)
+string(JSON sunCct GET "${j}" photometric sun_cct_err_mired_median)
+string(JSON ambientCct GET "${j}" photometric ambient_cct_err_mired_median)
+check("clear sky: the face's sun illuminance, signed median stops" "${lux}" absmax ${LUX_STOPS_MAX})
+check("clear sky: the sun's CCT, signed median mired" "${sunCct}" absmax ${CCT_MIRED_MAX})
+check("clear sky: the ambient's CCT, signed median mired" "${ambientCct}" absmax ${CCT_MIRED_MAX})
 string(JSON nchanges LENGTH "${j}" changes)
 set(sawBack FALSE)
 if(nchanges GREATER 0)
