@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "../recording/null_sink.hpp"
@@ -55,11 +56,26 @@ std::unique_ptr<FrontPath> makePath(int detectEvery) {
   return p ? std::move(*p) : nullptr;
 }
 
-// arg: detect every N frames (1: every frame is a detection frame).
+// The same frame in colour: a skin-like tint per channel (B, G, R), as a colour front camera gives it.
+const cv::Mat* colourFrame() {
+  static const cv::Mat f = [] {
+    if (!frame()) return cv::Mat();
+    cv::Mat bgr;
+    cv::cvtColor(*frame(), bgr, cv::COLOR_GRAY2BGR);
+    cv::multiply(bgr, cv::Scalar(0.75, 0.93, 1.0), bgr);
+    return bgr;
+  }();
+  return f.empty() ? nullptr : &f;
+}
+
+// args: detect every N frames (1: every frame is a detection frame); 1: the colour frame (the per-channel fits of
+// the light's colour run too), 0: gray.
 void BM_FrontPathStep(benchmark::State& state) {
   auto path = makePath(static_cast<int>(state.range(0)));
   if (!frame() || !path) return state.SkipWithError("yaleb-dev, the face model or dlib's landmark model absent");
-  const ImageView v{frame()->data, frame()->cols, frame()->rows, frame()->step[0], PixelFormat::Gray8};
+  const bool colour = state.range(1) != 0;
+  const cv::Mat& img = colour ? *colourFrame() : *frame();
+  const ImageView v{img.data, img.cols, img.rows, img.step[0], colour ? PixelFormat::Bgr8 : PixelFormat::Gray8};
   geo::DeviceOrientation o;
   std::uint32_t seq = 0;
   std::size_t lights = 0;
@@ -71,7 +87,45 @@ void BM_FrontPathStep(benchmark::State& state) {
   }
   state.counters["valid"] = benchmark::Counter(static_cast<double>(lights) / static_cast<double>(seq));
 }
-BENCHMARK(BM_FrontPathStep)->Arg(1)->Arg(10)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FrontPathStep)->Args({1, 0})->Args({10, 0})->Args({10, 1})->Unit(benchmark::kMillisecond);
+
+// What reading the face in colour costs before the front path: a 640x480 front frame as the camera delivers it,
+// to the view the estimator reads (daemon::frameView). arg: 0 MJPEG to gray (a grey front camera), 1 MJPEG to
+// BGR, 2 YUYV to BGR, 3 NV12 to BGR (4 YUYV in place: the gray path's zero cost, for scale).
+void BM_FrontFrameView(benchmark::State& state) {
+  if (!colourFrame()) return state.SkipWithError("yaleb-dev absent");
+  const int kind = static_cast<int>(state.range(0));
+  const cv::Mat& bgr = *colourFrame();
+  std::vector<std::uint8_t> bytes;
+  drivers::FrameInfo info;
+  if (kind <= 1) {
+    cv::imencode(".jpg", bgr, bytes, {cv::IMWRITE_JPEG_QUALITY, 90});
+    info.format.fourcc = drivers::fourcc::kMjpeg;
+    info.format.width = bgr.cols;
+    info.format.height = bgr.rows;
+  } else if (kind == 3) {
+    cv::Mat yuv;
+    cv::cvtColor(bgr, yuv, cv::COLOR_BGR2YUV_I420);  // I420's planes: Y, U, V; NV12 interleaves U, V
+    bytes.assign(yuv.data, yuv.data + static_cast<std::size_t>(bgr.cols * bgr.rows));
+    const std::size_t q = static_cast<std::size_t>(bgr.cols * bgr.rows / 4);
+    const std::uint8_t* u = yuv.data + bgr.cols * bgr.rows;
+    for (std::size_t i = 0; i < q; ++i) bytes.push_back(u[i]), bytes.push_back(u[q + i]);
+    info.format = drivers::recording::rawFormat(drivers::fourcc::kNv12, bgr.cols, bgr.rows);
+  } else {
+    bytes.assign(static_cast<std::size_t>(bgr.cols * bgr.rows * 2), 128);  // the conversion's cost is its size's
+    info.format = drivers::recording::rawFormat(drivers::fourcc::kYuyv, bgr.cols, bgr.rows);
+  }
+  const std::uint32_t stride = kind <= 1 ? 0u : static_cast<std::uint32_t>(kind == 3 ? bgr.cols : 2 * bgr.cols);
+  const auto f = drivers::Frame::make(info, {drivers::FramePlane{bytes.data(), bytes.size(), stride, -1, 0}}, nullptr);
+  cv::Mat decoded;
+  const bool colour = kind >= 1 && kind <= 3;
+  for (auto _ : state) {
+    const ImageView v = frameView(f, decoded, colour, colour);
+    if (!v.data) return state.SkipWithError("unreadable frame");
+    benchmark::DoNotOptimize(v);
+  }
+}
+BENCHMARK(BM_FrontFrameView)->DenseRange(0, 4)->Unit(benchmark::kMillisecond);
 
 // The whole daemon over a 60-frame recording (2 s of 30 fps and 200 Hz IMU), as fast as the estimator goes.
 void BM_DaemonReplay(benchmark::State& state) {
