@@ -27,7 +27,7 @@ bool allFinite(const LightEstimate& e) {
   for (const auto& ch : e.ambient.channel)
     for (double v : ch)
       if (!std::isfinite(v)) return false;
-  return e.lightColour.allFinite() && std::isfinite(e.residualRms);
+  return e.lightColour.allFinite() && e.ambientColour.allFinite() && std::isfinite(e.residualRms);
 }
 
 std::string outcome(const LightEstimate& e) {

@@ -113,6 +113,51 @@ TEST(StabilityPhotometry, ExposuresAndGainsAtTheirLimits) {
           lower && lower->bound == Bound::Lower && lower->value > 0 && std::isfinite(lower->value)});
 }
 
+// The light's colour from a face at its extremes (§13): a monochromatic light (the face black in two channels), one
+// channel 1e-300 of the others, the white balance at its gain limits, a skin with a zero channel, NaN.
+TEST(StabilityPhotometry, FaceColourAtTheExtremes) {
+  const auto cal = *calibrationFromSaturationSpeed(100);
+  const Exposure e{1e-3, 1, 1, 2};
+  FaceShadingFit fit;
+  fit.directIntensity = 100;
+  fit.colourKnown = true;
+  struct Case {
+    const char* name;
+    Vec3 direct, ambient;
+  };
+  for (const Case& c : {Case{"monochromatic red light", Vec3(1, 0, 0), Vec3(1, 0, 0)},
+                        Case{"blue channel 1e-300 of the others", Vec3(1, 1, 1e-300), Vec3(1, 1, 1e-300)},
+                        Case{"black ambient", Vec3(1, 0.8, 0.6), Vec3(0, 0, 0)}}) {
+    fit.lightColour = c.direct;
+    fit.ambientColour = c.ambient;
+    auto a = absoluteFaceLight(fit, e, cal);
+    const bool finite = a && a->directColourRgb.allFinite() && a->ambientColourRgb.allFinite() &&
+                        std::isfinite(a->directCct.cct_K) && std::isfinite(a->directCctSigma_K);
+    record({"photometry/face colour", c.name, "the fit's relative RGB", "no CCT off the locus, said; lux kept",
+            a ? "direct " + sci(a->directCct.cct_K) + " K; " + (a->colourNote.empty() ? "no note" : a->colourNote)
+              : outcome(a),
+            kNone, "accepted, finite, a note where a CCT is missing",
+            finite && (a->directCct.cct_K > 0 || !a->colourNote.empty()) && a->directIlluminance_lux.value > 0});
+  }
+  fit.lightColour = Vec3(1, 0.8, 0.6);
+  fit.ambientColour = Vec3(0.6, 0.8, 1);
+  for (const double g : {kMinGain, kMaxGain}) {
+    auto a = absoluteFaceLight(fit, e, cal, {}, WhiteBalanceGains{g, g});
+    record({"photometry/face colour", "white-balance gains at " + sci(g), "warm direct, blue ambient",
+            "finite or off the locus, said", a ? sci(a->directCct.cct_K) + " K" : outcome(a), kNone, "finite",
+            a && std::isfinite(a->directCct.cct_K) && std::isfinite(a->ambientCctSigma_K)});
+  }
+  SkinColourPrior bad;
+  bad.tint.y() = 0;
+  auto refused = absoluteFaceLight(fit, e, cal, {}, {}, bad);
+  record({"photometry/face colour", "skin with a zero channel", "tint (·, 0, ·)", "must refuse", outcome(refused),
+          kNone, "refused", !refused.ok()});
+  fit.lightColour = Vec3(1, kNaN, 1);
+  auto nan = absoluteFaceLight(fit, e, cal);
+  record({"photometry/face colour", "NaN in the fit's colour", "(1, NaN, 1)", "must refuse", outcome(nan), kNone,
+          "refused", !nan.ok()});
+}
+
 TEST(StabilityPhotometry, FaceLightAtZeroAndTinyAlbedo) {
   const auto cal = *calibrationFromSaturationSpeed(100);
   FaceShadingFit fit;
