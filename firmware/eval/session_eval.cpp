@@ -423,9 +423,11 @@ void measureFront(FrameResult& f, const SessionTruth& t) {
     }
     if (strongest) f.faceOnly_deg = deg(R_world_device * t.R_device_front * strongest->normalized(), r.sun_enu);
   }
+  if (const json* c = member(j, "sun_lux_clipped"); c && c->is_boolean()) f.sunLuxClipped = c->get<bool>();
   if (const json* lux = member(j, "sun_lux"); lux && lux->is_number()) {
     f.sunLux = lux->get<double>();
-    if (r.sun_lux && *r.sun_lux > 0 && f.sunLux > 0) f.sunLuxErr_stops = std::log2(f.sunLux / *r.sun_lux);
+    if (r.sun_lux && *r.sun_lux > 0 && f.sunLux > 0 && !f.sunLuxClipped)
+      f.sunLuxErr_stops = std::log2(f.sunLux / *r.sun_lux);
   }
   f.sunLuxUnknown = member(j, "absolute_light_unknown") != nullptr;
   {
@@ -573,6 +575,7 @@ PhotometricSegment photometricOf(const std::string& name, const std::vector<cons
     ++s.frames;
     if (f->sunLuxUnknown) ++s.unknown;
     if (f->sunLux == 0) ++s.noDirect;
+    if (f->sunLuxClipped) ++s.clipped;
     if (std::isfinite(f->sunLuxErr_stops)) err.push_back(f->sunLuxErr_stops), absErr.push_back(std::abs(err.back()));
     const TruthRow& t = *f->truth;
     if (t.sun_lux && *t.sun_lux == 0 && t.sun_clear_lux && *t.sun_clear_lux > 0 && std::isfinite(f->sunLux))
@@ -894,18 +897,19 @@ std::string sessionMarkdown(const SessionEvaluation& e, const std::string& comma
       md += "not measured: the truth has no sun_lux (a session made before facelight-sim's format 4)\n" + by;
     } else {
       md +=
-          "| segment | frames | n | signed median | |err| median | |err| p90 | unknown | no direct light | covered: "
-          "vs clear sun |\n|---|---|---|---|---|---|---|---|---|\n";
+          "| segment | frames | n | signed median | |err| median | |err| p90 | unknown | no direct light | clipped | "
+          "covered: vs clear sun |\n|---|---|---|---|---|---|---|---|---|---|\n";
       auto prow = [&](const PhotometricSegment& s) {
         md += "| " + s.name + " | " + std::to_string(s.frames) + " | " + std::to_string(s.n) + " | " +
               cell(s.signedMedian_stops) + " | " + cell(s.absMedian_stops) + " | " + cell(s.absP90_stops) + " | " +
-              std::to_string(s.unknown) + " | " + std::to_string(s.noDirect) + " | " + cell(s.vsClearSunMedian_stops) +
-              " |\n";
+              std::to_string(s.unknown) + " | " + std::to_string(s.noDirect) + " | " + std::to_string(s.clipped) +
+              " | " + cell(s.vsClearSunMedian_stops) + " |\n";
       };
       for (const auto& s : p.segments) prow(s);
       prow(p.clear);
       md +=
-          "\nclear = sun visible, face in view (goal: |err| median ≤ 0.5 stop). Motion segments hold their clear "
+          "\nclear = sun visible, face in view (goal: |err| median ≤ 0.5 stop); clipped = the face's samples more "
+          "than 5 % saturated (sun_lux_clipped: a lower bound, not counted in n). Motion segments hold their clear "
           "frames; cloud/shade (the sun covered) compare the unit's sun_lux with the clear sun's. The ephemeris's "
           "IES clear sky against the rendered sun: " +
           cell(p.iesVsTruth_stops) + " stops." +
@@ -1055,6 +1059,7 @@ nlohmann::json sessionJson(const SessionEvaluation& e) {
                   {"sun_lux_err_stops_p90", num(s.absP90_stops)},
                   {"unknown", s.unknown},
                   {"no_direct", s.noDirect},
+                  {"clipped", s.clipped},
                   {"covered_sun_lux_vs_clear_stops_median", num(s.vsClearSunMedian_stops)},
                   {"cct_n", s.nCct},
                   {"sun_cct_err_mired_median", num(s.sunCctSignedMedian_mired)},

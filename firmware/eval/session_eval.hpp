@@ -203,6 +203,7 @@ struct FrameResult {
   // photometric (front): the log's sun_lux, its error against the truth's in stops (log2 estimate/truth)
   double sunLux = NAN, sunLuxErr_stops = NAN;
   bool sunLuxUnknown = false;  ///< the line says absolute_light_unknown
+  bool sunLuxClipped = false;  ///< the line says sun_lux_clipped (a lower bound: not an error sample)
   // colour (front): the log's cct_K and ambient_cct_K against the truth's, in mired (1e6/estimate − 1e6/truth: +
   // the estimate warmer), and the error of their difference (sun minus ambient, mired)
   double sunCctErr_mired = NAN, ambientCctErr_mired = NAN, differenceErr_mired = NAN;
@@ -244,6 +245,7 @@ struct PhotometricSegment {
   std::size_t n = 0;         ///< with an error
   std::size_t unknown = 0;   ///< lines saying absolute_light_unknown
   std::size_t noDirect = 0;  ///< lines with sun_lux 0 (the fit found no direct light)
+  std::size_t clipped = 0;   ///< lines with sun_lux_clipped (a clipped face: a lower bound, left out of the errors)
   double signedMedian_stops = NAN, absMedian_stops = NAN, absP90_stops = NAN;
   /// Where the sun is covered (truth sun_lux 0): the unit's sun_lux against the clear sun's, in stops (median).
   double vsClearSunMedian_stops = NAN;

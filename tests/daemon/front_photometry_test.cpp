@@ -93,6 +93,21 @@ TEST(CameraPhotometry, AColourCameraGivesTheLightsColourThroughTheFramesWhiteBal
   EXPECT_EQ(absoluteFrontLight(e, {250, 1.0, 5600}, *p).light->directCct.cct_K, 0);
 }
 
+// A face whose exposure has not caught up with the sun (more than 5 % of its samples saturated: the sunlit ones)
+// reads its sun low: the lux are kept as a lower bound and said so; a few saturated samples are not a clipped face.
+TEST(CameraPhotometry, AClippedFaceGivesALowerBoundAndSaysSo) {
+  auto p = cameraPhotometryFromKeys("gamma 2.2", 2.0, 1.2, "test");
+  ASSERT_TRUE(p.ok());
+  LightEstimate e = estimateWith(100, 10);
+  e.saturatedShare = 0.2;
+  const FrontAbsoluteLight a = absoluteFrontLight(e, {250, 1.0, std::nullopt}, *p);
+  ASSERT_TRUE(a.light.has_value());
+  EXPECT_TRUE(a.clipped);
+  EXPECT_NE(a.light->note.find("clipped (20 %"), std::string::npos) << a.light->note;
+  e.saturatedShare = 0.01;
+  EXPECT_FALSE(absoluteFrontLight(e, {250, 1.0, std::nullopt}, *p).clipped);
+}
+
 TEST(CameraPhotometry, WithoutTheResponseOrTheExposureTheLightStaysRelativeAndSaysWhy) {
   auto unknown = cameraPhotometryFromKeys("unknown", 2.0, 1.2, "board devkit");
   const FrontAbsoluteLight a = absoluteFrontLight(estimateWith(100, 10), {250, 1.0, std::nullopt}, *unknown);

@@ -723,6 +723,17 @@ TEST(SessionEval, PhotometricColourInMired) {
     }
     log += j.dump() + "\n";
   }
+  // A clipped face (sun_lux_clipped, a lower bound 2 stops low): counted as clipped, not as an error sample.
+  log.pop_back();
+  log = log.substr(0, log.rfind('\n') + 1);
+  {
+    const std::int64_t stamp = 1000000000 + 5 * 33333333LL;
+    json j{{"kind", "front"},    {"stamp_ns", stamp},
+           {"sequence", 5},      {"face", true},
+           {"sun_lux", 20000.0}, {"sun_lux_clipped", true},
+           {"cct_K", nullptr},   {"cct_unknown", "the frame records no white balance"}};
+    log += j.dump() + "\n";
+  }
   auto truth = parseSessionTruth(csv, truthJson());
   ASSERT_TRUE(truth.ok()) << truth.error().message;
   ASSERT_TRUE(truth->rows[0].sun_cct_K.has_value());
@@ -739,6 +750,9 @@ TEST(SessionEval, PhotometricColourInMired) {
   EXPECT_NEAR(p.clear.differenceAbsP90_mired, 10, 1e-6);
   EXPECT_NEAR(p.clear.sunCctSigmaMedian_mired, 1e6 * 300 / (5500.0 * 5500.0), 0.5);  // ≈ 9.9 mired at 5500 K
   EXPECT_EQ(p.colourUnknownWhy, "the frame records no white balance");
+  EXPECT_EQ(p.clear.clipped, 1u);
+  EXPECT_EQ(p.clear.n, 5u);  // the clipped frame's −2 stops are not an error sample
+  EXPECT_NEAR(p.clear.signedMedian_stops, 0, 1e-12);
   const json pj = sessionJson(e)["photometric"];
   EXPECT_TRUE(pj["truth_has_cct"].get<bool>());
   EXPECT_NEAR(pj["sun_cct_err_mired_p90"].get<double>(), 26, 1e-6);

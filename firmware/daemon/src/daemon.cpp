@@ -29,7 +29,8 @@ nlohmann::json estimateJson(const FrontResult& r) {
          {"detected", r.detected},
          {"valid", r.front.valid},
          {"overcast", r.front.overcast},
-         {"residual_rms", r.front.residualRms}};
+         {"residual_rms", r.front.residualRms},
+         {"saturated_share", r.front.saturatedShare}};
   if (!r.front.failure.empty()) j["failure"] = r.front.failure;
   if (!r.note.empty()) j["note"] = r.note;
   j["detect_every"] = r.plan.detectEvery;  // the scene policy's (scene/scene_policy.hpp)
@@ -100,6 +101,7 @@ nlohmann::json estimateJson(const FrontResult& r) {
     if (const auto& a = r.absolute.light) {
       j["sun_lux"] = a->directIlluminance_lux.value;
       j["sun_lux_sigma"] = a->directIlluminance_lux.sigma;
+      if (r.absolute.clipped) j["sun_lux_clipped"] = true;  // a lower bound (FrontAbsoluteLight::clipped)
       j["ambient_cd_m2"] = a->ambientL00_cdm2.value * 0.28209479177387814;
       j["ambient_cd_m2_sigma"] = a->ambientL00_cdm2.sigma * 0.28209479177387814;
       j["ambient_sh_cd_m2"] = a->ambientLuminance_cdm2;

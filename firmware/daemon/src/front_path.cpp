@@ -101,6 +101,11 @@ FrontAbsoluteLight absoluteFrontLight(const LightEstimate& e, const FrameExposur
   }
   out.light = std::move(*a);
   if (!colourWhy.empty()) out.light->colourNote = colourWhy;
+  if (e.saturatedShare > kClippedShare) {
+    out.clipped = true;
+    out.light->note = "the face is clipped (" + std::to_string(static_cast<int>(std::lround(100 * e.saturatedShare))) +
+                      " % of its samples saturated): a lower bound; " + out.light->note;
+  }
   return out;
 }
 

@@ -495,7 +495,8 @@ LightEstimate ShadingEstimator::fitAligned(const ImageView& frame, const FaceObs
     if (model_.normal[i].cast<double>().dot(towardsCamera) <= 0) return false;
     return !viewQuery || viewQuery->visible(horizon_, i);
   };
-  auto build = [&](int stride, Problem& p) {
+  std::size_t saturated = 0;  // the fine grid's face samples at or above saturatedAt (left out)
+  auto build = [&](int stride, Problem& p, std::size_t* clipped) {
     p.ambientTerms = searchTerms;
     for (int k = 0; k < shapeModes; ++k) p.modeSigma.push_back(model_.modeSigma[static_cast<std::size_t>(k)]);
     p.ambientRidge = settings_.ambientRidge;
@@ -511,7 +512,11 @@ LightEstimate ShadingEstimator::fitAligned(const ImageView& frame, const FaceObs
       for (int x = 0; x < model_.width; x += stride) {
         const auto i = model_.index(x, y);
         const float v = samples->gray[i];
-        if (!model_.valid[i] || !std::isfinite(v) || v >= settings_.saturatedAt || !seen(i)) continue;
+        if (!model_.valid[i] || !std::isfinite(v) || !seen(i)) continue;
+        if (v >= settings_.saturatedAt) {
+          if (clipped) ++*clipped;
+          continue;
+        }
         p.modelIndex.push_back(i);
         const bool user = !userFace_.empty();
         p.normal.push_back(
@@ -530,8 +535,10 @@ LightEstimate ShadingEstimator::fitAligned(const ImageView& frame, const FaceObs
     }
   };
   Problem fine, coarse;
-  build(settings_.stride, fine);
-  build(settings_.coarseStride, coarse);
+  build(settings_.stride, fine, &saturated);
+  build(settings_.coarseStride, coarse, nullptr);
+  est.saturatedShare =
+      static_cast<double>(saturated) / static_cast<double>(std::max<std::size_t>(1, fine.value.size() + saturated));
   if (fine.value.size() < 50) {
     est.failure =
         "too few usable face pixels (" + std::to_string(fine.value.size()) + "): face outside the frame, or saturated";

@@ -32,7 +32,11 @@ namespace facelight::daemon {
 struct FrontAbsoluteLight {
   std::optional<photometry::AbsoluteFaceLight> light;
   std::string unknownWhy;  ///< when !light
+  /// More than kClippedShare of the face's samples were saturated (an exposure that has not caught up with a
+  /// brighter light: the sunlit samples are the ones lost): the lux are a lower bound, said in the log.
+  bool clipped = false;
 };
+inline constexpr double kClippedShare = 0.05;
 
 /// photometry::absoluteFaceLight on one estimate: the shading fit's first light and grey ambient through the frame's
 /// exposure. Pure (front_path_test pins it).

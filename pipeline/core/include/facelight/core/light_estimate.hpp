@@ -41,8 +41,11 @@ struct LightEstimate {
   bool colourKnown = false;
   bool overcast = false;   ///< no dominant direct light: the scene is lit diffusely
   double residualRms = 0;  ///< fitting estimators: RMS residual of the final fit (8-bit levels), a quality figure
-  bool valid = false;      ///< false when the estimator could not produce an estimate
-  std::string failure;     ///< why, when !valid
+  /// Fitting estimators: the share of the face's usable samples left out as saturated (the brightest, sunlit ones
+  /// first: a face clipped by an exposure that has not caught up reads its light low).
+  double saturatedShare = 0;
+  bool valid = false;   ///< false when the estimator could not produce an estimate
+  std::string failure;  ///< why, when !valid
   std::vector<StageTiming> timings;
 };
 
