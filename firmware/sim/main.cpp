@@ -47,6 +47,10 @@ int main(int argc, char** argv) {
   s->add_option("--threads", o.threads, "render threads (0: one per core; the bytes do not depend on it)")
       ->check(CLI::Range(0, 256))
       ->capture_default_str();
+  s->add_option("--skin-tilt", o.skinTilt,
+                "the skin's ln(R/B) off the default tint (the unit's skin prior: 0 ± 0.15; + redder)")
+      ->check(CLI::Range(-1.0, 1.0))
+      ->capture_default_str();
   s->add_flag("--force", o.force, "regenerate even when DIR holds this session already");
   CLI11_PARSE(app, argc, argv);
 

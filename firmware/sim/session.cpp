@@ -65,6 +65,11 @@ const Vec3 kSkinTint = [] {
   const Vec3 t(1.30, 0.93, 0.75);
   return Vec3(t / sky::luminanceOf(t));
 }();
+// A skin off that tint along the melanin axis (GenerateOptions::skinTilt): ln(R/B) moved by `tilt`, luminance 1.
+Vec3 skinTintTilted(double tilt) {
+  const Vec3 t = kSkinTint.cwiseProduct(Vec3(std::exp(tilt / 2), 1.0, std::exp(-tilt / 2)));
+  return t / sky::luminanceOf(t);
+}
 // The work lamp: a warm white of 3000 K (a blackbody, luminance 1 in linear sRGB) times its illuminance.
 constexpr double kLampCct_K = 3000;
 // The front camera's auto white balance (grey world): the illuminant's CCT estimated from the frame's mean linear
@@ -327,6 +332,7 @@ struct Scene {
   double backgroundScale = 1;              // scene units of a radiance seen directly (see renderFront)
   double lampIntensity = 0;                // klux·m² (scenario lamp)
   Vec3 lampRgb = Vec3::Ones();             // the lamp's colour (linear RGB, luminance 1)
+  Vec3 skinTint = kSkinTint;               // the skin's (linear RGB, luminance 1): kSkinTint tilted by skinTilt
   synth::GroundScene ground;               // the marker frame: the tag at its origin, the trench along its +y
   synth::GroundCard virtualCard;           // the spot the unit draws its virtual card at (nothing real there)
   Mat3 R_world_marker = Mat3::Identity();  // the marker lies flat, its +y along the way the person faces at first
@@ -388,7 +394,7 @@ void renderFront(const Scene& sc, FrameJob& j) {
     for (std::size_t i : sc.meterPixels) meter.push_back(sky::luminanceOf(Vec3(lin[0][i], lin[1][i], lin[2][i])));
     std::array<std::vector<double>, 3> view;
     for (int c = 0; c < 3; ++c) {
-      for (double& v : lin[static_cast<std::size_t>(c)]) v *= kSkinTint[c];
+      for (double& v : lin[static_cast<std::size_t>(c)]) v *= sc.skinTint[c];
       view[static_cast<std::size_t>(c)] = synth::viewLinear(sc.face, lin[static_cast<std::size_t>(c)], R_cam_head);
     }
     const int x0 = static_cast<int>(std::lround(kFrontW / 2.0 + j.state.faceOffset_px.x() - sc.face.width / 2.0));
@@ -609,11 +615,11 @@ json photometricCameraJson(const tracking::CameraIntrinsics& c, const std::strin
 }
 
 // The front camera: colour, the skin's tint, auto white balance (its temperature recorded on every frame).
-json frontCameraJson(const tracking::CameraIntrinsics& c) {
+json frontCameraJson(const tracking::CameraIntrinsics& c, const Vec3& skinTint) {
   json j = photometricCameraJson(c, "front_camera.yaml", kFrontFNumber, kFrontCalibration_cds_m2);
   j["colour"] = true;
   j["skin_albedo"] = kSkinAlbedo;
-  j["skin_tint"] = {kSkinTint.x(), kSkinTint.y(), kSkinTint.z()};
+  j["skin_tint"] = {skinTint.x(), skinTint.y(), skinTint.z()};
   j["white_balance"] = "auto (grey world; white_balance_K recorded per frame)";
   return j;
 }
@@ -781,6 +787,7 @@ std::string canonicalCommand(const GenerateOptions& o, const geo::CivilTime& utc
     << o.plan.latitude_deg << "," << o.plan.longitude_deg << "," << o.plan.elevation_m << " --utc "
     << geo::formatIso8601(utc) << " --subject " << o.subject << " --scenario " << scenarioName(o.plan.scenario)
     << " --data " << fs::path(o.data).filename().string() << " --board " << fs::path(o.board).filename().string();
+  if (o.skinTilt != 0) c << " --skin-tilt " << o.skinTilt;
   return c.str();
 }
 
@@ -794,6 +801,7 @@ std::string sessionHash(const GenerateOptions& o, const std::string& boardText) 
     << p.elevation_m << '|' << (p.utc ? geo::formatIso8601(*p.utc) : "default") << '|' << scenarioName(p.scenario)
     << '|' << p.magneticDeclination_deg << '|' << p.fps << '|' << p.imuRate_Hz << '|' << fs::absolute(o.data).string()
     << '|' << o.subject << '|' << boardText;
+  if (o.skinTilt != 0) s << "|skin tilt " << o.skinTilt;  // the default's hash stays what it was
   return hex(fnv1a(s.str()));
 }
 
@@ -854,6 +862,7 @@ int generateSession(const GenerateOptions& o) {
   sc.R_device_back = board->back.T_device_camera.linear();
   sc.t_device_back = board->back.T_device_camera.translation();
   sc.frontCam = intrinsics(kFrontW, kFrontH, kFrontF);
+  sc.skinTint = skinTintTilted(o.skinTilt);
   sc.backCam = intrinsics(kBackW, kBackH, kBackF);
   {
     auto g = synth::defaultSiteScene(o.plan.seed);
@@ -909,7 +918,7 @@ int generateSession(const GenerateOptions& o) {
       {"started", {{"stamp_ns", start.sinceEpoch.count()}, {"utc", utcText}}},
       {"board_file", o.board},
       {"board_toml", *sessionBoard},
-      {"cameras", {{"front", frontCameraJson(sc.frontCam)}, {"back", backCameraJson(sc.backCam)}}},
+      {"cameras", {{"front", frontCameraJson(sc.frontCam, sc.skinTint)}, {"back", backCameraJson(sc.backCam)}}},
       {"marker", {{"family", "tag36h11"}, {"id", sc.ground.tags.at(0).id}, {"size_m", sc.ground.tags.at(0).tagSize_m}}},
       {"face_model", "face_model.flfm"},
       {"face_model_is", modelSaid},

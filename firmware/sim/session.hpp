@@ -36,6 +36,10 @@ struct GenerateOptions {
   std::string cache;             ///< face models built without the subject are kept here
   int threads = 0;               ///< 0: as many as the machine has cores
   bool force = false;            ///< regenerate even when the folder holds this session already
+  /// The skin off the default tint along the melanin axis: ln(R/B) moved by this (0: the default, which is
+  /// photometry::SkinColourPrior's mean; the prior's 1-σ is 0.15). To measure what a skin the unit does not expect
+  /// does to the light's colour.
+  double skinTilt = 0;
 };
 
 /// Writes the session; prints progress on stderr. Returns 0, or 1 with a message on stderr.

@@ -7,6 +7,8 @@
 
 #include <cmath>
 
+#include "session.hpp"
+
 using namespace facelight;
 using namespace facelight::sim;
 
@@ -127,4 +129,20 @@ TEST(SessionPlan, ScenarioNamesRoundTripAndUnknownOnesAreRefused) {
   auto bad = parseScenario("fog");
   ASSERT_FALSE(bad);
   EXPECT_NE(bad.error().message.find("fog"), std::string::npos);
+}
+
+// The session's hash covers the skin's tilt (a different skin is a different session) and leaves the default's as it
+// was without one (sessions kept by their hash stay valid).
+TEST(SessionHash, TheSkinTiltIsPartOfTheSessionAndTheDefaultIsUnchanged) {
+  GenerateOptions o;
+  o.data = "data";
+  o.subject = "yaleB01";
+  const std::string plain = sessionHash(o, "board");
+  o.skinTilt = 0.15;
+  const std::string redder = sessionHash(o, "board");
+  EXPECT_NE(plain, redder);
+  o.skinTilt = -0.15;
+  EXPECT_NE(sessionHash(o, "board"), redder);
+  o.skinTilt = 0;
+  EXPECT_EQ(sessionHash(o, "board"), plain);
 }
