@@ -627,6 +627,14 @@ TEST(SessionEval, TheSubcommandTakesItsOptions) {
   EXPECT_THROW(app2.parse(std::vector<std::string>{"d/s", "--session", "session"}), CLI::RequiredError);  // no --log
 }
 
+// The hand-made session of truthCsv() and logText(): a grey camera's, made before the photometric columns.
+SessionEvaluation greySession() {
+  auto t = parseSessionTruth(truthCsv(), truthJson());
+  auto l = parseSessionLog(logText());
+  EXPECT_TRUE(t.ok() && l.ok());
+  return t && l ? evaluateSession(*t, *l) : SessionEvaluation{};
+}
+
 // The photometric rows on a hand-made truth and log: 6 clear front frames whose logged sun_lux is the truth's 80 klux
 // times 2^{0.5, −0.25, 0.1, −1, 0.3, 0}, then 4 covered frames (truth 0 lux, the clear sun 80 klux) logging 10 klux
 // three times and "absolute_light_unknown" once.
@@ -689,18 +697,14 @@ TEST(SessionEval, PhotometricSunLuxInStops) {
   EXPECT_NE(md.find("### Photometric"), std::string::npos);
 
   // A truth without the columns: not measured, said.
-  auto old = parseSessionTruth(truthCsv(), truthJson());
-  ASSERT_TRUE(old.ok());
-  auto oldLog = parseSessionLog(logText());
-  ASSERT_TRUE(oldLog.ok());
-  const SessionEvaluation eo = evaluateSession(*old, *oldLog);
+  const SessionEvaluation eo = greySession();
   EXPECT_FALSE(eo.photometric.truthHasLux);
   EXPECT_NE(sessionMarkdown(eo, "test").find("not measured: the truth has no sun_lux"), std::string::npos);
 }
 
 // The colour rows on a hand-made truth and log: 5 clear frames, truth sun 5500 K and ambient 8000 K, logged sun CCTs
 // off by {+10, −5, 0, +20, −30} mired and ambients by {+10, −5, 0, +10, −20} mired (a skin-like shift both share),
-// one frame with no colour (cct_K null) that counts nowhere.
+// one frame with no colour (cct_K null) and a clipped face, counted apart.
 TEST(SessionEval, PhotometricColourInMired) {
   std::string csv =
       "# facelight-session-truth 1\n"
@@ -718,20 +722,10 @@ TEST(SessionEval, PhotometricColourInMired) {
       j["cct_K"] = 1e6 / (1e6 / 5500 + sunErr[k]);
       j["cct_K_sigma"] = 300.0;
       j["ambient_cct_K"] = 1e6 / (1e6 / 8000 + ambErr[k]);
-    } else {
+    } else {  // no colour, and a clipped face (a lower bound 2 stops low): counted as clipped, not as an error
       j["cct_K"] = nullptr, j["cct_unknown"] = "the frame records no white balance";
+      j["sun_lux"] = 20000.0, j["sun_lux_clipped"] = true;
     }
-    log += j.dump() + "\n";
-  }
-  // A clipped face (sun_lux_clipped, a lower bound 2 stops low): counted as clipped, not as an error sample.
-  log.pop_back();
-  log = log.substr(0, log.rfind('\n') + 1);
-  {
-    const std::int64_t stamp = 1000000000 + 5 * 33333333LL;
-    json j{{"kind", "front"},    {"stamp_ns", stamp},
-           {"sequence", 5},      {"face", true},
-           {"sun_lux", 20000.0}, {"sun_lux_clipped", true},
-           {"cct_K", nullptr},   {"cct_unknown", "the frame records no white balance"}};
     log += j.dump() + "\n";
   }
   auto truth = parseSessionTruth(csv, truthJson());
@@ -759,12 +753,7 @@ TEST(SessionEval, PhotometricColourInMired) {
   EXPECT_EQ(pj["cct_n"], 5);
   EXPECT_NE(sessionMarkdown(e, "test").find("the light's colour, mired"), std::string::npos);
   // A grey camera's session (no colour truth): said, not measured.
-  auto old = parseSessionTruth(truthCsv(), truthJson());
-  ASSERT_TRUE(old.ok());
-  auto oldLog = parseSessionLog(logText());
-  ASSERT_TRUE(oldLog.ok());
-  EXPECT_NE(sessionMarkdown(evaluateSession(*old, *oldLog), "test").find("the truth has no sun_cct_K"),
-            std::string::npos);
+  EXPECT_NE(sessionMarkdown(greySession(), "test").find("the truth has no sun_cct_K"), std::string::npos);
 }
 
 // The grey cards (card_eval.hpp): the hand-made session seen straight down from 1.5 m, a drawn image per presented

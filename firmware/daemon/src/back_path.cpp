@@ -240,11 +240,14 @@ BackResult BackPath::process(const BackFrame& in, const LightEstimate* front, st
   for (const auto& f : finds_) renderer_->setObjectVisible(f.object, r.markerFound);
   // The light in the marker frame (only with a marker: its pose is the rotation into the ground frame).
   std::optional<Vec3> sun;
+  // A front-camera direction in the marker frame: through the board's mounts and the tag's pose.
+  const auto inMarker = [&](const Vec3& front_dir) {
+    const Mat3 R_back_front = settings_.T_device_back.linear().transpose() * settings_.T_device_front.linear();
+    return Vec3((r.marker->T_backcam_marker.linear().transpose() * R_back_front * front_dir).normalized());
+  };
   if (r.markerFound && front && front->valid && !front->lights.empty() && !front->overcast &&
       front->lights.front().confidence >= settings_.minConfidence) {
-    const Mat3 R_back_front = settings_.T_device_back.linear().transpose() * settings_.T_device_front.linear();
-    const Mat3 R_marker_back = r.marker->T_backcam_marker.linear().transpose();
-    sun = (R_marker_back * R_back_front * front->lights.front().direction).normalized();
+    sun = inMarker(front->lights.front().direction);
     const double horizontal = std::hypot(sun->x(), sun->y());
     if (sunElevation && std::isfinite(*sunElevation) && horizontal > 1e-6) {
       const double el = std::clamp(*sunElevation, -kPi / 2, kPi / 2);
@@ -258,18 +261,24 @@ BackResult BackPath::process(const BackFrame& in, const LightEstimate* front, st
   // than the sky alone gives. With the ephemeris's sun through the checked compass, draw it where the marker's
   // reading is nearer (in log) the clear sky's sun-plus-sky than its sky alone.
   if (r.markerFound && !sun && in.shadedSunFront && reading->measured_lux) {
-    const Mat3 R_back_front = settings_.T_device_back.linear().transpose() * settings_.T_device_front.linear();
-    const Mat3 R_marker_back = r.marker->T_backcam_marker.linear().transpose();
-    const Vec3 sunM = (R_marker_back * R_back_front * *in.shadedSunFront).normalized();
+    const Vec3 sunM = inMarker(*in.shadedSunFront);
     if (sunM.z() > 0) {
-      gl::SkyLightOptions so;
-      so.sunDirection = sunM;
-      so.turbidity = settings_.turbidity;
-      if (auto clear = gl::skyLight(so)) {
-        const double skyOnly = sky::luminanceOf(skyOnGround(*clear));
-        const double withSun = skyOnly + sky::luminanceOf(clear->sunIrradiance) * sunM.z();
+      // The clear sky's light on the ground there: projected again only once the sun has moved by a degree (a
+      // projection is ~0.5 ms; the sun stands still in the marker frame but for the pose's jitter).
+      if (!shadedModel_ || angleBetween(shadedModel_->sun, sunM) > degToRad(1.0)) {
+        gl::SkyLightOptions so;
+        so.sunDirection = sunM;
+        so.turbidity = settings_.turbidity;
+        if (auto clear = gl::skyLight(so)) {
+          const double skyOnly = sky::luminanceOf(skyOnGround(*clear));
+          shadedModel_ = ShadedSunModel{sunM, skyOnly, skyOnly + sky::luminanceOf(clear->sunIrradiance) * sunM.z()};
+        } else {
+          shadedModel_.reset();
+        }
+      }
+      if (shadedModel_) {
         const double measured = sky::luminanceOf(*reading->measured_lux) / 1000;  // klux, the model's unit
-        r.shadedSunTest = measured / std::sqrt(std::max(skyOnly * withSun, 1e-12));
+        r.shadedSunTest = measured / std::sqrt(std::max(shadedModel_->skyOnly * shadedModel_->withSun, 1e-12));
         if (r.shadedSunTest >= 1) {
           sun = sunM;
           r.ephemeris = true;

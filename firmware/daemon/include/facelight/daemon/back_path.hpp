@@ -121,6 +121,13 @@ class BackPath final : public BackStage {
   gl::ToneMapping reinhard_;     // its Reinhard mapping, for a frame whose exposure is unknown
   std::deque<Vec3> recentLogE_;  // the marker's last readings, log lux per channel (levelWindow)
   std::optional<Vec3> lastSun_;  // the light last set (nullopt: overcast), so an unchanged one is not re-projected
+  // The shaded-sun test's clear sky (process): its sun in the marker frame, the ground's sky-only and sun-plus-sky
+  // illuminance (klux) there.
+  struct ShadedSunModel {
+    Vec3 sun;
+    double skyOnly = 0, withSun = 0;
+  };
+  std::optional<ShadedSunModel> shadedModel_;
   bool lightSet_ = false;
   bool captureNext_ = false;
 };
